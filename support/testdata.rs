@@ -8,9 +8,9 @@ use std::path::PathBuf;
 /// When it is missing the calling test is skipped with a message, or fails if
 /// `ESK_REQUIRE_DATA=1` (as in CI).
 pub fn data_dir(test: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("ESK_DATA_DIR").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data")
-    });
+    let dir = std::env::var_os("ESK_DATA_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
     if dir.join("manifest.json").is_file() {
         return Some(dir);
     }

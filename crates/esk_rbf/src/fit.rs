@@ -286,8 +286,10 @@ impl Rbf {
         let mut rhs = Mat::<f64>::zeros(n, values.ncols());
         rhs.as_mut().subrows_mut(0, k).copy_from(values);
         lu.solve_in_place(rhs.as_mut());
-        let solution: Vec<f64> =
-            (0..n).flat_map(|i| (0..values.ncols()).map(move |c| (i, c))).map(|ic| rhs[ic]).collect();
+        let solution: Vec<f64> = (0..n)
+            .flat_map(|i| (0..values.ncols()).map(move |c| (i, c)))
+            .map(|ic| rhs[ic])
+            .collect();
         if rcond_used == 0.0 || solution.iter().any(|v| !v.is_finite()) {
             return Err(FitError::Singular { rcond: rcond_used });
         }
@@ -319,7 +321,9 @@ fn validate(
     for i in 0..values.nrows() {
         for c in 0..values.ncols() {
             if !values[(i, c)].is_finite() {
-                return Err(FitError::NonFinite { what: format!("value of centre {i}, channel {c}") });
+                return Err(FitError::NonFinite {
+                    what: format!("value of centre {i}, channel {c}"),
+                });
             }
         }
     }
@@ -426,9 +430,9 @@ fn inverse_one_norm(lu: &PartialPivLu<f64>, n: usize) -> f64 {
         estimate = one_norm(&y);
         let mut z = Mat::<f64>::from_fn(n, 1, |i, _| if y[(i, 0)] >= 0.0 { 1.0 } else { -1.0 });
         lu.solve_transpose_in_place(z.as_mut());
-        let (j, z_max) = (0..n).map(|i| (i, z[(i, 0)].abs())).fold((0, 0.0), |best, c| {
-            if c.1 > best.1 { c } else { best }
-        });
+        let (j, z_max) = (0..n)
+            .map(|i| (i, z[(i, 0)].abs()))
+            .fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best });
         let ztx: f64 = (0..n).map(|i| z[(i, 0)] * x[(i, 0)]).sum();
         if z_max <= ztx {
             break;

@@ -32,7 +32,10 @@ impl Kernel {
     pub fn has_width(self) -> bool {
         matches!(
             self,
-            Self::Multiquadric | Self::InverseMultiquadric | Self::InverseQuadratic | Self::Gaussian
+            Self::Multiquadric
+                | Self::InverseMultiquadric
+                | Self::InverseQuadratic
+                | Self::Gaussian
         )
     }
 

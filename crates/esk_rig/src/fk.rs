@@ -10,7 +10,11 @@ use crate::skeleton::Skeleton;
 ///
 /// # Panics
 /// If a buffer's length differs from the joint count.
-pub fn local_to_model(skeleton: &Skeleton, locals: &[Transform], model_from_joint: &mut [DAffine3]) {
+pub fn local_to_model(
+    skeleton: &Skeleton,
+    locals: &[Transform],
+    model_from_joint: &mut [DAffine3],
+) {
     assert_eq!(locals.len(), skeleton.len(), "locals buffer length");
     assert_eq!(model_from_joint.len(), skeleton.len(), "model buffer length");
     for (i, (local, parent)) in locals.iter().zip(skeleton.parents()).enumerate() {
@@ -22,15 +26,15 @@ pub fn local_to_model(skeleton: &Skeleton, locals: &[Transform], model_from_join
     }
 }
 
-/// Like [`local_to_model`] but only for joints `first..` (earlier ones must already be
-/// composed): used to refresh a subtree suffix after IK changed some locals.
-pub fn local_to_model_from(
+/// Recomposes only the joints in `range` (the ones before it must be current): after IK
+/// changed a chain, pass [`Skeleton::subtree`] of the chain's first joint.
+pub fn local_to_model_range(
     skeleton: &Skeleton,
     locals: &[Transform],
-    first: usize,
+    range: std::ops::Range<usize>,
     model_from_joint: &mut [DAffine3],
 ) {
-    for i in first..skeleton.len() {
+    for i in range {
         let parent_from_joint = locals[i].to_affine();
         model_from_joint[i] = match skeleton.parents()[i] {
             Some(p) => model_from_joint[p.index()] * parent_from_joint,

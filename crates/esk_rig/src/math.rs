@@ -97,23 +97,22 @@ impl EulerOrder {
         Self::ALL.into_iter().find(|o| o.axes() == axes)
     }
 
-    /// glam's intrinsic order equal to this extrinsic one (the reversed sequence).
+    /// glam's extrinsic sequence of the same name (angles passed in application order).
     fn glam(self) -> EulerRot {
         match self {
-            Self::Xyz => EulerRot::ZYX,
-            Self::Xzy => EulerRot::YZX,
-            Self::Yxz => EulerRot::ZXY,
-            Self::Yzx => EulerRot::XZY,
-            Self::Zxy => EulerRot::YXZ,
-            Self::Zyx => EulerRot::XYZ,
+            Self::Xyz => EulerRot::XYZEx,
+            Self::Xzy => EulerRot::XZYEx,
+            Self::Yxz => EulerRot::YXZEx,
+            Self::Yzx => EulerRot::YZXEx,
+            Self::Zxy => EulerRot::ZXYEx,
+            Self::Zyx => EulerRot::ZYXEx,
         }
     }
 
     /// The rotation of per-axis `angles` (radians) applied in this order.
     pub fn to_quat(self, angles: DVec3) -> DQuat {
         let [a, b, c] = self.axes();
-        // glam's intrinsic sequence is our extrinsic one reversed: last-applied axis first.
-        DQuat::from_euler(self.glam(), angles[c], angles[b], angles[a])
+        DQuat::from_euler(self.glam(), angles[a], angles[b], angles[c])
     }
 
     /// Per-axis angles (radians) of `rotation` in this order; the middle angle lies in
@@ -122,9 +121,9 @@ impl EulerOrder {
         let [a, b, c] = self.axes();
         let (first, second, third) = rotation.to_euler(self.glam());
         let mut angles = DVec3::ZERO;
-        angles[c] = first;
+        angles[a] = first;
         angles[b] = second;
-        angles[a] = third;
+        angles[c] = third;
         angles
     }
 }
@@ -153,8 +152,10 @@ pub fn quat_exp(v: DVec3) -> DQuat {
 
 /// Geodesic angle between two rotations, radians in [0, π].
 pub fn rotation_angle_between(a: DQuat, b: DQuat) -> f64 {
-    let dot = a.dot(b).abs().min(1.0);
-    2.0 * dot.acos()
+    // atan2 of the relative rotation stays accurate near 0, where acos(dot) loses half the digits.
+    let relative = a.conjugate() * b;
+    let sine = DVec3::new(relative.x, relative.y, relative.z).length();
+    2.0 * sine.atan2(relative.w.abs())
 }
 
 /// `q` or `−q`, whichever lies in the hemisphere of `reference` (same rotation).
@@ -254,8 +255,11 @@ mod tests {
         for order in EulerOrder::ALL {
             for _ in 0..500 {
                 let [_, middle, _] = order.axes();
-                let mut angles =
-                    DVec3::new(next() * 2.0 * PI - PI, next() * 2.0 * PI - PI, next() * 2.0 * PI - PI);
+                let mut angles = DVec3::new(
+                    next() * 2.0 * PI - PI,
+                    next() * 2.0 * PI - PI,
+                    next() * 2.0 * PI - PI,
+                );
                 // The middle angle stays 0.05 rad away from ±π/2.
                 angles[middle] = (next() * 2.0 - 1.0) * (PI / 2.0 - 0.05);
                 let back = order.from_quat(order.to_quat(angles));
@@ -266,8 +270,12 @@ mod tests {
 
     #[test]
     fn log_exp_round_trip_and_angle() {
-        for v in [DVec3::new(0.1, -0.2, 0.3), DVec3::new(3.0, 0.0, 0.0), DVec3::ZERO, DVec3::splat(1e-14)]
-        {
+        for v in [
+            DVec3::new(0.1, -0.2, 0.3),
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::ZERO,
+            DVec3::splat(1e-14),
+        ] {
             let q = quat_exp(v);
             assert!((quat_log(q) - v).length() < 1e-12, "{v}");
         }
@@ -278,7 +286,8 @@ mod tests {
 
     #[test]
     fn hemisphere_continuity_flips_only_sign() {
-        let mut track = [DQuat::IDENTITY, -DQuat::from_rotation_x(0.1), DQuat::from_rotation_x(0.2)];
+        let mut track =
+            [DQuat::IDENTITY, -DQuat::from_rotation_x(0.1), DQuat::from_rotation_x(0.2)];
         make_hemisphere_continuous(&mut track);
         assert!(track.windows(2).all(|w| w[0].dot(w[1]) > 0.0));
         assert!(rotation_angle_between(track[1], DQuat::from_rotation_x(0.1)) < 1e-12);

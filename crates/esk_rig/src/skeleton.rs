@@ -25,6 +25,8 @@ pub struct Skeleton {
     names: Vec<String>,
     parents: Vec<Option<JointId>>,
     rest: Vec<Transform>,
+    /// One past the last joint of each joint's subtree (depth-first order makes it contiguous).
+    subtree_end: Vec<u32>,
     by_name: HashMap<String, JointId>,
 }
 
@@ -86,9 +88,8 @@ impl SkeletonBuilder {
             match parent {
                 None => roots.push(i),
                 Some(p) => {
-                    let &pi = index.get(p.as_str()).ok_or_else(|| SkeletonError::MissingParent {
-                        name: name.clone(),
-                        parent: p.clone(),
+                    let &pi = index.get(p.as_str()).ok_or_else(|| {
+                        SkeletonError::MissingParent { name: name.clone(), parent: p.clone() }
                     })?;
                     children[pi].push(i);
                 }
@@ -127,8 +128,15 @@ fn depth_first(roots: &[usize], children: &[Vec<usize>]) -> Vec<usize> {
 
 impl Skeleton {
     fn from_parts(names: Vec<String>, parents: Vec<Option<JointId>>, rest: Vec<Transform>) -> Self {
-        let by_name = names.iter().enumerate().map(|(i, n)| (n.clone(), JointId(i as u32))).collect();
-        Self { names, parents, rest, by_name }
+        let by_name =
+            names.iter().enumerate().map(|(i, n)| (n.clone(), JointId(i as u32))).collect();
+        let mut subtree_end: Vec<u32> = (1..=names.len() as u32).collect();
+        for i in (0..names.len()).rev() {
+            if let Some(p) = parents[i] {
+                subtree_end[p.index()] = subtree_end[p.index()].max(subtree_end[i]);
+            }
+        }
+        Self { names, parents, rest, subtree_end, by_name }
     }
 
     /// Number of joints.
@@ -211,6 +219,11 @@ impl Skeleton {
         None
     }
 
+    /// The joints of `joint`'s subtree (itself included) as an index range.
+    pub fn subtree(&self, joint: JointId) -> std::ops::Range<usize> {
+        joint.index()..self.subtree_end[joint.index()] as usize
+    }
+
     /// Children of `joint`, in order.
     pub fn children(&self, joint: JointId) -> impl Iterator<Item = JointId> + '_ {
         self.joints().filter(move |&j| self.parent(j) == Some(joint))
@@ -231,8 +244,13 @@ mod tests {
         let names: Vec<&str> = s.joints().map(|j| s.name(j)).collect();
         assert_eq!(names, ["root", "arm", "hand", "leg"]);
         assert!(s.joints().all(|j| s.parent(j).is_none_or(|p| p < j)));
+        assert_eq!(s.subtree(s.find("arm").unwrap()), 1..3);
+        assert_eq!(s.subtree(s.find("root").unwrap()), 0..4);
         assert_eq!(s.chain(s.find("root").unwrap(), s.find("hand").unwrap()).unwrap().len(), 3);
-        assert_eq!(s.common_ancestor(s.find("hand").unwrap(), s.find("leg").unwrap()), s.find("root"));
+        assert_eq!(
+            s.common_ancestor(s.find("hand").unwrap(), s.find("leg").unwrap()),
+            s.find("root")
+        );
 
         let mut cyclic = SkeletonBuilder::new();
         cyclic.joint("a", Some("b"), t).joint("b", Some("a"), t).joint("r", None, t);

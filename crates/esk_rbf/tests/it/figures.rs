@@ -82,9 +82,8 @@ fn far_field_with_the_tail_is_the_linear_trend() {
     let direction = DVec3::new(0.6, -0.8, 0.0);
     // f(Re) + f(−Re) − 2 f(0) cancels an affine function exactly: with the tail only the decaying
     // kernel part is left, without it the kernel's cone grows linearly with R.
-    let symmetric = |rbf, r: f64| {
-        at(rbf, direction * r) + at(rbf, -direction * r) - 2.0 * at(rbf, DVec3::ZERO)
-    };
+    let symmetric =
+        |rbf, r: f64| at(rbf, direction * r) + at(rbf, -direction * r) - 2.0 * at(rbf, DVec3::ZERO);
     let tail = fit_points(&centres, &values, &FitOptions::default());
     let faithful = fit_points(&centres, &values, &FitOptions::faithful());
     let (t3, t4, t5) = (symmetric(&tail, 1e3), symmetric(&tail, 1e4), symmetric(&tail, 1e5));
@@ -103,5 +102,7 @@ fn bad_input_is_an_error_not_a_panic() {
     let smoothing = FitOptions { smoothing: -1.0, ..FitOptions::default() };
     assert!(try_fit(&[DVec3::ZERO, DVec3::X], values.as_ref(), &smoothing).is_err());
     let wrong_rows = faer::mat![[0.0]];
-    assert!(try_fit(&[DVec3::ZERO, DVec3::X], wrong_rows.as_ref(), &FitOptions::default()).is_err());
+    assert!(
+        try_fit(&[DVec3::ZERO, DVec3::X], wrong_rows.as_ref(), &FitOptions::default()).is_err()
+    );
 }

@@ -27,7 +27,8 @@ fn load(test: &str) -> Option<Oracle> {
 }
 
 fn triple(p: &Value) -> [f64; 3] {
-    let v: Vec<f64> = p.as_array().expect("point").iter().map(|x| x.as_f64().expect("f64")).collect();
+    let v: Vec<f64> =
+        p.as_array().expect("point").iter().map(|x| x.as_f64().expect("f64")).collect();
     [v[0], v[1], v[2]]
 }
 
@@ -141,7 +142,8 @@ fn scipy_legacy_rbf_cases() {
 fn hardy_cases_uniform_and_per_centre() {
     let Some(oracle) = load("hardy_cases_uniform_and_per_centre") else { return };
     let hardy = &oracle.json["hardy_multiquadric"];
-    let d_j: Vec<f64> = hardy["d_j"].as_array().expect("d_j").iter().flat_map(Value::as_f64).collect();
+    let d_j: Vec<f64> =
+        hardy["d_j"].as_array().expect("d_j").iter().flat_map(Value::as_f64).collect();
     let ours = nearest_neighbour_distances(&oracle.centres);
     for (j, (a, b)) in ours.iter().zip(&d_j).enumerate() {
         assert!((a - b).abs() < 1e-9 * b, "d_{j}: ours {a}, oracle {b}");

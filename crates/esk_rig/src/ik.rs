@@ -1,0 +1,234 @@
+//! Inverse kinematics: analytic two-bone with a pole vector and soft reach, FABRIK for longer
+//! chains. Both write joint local rotations and refresh the chain's model transforms.
+
+use glam::{DAffine3, DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::math::Transform;
+use crate::skeleton::{JointId, Skeleton};
+
+/// What a chain should reach, in model space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkGoal {
+    /// Where the end joint should be, model space.
+    pub target: DVec3,
+    /// The end joint's model-space orientation, or `None` to keep it riding on its parent.
+    pub end_rotation: Option<DQuat>,
+    /// A point the chain bends toward (the knee's side), model space; `None` keeps the current
+    /// bend plane.
+    pub pole: Option<DVec3>,
+    /// Soft reach in [0, 1): the last fraction of the reach over which the chain eases into full
+    /// extension instead of snapping straight. 0 = hard reach.
+    pub softness: f64,
+}
+
+impl IkGoal {
+    /// A goal with only a target: no pole, no end orientation, hard reach.
+    pub fn at(target: DVec3) -> Self {
+        Self { target, end_rotation: None, pole: None, softness: 0.0 }
+    }
+}
+
+/// How a solve went. An unreachable target is not an error: the chain points straight at it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct IkReport {
+    /// Whether the end joint is on the target (within 1e-6 of the chain length).
+    pub reached: bool,
+    /// Distance from the end joint to the target, model units.
+    pub error: f64,
+    /// FABRIK iterations used (0 for the analytic solver).
+    pub iterations: usize,
+}
+
+/// FABRIK settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FabrikOptions {
+    /// Upper bound on forward–backward passes; default 10.
+    pub max_iterations: usize,
+    /// Stop when the end is this close to the target, relative to the chain length; default 1e-6.
+    pub tolerance: f64,
+}
+
+impl Default for FabrikOptions {
+    fn default() -> Self {
+        Self { max_iterations: 10, tolerance: 1e-6 }
+    }
+}
+
+const REACHED_TOLERANCE: f64 = 1e-6;
+
+/// Solves a hip–knee–ankle chain analytically. `model_from_joint` must be current for the
+/// chain and its ancestors; on return the three chain joints are updated (their descendants are
+/// not: refresh with [`crate::local_to_model_range`]).
+pub fn solve_two_bone(
+    skeleton: &Skeleton,
+    chain: [JointId; 3],
+    goal: &IkGoal,
+    locals: &mut [Transform],
+    model_from_joint: &mut [DAffine3],
+) -> IkReport {
+    let [a, b, c] = chain.map(|j| model_from_joint[j.index()].translation);
+    let (upper, lower) = (a.distance(b), b.distance(c));
+    let to_target = goal.target - a;
+    let distance = to_target.length();
+    if upper <= 0.0 || lower <= 0.0 {
+        return IkReport { reached: false, error: c.distance(goal.target), iterations: 0 };
+    }
+    let reach = soft_reach(distance, (upper - lower).abs(), upper + lower, goal.softness);
+    let aim = to_target.try_normalize().or((c - a).try_normalize()).unwrap_or(DVec3::X);
+    let bend_hint = goal.pole.map_or(b - a, |pole| pole - a);
+    let bend = perpendicular_part(bend_hint, aim)
+        .or_else(|| perpendicular_part(b - a, aim))
+        .unwrap_or_else(|| aim.any_orthonormal_vector());
+    let cos_upper =
+        ((upper * upper + reach * reach - lower * lower) / (2.0 * upper * reach)).clamp(-1.0, 1.0);
+    let sin_upper = (1.0 - cos_upper * cos_upper).sqrt();
+    let knee = a + upper * (cos_upper * aim + sin_upper * bend);
+    let end = a + reach * aim;
+    aim_chain(skeleton, &chain, &[a, knee, end], locals, model_from_joint);
+    finish(skeleton, &chain, goal, upper + lower, 0, locals, model_from_joint)
+}
+
+/// Solves a chain of any length with FABRIK (≤ `options.max_iterations` passes).
+///
+/// `warm_start` holds the previous solution's joint positions in the space of the chain root's
+/// parent (one per chain joint; all-NaN means "start from the current pose") and receives this
+/// solution, so consecutive frames converge in fewer passes and stay continuous.
+pub fn solve_fabrik(
+    skeleton: &Skeleton,
+    chain: &[JointId],
+    goal: &IkGoal,
+    options: &FabrikOptions,
+    warm_start: &mut [DVec3],
+    locals: &mut [Transform],
+    model_from_joint: &mut [DAffine3],
+) -> IkReport {
+    assert_eq!(warm_start.len(), chain.len(), "warm start length");
+    let n = chain.len();
+    let current: Vec<DVec3> =
+        chain.iter().map(|j| model_from_joint[j.index()].translation).collect();
+    let lengths: Vec<f64> = current.windows(2).map(|w| w[0].distance(w[1])).collect();
+    let total: f64 = lengths.iter().sum();
+    let root_space = parent_model(skeleton, chain[0], model_from_joint);
+    let mut points = current.clone();
+    if warm_start.iter().all(|p| p.is_finite()) {
+        points
+            .iter_mut()
+            .zip(warm_start.iter())
+            .for_each(|(p, w)| *p = root_space.transform_point3(*w));
+    }
+    let root = current[0];
+    let mut iterations = 0;
+    if root.distance(goal.target) >= total {
+        let aim = (goal.target - root).try_normalize().unwrap_or(DVec3::X);
+        points[0] = root;
+        for i in 0..n - 1 {
+            points[i + 1] = points[i] + lengths[i] * aim;
+        }
+    } else {
+        let tolerance = options.tolerance * total;
+        points[0] = root;
+        for _ in 0..options.max_iterations {
+            iterations += 1;
+            points[n - 1] = goal.target;
+            for i in (0..n - 1).rev() {
+                points[i] = place(points[i + 1], points[i], lengths[i]);
+            }
+            points[0] = root;
+            for i in 0..n - 1 {
+                points[i + 1] = place(points[i], points[i + 1], lengths[i]);
+            }
+            if points[n - 1].distance(goal.target) <= tolerance {
+                break;
+            }
+        }
+    }
+    let space_from_model = root_space.inverse();
+    warm_start
+        .iter_mut()
+        .zip(&points)
+        .for_each(|(w, p)| *w = space_from_model.transform_point3(*p));
+    aim_chain(skeleton, chain, &points, locals, model_from_joint);
+    finish(skeleton, chain, goal, total, iterations, locals, model_from_joint)
+}
+
+/// The point `length` from `anchor` toward `toward` (or along x if they coincide).
+fn place(anchor: DVec3, toward: DVec3, length: f64) -> DVec3 {
+    anchor + length * (toward - anchor).try_normalize().unwrap_or(DVec3::X)
+}
+
+/// Distance the chain reaches toward a target `distance` away.
+fn soft_reach(distance: f64, min_reach: f64, max_reach: f64, softness: f64) -> f64 {
+    let softness = softness.clamp(0.0, 0.99);
+    let soft_start = max_reach * (1.0 - softness);
+    let reach = if softness > 0.0 && distance > soft_start {
+        let band = max_reach - soft_start;
+        soft_start + band * (1.0 - (-(distance - soft_start) / band).exp())
+    } else {
+        distance.min(max_reach)
+    };
+    reach.max(min_reach + 1e-12 * max_reach)
+}
+
+fn perpendicular_part(v: DVec3, unit_axis: DVec3) -> Option<DVec3> {
+    let perpendicular = v - unit_axis * v.dot(unit_axis);
+    (perpendicular.length() > 1e-9 * v.length().max(1e-300)).then(|| perpendicular.normalize())
+}
+
+/// The rotation part of an affine map (columns normalised, so uniform scale is ignored).
+fn rotation_of(affine: &DAffine3) -> DQuat {
+    let m = affine.matrix3;
+    let columns = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.normalize_or_zero());
+    DQuat::from_mat3(&glam::DMat3::from_cols(columns[0], columns[1], columns[2])).normalize()
+}
+
+fn parent_model(skeleton: &Skeleton, joint: JointId, model_from_joint: &[DAffine3]) -> DAffine3 {
+    skeleton.parent(joint).map_or(DAffine3::IDENTITY, |p| model_from_joint[p.index()])
+}
+
+/// Rotates each chain joint (parent first) so its child lands on the next of `points`.
+fn aim_chain(
+    skeleton: &Skeleton,
+    chain: &[JointId],
+    points: &[DVec3],
+    locals: &mut [Transform],
+    model_from_joint: &mut [DAffine3],
+) {
+    for (i, pair) in chain.windows(2).enumerate() {
+        let (joint, child) = (pair[0].index(), pair[1].index());
+        let parent = parent_model(skeleton, pair[0], model_from_joint);
+        model_from_joint[joint] = parent * locals[joint].to_affine();
+        let origin = model_from_joint[joint].translation;
+        let child_now = model_from_joint[joint].transform_point3(locals[child].translation);
+        if let (Some(from), Some(to)) =
+            ((child_now - origin).try_normalize(), (points[i + 1] - origin).try_normalize())
+        {
+            let parent_rotation = rotation_of(&parent);
+            let delta = DQuat::from_rotation_arc(from, to);
+            locals[joint].rotation =
+                (parent_rotation.inverse() * delta * parent_rotation * locals[joint].rotation)
+                    .normalize();
+            model_from_joint[joint] = parent * locals[joint].to_affine();
+        }
+    }
+}
+
+/// Orients and places the end joint, then reports.
+fn finish(
+    skeleton: &Skeleton,
+    chain: &[JointId],
+    goal: &IkGoal,
+    length: f64,
+    iterations: usize,
+    locals: &mut [Transform],
+    model_from_joint: &mut [DAffine3],
+) -> IkReport {
+    let end = chain[chain.len() - 1];
+    let parent = parent_model(skeleton, end, model_from_joint);
+    if let Some(rotation) = goal.end_rotation {
+        locals[end.index()].rotation = (rotation_of(&parent).inverse() * rotation).normalize();
+    }
+    model_from_joint[end.index()] = parent * locals[end.index()].to_affine();
+    let error = model_from_joint[end.index()].translation.distance(goal.target);
+    IkReport { reached: error <= REACHED_TOLERANCE * length.max(1e-300), error, iterations }
+}

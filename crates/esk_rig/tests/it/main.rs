@@ -1,0 +1,141 @@
+//! Integration tests of esk_rig: IK invariants on generic chains (the built-in creatures' legs
+//! and tail are tested in esk_core, which owns them).
+
+use esk_rig::{
+    FabrikOptions, IkGoal, Skeleton, SkeletonBuilder, Transform, local_to_model, solve_fabrik,
+    solve_two_bone,
+};
+use glam::{DAffine3, DQuat, DVec3};
+use proptest::prelude::*;
+
+/// A root, then one bone per length, each bent 0.2 rad about x from its parent.
+fn chain(lengths: &[f64]) -> Skeleton {
+    let mut b = SkeletonBuilder::new();
+    b.joint("root", None, Transform::from_translation(DVec3::new(0.0, 1.0, 0.0)));
+    let mut parent = "root".to_owned();
+    for i in 0..lengths.len() {
+        let name = format!("j{i}");
+        let rest = Transform::from_translation_rotation(
+            if i == 0 { DVec3::ZERO } else { DVec3::new(0.0, -lengths[i - 1], 0.0) },
+            DQuat::from_rotation_x(0.2),
+        );
+        b.joint(&name, Some(&parent), rest);
+        parent = name;
+    }
+    b.joint(
+        "end",
+        Some(&parent),
+        Transform::from_translation(DVec3::new(0.0, -lengths[lengths.len() - 1], 0.0)),
+    );
+    b.build().expect("chain")
+}
+
+fn pose(s: &Skeleton) -> (Vec<Transform>, Vec<DAffine3>) {
+    let locals = s.rest().to_vec();
+    let mut model = vec![DAffine3::IDENTITY; s.len()];
+    local_to_model(s, &locals, &mut model);
+    (locals, model)
+}
+
+fn lengths_of(model: &[DAffine3], chain: &[usize]) -> Vec<f64> {
+    chain.windows(2).map(|w| model[w[0]].translation.distance(model[w[1]].translation)).collect()
+}
+
+proptest! {
+    #[test]
+    fn two_bone_reaches_reachable_targets_in_the_pole_plane(
+        upper in 0.3f64..1.5, lower in 0.3f64..1.5,
+        direction in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+        fraction in 0.05f64..0.98,
+        pole in (-3.0f64..3.0, -3.0f64..3.0, -3.0f64..3.0),
+    ) {
+        let s = chain(&[upper, lower]);
+        let (mut locals, mut model) = pose(&s);
+        let ids = [1u32, 2, 3].map(esk_rig::JointId);
+        let hip = model[1].translation;
+        let dir = DVec3::from(direction).try_normalize().unwrap_or(DVec3::X);
+        let min = (upper - lower).abs();
+        let target = hip + dir * (min + fraction * (upper + lower - min)).max(min + 1e-3);
+        let pole = DVec3::from(pole);
+        prop_assume!((pole - hip).cross(target - hip).length() > 1e-3);
+        let goal = IkGoal { pole: Some(pole), ..IkGoal::at(target) };
+        let before = lengths_of(&model, &[1, 2, 3]);
+        let report = solve_two_bone(&s, ids, &goal, &mut locals, &mut model);
+        prop_assert!(report.reached, "{report:?}");
+        let knee = model[2].translation;
+        let normal = (target - hip).cross(pole - hip).normalize();
+        prop_assert!((knee - hip).dot(normal).abs() < 1e-6);
+        // The knee bends toward the pole's side of the hip–target line.
+        prop_assert!((knee - hip).dot(pole - hip - (target - hip).normalize() * (pole - hip).dot((target - hip).normalize())) >= -1e-9);
+        for (a, b) in before.iter().zip(lengths_of(&model, &[1, 2, 3])) {
+            prop_assert!((a - b).abs() < 1e-6 * a);
+        }
+        // The locals reproduce the model transforms the solver wrote.
+        let mut check = vec![DAffine3::IDENTITY; s.len()];
+        local_to_model(&s, &locals, &mut check);
+        prop_assert!(check[3].translation.distance(target) < 1e-6);
+    }
+
+    #[test]
+    fn fabrik_reaches_reachable_targets_and_keeps_lengths(
+        lengths in proptest::collection::vec(0.2f64..1.0, 3..7),
+        direction in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+        fraction in 0.2f64..0.9,
+    ) {
+        let s = chain(&lengths);
+        let (mut locals, mut model) = pose(&s);
+        let ids: Vec<_> = (1..=lengths.len() + 1).map(|i| esk_rig::JointId(i as u32)).collect();
+        let total: f64 = lengths.iter().sum();
+        let longest = lengths.iter().copied().fold(0.0, f64::max);
+        prop_assume!(fraction * total > 2.0 * longest - total + 0.05);
+        let dir = DVec3::from(direction).try_normalize().unwrap_or(DVec3::X);
+        let target = model[1].translation + dir * fraction * total;
+        let before = lengths_of(&model, &(1..=lengths.len() + 1).collect::<Vec<_>>());
+        let mut warm = vec![DVec3::NAN; ids.len()];
+        let options = FabrikOptions { max_iterations: 200, ..FabrikOptions::default() };
+        let report = solve_fabrik(&s, &ids, &IkGoal::at(target), &options, &mut warm, &mut locals, &mut model);
+        prop_assert!(report.reached, "{report:?}");
+        let after = lengths_of(&model, &(1..=lengths.len() + 1).collect::<Vec<_>>());
+        for (a, b) in before.iter().zip(&after) {
+            prop_assert!((a - b).abs() < 1e-6 * a);
+        }
+    }
+}
+
+#[test]
+fn unreachable_target_straightens_the_chain_toward_it() {
+    let s = chain(&[1.0, 1.0]);
+    let (mut locals, mut model) = pose(&s);
+    let target = DVec3::new(5.0, -2.0, 1.0);
+    let ids = [1u32, 2, 3].map(esk_rig::JointId);
+    let report = solve_two_bone(&s, ids, &IkGoal::at(target), &mut locals, &mut model);
+    assert!(!report.reached);
+    let aim = (target - model[1].translation).normalize();
+    for j in [2, 3] {
+        let along = (model[j].translation - model[1].translation).normalize();
+        assert!(along.distance(aim) < 1e-9, "joint {j} off the line");
+    }
+}
+
+#[test]
+fn soft_reach_eases_in_without_a_snap() {
+    let s = chain(&[1.0, 1.0]);
+    let ids = [1u32, 2, 3].map(esk_rig::JointId);
+    let mut previous = 0.0;
+    let mut previous_step = f64::INFINITY;
+    for i in 0..60 {
+        let (mut locals, mut model) = pose(&s);
+        let distance = 1.6 + i as f64 * 0.01;
+        let target = model[1].translation + DVec3::new(distance, 0.0, 0.0);
+        let goal = IkGoal { softness: 0.1, ..IkGoal::at(target) };
+        solve_two_bone(&s, ids, &goal, &mut locals, &mut model);
+        let reach = model[3].translation.distance(model[1].translation);
+        assert!(reach < 2.0 && reach >= previous, "reach {reach} at {distance}");
+        if distance > 1.85 {
+            let step = reach - previous;
+            assert!(step <= previous_step + 1e-12, "reach must decelerate into full extension");
+            previous_step = step;
+        }
+        previous = reach;
+    }
+}
