@@ -32,7 +32,8 @@ impl IkGoal {
 /// How a solve went. An unreachable target is not an error: the chain points straight at it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IkReport {
-    /// Whether the end joint is on the target (within 1e-6 of the chain length).
+    /// Whether the end joint is on the target (within the solver's tolerance of the chain
+    /// length: 1e-6 analytic, [`FabrikOptions::tolerance`] for FABRIK).
     pub reached: bool,
     /// Distance from the end joint to the target, model units.
     pub error: f64,
@@ -45,17 +46,19 @@ pub struct IkReport {
 pub struct FabrikOptions {
     /// Upper bound on forward–backward passes; default 10.
     pub max_iterations: usize,
-    /// Stop when the end is this close to the target, relative to the chain length; default 1e-6.
+    /// Stop, and count as reached, when the end is this close to the target, relative to the
+    /// chain length; default 1e-5 (6 µm on a 60 cm tail).
     pub tolerance: f64,
 }
 
 impl Default for FabrikOptions {
     fn default() -> Self {
-        Self { max_iterations: 10, tolerance: 1e-6 }
+        Self { max_iterations: 10, tolerance: 1e-5 }
     }
 }
 
-const REACHED_TOLERANCE: f64 = 1e-6;
+/// The analytic solver's reach tolerance, relative to the chain length.
+const TWO_BONE_TOLERANCE: f64 = 1e-6;
 
 /// Solves a hip–knee–ankle chain analytically. `model_from_joint` must be current for the
 /// chain and its ancestors; on return the three chain joints are updated (their descendants are
@@ -80,19 +83,25 @@ pub fn solve_two_bone(
     let bend = perpendicular_part(bend_hint, aim)
         .or_else(|| perpendicular_part(b - a, aim))
         .unwrap_or_else(|| aim.any_orthonormal_vector());
-    let cos_upper =
-        ((upper * upper + reach * reach - lower * lower) / (2.0 * upper * reach)).clamp(-1.0, 1.0);
-    let sin_upper = (1.0 - cos_upper * cos_upper).sqrt();
+    // 1 ∓ cos from factored differences: accurate at full extension and full fold, where
+    // sqrt(1 − cos²) would amplify rounding into a 1e-8 rad kink.
+    let denominator = 2.0 * upper * reach;
+    let one_minus_cos = ((lower - upper + reach) * (lower + upper - reach) / denominator).max(0.0);
+    let one_plus_cos = ((reach + upper - lower) * (reach + upper + lower) / denominator).max(0.0);
+    let cos_upper = (1.0 - one_minus_cos).clamp(-1.0, 1.0);
+    let sin_upper = (one_minus_cos * one_plus_cos).sqrt().min(1.0);
     let knee = a + upper * (cos_upper * aim + sin_upper * bend);
     let end = a + reach * aim;
     aim_chain(skeleton, &chain, &[a, knee, end], locals, model_from_joint);
-    finish(skeleton, &chain, goal, upper + lower, 0, locals, model_from_joint)
+    let reach = Reach { length: upper + lower, tolerance: TWO_BONE_TOLERANCE, iterations: 0 };
+    finish(skeleton, &chain, goal, reach, locals, model_from_joint)
 }
 
-/// Solves a chain of any length with FABRIK (≤ `options.max_iterations` passes).
+/// Solves a chain of any length with FABRIK (≤ `options.max_iterations` passes), allocating
+/// nothing.
 ///
 /// `warm_start` holds the previous solution's joint positions in the space of the chain root's
-/// parent (one per chain joint; all-NaN means "start from the current pose") and receives this
+/// parent (one per chain joint; any NaN means "start from the current pose") and receives this
 /// solution, so consecutive frames converge in fewer passes and stay continuous.
 pub fn solve_fabrik(
     skeleton: &Skeleton,
@@ -105,51 +114,48 @@ pub fn solve_fabrik(
 ) -> IkReport {
     assert_eq!(warm_start.len(), chain.len(), "warm start length");
     let n = chain.len();
-    let current: Vec<DVec3> =
-        chain.iter().map(|j| model_from_joint[j.index()].translation).collect();
-    let lengths: Vec<f64> = current.windows(2).map(|w| w[0].distance(w[1])).collect();
-    let total: f64 = lengths.iter().sum();
+    let position = |i: usize, model: &[DAffine3]| model[chain[i].index()].translation;
+    let length =
+        |i: usize| position(i, model_from_joint).distance(position(i + 1, model_from_joint));
+    let total: f64 = (0..n - 1).map(length).sum();
     let root_space = parent_model(skeleton, chain[0], model_from_joint);
-    let mut points = current.clone();
-    if warm_start.iter().all(|p| p.is_finite()) {
-        points
-            .iter_mut()
-            .zip(warm_start.iter())
-            .for_each(|(p, w)| *p = root_space.transform_point3(*w));
+    // The warm start buffer is the working buffer, in model space until the end.
+    let points = warm_start;
+    if points.iter().all(|p| p.is_finite()) {
+        points.iter_mut().for_each(|p| *p = root_space.transform_point3(*p));
+    } else {
+        (0..n).for_each(|i| points[i] = position(i, model_from_joint));
     }
-    let root = current[0];
+    let root = position(0, model_from_joint);
+    points[0] = root;
     let mut iterations = 0;
     if root.distance(goal.target) >= total {
         let aim = (goal.target - root).try_normalize().unwrap_or(DVec3::X);
-        points[0] = root;
         for i in 0..n - 1 {
-            points[i + 1] = points[i] + lengths[i] * aim;
+            points[i + 1] = points[i] + length(i) * aim;
         }
     } else {
         let tolerance = options.tolerance * total;
-        points[0] = root;
         for _ in 0..options.max_iterations {
-            iterations += 1;
-            points[n - 1] = goal.target;
-            for i in (0..n - 1).rev() {
-                points[i] = place(points[i + 1], points[i], lengths[i]);
-            }
-            points[0] = root;
-            for i in 0..n - 1 {
-                points[i + 1] = place(points[i], points[i + 1], lengths[i]);
-            }
             if points[n - 1].distance(goal.target) <= tolerance {
                 break;
             }
+            iterations += 1;
+            points[n - 1] = goal.target;
+            for i in (0..n - 1).rev() {
+                points[i] = place(points[i + 1], points[i], length(i));
+            }
+            points[0] = root;
+            for i in 0..n - 1 {
+                points[i + 1] = place(points[i], points[i + 1], length(i));
+            }
         }
     }
+    aim_chain(skeleton, chain, points, locals, model_from_joint);
     let space_from_model = root_space.inverse();
-    warm_start
-        .iter_mut()
-        .zip(&points)
-        .for_each(|(w, p)| *w = space_from_model.transform_point3(*p));
-    aim_chain(skeleton, chain, &points, locals, model_from_joint);
-    finish(skeleton, chain, goal, total, iterations, locals, model_from_joint)
+    points.iter_mut().for_each(|p| *p = space_from_model.transform_point3(*p));
+    let reach = Reach { length: total, tolerance: options.tolerance, iterations };
+    finish(skeleton, chain, goal, reach, locals, model_from_joint)
 }
 
 /// The point `length` from `anchor` toward `toward` (or along x if they coincide).
@@ -173,6 +179,17 @@ fn soft_reach(distance: f64, min_reach: f64, max_reach: f64, softness: f64) -> f
 fn perpendicular_part(v: DVec3, unit_axis: DVec3) -> Option<DVec3> {
     let perpendicular = v - unit_axis * v.dot(unit_axis);
     (perpendicular.length() > 1e-9 * v.length().max(1e-300)).then(|| perpendicular.normalize())
+}
+
+/// The shortest rotation taking unit `from` to unit `to`. Unlike glam's, tiny arcs are kept
+/// (not snapped to identity), so solves stay equivariant to 1e-15 under rigid motion.
+fn rotation_arc(from: DVec3, to: DVec3) -> DQuat {
+    let dot = from.dot(to);
+    if dot < -1.0 + 1e-12 {
+        return DQuat::from_axis_angle(from.any_orthonormal_vector(), std::f64::consts::PI);
+    }
+    let c = from.cross(to);
+    DQuat::from_xyzw(c.x, c.y, c.z, 1.0 + dot).normalize()
 }
 
 /// The rotation part of an affine map (columns normalised, so uniform scale is ignored).
@@ -204,7 +221,7 @@ fn aim_chain(
             ((child_now - origin).try_normalize(), (points[i + 1] - origin).try_normalize())
         {
             let parent_rotation = rotation_of(&parent);
-            let delta = DQuat::from_rotation_arc(from, to);
+            let delta = rotation_arc(from, to);
             locals[joint].rotation =
                 (parent_rotation.inverse() * delta * parent_rotation * locals[joint].rotation)
                     .normalize();
@@ -213,13 +230,19 @@ fn aim_chain(
     }
 }
 
+/// What a solver hands to [`finish`] for its report.
+struct Reach {
+    length: f64,
+    tolerance: f64,
+    iterations: usize,
+}
+
 /// Orients and places the end joint, then reports.
 fn finish(
     skeleton: &Skeleton,
     chain: &[JointId],
     goal: &IkGoal,
-    length: f64,
-    iterations: usize,
+    reach: Reach,
     locals: &mut [Transform],
     model_from_joint: &mut [DAffine3],
 ) -> IkReport {
@@ -230,5 +253,6 @@ fn finish(
     }
     model_from_joint[end.index()] = parent * locals[end.index()].to_affine();
     let error = model_from_joint[end.index()].translation.distance(goal.target);
-    IkReport { reached: error <= REACHED_TOLERANCE * length.max(1e-300), error, iterations }
+    let reached = error <= reach.tolerance * reach.length.max(1e-300);
+    IkReport { reached, error, iterations: reach.iterations }
 }

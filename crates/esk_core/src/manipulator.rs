@@ -1,0 +1,192 @@
+//! Manipulators: the handles that articulate a character (joints, IK handles, locators), their
+//! channel masks and their values.
+
+use esk_rig::{EulerOrder, JointId, Skeleton, Transform};
+use glam::{DAffine3, DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// Identifies a manipulator within a setup; stable across edits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct ManipulatorId(pub u32);
+
+/// Which of a manipulator's six channels (tx ty tz rx ry rz) sets may drive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct ChannelMask(pub u8);
+
+impl ChannelMask {
+    /// Translation x, y, z.
+    pub const T: Self = Self(0b000_111);
+    /// Rotation x, y, z.
+    pub const R: Self = Self(0b111_000);
+    /// All six channels.
+    pub const ALL: Self = Self(0b111_111);
+    /// No channel.
+    pub const NONE: Self = Self(0);
+
+    /// Channel `i` (0–2 translation x y z, 3–5 rotation x y z) is driven.
+    pub fn has(self, channel: usize) -> bool {
+        self.0 & (1 << channel) != 0
+    }
+
+    /// Any translation channel is driven.
+    pub fn any_translation(self) -> bool {
+        self.0 & Self::T.0 != 0
+    }
+
+    /// Any rotation channel is driven.
+    pub fn any_rotation(self) -> bool {
+        self.0 & Self::R.0 != 0
+    }
+
+    /// All three rotation channels are driven (rotations then blend as a whole, by log map).
+    pub fn full_rotation(self) -> bool {
+        self.0 & Self::R.0 == Self::R.0
+    }
+
+    /// The union of two masks.
+    pub fn union(self, other: Self) -> Self {
+        Self(self.0 | other.0)
+    }
+}
+
+/// Where an IK handle's pole vector comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub enum Pole {
+    /// A point fixed in the space joint, placed from the rest pose's bend.
+    #[default]
+    Rest,
+    /// The position of a locator manipulator.
+    Locator(ManipulatorId),
+    /// Keep the current bend plane.
+    None,
+}
+
+/// An IK handle: a chain from `start` down to `end`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct IkHandle {
+    /// First joint of the chain (hip, shoulder, tail base).
+    pub start: JointId,
+    /// Last joint of the chain, the end effector (ankle, wrist, tail tip).
+    pub end: JointId,
+    /// The joint whose frame the target and end orientation are expressed in; `None` = model
+    /// space. Default: the character's root joint.
+    pub space: Option<JointId>,
+    /// The pole vector source (two-bone chains only).
+    pub pole: Pole,
+    /// Soft reach in [0, 1), see [`esk_rig::IkGoal::softness`].
+    pub softness: f64,
+}
+
+/// What a manipulator moves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum ManipulatorKind {
+    /// A joint's local translation and rotation; Euler channels in `rotate_order`.
+    Joint { joint: JointId, rotate_order: EulerOrder },
+    /// An IK handle: translation = end target, rotation = end orientation, in the space joint.
+    Ik(IkHandle),
+    /// A free transform in a joint's frame (or model space): a pole target or a helper.
+    Locator { parent: Option<JointId>, rest: Transform },
+}
+
+/// A named handle with the channels sets may drive.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manipulator {
+    /// Display name, unique in a setup.
+    pub name: String,
+    /// What it moves.
+    pub kind: ManipulatorKind,
+    /// Channels sets drive; the others keep their base value.
+    pub mask: ChannelMask,
+}
+
+/// A manipulator's six channels as a rigid transform in its parent frame: the joint's parent for
+/// a joint, the space joint for an IK handle, the parent joint for a locator.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ManipulatorValue {
+    /// tx ty tz, in the parent frame's units.
+    pub translation: DVec3,
+    /// rx ry rz as a unit quaternion.
+    pub rotation: DQuat,
+}
+
+impl ManipulatorValue {
+    /// The rigid map `parent_from_manipulator`.
+    pub fn to_affine(&self) -> DAffine3 {
+        DAffine3::from_rotation_translation(self.rotation, self.translation)
+    }
+}
+
+impl Manipulator {
+    /// A joint manipulator with the default mask: rotation only, translation too for a root.
+    pub fn joint(skeleton: &Skeleton, joint: JointId) -> Self {
+        let mask = if skeleton.parent(joint).is_none() { ChannelMask::ALL } else { ChannelMask::R };
+        Self {
+            name: skeleton.name(joint).to_owned(),
+            kind: ManipulatorKind::Joint { joint, rotate_order: EulerOrder::Xyz },
+            mask,
+        }
+    }
+
+    /// An IK handle in the root joint's space with a rest-pose pole, driving T and R.
+    pub fn ik(skeleton: &Skeleton, name: &str, start: JointId, end: JointId) -> Self {
+        let root = skeleton.ancestry(start).last();
+        Self {
+            name: name.to_owned(),
+            kind: ManipulatorKind::Ik(IkHandle {
+                start,
+                end,
+                space: root,
+                pole: Pole::Rest,
+                softness: 0.0,
+            }),
+            mask: ChannelMask::ALL,
+        }
+    }
+
+    /// The joint whose frame the manipulator's value is expressed in (`None` = model space).
+    pub fn parent_joint(&self, skeleton: &Skeleton) -> Option<JointId> {
+        match self.kind {
+            ManipulatorKind::Joint { joint, .. } => skeleton.parent(joint),
+            ManipulatorKind::Ik(ik) => ik.space,
+            ManipulatorKind::Locator { parent, .. } => parent,
+        }
+    }
+
+    /// The joints this manipulator moves: its joint, or every joint of its IK chain.
+    pub fn driven_joints(&self, skeleton: &Skeleton) -> Vec<JointId> {
+        match self.kind {
+            ManipulatorKind::Joint { joint, .. } => vec![joint],
+            ManipulatorKind::Ik(ik) => skeleton.chain(ik.start, ik.end).unwrap_or_default(),
+            ManipulatorKind::Locator { .. } => Vec::new(),
+        }
+    }
+
+    /// The value that leaves the character in its rest pose.
+    pub fn rest_value(&self, skeleton: &Skeleton, rest_model: &[DAffine3]) -> ManipulatorValue {
+        match self.kind {
+            ManipulatorKind::Joint { joint, .. } => {
+                let rest = skeleton.rest()[joint.index()];
+                ManipulatorValue { translation: rest.translation, rotation: rest.rotation }
+            }
+            ManipulatorKind::Ik(ik) => {
+                let space = rigid(&ik.space.map_or(DAffine3::IDENTITY, |s| rest_model[s.index()]));
+                let end = rigid(&rest_model[ik.end.index()]);
+                let local = space.inverse() * end;
+                let (_, rotation, translation) = local.to_scale_rotation_translation();
+                ManipulatorValue { translation, rotation: rotation.normalize() }
+            }
+            ManipulatorKind::Locator { rest, .. } => {
+                ManipulatorValue { translation: rest.translation, rotation: rest.rotation }
+            }
+        }
+    }
+}
+
+/// The rigid part (rotation + translation, scale dropped) of an affine map.
+pub fn rigid(affine: &DAffine3) -> DAffine3 {
+    let m = affine.matrix3;
+    let columns = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.normalize_or_zero());
+    let rotation =
+        DQuat::from_mat3(&glam::DMat3::from_cols(columns[0], columns[1], columns[2])).normalize();
+    DAffine3::from_rotation_translation(rotation, affine.translation)
+}

@@ -1,0 +1,619 @@
+//! The editable document: manipulators, sets of spatial keyframes and their hierarchy. Every
+//! edit is validated here; [`crate::Evaluator`] compiles a setup for evaluation.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use esk_rbf::FitOptions;
+use esk_rig::{JointId, Skeleton};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::character::Character;
+use crate::manipulator::{Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue};
+use crate::rotation::RotationMode;
+
+/// Identifies a set (and its one controller) within a setup; stable across edits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct SetId(pub u32);
+
+/// What a set's markers drive.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum SetKind {
+    /// Markers → channels of these manipulators.
+    Individual { manipulators: Vec<ManipulatorId> },
+    /// Markers → positions of these sets' controllers (translation only).
+    Synchronizing { children: Vec<SetId> },
+}
+
+/// What a marker stores besides its position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum MarkerOutputs {
+    /// Individual set: one value per manipulator, in the set's manipulator order.
+    Pose(Vec<ManipulatorValue>),
+    /// Synchronizing set: one controller position per child, each in that child's own frame.
+    Controllers(Vec<DVec3>),
+}
+
+/// A spatial keyframe: a position in the set's frame registered with outputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Marker {
+    /// Position in the set's frame, scene units.
+    pub position: DVec3,
+    /// The registered pose or child controller positions.
+    pub outputs: MarkerOutputs,
+}
+
+/// How a set interpolates; saved with the set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct SetOptions {
+    /// Kernel, widths, tail and smoothing.
+    pub fit: FitOptions,
+    /// How rotations become channels.
+    pub rotation: RotationMode,
+}
+
+impl SetOptions {
+    /// The paper as printed: Hardy multiquadric without a tail, Euler channels.
+    pub fn faithful() -> Self {
+        Self { fit: FitOptions::faithful(), rotation: RotationMode::Euler }
+    }
+}
+
+/// A set of spatial keyframes with its controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpatialSet {
+    /// Display name of the set.
+    pub name: String,
+    /// Display name of its controller (the set's name unless renamed, e.g. "Crawling").
+    pub controller_name: String,
+    /// What the markers drive.
+    pub kind: SetKind,
+    /// The spatial keyframes.
+    pub markers: Vec<Marker>,
+    /// Interpolation settings.
+    pub options: SetOptions,
+    /// The controller's resting position in the set's frame.
+    pub controller: DVec3,
+}
+
+/// The space a set's controller and markers live in (DESIGN §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Frame {
+    /// Model/world space: the one global set, which drives the root.
+    World,
+    /// The rigid frame (rotation + translation, scale dropped) of a joint.
+    Joint(JointId),
+}
+
+/// A rejected edit, with what to do about it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    #[error("no manipulator {0:?}")]
+    UnknownManipulator(ManipulatorId),
+    #[error("no set {0:?}")]
+    UnknownSet(SetId),
+    #[error("no marker {index} in set {set:?}")]
+    UnknownMarker { set: SetId, index: usize },
+    #[error("joint {joint} does not exist in the skeleton")]
+    UnknownJoint { joint: u32 },
+    #[error("a manipulator is already called {0:?}")]
+    DuplicateName(String),
+    /// DESIGN §1: a joint is a joint manipulator or inside one IK chain, never both.
+    #[error(
+        "joint {joint:?} is already driven by manipulator {by:?}; a joint is a joint manipulator or in one IK chain, never both"
+    )]
+    JointConflict { joint: String, by: String },
+    #[error(
+        "IK chain {start:?} → {end:?} is invalid: the start must be a proper ancestor of the end"
+    )]
+    BadChain { start: String, end: String },
+    #[error("manipulator {0:?} is already in set {1:?}; remove it there first")]
+    ManipulatorInUse(String, String),
+    #[error("set {0:?} is already driven by synchronizing set {1:?}")]
+    AlreadyDriven(String, String),
+    #[error("a set needs at least one manipulator or child")]
+    EmptySet,
+    #[error("set {0:?} cannot synchronize itself")]
+    SelfReference(String),
+    /// DESIGN §4: the evaluation graph (tree ∪ frame edges) must be acyclic.
+    #[error("this would make a cycle: {0}; a set cannot move the frame of a set that drives it")]
+    Cycle(String),
+    #[error("marker outputs do not match set {set:?}: expected {expected} {what}, got {found}")]
+    OutputsMismatch { set: String, what: &'static str, expected: usize, found: usize },
+    #[error("marker position is not finite")]
+    NonFinite,
+}
+
+/// The editable setup: manipulators and sets with stable ids.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Setup {
+    manipulators: BTreeMap<ManipulatorId, Manipulator>,
+    sets: BTreeMap<SetId, SpatialSet>,
+    next_manipulator: u32,
+    next_set: u32,
+}
+
+/// What `marker_add` did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MarkerAdded {
+    /// A new marker at this index.
+    New(usize),
+    /// The position was within 1e-6 × the largest marker distance of marker `index`, whose pose
+    /// was replaced.
+    Replaced(usize),
+}
+
+impl Setup {
+    /// An empty setup.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// All manipulators, by id.
+    pub fn manipulators(&self) -> impl Iterator<Item = (ManipulatorId, &Manipulator)> {
+        self.manipulators.iter().map(|(id, m)| (*id, m))
+    }
+
+    /// All sets, by id.
+    pub fn sets(&self) -> impl Iterator<Item = (SetId, &SpatialSet)> {
+        self.sets.iter().map(|(id, s)| (*id, s))
+    }
+
+    /// One manipulator.
+    pub fn manipulator(&self, id: ManipulatorId) -> Result<&Manipulator, SetupError> {
+        self.manipulators.get(&id).ok_or(SetupError::UnknownManipulator(id))
+    }
+
+    /// One set.
+    pub fn set(&self, id: SetId) -> Result<&SpatialSet, SetupError> {
+        self.sets.get(&id).ok_or(SetupError::UnknownSet(id))
+    }
+
+    /// The set called `name`.
+    pub fn set_by_name(&self, name: &str) -> Option<SetId> {
+        self.sets.iter().find(|(_, s)| s.name == name).map(|(id, _)| *id)
+    }
+
+    /// The manipulator called `name`.
+    pub fn manipulator_by_name(&self, name: &str) -> Option<ManipulatorId> {
+        self.manipulators.iter().find(|(_, m)| m.name == name).map(|(id, _)| *id)
+    }
+
+    /// Adds a manipulator after checking its joints exist and no joint is driven twice.
+    pub fn manipulator_add(
+        &mut self,
+        skeleton: &Skeleton,
+        manipulator: Manipulator,
+    ) -> Result<ManipulatorId, SetupError> {
+        if self.manipulators.values().any(|m| m.name == manipulator.name) {
+            return Err(SetupError::DuplicateName(manipulator.name));
+        }
+        check_joints(skeleton, &manipulator)?;
+        for joint in manipulator.driven_joints(skeleton) {
+            if let Some(other) =
+                self.manipulators.values().find(|m| m.driven_joints(skeleton).contains(&joint))
+            {
+                return Err(SetupError::JointConflict {
+                    joint: skeleton.name(joint).to_owned(),
+                    by: other.name.clone(),
+                });
+            }
+        }
+        let id = ManipulatorId(self.next_manipulator);
+        self.next_manipulator += 1;
+        self.manipulators.insert(id, manipulator);
+        Ok(id)
+    }
+
+    /// Removes a manipulator that no set uses.
+    pub fn manipulator_remove(&mut self, id: ManipulatorId) -> Result<Manipulator, SetupError> {
+        let manipulator = self.manipulator(id)?;
+        if let Some(set) = self.set_of_manipulator(id) {
+            return Err(SetupError::ManipulatorInUse(
+                manipulator.name.clone(),
+                self.sets[&set].name.clone(),
+            ));
+        }
+        Ok(self.manipulators.remove(&id).expect("checked above"))
+    }
+
+    /// The individual set that drives `manipulator`, if any.
+    pub fn set_of_manipulator(&self, manipulator: ManipulatorId) -> Option<SetId> {
+        self.sets.iter().find_map(|(id, s)| match &s.kind {
+            SetKind::Individual { manipulators } if manipulators.contains(&manipulator) => {
+                Some(*id)
+            }
+            _ => None,
+        })
+    }
+
+    /// The synchronizing set that drives `set`'s controller, if any.
+    pub fn parent(&self, set: SetId) -> Option<SetId> {
+        self.sets.iter().find_map(|(id, s)| match &s.kind {
+            SetKind::Synchronizing { children } if children.contains(&set) => Some(*id),
+            _ => None,
+        })
+    }
+
+    /// Whether `set`'s controller is performed directly (no synchronizing set drives it).
+    pub fn is_top(&self, set: SetId) -> bool {
+        self.parent(set).is_none()
+    }
+
+    /// Creates an individual set over `manipulators` with its controller at `controller`
+    /// (set frame).
+    pub fn set_add_individual(
+        &mut self,
+        character: &Character,
+        name: &str,
+        manipulators: Vec<ManipulatorId>,
+        controller: DVec3,
+    ) -> Result<SetId, SetupError> {
+        if manipulators.is_empty() {
+            return Err(SetupError::EmptySet);
+        }
+        for &m in &manipulators {
+            let manipulator = self.manipulator(m)?;
+            if let Some(set) = self.set_of_manipulator(m) {
+                return Err(SetupError::ManipulatorInUse(
+                    manipulator.name.clone(),
+                    self.sets[&set].name.clone(),
+                ));
+            }
+        }
+        let kind = SetKind::Individual { manipulators };
+        self.insert_checked(character, name, kind, controller)
+    }
+
+    /// Creates a synchronizing set over the controllers of `children`.
+    pub fn set_add_synchronizing(
+        &mut self,
+        character: &Character,
+        name: &str,
+        children: Vec<SetId>,
+        controller: DVec3,
+    ) -> Result<SetId, SetupError> {
+        if children.is_empty() {
+            return Err(SetupError::EmptySet);
+        }
+        for &child in &children {
+            let set = self.set(child)?;
+            if let Some(parent) = self.parent(child) {
+                return Err(SetupError::AlreadyDriven(
+                    set.name.clone(),
+                    self.sets[&parent].name.clone(),
+                ));
+            }
+        }
+        let kind = SetKind::Synchronizing { children };
+        self.insert_checked(character, name, kind, controller)
+    }
+
+    fn insert_checked(
+        &mut self,
+        character: &Character,
+        name: &str,
+        kind: SetKind,
+        controller: DVec3,
+    ) -> Result<SetId, SetupError> {
+        if !controller.is_finite() {
+            return Err(SetupError::NonFinite);
+        }
+        let id = SetId(self.next_set);
+        let set = SpatialSet {
+            name: name.to_owned(),
+            controller_name: name.to_owned(),
+            kind,
+            markers: Vec::new(),
+            options: SetOptions::default(),
+            controller,
+        };
+        self.sets.insert(id, set);
+        if let Err(e) = self.evaluation_order(&character.skeleton) {
+            self.sets.remove(&id);
+            return Err(e);
+        }
+        self.next_set += 1;
+        Ok(id)
+    }
+
+    /// Deletes a set. A synchronizing set's children become top controllers; a child is
+    /// removed from its synchronizing parent together with its column in the parent's markers.
+    pub fn set_remove(&mut self, id: SetId) -> Result<SpatialSet, SetupError> {
+        self.set(id)?;
+        if let Some(parent) = self.parent(id) {
+            let parent = self.sets.get_mut(&parent).expect("parent exists");
+            if let SetKind::Synchronizing { children } = &mut parent.kind {
+                let column = children.iter().position(|c| *c == id).expect("child listed");
+                children.remove(column);
+                for marker in &mut parent.markers {
+                    if let MarkerOutputs::Controllers(positions) = &mut marker.outputs {
+                        positions.remove(column);
+                    }
+                }
+            }
+        }
+        Ok(self.sets.remove(&id).expect("checked above"))
+    }
+
+    /// Changes a set's interpolation settings.
+    pub fn set_options(&mut self, id: SetId, options: SetOptions) -> Result<(), SetupError> {
+        self.set_mut(id)?.options = options;
+        Ok(())
+    }
+
+    /// Renames a set's controller.
+    pub fn controller_rename(&mut self, id: SetId, name: &str) -> Result<(), SetupError> {
+        self.set_mut(id)?.controller_name = name.to_owned();
+        Ok(())
+    }
+
+    /// The set whose controller is called `name`.
+    pub fn set_by_controller(&self, name: &str) -> Option<SetId> {
+        self.sets.iter().find(|(_, s)| s.controller_name == name).map(|(id, _)| *id)
+    }
+
+    /// Moves a set's resting controller position (set frame).
+    pub fn set_controller(&mut self, id: SetId, controller: DVec3) -> Result<(), SetupError> {
+        if !controller.is_finite() {
+            return Err(SetupError::NonFinite);
+        }
+        self.set_mut(id)?.controller = controller;
+        Ok(())
+    }
+
+    fn set_mut(&mut self, id: SetId) -> Result<&mut SpatialSet, SetupError> {
+        self.sets.get_mut(&id).ok_or(SetupError::UnknownSet(id))
+    }
+
+    /// Registers a spatial keyframe. A position within 1e-6 × the largest marker distance of
+    /// an existing marker replaces that marker's outputs instead of adding a near-duplicate.
+    pub fn marker_add(&mut self, id: SetId, marker: Marker) -> Result<MarkerAdded, SetupError> {
+        self.check_marker(id, &marker)?;
+        let set = self.set_mut(id)?;
+        let largest = set
+            .markers
+            .iter()
+            .flat_map(|a| set.markers.iter().map(move |b| a.position.distance(b.position)))
+            .chain(set.markers.iter().map(|a| a.position.distance(marker.position)))
+            .fold(0.0, f64::max);
+        let near =
+            set.markers.iter().position(|m| m.position.distance(marker.position) <= 1e-6 * largest);
+        match near {
+            Some(index) => {
+                set.markers[index].outputs = marker.outputs;
+                Ok(MarkerAdded::Replaced(index))
+            }
+            None => {
+                set.markers.push(marker);
+                Ok(MarkerAdded::New(set.markers.len() - 1))
+            }
+        }
+    }
+
+    /// Moves marker `index` of set `id` to `position` (set frame).
+    pub fn marker_move(
+        &mut self,
+        id: SetId,
+        index: usize,
+        position: DVec3,
+    ) -> Result<(), SetupError> {
+        if !position.is_finite() {
+            return Err(SetupError::NonFinite);
+        }
+        self.marker_mut(id, index)?.position = position;
+        Ok(())
+    }
+
+    /// Replaces the outputs registered at marker `index`.
+    pub fn marker_repose(
+        &mut self,
+        id: SetId,
+        index: usize,
+        outputs: MarkerOutputs,
+    ) -> Result<(), SetupError> {
+        let position = self.marker_mut(id, index)?.position;
+        self.check_marker(id, &Marker { position, outputs: outputs.clone() })?;
+        self.marker_mut(id, index)?.outputs = outputs;
+        Ok(())
+    }
+
+    /// Deletes marker `index`.
+    pub fn marker_remove(&mut self, id: SetId, index: usize) -> Result<Marker, SetupError> {
+        self.marker_mut(id, index)?;
+        Ok(self.set_mut(id)?.markers.remove(index))
+    }
+
+    fn marker_mut(&mut self, id: SetId, index: usize) -> Result<&mut Marker, SetupError> {
+        self.set_mut(id)?.markers.get_mut(index).ok_or(SetupError::UnknownMarker { set: id, index })
+    }
+
+    fn check_marker(&self, id: SetId, marker: &Marker) -> Result<(), SetupError> {
+        let set = self.set(id)?;
+        if !marker.position.is_finite() {
+            return Err(SetupError::NonFinite);
+        }
+        let (what, expected, found, finite) = match (&set.kind, &marker.outputs) {
+            (SetKind::Individual { manipulators }, MarkerOutputs::Pose(values)) => (
+                "manipulator values",
+                manipulators.len(),
+                values.len(),
+                values.iter().all(|v| v.translation.is_finite() && v.rotation.is_finite()),
+            ),
+            (SetKind::Synchronizing { children }, MarkerOutputs::Controllers(positions)) => (
+                "controller positions",
+                children.len(),
+                positions.len(),
+                positions.iter().all(|p| p.is_finite()),
+            ),
+            (SetKind::Individual { manipulators }, _) => {
+                ("manipulator values", manipulators.len(), 0, true)
+            }
+            (SetKind::Synchronizing { children }, _) => {
+                ("controller positions", children.len(), 0, true)
+            }
+        };
+        if expected != found || !matches_kind(&set.kind, &marker.outputs) {
+            return Err(SetupError::OutputsMismatch {
+                set: set.name.clone(),
+                what,
+                expected,
+                found,
+            });
+        }
+        if !finite {
+            return Err(SetupError::NonFinite);
+        }
+        Ok(())
+    }
+
+    /// The frame of `set` (DESIGN §4): for an individual set the deepest joint that is an
+    /// ancestor-or-self of every manipulator's parent joint (world if any has none); for a
+    /// synchronizing set the lowest common ancestor of its children's frames.
+    pub fn frame(&self, skeleton: &Skeleton, id: SetId) -> Result<Frame, SetupError> {
+        let set = self.set(id)?;
+        let frames: Vec<Frame> = match &set.kind {
+            SetKind::Individual { manipulators } => manipulators
+                .iter()
+                .map(|m| {
+                    Ok(self
+                        .manipulator(*m)?
+                        .parent_joint(skeleton)
+                        .map_or(Frame::World, Frame::Joint))
+                })
+                .collect::<Result<_, SetupError>>()?,
+            SetKind::Synchronizing { children } => {
+                children.iter().map(|c| self.frame(skeleton, *c)).collect::<Result<_, _>>()?
+            }
+        };
+        Ok(common_frame(skeleton, &frames))
+    }
+
+    /// Joints moved by the manipulators of an individual set (none for a synchronizing set).
+    pub fn driven_joints(
+        &self,
+        skeleton: &Skeleton,
+        id: SetId,
+    ) -> Result<Vec<JointId>, SetupError> {
+        Ok(match &self.set(id)?.kind {
+            SetKind::Individual { manipulators } => manipulators
+                .iter()
+                .filter_map(|m| self.manipulators.get(m))
+                .flat_map(|m| m.driven_joints(skeleton))
+                .collect(),
+            SetKind::Synchronizing { .. } => Vec::new(),
+        })
+    }
+
+    /// Sets in evaluation order: the tree edges (synchronizing → child) and the frame edges (a
+    /// set after every set that drives an ancestor-or-self of its frame joint), or the cycle.
+    pub fn evaluation_order(&self, skeleton: &Skeleton) -> Result<Vec<SetId>, SetupError> {
+        let ids: Vec<SetId> = self.sets.keys().copied().collect();
+        let mut after: BTreeMap<SetId, BTreeSet<SetId>> =
+            ids.iter().map(|i| (*i, BTreeSet::new())).collect();
+        for &id in &ids {
+            if let SetKind::Synchronizing { children } = &self.sets[&id].kind {
+                for child in children {
+                    after.entry(*child).or_default().insert(id);
+                }
+            }
+            if let Frame::Joint(frame) = self.frame(skeleton, id)? {
+                for &other in &ids {
+                    let drives_frame = self
+                        .driven_joints(skeleton, other)?
+                        .iter()
+                        .any(|j| skeleton.is_ancestor_or_self(*j, frame));
+                    if drives_frame {
+                        after.entry(id).or_default().insert(other);
+                    }
+                }
+            }
+        }
+        topological(&after, |id| self.sets[&id].name.clone())
+    }
+}
+
+fn matches_kind(kind: &SetKind, outputs: &MarkerOutputs) -> bool {
+    matches!(
+        (kind, outputs),
+        (SetKind::Individual { .. }, MarkerOutputs::Pose(_))
+            | (SetKind::Synchronizing { .. }, MarkerOutputs::Controllers(_))
+    )
+}
+
+fn check_joints(skeleton: &Skeleton, manipulator: &Manipulator) -> Result<(), SetupError> {
+    let exists = |j: JointId| {
+        if j.index() < skeleton.len() {
+            Ok(())
+        } else {
+            Err(SetupError::UnknownJoint { joint: j.0 })
+        }
+    };
+    match manipulator.kind {
+        ManipulatorKind::Joint { joint, .. } => exists(joint),
+        ManipulatorKind::Ik(ik) => {
+            exists(ik.start)?;
+            exists(ik.end)?;
+            if let Some(space) = ik.space {
+                exists(space)?;
+            }
+            if ik.start == ik.end || skeleton.chain(ik.start, ik.end).is_none() {
+                return Err(SetupError::BadChain {
+                    start: skeleton.name(ik.start).to_owned(),
+                    end: skeleton.name(ik.end).to_owned(),
+                });
+            }
+            Ok(())
+        }
+        ManipulatorKind::Locator { parent, .. } => parent.map_or(Ok(()), exists),
+    }
+}
+
+/// The deepest frame containing all of `frames` (world if any is world or they share no joint).
+fn common_frame(skeleton: &Skeleton, frames: &[Frame]) -> Frame {
+    let mut joints = Vec::with_capacity(frames.len());
+    for frame in frames {
+        match frame {
+            Frame::World => return Frame::World,
+            Frame::Joint(j) => joints.push(*j),
+        }
+    }
+    let mut common = joints.first().copied();
+    for &j in &joints[1..] {
+        common = common.and_then(|c| skeleton.common_ancestor(c, j));
+    }
+    common.map_or(Frame::World, Frame::Joint)
+}
+
+/// Kahn's algorithm over "set → sets it must come after"; names the sets left on a cycle.
+fn topological(
+    after: &BTreeMap<SetId, BTreeSet<SetId>>,
+    name: impl Fn(SetId) -> String,
+) -> Result<Vec<SetId>, SetupError> {
+    let mut remaining: BTreeMap<SetId, usize> =
+        after.iter().map(|(id, deps)| (*id, deps.len())).collect();
+    let mut order = Vec::with_capacity(after.len());
+    let mut ready: Vec<SetId> =
+        remaining.iter().filter(|(_, n)| **n == 0).map(|(id, _)| *id).collect();
+    ready.reverse();
+    while let Some(id) = ready.pop() {
+        remaining.remove(&id);
+        order.push(id);
+        for (other, deps) in after {
+            if deps.contains(&id)
+                && let Some(n) = remaining.get_mut(other)
+            {
+                *n -= 1;
+                if *n == 0 {
+                    ready.insert(0, *other);
+                }
+            }
+        }
+    }
+    if remaining.is_empty() {
+        Ok(order)
+    } else {
+        let names: Vec<String> = remaining.keys().map(|id| name(*id)).collect();
+        Err(SetupError::Cycle(names.join(" → ")))
+    }
+}

@@ -1,0 +1,60 @@
+//! A counting allocator: evaluation allocates nothing after warm-up.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use esk_core::Evaluator;
+use esk_core::creatures::iguana_setup;
+use glam::DVec3;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator unchanged; only counts calls on this thread.
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|a| a.set(a.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|a| a.set(a.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+#[test]
+fn evaluating_the_iguana_allocates_nothing_after_warm_up() {
+    let (character, setup) = iguana_setup();
+    let evaluator = Evaluator::new(&character, &setup).expect("compile");
+    let mut buffers = evaluator.buffers();
+    let mut input = evaluator.rest_input();
+    evaluator.evaluate(&input, &mut buffers);
+    let before = allocations();
+    for frame in 0..200 {
+        let t = frame as f64 * 0.05;
+        for (slot, x) in input.iter_mut().enumerate() {
+            if evaluator.is_top(slot) {
+                *x += DVec3::new(t.sin(), t.cos(), (2.0 * t).sin()) * 0.01;
+            }
+        }
+        evaluator.evaluate(&input, &mut buffers);
+    }
+    assert_eq!(allocations() - before, 0, "allocations during 200 evaluations");
+}

@@ -1,0 +1,220 @@
+//! IK on the built-in iguana's legs (analytic two-bone) and tail (FABRIK), through the core's
+//! handle values: targets and orientations in the space joint, poles, reach, bone lengths.
+
+use esk_core::creatures::Creature;
+use esk_core::{
+    Character, EvalBuffers, Evaluator, Manipulator, ManipulatorKind, ManipulatorValue, Pole, Setup,
+    rigid,
+};
+use esk_rig::{JointId, Transform, rotation_angle_between};
+use glam::{DQuat, DVec3};
+
+const LEGS: [&str; 4] = ["l_front_leg_ik", "r_front_leg_ik", "l_rear_leg_ik", "r_rear_leg_ik"];
+
+struct Rig {
+    character: Character,
+    setup: Setup,
+}
+
+/// The iguana's default manipulators; with `locator_poles`, each leg's pole is a locator placed
+/// by the test (so the pole is known independently of the solver).
+fn rig(locator_poles: bool) -> Rig {
+    let built = Creature::Iguana.build();
+    let character = built.character;
+    let mut setup = Setup::new();
+    for mut m in built.manipulators {
+        if locator_poles && LEGS.contains(&m.name.as_str()) {
+            let pole = setup
+                .manipulator_add(
+                    &character.skeleton,
+                    Manipulator {
+                        name: format!("{}_pole", m.name),
+                        kind: ManipulatorKind::Locator { parent: None, rest: Transform::IDENTITY },
+                        mask: esk_core::ChannelMask::ALL,
+                    },
+                )
+                .expect("locator");
+            if let ManipulatorKind::Ik(ik) = &mut m.kind {
+                ik.pole = Pole::Locator(pole);
+            }
+        }
+        setup.manipulator_add(&character.skeleton, m).expect("manipulator");
+    }
+    Rig { character, setup }
+}
+
+fn chain(rig: &Rig, handle: &str) -> (Vec<JointId>, Option<JointId>) {
+    let m =
+        rig.setup.manipulator(rig.setup.manipulator_by_name(handle).expect("handle")).expect("m");
+    match m.kind {
+        ManipulatorKind::Ik(ik) => {
+            (rig.character.skeleton.chain(ik.start, ik.end).expect("chain"), ik.space)
+        }
+        _ => panic!("{handle} is not an IK handle"),
+    }
+}
+
+fn bone_lengths(buffers: &EvalBuffers, chain: &[JointId]) -> Vec<f64> {
+    let p = |j: JointId| buffers.model_from_joint[j.index()].translation;
+    chain.windows(2).map(|w| p(w[0]).distance(p(w[1]))).collect()
+}
+
+fn slot(evaluator: &Evaluator, rig: &Rig, name: &str) -> usize {
+    evaluator.manipulator_slot(rig.setup.manipulator_by_name(name).expect("name")).expect("slot")
+}
+
+#[test]
+fn rest_handles_reproduce_the_rest_pose() {
+    let rig = rig(false);
+    let evaluator = Evaluator::new(&rig.character, &rig.setup).expect("compile");
+    let buffers = crate::at_rest(&evaluator);
+    for (j, (got, rest)) in
+        buffers.model_from_joint.iter().zip(&rig.character.rest_model).enumerate()
+    {
+        assert!(
+            crate::affine_error(got, rest) < 1e-9,
+            "joint {}",
+            rig.character.skeleton.name(JointId(j as u32))
+        );
+    }
+}
+
+#[test]
+fn legs_bend_in_the_pole_plane_and_end_at_the_handle_orientation() {
+    let rig = rig(true);
+    let evaluator = Evaluator::new(&rig.character, &rig.setup).expect("compile");
+    let mut checked = 0;
+    for (n, handle) in LEGS.iter().enumerate() {
+        let (chain, space) = chain(&rig, handle);
+        for step in 0..40 {
+            let mut buffers = crate::at_rest(&evaluator);
+            let lengths = bone_lengths(&buffers, &chain);
+            let s = step as f64;
+            let offset =
+                DVec3::new((s * 0.7).sin() * 0.05, (s * 0.3).cos() * 0.04, (s * 1.3).sin() * 0.06);
+            let handle_slot = slot(&evaluator, &rig, handle);
+            let rest_value = buffers.values[handle_slot];
+            let rotation = DQuat::from_euler(
+                glam::EulerRot::XYZEx,
+                0.3 * (s * 0.5).sin(),
+                0.2 * s.cos(),
+                0.1 * n as f64,
+            );
+            buffers.values[handle_slot] =
+                ManipulatorValue { translation: rest_value.translation + offset, rotation };
+            let pole_model = DVec3::new(
+                if handle.starts_with('l') { 0.6 } else { -0.6 },
+                0.3 + 0.01 * s,
+                0.2 * (s * 0.2).cos(),
+            );
+            buffers.values[slot(&evaluator, &rig, &format!("{handle}_pole"))].translation =
+                pole_model;
+            evaluator.pose_from_values(&mut buffers);
+            let space_model = rigid(
+                &space.map_or(glam::DAffine3::IDENTITY, |s| buffers.model_from_joint[s.index()]),
+            );
+            let target = space_model.transform_point3(rest_value.translation + offset);
+            let p = |j: JointId| buffers.model_from_joint[j.index()].translation;
+            let (hip, knee, end) = (p(chain[0]), p(chain[1]), p(chain[2]));
+            if hip.distance(target) > 0.97 * (lengths[0] + lengths[1]) {
+                continue; // unreachable targets are the next test's
+            }
+            assert!(
+                end.distance(target) < 1e-9,
+                "{handle} step {step}: end misses the target by {:e}; reach {} of {:?}",
+                end.distance(target),
+                hip.distance(target),
+                lengths
+            );
+            let normal = (target - hip).cross(pole_model - hip).normalize();
+            assert!(
+                (knee - hip).dot(normal).abs() < 1e-6,
+                "{handle} step {step}: knee off the pole plane"
+            );
+            let end_rotation =
+                DQuat::from_mat3(&rigid(&buffers.model_from_joint[chain[2].index()]).matrix3);
+            let wanted = DQuat::from_mat3(&space_model.matrix3) * rotation;
+            assert!(
+                rotation_angle_between(end_rotation, wanted) < 1e-4,
+                "{handle}: end orientation"
+            );
+            for (a, b) in lengths.iter().zip(bone_lengths(&buffers, &chain)) {
+                assert!((a - b).abs() < 1e-6 * a, "{handle}: bone length {a} became {b}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 120, "only {checked} reachable targets");
+}
+
+#[test]
+fn unreachable_targets_straighten_legs_and_tail_toward_them() {
+    let rig = rig(false);
+    let evaluator = Evaluator::new(&rig.character, &rig.setup).expect("compile");
+    for handle in LEGS.into_iter().chain(["tail_ik"]) {
+        let (chain, _) = chain(&rig, handle);
+        let mut buffers = crate::at_rest(&evaluator);
+        let lengths = bone_lengths(&buffers, &chain);
+        let handle_slot = slot(&evaluator, &rig, handle);
+        buffers.values[handle_slot].translation += DVec3::new(3.0, -1.0, 2.0);
+        evaluator.pose_from_values(&mut buffers);
+        let report_index = evaluator.ik_handles().position(|s| s == handle_slot).expect("handle");
+        assert!(!buffers.ik[report_index].reached, "{handle} claims to reach 3 m away");
+        let p = |j: JointId| buffers.model_from_joint[j.index()].translation;
+        let pelvis = rigid(&buffers.model_from_joint[0]);
+        let target = pelvis.transform_point3(buffers.values[handle_slot].translation);
+        let aim = (target - p(chain[0])).normalize();
+        for j in &chain[1..] {
+            let along = (p(*j) - p(chain[0])).normalize();
+            assert!(
+                along.distance(aim) < 1e-6,
+                "{handle}: joint off the straight line to the target"
+            );
+        }
+        for (a, b) in lengths.iter().zip(bone_lengths(&buffers, &chain)) {
+            assert!((a - b).abs() < 1e-6 * a, "{handle}: bone length {a} became {b}");
+        }
+    }
+}
+
+#[test]
+fn tail_follows_its_curls_with_warm_started_fabrik() {
+    let (character, setup) = esk_core::creatures::iguana_setup();
+    let evaluator = Evaluator::new(&character, &setup).expect("compile");
+    let rig = Rig { character, setup };
+    let (chain, _) = chain(&rig, "tail_ik");
+    let handle_slot = slot(&evaluator, &rig, "tail_ik");
+    let report_index = evaluator.ik_handles().position(|s| s == handle_slot).expect("handle");
+    let tail = rig.setup.set_by_name("Tail").expect("Tail");
+    let tail_slot = evaluator.slot(tail).expect("slot");
+    let markers: Vec<DVec3> =
+        rig.setup.set(tail).expect("set").markers.iter().map(|m| m.position).collect();
+    let mut buffers = crate::at_rest(&evaluator);
+    let lengths = bone_lengths(&buffers, &chain);
+    let total: f64 = lengths.iter().sum();
+    let mut input = evaluator.rest_input();
+    let mut worst = 0.0f64;
+    // Sweep the controller from the neutral marker to each curl, hold 12 frames, sweep back:
+    // warm starts carry the solution from frame to frame.
+    let mut frame = |input: &mut Vec<DVec3>, target: DVec3, step: usize| {
+        input[tail_slot] = markers[0].lerp(target, step as f64 / 24.0);
+        evaluator.evaluate(input, &mut buffers);
+        let report = buffers.ik[report_index];
+        assert!(report.iterations <= 10);
+        worst = worst.max(report.error / total);
+        for (a, b) in lengths.iter().zip(bone_lengths(&buffers, &chain)) {
+            assert!((a - b).abs() < 1e-6 * a, "tail bone length {a} became {b}");
+        }
+        report
+    };
+    for target in &markers[1..] {
+        (0..=24)
+            .chain(std::iter::repeat_n(24, 12))
+            .for_each(|step| _ = frame(&mut input, *target, step));
+        let settled = frame(&mut input, *target, 24);
+        assert!(settled.reached, "{target}: {settled:?}");
+        (0..=24).rev().for_each(|step| _ = frame(&mut input, *target, step));
+    }
+    // Ten passes a frame lag a fast sweep (12 mm a frame here) by about 1 % of the tail.
+    assert!(worst < 0.02, "worst tip error {worst:e} of the tail's length");
+}

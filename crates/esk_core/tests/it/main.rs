@@ -1,0 +1,30 @@
+//! Integration tests of esk_core: the iguana's IK, rotations, frames and the hierarchy,
+//! zero-allocation evaluation, and setup edits.
+
+mod alloc;
+mod hierarchy;
+mod iguana;
+mod ik;
+mod rotations;
+mod setup_edits;
+
+use esk_core::{EvalBuffers, Evaluator};
+use esk_rig::rotation_angle_between;
+use glam::DAffine3;
+
+/// Largest difference between two affine maps, by entry.
+pub fn affine_error(a: &DAffine3, b: &DAffine3) -> f64 {
+    a.to_cols_array().iter().zip(b.to_cols_array()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// Largest difference between two evaluated manipulator states (translation units, radians).
+pub fn value_error(a: &esk_core::ManipulatorValue, b: &esk_core::ManipulatorValue) -> f64 {
+    a.translation.distance(b.translation).max(rotation_angle_between(a.rotation, b.rotation))
+}
+
+/// Evaluates `evaluator` at its rest input into fresh buffers.
+pub fn at_rest(evaluator: &Evaluator) -> EvalBuffers {
+    let mut buffers = evaluator.buffers();
+    evaluator.evaluate(&evaluator.rest_input(), &mut buffers);
+    buffers
+}

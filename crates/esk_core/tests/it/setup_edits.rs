@@ -1,0 +1,108 @@
+//! Edits are validated, and marker edits refresh the solve.
+
+use esk_core::creatures::{Creature, iguana_setup};
+use esk_core::{
+    Evaluator, Manipulator, ManipulatorKind, Marker, MarkerAdded, MarkerOutputs, SetupError,
+};
+use glam::DVec3;
+
+#[test]
+fn a_joint_is_never_driven_twice() {
+    let (character, mut setup) = iguana_setup();
+    let s = &character.skeleton;
+    let knee = Manipulator::joint(s, s.find("l_shin").expect("joint"));
+    assert!(matches!(setup.manipulator_add(s, knee), Err(SetupError::JointConflict { .. })));
+    let head_again = Manipulator {
+        name: "head2".into(),
+        ..Manipulator::joint(s, s.find("head").expect("head"))
+    };
+    assert!(matches!(setup.manipulator_add(s, head_again), Err(SetupError::JointConflict { .. })));
+}
+
+#[test]
+fn cycles_and_double_parents_are_rejected_with_a_reason() {
+    let built = Creature::Iguana.build();
+    let character = built.character;
+    let s = &character.skeleton;
+    let mut setup = esk_core::Setup::new();
+    // An IK handle whose space joint is inside its own chain moves its own frame.
+    let mut handle =
+        Manipulator::ik(s, "spine_ik", s.find("spine1").expect("j"), s.find("spine4").expect("j"));
+    if let ManipulatorKind::Ik(ik) = &mut handle.kind {
+        ik.space = s.find("spine2");
+    }
+    let id = setup.manipulator_add(s, handle).expect("manipulator");
+    let error =
+        setup.set_add_individual(&character, "loop", vec![id], DVec3::ZERO).expect_err("cycle");
+    assert!(matches!(error, SetupError::Cycle(_)), "{error}");
+    assert!(error.to_string().contains("loop"));
+    assert_eq!(setup.sets().count(), 0, "a rejected set leaves nothing behind");
+
+    let (character, mut setup) = iguana_setup();
+    let left = setup.set_by_name("Left legs").expect("set");
+    let again = setup.set_add_synchronizing(&character, "again", vec![left], DVec3::ZERO);
+    assert!(matches!(again, Err(SetupError::AlreadyDriven(..))));
+}
+
+#[test]
+fn marker_edits_refresh_the_solve() {
+    let (character, mut setup) = iguana_setup();
+    let head = setup.set_by_name("Head").expect("Head");
+    let mut evaluator = Evaluator::new(&character, &setup).expect("compile");
+    let slot = evaluator.slot(head).expect("slot");
+    let head_manipulator =
+        evaluator.manipulator_slot(setup.manipulator_by_name("head").expect("m")).expect("slot");
+    let pose_at = |evaluator: &Evaluator, x: DVec3| {
+        let mut input = evaluator.rest_input();
+        input[slot] = x;
+        let mut buffers = evaluator.buffers();
+        evaluator.evaluate(&input, &mut buffers);
+        buffers.values[head_manipulator]
+    };
+    let registered = match &setup.set(head).expect("set").markers[1].outputs {
+        MarkerOutputs::Pose(p) => p[0],
+        MarkerOutputs::Controllers(_) => panic!("individual"),
+    };
+    // Move marker 1 far out: the pose now appears there.
+    let moved_to = DVec3::new(0.3, 0.2, 0.4);
+    setup.marker_move(head, 1, moved_to).expect("move");
+    evaluator.refit_set(&setup, head).expect("refit");
+    assert!(crate::value_error(&pose_at(&evaluator, moved_to), &registered) < 1e-9);
+    // Re-pose it.
+    let mut new_pose = registered;
+    new_pose.rotation = glam::DQuat::from_rotation_z(0.4);
+    setup.marker_repose(head, 1, MarkerOutputs::Pose(vec![new_pose])).expect("repose");
+    evaluator.refit_set(&setup, head).expect("refit");
+    assert!(crate::value_error(&pose_at(&evaluator, moved_to), &new_pose) < 1e-9);
+    // Registering at (almost) the same place replaces instead of duplicating.
+    let near = Marker {
+        position: moved_to + DVec3::splat(1e-9),
+        outputs: MarkerOutputs::Pose(vec![registered]),
+    };
+    assert_eq!(setup.marker_add(head, near).expect("add"), MarkerAdded::Replaced(1));
+    // Deleting leaves four markers, still solvable.
+    setup.marker_remove(head, 1).expect("remove");
+    evaluator.refit_set(&setup, head).expect("refit");
+    assert_eq!(setup.set(head).expect("set").markers.len(), 4);
+    // Bad input is an error, not a panic.
+    assert!(setup.marker_move(head, 0, DVec3::NAN).is_err());
+    assert!(setup.marker_remove(head, 99).is_err());
+    let wrong = Marker { position: DVec3::ONE, outputs: MarkerOutputs::Controllers(vec![]) };
+    assert!(matches!(setup.marker_add(head, wrong), Err(SetupError::OutputsMismatch { .. })));
+}
+
+#[test]
+fn deleting_a_synchronizing_set_frees_its_children() {
+    let (character, mut setup) = iguana_setup();
+    let legs = setup.set_by_name("Left & right legs").expect("set");
+    let left = setup.set_by_name("Left legs").expect("set");
+    assert!(!setup.is_top(left));
+    setup.set_remove(legs).expect("remove");
+    assert!(setup.is_top(left));
+    // The crawling set lost that child and its column in every marker.
+    let crawling = setup.set_by_controller("Crawling").expect("set");
+    for m in &setup.set(crawling).expect("set").markers {
+        assert!(matches!(&m.outputs, MarkerOutputs::Controllers(p) if p.len() == 1));
+    }
+    Evaluator::new(&character, &setup).expect("still compiles");
+}
