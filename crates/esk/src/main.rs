@@ -1,1 +1,44 @@
-fn main() {}
+//! The `esk` command line: headless demos and (soon) the studio.
+
+mod demo;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// esk — Extended Spatial Keyframing: performance-driven character animation.
+#[derive(Debug, Parser)]
+#[command(name = "esk", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Evaluate a built-in demo setup along a scripted performance and write every
+    /// manipulator channel per frame.
+    Demo(demo::DemoArgs),
+    /// The interactive editor (arrives with the studio issue).
+    Studio,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Demo(args) => match demo::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(error) => {
+                eprintln!("esk demo: {error:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Studio => {
+            eprintln!(
+                "esk studio is not built yet: it arrives with the studio issue. \
+                 Meanwhile `esk demo iguana --csv iguana.csv` evaluates the crawling iguana headless."
+            );
+            ExitCode::from(2)
+        }
+    }
+}

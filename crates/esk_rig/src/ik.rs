@@ -231,6 +231,7 @@ fn aim_chain(
 }
 
 /// What a solver hands to [`finish`] for its report.
+#[derive(Clone, Copy)]
 struct Reach {
     length: f64,
     tolerance: f64,

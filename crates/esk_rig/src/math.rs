@@ -176,7 +176,8 @@ pub fn make_hemisphere_continuous(track: &mut [DQuat]) {
 pub fn polar_rotation(m: DMat3) -> Option<DQuat> {
     // Newton iteration Q ← (Q + Q⁻ᵀ)/2 converges quadratically to the orthogonal polar factor.
     let (sigma_min, sigma_max) = singular_value_bounds(m);
-    if !(sigma_max > 0.0) || sigma_min < 1e-6 * sigma_max || m.determinant() <= 0.0 {
+    let usable = sigma_max > 0.0 && sigma_min >= 1e-6 * sigma_max && m.determinant() > 0.0;
+    if !usable {
         return None;
     }
     let mut q = m * (1.0 / sigma_max);

@@ -6,6 +6,7 @@ mod fish;
 mod humanoid;
 mod iguana;
 mod mouse;
+mod script;
 
 use esk_rig::{Skeleton, SkeletonBuilder, Transform};
 use glam::DVec3;
@@ -14,6 +15,7 @@ use crate::character::Character;
 use crate::manipulator::Manipulator;
 
 pub use iguana::{IGUANA_TOP_CONTROLLERS, iguana_setup};
+pub use script::{GAIT_PERIOD_S, IguanaScript, closed_catmull_rom};
 
 /// Bumped whenever a generator's output changes, so projects can tell (DESIGN §7).
 pub const GENERATOR_VERSION: u32 = 1;
@@ -94,11 +96,7 @@ impl Bones {
     /// A limb on both sides: names get `l_`/`r_` prefixes, x offsets mirror for the right.
     fn limbs(&mut self, names: &[&str], parent: &str, offsets: &[[f64; 3]]) -> &mut Self {
         for (prefix, sign) in [("l_", 1.0), ("r_", -1.0)] {
-            let mut parent_name = if parent.starts_with("*") {
-                format!("{prefix}{}", &parent[1..])
-            } else {
-                parent.to_owned()
-            };
+            let mut parent_name = parent.to_owned();
             for (name, [x, y, z]) in names.iter().zip(offsets) {
                 let full = format!("{prefix}{name}");
                 self.add(&full, &parent_name, [sign * x, *y, *z]);
