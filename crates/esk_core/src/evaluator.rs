@@ -327,11 +327,20 @@ impl Evaluator {
             local.rotation = value.rotation;
         }
         local_to_model(skeleton, &buffers.locals, &mut buffers.model_from_joint);
+        // Handles usually share one space joint (the root): decompose it once.
+        let mut space_cache: Option<(Option<JointId>, DAffine3, DQuat)> = None;
         for (i, ik) in self.ik.iter().enumerate() {
             let value = buffers.values[ik.slot];
             let model = &buffers.model_from_joint;
-            let space = ik.space.map_or(DAffine3::IDENTITY, |s| rigid(&model[s.index()]));
-            let space_rotation = DQuat::from_mat3(&space.matrix3);
+            let (space, space_rotation) = match space_cache {
+                Some((joint, space, rotation)) if joint == ik.space => (space, rotation),
+                _ => {
+                    let space = ik.space.map_or(DAffine3::IDENTITY, |s| rigid(&model[s.index()]));
+                    let rotation = DQuat::from_mat3(&space.matrix3);
+                    space_cache = Some((ik.space, space, rotation));
+                    (space, rotation)
+                }
+            };
             let pole = match ik.pole {
                 CompiledPole::InSpace(p) => Some(space.transform_point3(p)),
                 CompiledPole::Locator { slot, parent } => {
@@ -367,9 +376,17 @@ impl Evaluator {
                     &mut buffers.model_from_joint,
                 )
             };
-            // The solver updated the chain; everything hanging below its first joint follows.
-            let subtree = skeleton.subtree(ik.chain[0]);
-            local_to_model_range(skeleton, &buffers.locals, subtree, &mut buffers.model_from_joint);
+            // The solver updated the chain; the rest of the subtree below its first joint follows.
+            for j in skeleton.subtree(ik.chain[0]) {
+                if !ik.chain.iter().any(|c| c.index() == j) {
+                    local_to_model_range(
+                        skeleton,
+                        &buffers.locals,
+                        j..j + 1,
+                        &mut buffers.model_from_joint,
+                    );
+                }
+            }
         }
     }
 

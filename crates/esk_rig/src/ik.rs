@@ -92,9 +92,9 @@ pub fn solve_two_bone(
     let sin_upper = (one_minus_cos * one_plus_cos).sqrt().min(1.0);
     let knee = a + upper * (cos_upper * aim + sin_upper * bend);
     let end = a + reach * aim;
-    aim_chain(skeleton, &chain, &[a, knee, end], locals, model_from_joint);
+    let end_parent = aim_chain(skeleton, &chain, &[a, knee, end], locals, model_from_joint);
     let reach = Reach { length: upper + lower, tolerance: TWO_BONE_TOLERANCE, iterations: 0 };
-    finish(skeleton, &chain, goal, reach, locals, model_from_joint)
+    finish(chain[2], end_parent, goal, reach, locals, model_from_joint)
 }
 
 /// Solves a chain of any length with FABRIK (≤ `options.max_iterations` passes), allocating
@@ -115,8 +115,15 @@ pub fn solve_fabrik(
     assert_eq!(warm_start.len(), chain.len(), "warm start length");
     let n = chain.len();
     let position = |i: usize, model: &[DAffine3]| model[chain[i].index()].translation;
-    let length =
-        |i: usize| position(i, model_from_joint).distance(position(i + 1, model_from_joint));
+    // Bone lengths on the stack for chains up to MAX_CACHED_BONES, recomputed beyond.
+    let mut cached = [0.0; MAX_CACHED_BONES];
+    for (i, slot) in cached.iter_mut().enumerate().take(n - 1) {
+        *slot = position(i, model_from_joint).distance(position(i + 1, model_from_joint));
+    }
+    let length = |i: usize| match cached.get(i) {
+        Some(l) => *l,
+        None => position(i, model_from_joint).distance(position(i + 1, model_from_joint)),
+    };
     let total: f64 = (0..n - 1).map(length).sum();
     let root_space = parent_model(skeleton, chain[0], model_from_joint);
     // The warm start buffer is the working buffer, in model space until the end.
@@ -151,16 +158,26 @@ pub fn solve_fabrik(
             }
         }
     }
-    aim_chain(skeleton, chain, points, locals, model_from_joint);
+    let end_parent = aim_chain(skeleton, chain, points, locals, model_from_joint);
     let space_from_model = root_space.inverse();
     points.iter_mut().for_each(|p| *p = space_from_model.transform_point3(*p));
     let reach = Reach { length: total, tolerance: options.tolerance, iterations };
-    finish(skeleton, chain, goal, reach, locals, model_from_joint)
+    finish(chain[n - 1], end_parent, goal, reach, locals, model_from_joint)
 }
 
+/// Bones whose lengths FABRIK keeps on the stack.
+const MAX_CACHED_BONES: usize = 32;
+
 /// The point `length` from `anchor` toward `toward` (or along x if they coincide).
+#[inline]
 fn place(anchor: DVec3, toward: DVec3, length: f64) -> DVec3 {
-    anchor + length * (toward - anchor).try_normalize().unwrap_or(DVec3::X)
+    let d = toward - anchor;
+    let distance_squared = d.length_squared();
+    if distance_squared > 0.0 {
+        anchor + d * (length / distance_squared.sqrt())
+    } else {
+        anchor + DVec3::X * length
+    }
 }
 
 /// Distance the chain reaches toward a target `distance` away.
@@ -203,31 +220,37 @@ fn parent_model(skeleton: &Skeleton, joint: JointId, model_from_joint: &[DAffine
     skeleton.parent(joint).map_or(DAffine3::IDENTITY, |p| model_from_joint[p.index()])
 }
 
-/// Rotates each chain joint (parent first) so its child lands on the next of `points`.
+/// Rotates each chain joint (parent first) so its child lands on the next of `points`, and
+/// returns the end joint's parent transform and rotation. Model rotations are tracked as
+/// quaternions down the chain (exact for uniform scale), so only the chain's parent is
+/// decomposed.
 fn aim_chain(
     skeleton: &Skeleton,
     chain: &[JointId],
     points: &[DVec3],
     locals: &mut [Transform],
     model_from_joint: &mut [DAffine3],
-) {
+) -> (DAffine3, DQuat) {
+    let mut parent = parent_model(skeleton, chain[0], model_from_joint);
+    let mut parent_rotation = rotation_of(&parent);
     for (i, pair) in chain.windows(2).enumerate() {
         let (joint, child) = (pair[0].index(), pair[1].index());
-        let parent = parent_model(skeleton, pair[0], model_from_joint);
-        model_from_joint[joint] = parent * locals[joint].to_affine();
-        let origin = model_from_joint[joint].translation;
-        let child_now = model_from_joint[joint].transform_point3(locals[child].translation);
+        let mut joint_model = parent * locals[joint].to_affine();
+        let mut rotation = parent_rotation * locals[joint].rotation;
+        let origin = joint_model.translation;
+        let child_now = joint_model.transform_point3(locals[child].translation);
         if let (Some(from), Some(to)) =
             ((child_now - origin).try_normalize(), (points[i + 1] - origin).try_normalize())
         {
-            let parent_rotation = rotation_of(&parent);
-            let delta = rotation_arc(from, to);
-            locals[joint].rotation =
-                (parent_rotation.inverse() * delta * parent_rotation * locals[joint].rotation)
-                    .normalize();
-            model_from_joint[joint] = parent * locals[joint].to_affine();
+            rotation = (rotation_arc(from, to) * rotation).normalize();
+            locals[joint].rotation = (parent_rotation.conjugate() * rotation).normalize();
+            joint_model = parent * locals[joint].to_affine();
         }
+        model_from_joint[joint] = joint_model;
+        parent = joint_model;
+        parent_rotation = rotation;
     }
+    (parent, parent_rotation)
 }
 
 /// What a solver hands to [`finish`] for its report.
@@ -240,17 +263,15 @@ struct Reach {
 
 /// Orients and places the end joint, then reports.
 fn finish(
-    skeleton: &Skeleton,
-    chain: &[JointId],
+    end: JointId,
+    (parent, parent_rotation): (DAffine3, DQuat),
     goal: &IkGoal,
     reach: Reach,
     locals: &mut [Transform],
     model_from_joint: &mut [DAffine3],
 ) -> IkReport {
-    let end = chain[chain.len() - 1];
-    let parent = parent_model(skeleton, end, model_from_joint);
     if let Some(rotation) = goal.end_rotation {
-        locals[end.index()].rotation = (rotation_of(&parent).inverse() * rotation).normalize();
+        locals[end.index()].rotation = (parent_rotation.conjugate() * rotation).normalize();
     }
     model_from_joint[end.index()] = parent * locals[end.index()].to_affine();
     let error = model_from_joint[end.index()].translation.distance(goal.target);

@@ -1,0 +1,50 @@
+//! The `esk` binary end to end.
+
+use std::process::Command;
+
+fn esk() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_esk"))
+}
+
+#[test]
+fn demo_iguana_writes_every_manipulator_channel_for_700_frames() {
+    let dir = std::env::temp_dir().join(format!("esk-demo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let csv = dir.join("iguana.csv");
+    let output = esk().args(["demo", "iguana", "--csv"]).arg(&csv).output().expect("run esk");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header.len(), 2 + 13 * 6, "frame, time and 6 channels for each of 13 manipulators");
+    assert!(header.contains(&"tail_ik.tx") && header.contains(&"l_front_leg_ik.rz_deg"));
+    let rows: Vec<Vec<f64>> =
+        lines.map(|l| l.split(',').map(|v| v.parse::<f64>().expect("number")).collect()).collect();
+    assert_eq!(rows.len(), 700);
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    // The performance moves things: the front-left foot's height varies over the take.
+    let column = header.iter().position(|h| *h == "l_front_leg_ik.ty").expect("column");
+    let (lo, hi) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+        (lo.min(r[column]), hi.max(r[column]))
+    });
+    assert!(hi - lo > 0.03, "foot height range {lo}..{hi}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn unknown_demo_and_bad_path_fail_with_a_message() {
+    let output = esk().args(["demo", "dragon", "--csv", "/tmp/never.csv"]).output().expect("run");
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("unknown demo"));
+    let output =
+        esk().args(["demo", "iguana", "--csv", "/nonexistent-dir/x.csv"]).output().expect("run");
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("/nonexistent-dir/x.csv"));
+}
+
+#[test]
+fn studio_says_it_is_not_built_yet_and_exits_2() {
+    let output = esk().arg("studio").output().expect("run");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("studio issue"));
+}
