@@ -203,7 +203,7 @@ impl Rbf {
         out.fill(0.0);
         let xk = (x - self.origin) * self.inv_kernel_scale;
         for (j, (centre, width)) in self.centres.iter().zip(&self.widths).enumerate() {
-            let phi = self.kernel.eval(xk.distance(*centre), *width);
+            let phi = self.kernel.eval_squared(xk.distance_squared(*centre), *width);
             axpy(out, phi, &self.coefficients[j * c..(j + 1) * c]);
         }
         let mut row = self.centres.len();

@@ -54,6 +54,20 @@ impl Kernel {
         }
     }
 
+    /// `φ` from the squared distance `r²`, saving a square root where the kernel allows.
+    #[inline]
+    pub fn eval_squared(self, r_squared: f64, d: f64) -> f64 {
+        match self {
+            Self::Multiquadric => -(r_squared + d * d).sqrt(),
+            Self::InverseMultiquadric => 1.0 / (r_squared + d * d).sqrt(),
+            Self::InverseQuadratic => 1.0 / (1.0 + r_squared / (d * d)),
+            Self::Gaussian => (-r_squared / (d * d)).exp(),
+            Self::ThinPlate if r_squared > 0.0 => 0.5 * r_squared * r_squared.ln(),
+            Self::ThinPlate => 0.0,
+            Self::Linear | Self::Cubic => self.eval(r_squared.sqrt(), d),
+        }
+    }
+
     /// The exponent `p` with `φ(r/s; d/s) = φ(r; d) / s^p` up to terms the tail absorbs, or
     /// `None` when scaling the argument would change the interpolant: thin-plate picks up an
     /// `r²` term that only an affine tail's side conditions cancel.
@@ -135,6 +149,25 @@ mod tests {
     fn nearest_neighbour_widths_are_unsquared_distances() {
         let centres = [DVec3::ZERO, DVec3::X, DVec3::new(3.0, 0.0, 0.0)];
         assert_eq!(nearest_neighbour_distances(&centres), vec![1.0, 1.0, 2.0]);
+    }
+
+    #[test]
+    fn squared_distance_form_matches_the_kernel() {
+        let kernels = [
+            Kernel::Multiquadric,
+            Kernel::InverseMultiquadric,
+            Kernel::InverseQuadratic,
+            Kernel::Gaussian,
+            Kernel::Linear,
+            Kernel::Cubic,
+            Kernel::ThinPlate,
+        ];
+        for kernel in kernels {
+            for r in [0.0, 1e-3, 0.5, 1.0, 2.7, 40.0] {
+                let (a, b) = (kernel.eval(r, 1.3), kernel.eval_squared(r * r, 1.3));
+                assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{kernel:?} at {r}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]

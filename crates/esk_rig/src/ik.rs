@@ -235,17 +235,19 @@ fn aim_chain(
     let mut parent_rotation = rotation_of(&parent);
     for (i, pair) in chain.windows(2).enumerate() {
         let (joint, child) = (pair[0].index(), pair[1].index());
-        let mut joint_model = parent * locals[joint].to_affine();
-        let mut rotation = parent_rotation * locals[joint].rotation;
-        let origin = joint_model.translation;
-        let child_now = joint_model.transform_point3(locals[child].translation);
+        let local = locals[joint];
+        let origin = parent.transform_point3(local.translation);
+        // The child's offset in model space, without composing the joint's matrix twice.
+        let child_offset =
+            parent.matrix3 * (local.rotation * (local.scale * locals[child].translation));
+        let mut rotation = parent_rotation * local.rotation;
         if let (Some(from), Some(to)) =
-            ((child_now - origin).try_normalize(), (points[i + 1] - origin).try_normalize())
+            (child_offset.try_normalize(), (points[i + 1] - origin).try_normalize())
         {
             rotation = (rotation_arc(from, to) * rotation).normalize();
             locals[joint].rotation = (parent_rotation.conjugate() * rotation).normalize();
-            joint_model = parent * locals[joint].to_affine();
         }
+        let joint_model = parent * locals[joint].to_affine();
         model_from_joint[joint] = joint_model;
         parent = joint_model;
         parent_rotation = rotation;
