@@ -3,7 +3,7 @@
 
 use esk_rbf::{FitError, FitReport, Rbf, try_fit};
 use esk_rig::{
-    EulerOrder, FabrikOptions, IkGoal, IkReport, JointId, Skeleton, Transform, local_to_model,
+    EulerOrder, FabrikOptions, IkGoal, IkReport, JointId, Skeleton, Transform,
     local_to_model_range, solve_fabrik, solve_two_bone,
 };
 use glam::{DAffine3, DQuat, DVec3};
@@ -97,6 +97,8 @@ enum CompiledPole {
 struct CompiledIk {
     slot: usize,
     chain: Vec<JointId>,
+    /// Chain joints' rest positions in the chain parent's frame: the solvers' starting pose.
+    rest_in_parent: Vec<DVec3>,
     space: Option<JointId>,
     pole: CompiledPole,
     softness: f64,
@@ -127,6 +129,8 @@ pub struct Evaluator {
     base_values: Vec<ManipulatorValue>,
     joints: Vec<(usize, JointId)>,
     ik: Vec<CompiledIk>,
+    /// Joint ranges composed before IK (everything outside IK subtrees).
+    fk_before_ik: Vec<std::ops::Range<usize>>,
     max_channels: usize,
     warm_len: usize,
 }
@@ -176,6 +180,7 @@ impl Evaluator {
             base_values,
             joints: Vec::new(),
             ik: Vec::new(),
+            fk_before_ik: Vec::new(),
             max_channels: 0,
             warm_len: 0,
             set_ids: set_ids.clone(),
@@ -236,9 +241,21 @@ impl Evaluator {
                     };
                     let warm = self.warm_len..self.warm_len + chain.len();
                     self.warm_len += chain.len();
+                    let parent = skeleton.parent(chain[0]);
+                    let parent_rest =
+                        parent.map_or(DAffine3::IDENTITY, |p| character.rest_model[p.index()]);
+                    let rest_in_parent = chain
+                        .iter()
+                        .map(|j| {
+                            parent_rest
+                                .inverse()
+                                .transform_point3(character.rest_model[j.index()].translation)
+                        })
+                        .collect();
                     let compiled = CompiledIk {
                         slot,
                         chain,
+                        rest_in_parent,
                         space: ik.space,
                         pole,
                         softness: ik.softness,
@@ -251,6 +268,23 @@ impl Evaluator {
         }
         // Parents' chains first, so a chain hanging below another sees its solved pose.
         self.ik.sort_by_key(|ik| ik.chain[0]);
+        // Forward kinematics before IK covers only joints outside every IK subtree; the
+        // solvers recompose their subtrees.
+        let mut in_ik = vec![false; skeleton.len()];
+        for ik in &self.ik {
+            skeleton.subtree(ik.chain[0]).for_each(|j| in_ik[j] = true);
+        }
+        let mut start = None;
+        for j in 0..=skeleton.len() {
+            match (start, in_ik.get(j).copied().unwrap_or(true)) {
+                (None, false) => start = Some(j),
+                (Some(s), true) => {
+                    self.fk_before_ik.push(s..j);
+                    start = None;
+                }
+                _ => {}
+            }
+        }
     }
 
     /// Buffers sized for this evaluator.
@@ -326,7 +360,14 @@ impl Evaluator {
             local.translation = value.translation;
             local.rotation = value.rotation;
         }
-        local_to_model(skeleton, &buffers.locals, &mut buffers.model_from_joint);
+        for range in &self.fk_before_ik {
+            local_to_model_range(
+                skeleton,
+                &buffers.locals,
+                range.clone(),
+                &mut buffers.model_from_joint,
+            );
+        }
         // Handles usually share one space joint (the root): decompose it once.
         let mut space_cache: Option<(Option<JointId>, DAffine3, DQuat)> = None;
         for (i, ik) in self.ik.iter().enumerate() {
@@ -349,6 +390,14 @@ impl Evaluator {
                 }
                 CompiledPole::None => None,
             };
+            // The chain starts from its rest pose under its (already composed) parent; the
+            // solvers read only these translations of the chain joints.
+            let parent = skeleton
+                .parent(ik.chain[0])
+                .map_or(DAffine3::IDENTITY, |p| buffers.model_from_joint[p.index()]);
+            for (j, rest) in ik.chain.iter().zip(&ik.rest_in_parent) {
+                buffers.model_from_joint[j.index()].translation = parent.transform_point3(*rest);
+            }
             let goal = IkGoal {
                 target: space.transform_point3(value.translation),
                 end_rotation: Some(space_rotation * value.rotation),

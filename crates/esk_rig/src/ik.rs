@@ -61,8 +61,9 @@ impl Default for FabrikOptions {
 const TWO_BONE_TOLERANCE: f64 = 1e-6;
 
 /// Solves a hip–knee–ankle chain analytically. `model_from_joint` must be current for the
-/// chain and its ancestors; on return the three chain joints are updated (their descendants are
-/// not: refresh with [`crate::local_to_model_range`]).
+/// chain's parent and its ancestors; of the chain joints only the translations are read (their
+/// positions for the current locals). On return the three chain joints are updated (their
+/// descendants are not: refresh with [`crate::local_to_model_range`]).
 pub fn solve_two_bone(
     skeleton: &Skeleton,
     chain: [JointId; 3],
@@ -98,7 +99,7 @@ pub fn solve_two_bone(
 }
 
 /// Solves a chain of any length with FABRIK (≤ `options.max_iterations` passes), allocating
-/// nothing.
+/// nothing. Inputs and outputs as for [`solve_two_bone`].
 ///
 /// `warm_start` holds the previous solution's joint positions in the space of the chain root's
 /// parent (one per chain joint; any NaN means "start from the current pose") and receives this

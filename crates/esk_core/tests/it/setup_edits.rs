@@ -106,3 +106,35 @@ fn deleting_a_synchronizing_set_frees_its_children() {
     }
     Evaluator::new(&character, &setup).expect("still compiles");
 }
+
+#[test]
+fn a_marker_registered_from_the_current_pose_reproduces_it() {
+    let (character, mut setup) = iguana_setup();
+    let head = setup.set_by_name("Head").expect("Head");
+    let mut evaluator = Evaluator::new(&character, &setup).expect("compile");
+    let slot = evaluator.slot(head).expect("slot");
+    let head_manipulator =
+        evaluator.manipulator_slot(setup.manipulator_by_name("head").expect("m")).expect("slot");
+    // Pose mode: the animator turns the head by hand, then registers at a new controller spot.
+    let mut buffers = crate::at_rest(&evaluator);
+    buffers.values[head_manipulator].rotation =
+        glam::DQuat::from_rotation_z(0.3) * glam::DQuat::from_rotation_y(-0.2);
+    let posed = buffers.values[head_manipulator];
+    let outputs = evaluator.capture(&setup, head, &buffers).expect("capture");
+    let spot = DVec3::new(-0.08, 0.12, 0.25);
+    assert_eq!(
+        setup.marker_add(head, Marker { position: spot, outputs }).expect("add"),
+        MarkerAdded::New(5)
+    );
+    evaluator.refit_set(&setup, head).expect("refit");
+    let mut input = evaluator.rest_input();
+    input[slot] = spot;
+    evaluator.evaluate(&input, &mut buffers);
+    assert!(crate::value_error(&buffers.values[head_manipulator], &posed) < 1e-9);
+    // A synchronizing set captures its children's controller positions.
+    let crawling = setup.set_by_controller("Crawling").expect("Crawling");
+    match evaluator.capture(&setup, crawling, &buffers).expect("capture") {
+        MarkerOutputs::Controllers(positions) => assert_eq!(positions.len(), 2),
+        MarkerOutputs::Pose(_) => panic!("synchronizing sets capture controllers"),
+    }
+}
