@@ -311,7 +311,14 @@ impl Evaluator {
     /// Evaluates one time step. `input[slot]` is the absolute position of a top controller,
     /// or the additive offset of a driven one, in the set's frame. Allocates nothing.
     pub fn evaluate(&self, input: &[DVec3], buffers: &mut EvalBuffers) {
+        if buffers.channels.len() < self.max_channels {
+            // Only after a refit added channels; never in steady state.
+            buffers.channels.resize(self.max_channels, 0.0);
+        }
         buffers.values.copy_from_slice(&self.base_values);
+        // Driven controllers start from rest each step, so a set without markers leaves its
+        // children where they rest instead of accumulating offsets.
+        buffers.controllers.copy_from_slice(&self.rest_controllers);
         for &slot in &self.order {
             let x = match self.parents[slot] {
                 None => input[slot],

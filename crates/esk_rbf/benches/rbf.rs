@@ -63,6 +63,11 @@ fn benches(c: &mut Criterion) {
                 black_box(&out);
             })
         });
+        let mut scratch = Mat::zeros(0, 0);
+        let mut batch = Mat::zeros(QUERIES, CHANNELS);
+        group.bench_with_input(BenchmarkId::new("eval_batch_1000_points", k), &k, |b, _| {
+            b.iter(|| rbf.eval_batch(black_box(&queries), &mut scratch, batch.as_mut()))
+        });
     }
     group.finish();
 }
@@ -78,25 +83,31 @@ fn report() {
     let scipy = std::fs::read_to_string(root().join("docs/bench/scipy_rbf.json")).ok();
     println!("\n== esk_rbf summary (Hardy multiquadric + affine tail, {CHANNELS} channels) ==");
     for k in SIZES {
-        let (Some(fit), Some(eval)) = (
-            estimate_ns(&format!("rbf/fit/{k}")),
-            estimate_ns(&format!("rbf/eval_1000_points/{k}")),
-        ) else {
+        let id = |what: &str| estimate_ns(&format!("rbf/{what}/{k}"));
+        let (Some(fit), Some(eval), Some(batch)) =
+            (id("fit"), id("eval_1000_points"), id("eval_batch_1000_points"))
+        else {
             continue;
         };
-        let per_point = eval / QUERIES as f64;
-        print!("k = {k}: fit {:.3} ms, evaluation {:.3} µs per point", fit / 1e6, per_point / 1e3);
+        let (per_point, per_batched_point) = (eval / QUERIES as f64, batch / QUERIES as f64);
+        println!(
+            "k = {k}: fit {:.3} ms; evaluation {:.3} µs per point one at a time, {:.3} µs batched",
+            fit / 1e6,
+            per_point / 1e3,
+            per_batched_point / 1e3
+        );
         if let Some((scipy_fit, scipy_eval)) = scipy.as_deref().and_then(|json| scipy_case(json, k))
         {
-            print!(
-                "; scipy RBFInterpolator {:.3} ms / {:.3} µs → esk {:.1}× / {:.1}× faster",
+            println!(
+                "  scipy RBFInterpolator: fit {:.3} ms, evaluation {:.3} µs per point (batched); \
+                 speed esk/scipy (>1 = esk faster): fit {:.2}×, one at a time {:.2}×, batched {:.2}×",
                 scipy_fit * 1e3,
                 scipy_eval * 1e6,
                 scipy_fit * 1e9 / fit,
-                scipy_eval * 1e9 / per_point
+                scipy_eval * 1e9 / per_point,
+                scipy_eval * 1e9 / per_batched_point
             );
         }
-        println!();
     }
     if scipy.is_none() {
         println!("(no docs/bench/scipy_rbf.json: run benches/scipy_rbf.py for the scipy ratio)");

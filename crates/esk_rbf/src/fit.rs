@@ -1,7 +1,8 @@
 //! Assembling, factoring and solving one interpolation system for all channels at once.
 
+use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{PartialPivLu, Solve};
-use faer::{Mat, MatRef};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -216,6 +217,35 @@ impl Rbf {
             axpy(out, axis.dot(offset), &self.coefficients[row * c..(row + 1) * c]);
             row += 1;
         }
+    }
+
+    /// Values at many points at once, as one matrix product (what a bake wants):
+    /// `out[(i, c)]` is channel `c` at `points[i]`. `scratch` is a caller-owned kernel matrix,
+    /// resized on first use; `out` must be `points.len() × channels`.
+    ///
+    /// # Panics
+    /// If `out` has the wrong shape.
+    pub fn eval_batch(&self, points: &[DVec3], scratch: &mut Mat<f64>, out: MatMut<'_, f64>) {
+        let rows = self.centres.len() + self.tail_columns();
+        assert_eq!((out.nrows(), out.ncols()), (points.len(), self.channels), "output shape");
+        scratch.resize_with(points.len(), rows, |_, _| 0.0);
+        for (i, x) in points.iter().enumerate() {
+            let xk = (*x - self.origin) * self.inv_kernel_scale;
+            for (j, (centre, width)) in self.centres.iter().zip(&self.widths).enumerate() {
+                scratch[(i, j)] = self.kernel.eval_squared(xk.distance_squared(*centre), *width);
+            }
+            let mut column = self.centres.len();
+            if self.has_constant {
+                scratch[(i, column)] = 1.0;
+                column += 1;
+            }
+            for axis in &self.tail_axes {
+                scratch[(i, column)] = axis.dot(*x - self.origin);
+                column += 1;
+            }
+        }
+        let weights = MatRef::from_row_major_slice(&self.coefficients, rows, self.channels);
+        matmul(out, Accum::Replace, scratch.as_ref(), weights, 1.0, Par::Seq);
     }
 
     /// Convenience for tests and tools: the values at `x` in a new vector.

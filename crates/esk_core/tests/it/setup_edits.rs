@@ -138,3 +138,24 @@ fn a_marker_registered_from_the_current_pose_reproduces_it() {
         MarkerOutputs::Pose(_) => panic!("synchronizing sets capture controllers"),
     }
 }
+
+#[test]
+fn a_driven_controller_under_an_empty_set_stays_put_frame_after_frame() {
+    let (character, mut setup) = iguana_setup();
+    let head = setup.set_by_name("Head").expect("Head");
+    let rest = setup.set(head).expect("set").controller;
+    // A synchronizing set without markers drives nothing yet: its child rests plus its offset.
+    setup.set_add_synchronizing(&character, "empty", vec![head], DVec3::ZERO).expect("sync");
+    let evaluator = Evaluator::new(&character, &setup).expect("compile");
+    let slot = evaluator.slot(head).expect("slot");
+    let mut input = evaluator.rest_input();
+    input[slot] = DVec3::new(0.01, 0.0, 0.0);
+    let mut buffers = evaluator.buffers();
+    for _ in 0..3 {
+        evaluator.evaluate(&input, &mut buffers);
+        assert!(
+            buffers.controllers[slot].distance(rest + input[slot]) < 1e-12,
+            "offset accumulated"
+        );
+    }
+}

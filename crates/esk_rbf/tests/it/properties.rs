@@ -50,7 +50,17 @@ proptest! {
         let options = FitOptions { kernel, tail, ..FitOptions::default() };
         let (rbf, report) = try_fit(&centres, values.as_ref(), &options).expect("fit");
         prop_assert!(report.ridge.is_none(), "well-separated centres took the ridge: {report:?}");
+        // The batched product agrees with point-by-point evaluation.
+        let mut scratch = faer::Mat::zeros(0, 0);
+        let mut batch = faer::Mat::zeros(centres.len(), channels);
+        rbf.eval_batch(&centres, &mut scratch, batch.as_mut());
         let mut out = [0.0; 3];
+        for (i, m) in centres.iter().enumerate() {
+            rbf.eval_into(*m, &mut out);
+            for c in 0..channels {
+                prop_assert!((batch[(i, c)] - out[c]).abs() <= 1e-9 * out[c].abs().max(1.0));
+            }
+        }
         for (i, m) in centres.iter().enumerate() {
             rbf.eval_into(*m, &mut out);
             for c in 0..channels {
