@@ -4,14 +4,12 @@
 use esk_rbf::{FitError, FitReport, Rbf, try_fit};
 use esk_rig::{
     EulerOrder, FabrikOptions, IkGoal, IkReport, JointId, Skeleton, Transform,
-    local_to_model_range, solve_fabrik, solve_two_bone,
+    local_to_model_range, rigid, solve_fabrik, solve_two_bone,
 };
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::character::Character;
-use crate::manipulator::{
-    ChannelMask, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole, rigid,
-};
+use crate::manipulator::{ChannelMask, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole};
 use crate::rotation::{
     BRANCH_CUT_MARGIN, RotationMode, chordal_mean, from_log, to_log, unwrapped_euler,
 };

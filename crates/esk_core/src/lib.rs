@@ -17,7 +17,6 @@ pub use character::Character;
 pub use evaluator::{CompileError, EvalBuffers, Evaluator, SetReport};
 pub use manipulator::{
     ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
-    rigid,
 };
 pub use rotation::RotationMode;
 pub use setup::{

@@ -1,7 +1,7 @@
 //! Manipulators: the handles that articulate a character (joints, IK handles, locators), their
 //! channel masks and their values.
 
-use esk_rig::{EulerOrder, JointId, Skeleton, Transform};
+use esk_rig::{EulerOrder, JointId, Skeleton, Transform, rigid};
 use glam::{DAffine3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -41,11 +41,6 @@ impl ChannelMask {
     /// All three rotation channels are driven (rotations then blend as a whole, by log map).
     pub fn full_rotation(self) -> bool {
         self.0 & Self::R.0 == Self::R.0
-    }
-
-    /// The union of two masks.
-    pub fn union(self, other: Self) -> Self {
-        Self(self.0 | other.0)
     }
 }
 
@@ -180,13 +175,4 @@ impl Manipulator {
             }
         }
     }
-}
-
-/// The rigid part (rotation + translation, scale dropped) of an affine map.
-pub fn rigid(affine: &DAffine3) -> DAffine3 {
-    let m = affine.matrix3;
-    let columns = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.normalize_or_zero());
-    let rotation =
-        DQuat::from_mat3(&glam::DMat3::from_cols(columns[0], columns[1], columns[2])).normalize();
-    DAffine3::from_rotation_translation(rotation, affine.translation)
 }

@@ -4,7 +4,7 @@
 use glam::{DAffine3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
-use crate::math::Transform;
+use crate::math::{Transform, rotation_of};
 use crate::skeleton::{JointId, Skeleton};
 
 /// What a chain should reach, in model space.
@@ -208,13 +208,6 @@ fn rotation_arc(from: DVec3, to: DVec3) -> DQuat {
     }
     let c = from.cross(to);
     DQuat::from_xyzw(c.x, c.y, c.z, 1.0 + dot).normalize()
-}
-
-/// The rotation part of an affine map (columns normalised, so uniform scale is ignored).
-fn rotation_of(affine: &DAffine3) -> DQuat {
-    let m = affine.matrix3;
-    let columns = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.normalize_or_zero());
-    DQuat::from_mat3(&glam::DMat3::from_cols(columns[0], columns[1], columns[2])).normalize()
 }
 
 fn parent_model(skeleton: &Skeleton, joint: JointId, model_from_joint: &[DAffine3]) -> DAffine3 {

@@ -10,8 +10,8 @@ mod skin;
 pub use fk::{local_to_model, local_to_model_range};
 pub use ik::{FabrikOptions, IkGoal, IkReport, solve_fabrik, solve_two_bone};
 pub use math::{
-    Euler, EulerOrder, Transform, hemisphere_aligned, make_hemisphere_continuous, polar_rotation,
-    quat_exp, quat_log, rotation_angle_between, singular_value_bounds,
+    EulerOrder, Transform, hemisphere_aligned, make_hemisphere_continuous, polar_rotation,
+    quat_exp, quat_log, rigid, rotation_angle_between, rotation_of, singular_value_bounds,
 };
 pub use skeleton::{JointId, Skeleton, SkeletonBuilder, SkeletonError};
 pub use skin::{Influences, skin_vertices, skinning_matrices};

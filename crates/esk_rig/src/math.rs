@@ -67,15 +67,6 @@ pub enum EulerOrder {
     Zyx,
 }
 
-/// Euler angles in radians, stored per axis (not per application order).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-pub struct Euler {
-    /// Angles about X, Y and Z, in radians.
-    pub angles: DVec3,
-    /// The order they are applied in.
-    pub order: EulerOrder,
-}
-
 impl EulerOrder {
     /// All six orders.
     pub const ALL: [Self; 6] = [Self::Xyz, Self::Xzy, Self::Yxz, Self::Yzx, Self::Zxy, Self::Zyx];
@@ -169,6 +160,19 @@ pub fn make_hemisphere_continuous(track: &mut [DQuat]) {
     for i in 1..track.len() {
         track[i] = hemisphere_aligned(track[i], track[i - 1]);
     }
+}
+
+/// The rotation part of an affine map with positive, possibly non-uniform scale and no shear
+/// (columns normalised).
+pub fn rotation_of(affine: &DAffine3) -> DQuat {
+    let m = affine.matrix3;
+    let columns = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.normalize_or_zero());
+    DQuat::from_mat3(&DMat3::from_cols(columns[0], columns[1], columns[2])).normalize()
+}
+
+/// The rigid part (rotation + translation, scale dropped) of an affine map.
+pub fn rigid(affine: &DAffine3) -> DAffine3 {
+    DAffine3::from_rotation_translation(rotation_of(affine), affine.translation)
 }
 
 /// The nearest rotation to a 3×3 matrix (polar decomposition), or `None` when the matrix is

@@ -4,9 +4,8 @@
 use esk_core::creatures::Creature;
 use esk_core::{
     Character, EvalBuffers, Evaluator, Manipulator, ManipulatorKind, ManipulatorValue, Pole, Setup,
-    rigid,
 };
-use esk_rig::{JointId, Transform, rotation_angle_between};
+use esk_rig::{JointId, Transform, rigid, rotation_angle_between};
 use glam::{DQuat, DVec3};
 
 const LEGS: [&str; 4] = ["l_front_leg_ik", "r_front_leg_ik", "l_rear_leg_ik", "r_rear_leg_ik"];
