@@ -1,6 +1,7 @@
 //! The `esk` command line: headless demos and (soon) the studio.
 
 mod demo;
+mod inspect;
 
 use std::process::ExitCode;
 
@@ -19,6 +20,8 @@ enum Command {
     /// Evaluate a built-in demo setup along a scripted performance and write every
     /// manipulator channel per frame.
     Demo(demo::DemoArgs),
+    /// Show what a character or motion file holds: skeleton tree, channels, frames.
+    Inspect(inspect::InspectArgs),
     /// The interactive editor (arrives with the studio issue).
     Studio,
 }
@@ -30,6 +33,13 @@ fn main() -> ExitCode {
             Ok(()) => ExitCode::SUCCESS,
             Err(error) => {
                 eprintln!("esk demo: {error:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Inspect(args) => match inspect::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(error) => {
+                eprintln!("esk inspect: {error:#}");
                 ExitCode::FAILURE
             }
         },

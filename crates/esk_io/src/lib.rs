@@ -1,5 +1,12 @@
-//! Reading and writing characters, motion and esk projects: glTF 2.0, BVH and ASF/AMC import,
-//! glTF and BVH export, and `.esk.json` project files.
+//! Reading and writing characters, motion and esk projects.
 //!
-//! Empty until the characters issue (#3) and the performing issue (#4) land; nothing here
-//! claims to read or write a file yet.
+//! Today: BVH import (any channel order per joint, End Sites, CRLF/LF/tabs, frame-time override,
+//! scale, Z-up) with typed errors naming the line, and BVH export with a chosen rotation order
+//! and precision. glTF, ASF/AMC and project files follow (issues #3 and #4).
+
+pub mod bvh;
+
+pub use bvh::{
+    Bvh, BvhChannel, BvhError, BvhFileError, BvhImportOptions, BvhJoint, BvhSummary,
+    BvhWriteOptions, UpAxis, write_bvh,
+};

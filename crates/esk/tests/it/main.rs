@@ -1,5 +1,8 @@
 //! The `esk` binary end to end.
 
+#[path = "../../../../support/testdata.rs"]
+mod testdata;
+
 use std::process::Command;
 
 fn esk() -> Command {
@@ -47,4 +50,27 @@ fn studio_says_it_is_not_built_yet_and_exits_2() {
     let output = esk().arg("studio").output().expect("run");
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("studio issue"));
+}
+
+#[test]
+fn inspect_json_reports_the_manifest_facts_of_a_bvh() {
+    let Some(dir) = testdata::data_dir("inspect_json_reports_the_manifest_facts_of_a_bvh") else {
+        return;
+    };
+    let file = dir.join("bvh/cmu_02_01_walk.bvh");
+    let output = esk().arg("inspect").arg(&file).arg("--json").output().expect("run");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let ours: serde_json::Value = serde_json::from_slice(&output.stdout).expect("json");
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("manifest.json")).expect("manifest"),
+    )
+    .expect("json");
+    let expected = &manifest["files"]["bvh/cmu_02_01_walk.bvh"]["inspection"];
+    for key in ["joints", "end_sites", "frames", "joint_names", "joint_parents", "root_channels"] {
+        assert_eq!(ours[key], expected[key], "{key}");
+    }
+    let output = esk().arg("inspect").arg(dir.join("gltf/Fox.glb")).output().expect("run");
+    assert!(
+        !output.status.success() && String::from_utf8_lossy(&output.stderr).contains("Fox.glb")
+    );
 }

@@ -1,0 +1,6 @@
+//! Integration tests of esk_io on the real files of `../shared/data`.
+
+#[path = "../../../../support/testdata.rs"]
+mod testdata;
+
+mod bvh;
