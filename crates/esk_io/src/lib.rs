@@ -4,8 +4,10 @@
 //! scale, Z-up) with typed errors naming the line, and BVH export with a chosen rotation order
 //! and precision. glTF, ASF/AMC and project files follow (issues #3 and #4).
 
+pub mod asf;
 pub mod bvh;
 
+pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, Dof};
 pub use bvh::{
     Bvh, BvhChannel, BvhError, BvhFileError, BvhImportOptions, BvhJoint, BvhSummary,
     BvhWriteOptions, UpAxis, write_bvh,

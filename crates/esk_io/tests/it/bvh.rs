@@ -113,15 +113,6 @@ fn malformed_files_give_the_line() {
     assert!(error.to_string().contains("/no/such/file.bvh"));
 }
 
-/// Deterministic 64-bit LCG for offsets and mutations.
-struct Lcg(u64);
-impl Lcg {
-    fn below(&mut self, n: usize) -> usize {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((self.0 >> 33) as usize) % n.max(1)
-    }
-}
-
 fn names_a_place(error: &BvhError, bytes: &[u8]) -> bool {
     let lines = bytes.split(|b| *b == b'\n').count();
     match error {
@@ -133,29 +124,9 @@ fn names_a_place(error: &BvhError, bytes: &[u8]) -> bool {
 #[test]
 fn truncated_and_mutated_real_files_never_panic_and_name_a_place() {
     let Some((dir, _)) = data("bvh robustness") else { return };
-    let mut rng = Lcg(7);
     for file in FILES {
         let bytes = std::fs::read(dir.join(file)).expect(file);
-        let offsets: Vec<usize> = if bytes.len() < 20_000 {
-            (0..bytes.len()).collect()
-        } else {
-            (0..2000).map(|_| rng.below(bytes.len())).collect()
-        };
-        for cut in offsets {
-            if let Err(error) = Bvh::parse(&bytes[..cut]) {
-                assert!(names_a_place(&error, &bytes[..cut]), "{file} cut at {cut}: {error}");
-            }
-        }
-        for _ in 0..10_000 {
-            let mut mutated = bytes.clone();
-            for _ in 0..1 + rng.below(4) {
-                let at = rng.below(mutated.len());
-                mutated[at] = rng.below(256) as u8;
-            }
-            if let Err(error) = Bvh::parse(&mutated) {
-                assert!(names_a_place(&error, &mutated), "{file} mutated: {error}");
-            }
-        }
+        crate::damage::check(file, &bytes, Bvh::parse, names_a_place);
     }
 }
 

@@ -3,4 +3,6 @@
 #[path = "../../../../support/testdata.rs"]
 mod testdata;
 
+mod asf;
 mod bvh;
+mod damage;
