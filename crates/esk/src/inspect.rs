@@ -47,11 +47,10 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     let bvh = Bvh::read(&args.file, &options)?;
     let summary = bvh.summary();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-        return Ok(());
+        return print(&format!("{}\n", serde_json::to_string_pretty(&summary)?));
     }
-    println!(
-        "{}: BVH, {} joints ({} end sites), {} channels, {} frames at {:.3} fps ({:.3} s)",
+    let mut out = format!(
+        "{}: BVH, {} joints ({} end sites), {} channels, {} frames at {:.3} fps ({:.3} s)\n",
         args.file.display(),
         summary.joints,
         summary.end_sites,
@@ -63,7 +62,21 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     for joint in &bvh.joints {
         let depth = std::iter::successors(joint.parent, |p| bvh.joints[*p].parent).count();
         let channels: Vec<&str> = joint.channels.iter().map(|c| c.name()).collect();
-        println!("{}{}  [{}]", "  ".repeat(depth + 1), joint.name, channels.join(" "));
+        out.push_str(&format!(
+            "{}{}  [{}]\n",
+            "  ".repeat(depth + 1),
+            joint.name,
+            channels.join(" ")
+        ));
     }
-    Ok(())
+    print(&out)
+}
+
+/// Writes to stdout; a closed pipe (`esk inspect … | head`) is not an error.
+pub fn print(text: &str) -> Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
 }

@@ -1,5 +1,6 @@
 //! The `esk` command line: headless demos and (soon) the studio.
 
+mod convert;
 mod demo;
 mod inspect;
 
@@ -20,6 +21,8 @@ enum Command {
     /// Evaluate a built-in demo setup along a scripted performance and write every
     /// manipulator channel per frame.
     Demo(demo::DemoArgs),
+    /// Convert motion between formats: BVH or ASF/AMC in, BVH out.
+    Convert(convert::ConvertArgs),
     /// Show what a character or motion file holds: skeleton tree, channels, frames.
     Inspect(inspect::InspectArgs),
     /// The interactive editor (arrives with the studio issue).
@@ -33,6 +36,13 @@ fn main() -> ExitCode {
             Ok(()) => ExitCode::SUCCESS,
             Err(error) => {
                 eprintln!("esk demo: {error:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Convert(args) => match convert::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(error) => {
+                eprintln!("esk convert: {error:#}");
                 ExitCode::FAILURE
             }
         },

@@ -6,9 +6,11 @@
 
 pub mod asf;
 pub mod bvh;
+mod motion;
 
 pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, Dof};
 pub use bvh::{
     Bvh, BvhChannel, BvhError, BvhFileError, BvhImportOptions, BvhJoint, BvhSummary,
     BvhWriteOptions, UpAxis, write_bvh,
 };
+pub use motion::Motion;

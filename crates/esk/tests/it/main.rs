@@ -74,3 +74,54 @@ fn inspect_json_reports_the_manifest_facts_of_a_bvh() {
         !output.status.success() && String::from_utf8_lossy(&output.stderr).contains("Fox.glb")
     );
 }
+
+#[test]
+fn convert_amc_to_bvh_agrees_with_cmus_own_conversion() {
+    use esk_io::{Bvh, BvhImportOptions};
+    use esk_rig::{Transform, local_to_model, rotation_angle_between};
+    let Some(dir) = testdata::data_dir("convert_amc_to_bvh_agrees_with_cmus_own_conversion") else {
+        return;
+    };
+    let out = std::env::temp_dir().join(format!("esk-convert-{}.bvh", std::process::id()));
+    let output = esk()
+        .arg("convert")
+        .arg(dir.join("cmu_asfamc/02_03.amc"))
+        .arg(&out)
+        .args(["--rotation-order", "zxy", "--precision", "8"])
+        .output()
+        .expect("run");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let ours = Bvh::read(&out, &BvhImportOptions::default()).expect("ours");
+    let cmu =
+        Bvh::read(&dir.join("bvh/cmu_02_03_run.bvh"), &BvhImportOptions::default()).expect("cmu");
+    assert_eq!(ours.frames, cmu.frames);
+    let pose = |bvh: &Bvh, frame: usize| {
+        let skeleton = bvh.skeleton();
+        let mut locals = vec![Transform::IDENTITY; skeleton.len()];
+        bvh.local_pose(frame, &mut locals);
+        let mut model = vec![glam::DAffine3::IDENTITY; skeleton.len()];
+        local_to_model(&skeleton, &locals, &mut model);
+        (skeleton, model)
+    };
+    let mut worst = 0.0f64;
+    for frame in (0..cmu.frames).step_by(7) {
+        let (ours_skeleton, ours_model) = pose(&ours, frame);
+        let (cmu_skeleton, cmu_model) = pose(&cmu, frame);
+        for joint in cmu_skeleton.joints() {
+            let name = cmu_skeleton.name(joint);
+            let mine = ours_skeleton.find(if name == "hip" { "root" } else { name }).expect(name);
+            let rotation = |m: &glam::DAffine3| glam::DQuat::from_mat3(&esk_rig::rigid(m).matrix3);
+            let angle = rotation_angle_between(
+                rotation(&ours_model[mine.index()]),
+                rotation(&cmu_model[joint.index()]),
+            );
+            worst = worst.max(angle.to_degrees());
+        }
+        let foot = |s: &esk_rig::Skeleton, m: &[glam::DAffine3]| {
+            m[s.find("lfoot").expect("foot").index()].translation
+        };
+        assert!(foot(&ours_skeleton, &ours_model).distance(foot(&cmu_skeleton, &cmu_model)) < 1e-3);
+    }
+    assert!(worst < 1e-3, "global rotations differ by {worst}°");
+    std::fs::remove_file(&out).ok();
+}

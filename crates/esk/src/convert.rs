@@ -1,0 +1,153 @@
+//! `esk convert`: between motion formats (BVH, ASF/AMC → BVH today).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use esk_io::{Asf, Bvh, BvhImportOptions, BvhWriteOptions, Motion, UpAxis};
+use esk_rig::EulerOrder;
+
+use crate::inspect::Up;
+
+#[derive(Debug, Args)]
+pub struct ConvertArgs {
+    /// Input: a .bvh file, or an .amc motion (with its skeleton from --asf).
+    pub input: PathBuf,
+    /// Output: a .bvh file (written atomically).
+    pub output: PathBuf,
+    /// The ASF skeleton of an .amc input; default: the only .asf beside it.
+    #[arg(long)]
+    pub asf: Option<PathBuf>,
+    /// Frames per second of an AMC input (AMC stores none; CMU captured at 120).
+    #[arg(long, default_value_t = 120.0)]
+    pub fps: f64,
+    /// Seconds per frame, overriding a BVH header.
+    #[arg(long)]
+    pub frame_time: Option<f64>,
+    /// Rotation order of the written BVH.
+    #[arg(long, value_enum, default_value_t = Order::Xyz)]
+    pub rotation_order: Order,
+    /// Decimal places of the written values.
+    #[arg(long, default_value_t = 6)]
+    pub precision: usize,
+    /// Multiply all lengths by this factor.
+    #[arg(long)]
+    pub scale: Option<f64>,
+    /// The input's up axis (BVH input).
+    #[arg(long, value_enum, default_value_t = Up::Y)]
+    pub up: Up,
+}
+
+/// Rotation orders by the axis turned first (`xyz` is listed `Zrotation Yrotation Xrotation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Order {
+    Xyz,
+    Xzy,
+    Yxz,
+    Yzx,
+    Zxy,
+    Zyx,
+}
+
+impl Order {
+    fn euler(self) -> EulerOrder {
+        match self {
+            Self::Xyz => EulerOrder::Xyz,
+            Self::Xzy => EulerOrder::Xzy,
+            Self::Yxz => EulerOrder::Yxz,
+            Self::Yzx => EulerOrder::Yzx,
+            Self::Zxy => EulerOrder::Zxy,
+            Self::Zyx => EulerOrder::Zyx,
+        }
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
+}
+
+pub fn run(args: &ConvertArgs) -> Result<()> {
+    let motion = match extension(&args.input).as_str() {
+        "bvh" => {
+            let up = if args.up == Up::Z { UpAxis::Z } else { UpAxis::Y };
+            let options = BvhImportOptions { frame_time_s: args.frame_time, scale: args.scale, up };
+            Motion::from_bvh(&Bvh::read(&args.input, &options)?)
+        }
+        "amc" => {
+            if !(args.fps.is_finite() && args.fps > 0.0) {
+                bail!("--fps must be positive, got {}", args.fps);
+            }
+            let asf_path = match &args.asf {
+                Some(path) => path.clone(),
+                None => sibling_asf(&args.input)?,
+            };
+            let asf = Asf::read(&asf_path)?;
+            let amc = asf.read_amc(&args.input)?;
+            let mut motion = Motion::from_asf_amc(&asf, &amc, 1.0 / args.fps);
+            if let Some(scale) = args.scale {
+                motion.scale(scale);
+            }
+            motion
+        }
+        other => {
+            bail!("{}: cannot read .{other} files yet (BVH and ASF/AMC)", args.input.display())
+        }
+    };
+    if extension(&args.output) != "bvh" {
+        bail!(
+            "{}: can only write .bvh so far (glTF export arrives with the characters issue)",
+            args.output.display()
+        );
+    }
+    let options =
+        BvhWriteOptions { rotation_order: args.rotation_order.euler(), precision: args.precision };
+    let (text, warnings) = motion.to_bvh(&options);
+    for warning in warnings {
+        eprintln!("warning: {warning}");
+    }
+    write_atomically(&args.output, text.as_bytes())?;
+    eprintln!(
+        "wrote {}: {} joints, {} frames at {:.3} fps",
+        args.output.display(),
+        motion.skeleton.len(),
+        motion.frames(),
+        1.0 / motion.frame_time_s
+    );
+    Ok(())
+}
+
+fn sibling_asf(amc: &Path) -> Result<PathBuf> {
+    let dir = amc.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("listing {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| extension(p) == "asf")
+        .collect();
+    match found.len() {
+        1 => Ok(found.remove(0)),
+        0 => bail!("{}: no .asf skeleton beside it; pass --asf", amc.display()),
+        _ => bail!("{}: several .asf files beside it; pass --asf", amc.display()),
+    }
+}
+
+/// Writes to a temporary file beside `path`, syncs it, then renames it over `path`.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut file = std::fs::File::create(&temporary)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&temporary, path)?;
+        if let Ok(d) = std::fs::File::open(dir) {
+            d.sync_all().ok();
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        std::fs::remove_file(&temporary).ok();
+    }
+    result.with_context(|| format!("writing {}", path.display()))
+}
