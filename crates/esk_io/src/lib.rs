@@ -6,11 +6,16 @@
 
 pub mod asf;
 pub mod bvh;
+mod gltf_read;
 mod motion;
 
 pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, Dof};
 pub use bvh::{
     Bvh, BvhChannel, BvhError, BvhFileError, BvhImportOptions, BvhJoint, BvhSummary,
     BvhWriteOptions, UpAxis, write_bvh,
+};
+pub use gltf_read::{
+    GltfChannel, GltfClip, GltfError, GltfMesh, GltfNode, GltfPrimitive, GltfScene, GltfSkin,
+    GltfSummary, Interpolation, Path3,
 };
 pub use motion::Motion;

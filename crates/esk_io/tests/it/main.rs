@@ -6,3 +6,4 @@ mod testdata;
 mod asf;
 mod bvh;
 mod damage;
+mod gltf;

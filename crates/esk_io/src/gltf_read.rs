@@ -1,0 +1,746 @@
+//! glTF 2.0 import: `.glb`, `.gltf` with data URIs, `.gltf` + external `.bin`. The whole node
+//! tree with rest TRS, every skin, skinned and rigid meshes, and animation clips.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use esk_rig::{Influences, Skeleton, SkeletonBuilder, Transform};
+use glam::{DAffine3, DMat4, DQuat, DVec3, Vec3};
+use serde::Serialize;
+
+/// A glTF file that could not be read: the file, and the JSON path or byte place.
+#[derive(Debug, thiserror::Error)]
+pub enum GltfError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    /// The gltf crate's parse or validation error names the JSON path (e.g. `accessors[3].count`).
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+    /// Data the JSON points at is missing or short.
+    #[error("{path}: {place}: {message}")]
+    Data { path: PathBuf, place: String, message: String },
+}
+
+/// One node of the scene graph.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfNode {
+    /// The node's name, or `node<i>` when it has none.
+    pub name: String,
+    pub parent: Option<usize>,
+    /// Rest local transform (a `matrix` is decomposed once).
+    pub rest: Transform,
+    pub mesh: Option<usize>,
+    pub skin: Option<usize>,
+}
+
+/// A skin: joints (node indices) and their inverse bind matrices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfSkin {
+    pub name: Option<String>,
+    pub joints: Vec<usize>,
+    pub inverse_bind: Vec<DAffine3>,
+    pub skeleton: Option<usize>,
+}
+
+/// One drawable piece of a mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfPrimitive {
+    /// Bind-pose positions, mesh space.
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    /// Triangle indices; `None` in the file means sequential.
+    pub indices: Option<Vec<u32>>,
+    /// Skin influences (JOINTS_0/WEIGHTS_0) with weights renormalised to sum to 1.
+    pub influences: Option<Vec<Influences>>,
+    /// Smallest and largest weight sum as stored, before renormalising.
+    pub raw_weight_sums: Option<(f32, f32)>,
+    pub attributes: Vec<String>,
+    pub morph_targets: usize,
+}
+
+/// A mesh: a name and its primitives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfMesh {
+    pub name: Option<String>,
+    pub primitives: Vec<GltfPrimitive>,
+}
+
+/// What a channel animates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Path3 {
+    Translation,
+    Rotation,
+    Scale,
+    Weights,
+}
+
+/// How a sampler interpolates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Interpolation {
+    #[serde(rename = "LINEAR")]
+    Linear,
+    #[serde(rename = "STEP")]
+    Step,
+    #[serde(rename = "CUBICSPLINE")]
+    CubicSpline,
+}
+
+/// One animated property of one node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfChannel {
+    pub node: usize,
+    pub path: Path3,
+    pub interpolation: Interpolation,
+    /// Key times, seconds.
+    pub times: Vec<f32>,
+    /// Flat output values: per key 3 (T, S), 4 (R, xyzw) or the morph-target count; cubic
+    /// splines store in-tangent, value, out-tangent per key.
+    pub values: Vec<f32>,
+}
+
+/// An animation clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfClip {
+    pub name: Option<String>,
+    pub channels: Vec<GltfChannel>,
+}
+
+/// A loaded glTF asset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfScene {
+    pub file: String,
+    pub generator: Option<String>,
+    pub version: String,
+    pub extensions_used: Vec<String>,
+    pub nodes: Vec<GltfNode>,
+    pub skins: Vec<GltfSkin>,
+    pub meshes: Vec<GltfMesh>,
+    pub clips: Vec<GltfClip>,
+}
+
+impl GltfScene {
+    /// Reads a `.glb` or `.gltf` (external buffers resolved beside it).
+    pub fn read(path: &Path) -> Result<Self, GltfError> {
+        let bytes = std::fs::read(path)
+            .map_err(|source| GltfError::Io { path: path.to_owned(), source })?;
+        Self::parse(&bytes, path)
+    }
+
+    /// Parses glTF bytes; `path` names the file in errors and locates external buffers.
+    pub fn parse(bytes: &[u8], path: &Path) -> Result<Self, GltfError> {
+        guarded(path, || Self::parse_unguarded(bytes, path))
+    }
+
+    fn parse_unguarded(bytes: &[u8], path: &Path) -> Result<Self, GltfError> {
+        let invalid = |error: gltf::Error| {
+            let message = match error {
+                // GLB errors name the container part, not an offset: say where that is.
+                gltf::Error::Binary(b) => {
+                    format!("GLB container (12-byte header at byte 0, then chunks): {b:?}")
+                }
+                other => other.to_string(),
+            };
+            GltfError::Invalid { path: path.to_owned(), message }
+        };
+        let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(invalid)?;
+        check_before_validation(raw.document.as_json(), path)?;
+        let gltf::Gltf { document, blob } = raw;
+        let document = gltf::Document::from_json(document.into_json()).map_err(invalid)?;
+        let gltf = gltf::Gltf { document, blob };
+        let buffers = load_buffers(&gltf, path)?;
+        check_accessors(&gltf, &buffers, path)?;
+        check_animations(&gltf, path)?;
+        check_semantics(&gltf.document, path)?;
+        let document = &gltf.document;
+        let file = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let asset = &document.as_json().asset;
+        let mut scene = Self {
+            file,
+            generator: asset.generator.clone(),
+            version: asset.version.clone(),
+            extensions_used: document.extensions_used().map(str::to_owned).collect(),
+            nodes: nodes(document),
+            skins: Vec::new(),
+            meshes: Vec::new(),
+            clips: Vec::new(),
+        };
+        let data = |buffer: gltf::Buffer| buffers.get(buffer.index()).map(Vec::as_slice);
+        for skin in document.skins() {
+            let reader = skin.reader(data);
+            let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+            let inverse_bind = match reader.read_inverse_bind_matrices() {
+                Some(m) => m
+                    .map(|m| {
+                        DAffine3::from_mat4(DMat4::from_cols_array_2d(&m.map(|c| c.map(f64::from))))
+                    })
+                    .collect(),
+                None => vec![DAffine3::IDENTITY; joints.len()],
+            };
+            scene.skins.push(GltfSkin {
+                name: skin.name().map(str::to_owned),
+                joints,
+                inverse_bind,
+                skeleton: skin.skeleton().map(|n| n.index()),
+            });
+        }
+        for mesh in document.meshes() {
+            let primitives = mesh.primitives().map(|p| primitive(&p, data)).collect();
+            scene.meshes.push(GltfMesh { name: mesh.name().map(str::to_owned), primitives });
+        }
+        for animation in document.animations() {
+            let channels = animation.channels().filter_map(|c| channel(&c, data)).collect();
+            scene.clips.push(GltfClip { name: animation.name().map(str::to_owned), channels });
+        }
+        Ok(scene)
+    }
+
+    /// The whole node tree as a skeleton (unique names: a repeated name gets `#<i>`).
+    pub fn skeleton(&self) -> Skeleton {
+        let mut builder = SkeletonBuilder::new();
+        let names = self.unique_names();
+        for (i, node) in self.nodes.iter().enumerate() {
+            builder.joint(&names[i], node.parent.map(|p| names[p].as_str()), node.rest);
+        }
+        builder.build().expect("a validated glTF node tree is a forest")
+    }
+
+    fn unique_names(&self) -> Vec<String> {
+        let mut seen = std::collections::HashSet::new();
+        self.nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                if seen.insert(n.name.clone()) { n.name.clone() } else { format!("{}#{i}", n.name) }
+            })
+            .collect()
+    }
+}
+
+fn nodes(document: &gltf::Document) -> Vec<GltfNode> {
+    let mut nodes: Vec<GltfNode> = document
+        .nodes()
+        .map(|n| {
+            let rest = match n.transform() {
+                gltf::scene::Transform::Matrix { matrix } => {
+                    let m = DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from)));
+                    Transform::from_affine(&DAffine3::from_mat4(m))
+                }
+                gltf::scene::Transform::Decomposed { translation, rotation, scale } => Transform {
+                    translation: DVec3::from(translation.map(f64::from)),
+                    rotation: DQuat::from_array(rotation.map(f64::from)).normalize(),
+                    scale: DVec3::from(scale.map(f64::from)),
+                },
+            };
+            GltfNode {
+                name: n.name().map_or_else(|| format!("node{}", n.index()), str::to_owned),
+                parent: None,
+                rest,
+                mesh: n.mesh().map(|m| m.index()),
+                skin: n.skin().map(|s| s.index()),
+            }
+        })
+        .collect();
+    for n in document.nodes() {
+        for child in n.children() {
+            nodes[child.index()].parent = Some(n.index());
+        }
+    }
+    nodes
+}
+
+fn primitive<'a, 's, F>(p: &'a gltf::Primitive<'a>, data: F) -> GltfPrimitive
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    let reader = p.reader(data);
+    let positions: Vec<Vec3> =
+        reader.read_positions().map(|r| r.map(Vec3::from).collect()).unwrap_or_default();
+    let normals = reader.read_normals().map(|r| r.map(Vec3::from).collect()).unwrap_or_default();
+    let indices = reader.read_indices().map(|r| r.into_u32().collect());
+    let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|r| r.into_u16().collect());
+    let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|r| r.into_f32().collect());
+    let (influences, raw_weight_sums) = match (joints, weights) {
+        (Some(joints), Some(weights)) => {
+            let sums: Vec<f32> = weights.iter().map(|w| w.iter().sum()).collect();
+            let range = sums
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), s| (lo.min(*s), hi.max(*s)));
+            let influences = joints
+                .iter()
+                .zip(&weights)
+                .map(|(j, w)| {
+                    let sum: f32 = w.iter().sum();
+                    // Most real files do not sum to 1: renormalise, or bind fully to the first joint.
+                    let weights = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0, 0.0, 0.0, 0.0] };
+                    Influences { joints: *j, weights }
+                })
+                .collect();
+            (Some(influences), Some(range))
+        }
+        _ => (None, None),
+    };
+    let mut attributes: Vec<String> =
+        p.attributes().map(|(semantic, _)| semantic.to_string()).collect();
+    attributes.sort();
+    GltfPrimitive {
+        positions,
+        normals,
+        indices,
+        influences,
+        raw_weight_sums,
+        attributes,
+        morph_targets: p.morph_targets().count(),
+    }
+}
+
+fn channel<'a, 's, F>(c: &'a gltf::animation::Channel<'a>, data: F) -> Option<GltfChannel>
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    use gltf::animation::util::ReadOutputs;
+    let reader = c.reader(data);
+    let times: Vec<f32> = reader.read_inputs()?.collect();
+    let (path, values): (Path3, Vec<f32>) = match reader.read_outputs()? {
+        ReadOutputs::Translations(t) => (Path3::Translation, t.flatten().collect()),
+        ReadOutputs::Rotations(r) => (Path3::Rotation, r.into_f32().flatten().collect()),
+        ReadOutputs::Scales(s) => (Path3::Scale, s.flatten().collect()),
+        ReadOutputs::MorphTargetWeights(w) => (Path3::Weights, w.into_f32().collect()),
+    };
+    let interpolation = match c.sampler().interpolation() {
+        gltf::animation::Interpolation::Linear => Interpolation::Linear,
+        gltf::animation::Interpolation::Step => Interpolation::Step,
+        gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+    };
+    Some(GltfChannel { node: c.target().node().index(), path, interpolation, times, values })
+}
+
+thread_local! {
+    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, turning a panic inside the gltf crate into an error: gltf 1.4.1's validator
+/// indexes some arrays unchecked, so malformed files can panic it. While `f` runs, this
+/// thread's panic messages are not printed (a hook installed once forwards every other panic
+/// to the previous hook).
+fn guarded<T>(path: &Path, f: impl FnOnce() -> Result<T, GltfError>) -> Result<T, GltfError> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    QUIET.with(|q| q.set(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    QUIET.with(|q| q.set(false));
+    result.unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        let message =
+            format!("malformed glTF the reader could not validate, place unknown ({why})");
+        Err(GltfError::Invalid { path: path.to_owned(), message })
+    })
+}
+
+/// The BIN chunk, data URIs and external files, each checked against its declared length.
+fn load_buffers(gltf: &gltf::Gltf, path: &Path) -> Result<Vec<Vec<u8>>, GltfError> {
+    let error =
+        |place: String, message: String| GltfError::Data { path: path.to_owned(), place, message };
+    gltf.document
+        .buffers()
+        .map(|buffer| {
+            let place = format!("buffers[{}]", buffer.index());
+            let bytes = match buffer.source() {
+                gltf::buffer::Source::Bin => gltf
+                    .blob
+                    .clone()
+                    .ok_or_else(|| error(place.clone(), "the BIN chunk is missing".into()))?,
+                gltf::buffer::Source::Uri(uri) => {
+                    if let Some(rest) = uri.strip_prefix("data:") {
+                        let encoded =
+                            rest.split_once(";base64,").map(|(_, d)| d).ok_or_else(|| {
+                                error(place.clone(), "only base64 data URIs are supported".into())
+                            })?;
+                        base64::engine::general_purpose::STANDARD.decode(encoded).map_err(|e| {
+                            error(format!("{place}.uri"), format!("bad base64: {e}"))
+                        })?
+                    } else {
+                        let file = path.parent().unwrap_or(Path::new(".")).join(uri);
+                        std::fs::read(&file).map_err(|e| {
+                            error(format!("{place}.uri"), format!("{}: {e}", file.display()))
+                        })?
+                    }
+                }
+            };
+            if bytes.len() < buffer.length() {
+                return Err(error(
+                    place,
+                    format!("holds {} bytes, byteLength says {}", bytes.len(), buffer.length()),
+                ));
+            }
+            Ok(bytes)
+        })
+        .collect()
+}
+
+/// Every accessor must lie inside its view and every view inside its buffer, so the readers
+/// never index past the data (a truncated file is an error, not a panic).
+fn check_accessors(gltf: &gltf::Gltf, buffers: &[Vec<u8>], path: &Path) -> Result<(), GltfError> {
+    let error =
+        |place: String, message: String| GltfError::Data { path: path.to_owned(), place, message };
+    for view in gltf.document.views() {
+        let end = view.offset().checked_add(view.length());
+        if end.is_none_or(|end| end > buffers.get(view.buffer().index()).map_or(0, Vec::len)) {
+            return Err(error(
+                format!("bufferViews[{}]", view.index()),
+                "runs past the end of its buffer".into(),
+            ));
+        }
+    }
+    for accessor in gltf.document.accessors() {
+        let place = format!("accessors[{}]", accessor.index());
+        if accessor.sparse().is_some() {
+            return Err(error(place, "sparse accessors are not supported".into()));
+        }
+        let Some(view) = accessor.view() else { continue };
+        let element = accessor.size();
+        let stride = view.stride().unwrap_or(element);
+        let needed = match accessor.count() {
+            0 => Some(0),
+            n => (n - 1)
+                .checked_mul(stride)
+                .and_then(|b| b.checked_add(element))
+                .and_then(|b| b.checked_add(accessor.offset())),
+        };
+        if needed.is_none_or(|needed| needed > view.length()) {
+            return Err(error(
+                place,
+                format!("needs more bytes than bufferViews[{}] holds", view.index()),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Accessors must have the type their use needs, or the gltf crate's readers assert.
+fn check_semantics(document: &gltf::Document, path: &Path) -> Result<(), GltfError> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    let check = |accessor: gltf::Accessor, dimensions: &[D], types: &[T], place: String| {
+        if dimensions.contains(&accessor.dimensions()) && types.contains(&accessor.data_type()) {
+            Ok(())
+        } else {
+            let message = format!(
+                "accessors[{}] is {:?} {:?}, which this use cannot read",
+                accessor.index(),
+                accessor.dimensions(),
+                accessor.data_type()
+            );
+            Err(GltfError::Data { path: path.to_owned(), place, message })
+        }
+    };
+    for mesh in document.meshes() {
+        for primitive in mesh.primitives() {
+            let at = format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
+            for (semantic, accessor) in primitive.attributes() {
+                let (dimensions, types): (&[D], &[T]) = match semantic {
+                    gltf::Semantic::Positions | gltf::Semantic::Normals => (&[D::Vec3], &[T::F32]),
+                    gltf::Semantic::Joints(_) => (&[D::Vec4], &[T::U8, T::U16]),
+                    gltf::Semantic::Weights(_) => (&[D::Vec4], &[T::F32, T::U8, T::U16]),
+                    _ => continue,
+                };
+                check(accessor, dimensions, types, format!("{at}.attributes.{semantic:?}"))?;
+            }
+            if let Some(indices) = primitive.indices() {
+                check(indices, &[D::Scalar], &[T::U8, T::U16, T::U32], format!("{at}.indices"))?;
+            }
+        }
+    }
+    for skin in document.skins() {
+        if let Some(matrices) = skin.inverse_bind_matrices() {
+            check(
+                matrices,
+                &[D::Mat4],
+                &[T::F32],
+                format!("skins[{}].inverseBindMatrices", skin.index()),
+            )?;
+        }
+    }
+    for animation in document.animations() {
+        for sampler in animation.samplers() {
+            let at = format!("animations[{}].samplers[{}]", animation.index(), sampler.index());
+            check(sampler.input(), &[D::Scalar], &[T::F32], format!("{at}.input"))?;
+        }
+        for channel in animation.channels() {
+            let (dimensions, types): (&[D], &[T]) = match channel.target().property() {
+                gltf::animation::Property::Translation | gltf::animation::Property::Scale => {
+                    (&[D::Vec3], &[T::F32])
+                }
+                gltf::animation::Property::Rotation => {
+                    (&[D::Vec4], &[T::F32, T::I8, T::U8, T::I16, T::U16])
+                }
+                gltf::animation::Property::MorphTargetWeights => {
+                    (&[D::Scalar], &[T::F32, T::I8, T::U8, T::I16, T::U16])
+                }
+            };
+            let at = format!(
+                "animations[{}].samplers[{}].output",
+                animation.index(),
+                channel.sampler().index()
+            );
+            check(channel.sampler().output(), dimensions, types, at)?;
+        }
+    }
+    Ok(())
+}
+
+/// gltf 1.4.1's own validation indexes primitive attributes' accessors before checking them.
+fn check_before_validation(json: &gltf::json::Root, path: &Path) -> Result<(), GltfError> {
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for (semantic, accessor) in &primitive.attributes {
+                if accessor.value() >= json.accessors.len() {
+                    let place = format!("meshes[{m}].primitives[{p}].attributes.{semantic:?}");
+                    return Err(GltfError::Data {
+                        path: path.to_owned(),
+                        place,
+                        message: "no such accessor".into(),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// gltf 1.4.1 does not validate animation channel targets and would panic on a bad one.
+fn check_animations(gltf: &gltf::Gltf, path: &Path) -> Result<(), GltfError> {
+    use gltf::json::validation::Checked;
+    let json = gltf.document.as_json();
+    for (a, animation) in json.animations.iter().enumerate() {
+        for (c, channel) in animation.channels.iter().enumerate() {
+            let place = format!("animations[{a}].channels[{c}].target");
+            if !matches!(channel.target.path, Checked::Valid(_)) {
+                return Err(GltfError::Data {
+                    path: path.to_owned(),
+                    place: format!("{place}.path"),
+                    message: "unknown target path".into(),
+                });
+            }
+            if channel.target.node.value() >= json.nodes.len() {
+                return Err(GltfError::Data {
+                    path: path.to_owned(),
+                    place: format!("{place}.node"),
+                    message: "no such node".into(),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What `esk inspect --json` reports for a glTF file (field names match `manifest.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GltfSummary {
+    pub file: String,
+    pub generator: Option<String>,
+    pub version: String,
+    #[serde(rename = "extensionsUsed")]
+    pub extensions_used: Vec<String>,
+    pub nodes: usize,
+    pub mesh_nodes: usize,
+    pub skins: Vec<serde_json::Value>,
+    pub meshes: Vec<serde_json::Value>,
+    pub animations: Vec<serde_json::Value>,
+}
+
+fn round(value: f64, places: i32) -> f64 {
+    let f = 10f64.powi(places);
+    (value * f).round() / f
+}
+
+impl GltfScene {
+    /// The inspection summary.
+    pub fn summary(&self) -> GltfSummary {
+        use serde_json::json;
+        let name = |i: usize| self.nodes[i].name.clone();
+        let skins = self
+            .skins
+            .iter()
+            .map(|s| {
+                let parents: Vec<Option<String>> =
+                    s.joints.iter().map(|j| self.nodes[*j].parent.map(name)).collect();
+                let roots: Vec<String> = s
+                    .joints
+                    .iter()
+                    .filter(|j| self.nodes[**j].parent.is_none_or(|p| !s.joints.contains(&p)))
+                    .map(|j| name(*j))
+                    .collect();
+                json!({
+                    "name": s.name, "joint_count": s.joints.len(), "skeleton": s.skeleton,
+                    "joint_names": s.joints.iter().map(|j| name(*j)).collect::<Vec<_>>(),
+                    "joint_parent": parents, "roots": roots, "ibm_count": s.inverse_bind.len(),
+                })
+            })
+            .collect();
+        let meshes = self
+            .meshes
+            .iter()
+            .map(|m| {
+                let primitives: Vec<serde_json::Value> = m
+                    .primitives
+                    .iter()
+                    .map(|p| {
+                        let mut v = json!({
+                            "vertices": p.positions.len(), "indices": p.indices.as_ref().map(Vec::len),
+                            "attributes": p.attributes, "morph_targets": p.morph_targets,
+                        });
+                        if let (Some((lo, hi)), Some(influences)) = (p.raw_weight_sums, &p.influences) {
+                            v["weight_sum_min_max"] = json!([round(f64::from(lo), 4), round(f64::from(hi), 4)]);
+                            v["max_joint_index"] = json!(influences.iter().flat_map(|i| i.joints).max());
+                        }
+                        v
+                    })
+                    .collect();
+                json!({ "name": m.name, "primitives": primitives })
+            })
+            .collect();
+        let animations = self.clips.iter().map(clip_summary).collect();
+        GltfSummary {
+            file: self.file.clone(),
+            generator: self.generator.clone(),
+            version: self.version.clone(),
+            extensions_used: self.extensions_used.clone(),
+            nodes: self.nodes.len(),
+            mesh_nodes: self.nodes.iter().filter(|n| n.mesh.is_some()).count(),
+            skins,
+            meshes,
+            animations,
+        }
+    }
+}
+
+fn clip_summary(clip: &GltfClip) -> serde_json::Value {
+    let mut paths: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut interpolations: Vec<Interpolation> = Vec::new();
+    let mut counts: Vec<usize> = Vec::new();
+    let mut targets: Vec<usize> = Vec::new();
+    let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut steps: Vec<f64> = Vec::new();
+    for c in &clip.channels {
+        let key = match c.path {
+            Path3::Translation => "translation",
+            Path3::Rotation => "rotation",
+            Path3::Scale => "scale",
+            Path3::Weights => "weights",
+        };
+        *paths.entry(key).or_default() += 1;
+        if !interpolations.contains(&c.interpolation) {
+            interpolations.push(c.interpolation);
+        }
+        if !counts.contains(&c.times.len()) {
+            counts.push(c.times.len());
+        }
+        if !targets.contains(&c.node) {
+            targets.push(c.node);
+        }
+        for t in &c.times {
+            t_min = t_min.min(f64::from(*t));
+            t_max = t_max.max(f64::from(*t));
+        }
+        steps.extend(c.times.windows(2).map(|w| f64::from(w[1] - w[0])));
+    }
+    steps.sort_by(f64::total_cmp);
+    let median = match steps.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => steps[n / 2],
+        n => 0.5 * (steps[n / 2 - 1] + steps[n / 2]),
+    };
+    serde_json::json!({
+        "name": clip.name, "channels": clip.channels.len(), "target_nodes": targets.len(),
+        "paths": paths, "interpolation": interpolations,
+        "t_min": round(t_min, 6), "t_max": round(t_max, 6), "duration_s": round(t_max - t_min, 6),
+        "keyframe_counts": counts, "median_dt_s": round(median, 6),
+        "approx_fps": if median > 0.0 { round(1.0 / median, 2) } else { 0.0 },
+    })
+}
+
+impl GltfChannel {
+    /// Components per key value (3 for T/S, 4 for R, the morph count for weights).
+    pub fn width(&self) -> usize {
+        let keys = self.times.len().max(1);
+        let per_key = self.values.len() / keys;
+        if self.interpolation == Interpolation::CubicSpline { per_key / 3 } else { per_key }
+    }
+
+    /// The key value `k` (for cubic splines, the value between its tangents).
+    pub fn key(&self, k: usize) -> &[f32] {
+        let w = self.width();
+        let start =
+            if self.interpolation == Interpolation::CubicSpline { (3 * k + 1) * w } else { k * w };
+        &self.values[start..start + w]
+    }
+
+    /// The value at `t_s` seconds, clamped to the first and last keys, into `out` (width
+    /// values). LINEAR slerps rotations; CUBICSPLINE is Hermite with tangents × Δt (glTF).
+    pub fn sample_into(&self, t_s: f32, out: &mut [f32]) {
+        let w = self.width();
+        let n = self.times.len();
+        if n == 0 {
+            return;
+        }
+        let upper = self.times.partition_point(|t| *t <= t_s);
+        if upper == 0 || n == 1 {
+            out[..w].copy_from_slice(self.key(0));
+            return;
+        }
+        if upper >= n {
+            out[..w].copy_from_slice(self.key(n - 1));
+            return;
+        }
+        let (k0, k1) = (upper - 1, upper);
+        let dt = self.times[k1] - self.times[k0];
+        let s = if dt > 0.0 { (t_s - self.times[k0]) / dt } else { 0.0 };
+        match self.interpolation {
+            Interpolation::Step => out[..w].copy_from_slice(self.key(k0)),
+            Interpolation::Linear if self.path == Path3::Rotation && w == 4 => {
+                let q = |k: usize| {
+                    let v = self.key(k);
+                    glam::Quat::from_xyzw(v[0], v[1], v[2], v[3])
+                };
+                let r = q(k0).slerp(q(k1), s);
+                out[..4].copy_from_slice(&r.to_array());
+            }
+            Interpolation::Linear => {
+                for (i, o) in out[..w].iter_mut().enumerate() {
+                    *o = self.key(k0)[i] * (1.0 - s) + self.key(k1)[i] * s;
+                }
+            }
+            Interpolation::CubicSpline => {
+                let (s2, s3) = (s * s, s * s * s);
+                let (h00, h10, h01, h11) =
+                    (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+                let out_tangent = &self.values[(3 * k0 + 2) * w..(3 * k0 + 3) * w];
+                let in_tangent = &self.values[(3 * k1) * w..(3 * k1 + 1) * w];
+                for (i, o) in out[..w].iter_mut().enumerate() {
+                    *o = h00 * self.key(k0)[i]
+                        + h10 * dt * out_tangent[i]
+                        + h01 * self.key(k1)[i]
+                        + h11 * dt * in_tangent[i];
+                }
+                if self.path == Path3::Rotation && w == 4 {
+                    let length = out[..4].iter().map(|x| x * x).sum::<f32>().sqrt();
+                    if length > 0.0 {
+                        out[..4].iter_mut().for_each(|x| *x /= length);
+                    }
+                }
+            }
+        }
+    }
+}

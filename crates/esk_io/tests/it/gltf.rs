@@ -1,0 +1,164 @@
+//! glTF: facts against manifest.json, clip sampling at key times, robustness.
+
+use std::path::PathBuf;
+
+use esk_io::{GltfChannel, GltfError, GltfScene, Interpolation, Path3};
+use serde_json::Value;
+
+use crate::testdata;
+
+const FILES: [&str; 5] = [
+    "gltf/SimpleSkin.gltf",
+    "gltf/RiggedSimple.glb",
+    "gltf/CesiumMan.glb",
+    "gltf/Fox.glb",
+    "gltf/RobotExpressive.glb",
+];
+
+fn data(test: &str) -> Option<(PathBuf, Value)> {
+    let dir = testdata::data_dir(test)?;
+    let manifest = std::fs::read_to_string(dir.join("manifest.json")).expect("manifest");
+    Some((dir, serde_json::from_str(&manifest).expect("manifest json")))
+}
+
+/// Numbers compare to 1e-4 relative (the manifest rounds), everything else exactly.
+fn assert_matches(ours: &Value, expected: &Value, at: &str) {
+    match (ours, expected) {
+        (Value::Number(a), Value::Number(b)) => {
+            let (a, b) = (a.as_f64().expect("f64"), b.as_f64().expect("f64"));
+            assert!((a - b).abs() <= 1e-4 * b.abs().max(1.0), "{at}: {a} vs {b}");
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            assert_eq!(a.len(), b.len(), "{at}: length");
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                assert_matches(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(a), Value::Object(b)) => {
+            for (key, y) in b {
+                let x = a.get(key).unwrap_or_else(|| panic!("{at}.{key} missing"));
+                assert_matches(x, y, &format!("{at}.{key}"));
+            }
+        }
+        _ => assert_eq!(ours, expected, "{at}"),
+    }
+}
+
+#[test]
+fn facts_match_the_manifest() {
+    let Some((dir, manifest)) = data("gltf facts_match_the_manifest") else { return };
+    for file in FILES {
+        let scene = GltfScene::read(&dir.join(file)).expect(file);
+        let ours = serde_json::to_value(scene.summary()).expect("json");
+        let expected = &manifest["files"][file]["inspection"];
+        for key in
+            ["generator", "version", "extensionsUsed", "nodes", "skins", "meshes", "animations"]
+        {
+            assert_matches(&ours[key], &expected[key], &format!("{file}.{key}"));
+        }
+        // Building the node tree as a skeleton works for every file.
+        assert_eq!(scene.skeleton().len(), scene.nodes.len());
+    }
+    let robot = GltfScene::read(&dir.join("gltf/RobotExpressive.glb")).expect("robot");
+    let summary = robot.summary();
+    assert_eq!(summary.mesh_nodes, 14, "RobotExpressive: 14 mesh nodes");
+    let skinned = robot.nodes.iter().filter(|n| n.mesh.is_some() && n.skin.is_some()).count();
+    assert_eq!((skinned, summary.mesh_nodes - skinned), (2, 12), "2 skinned, 12 rigid");
+}
+
+#[test]
+fn weights_are_renormalised() {
+    let Some((dir, _)) = data("gltf weights_are_renormalised") else { return };
+    let cesium = GltfScene::read(&dir.join("gltf/CesiumMan.glb")).expect("read");
+    let primitive = &cesium.meshes[0].primitives[0];
+    let (lo, _) = primitive.raw_weight_sums.expect("weights");
+    assert!(lo < 0.19, "the file's own sums go down to 0.185");
+    for influence in primitive.influences.as_ref().expect("influences") {
+        let sum: f32 = influence.weights.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-5);
+    }
+}
+
+#[test]
+fn sampling_at_key_times_gives_the_stored_values() {
+    let Some((dir, _)) = data("gltf sampling") else { return };
+    let mut checked = 0;
+    for file in FILES {
+        let scene = GltfScene::read(&dir.join(file)).expect(file);
+        for clip in &scene.clips {
+            for channel in &clip.channels {
+                let mut out = vec![0.0; channel.width()];
+                for (k, t) in channel.times.iter().enumerate() {
+                    channel.sample_into(*t, &mut out);
+                    for (a, b) in out.iter().zip(channel.key(k)) {
+                        assert!(
+                            (a - b).abs() <= 1e-6 * b.abs().max(1.0),
+                            "{file} key {k}: {a} vs {b}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000, "{checked}");
+}
+
+#[test]
+fn step_and_cubic_spline_by_hand() {
+    let step = GltfChannel {
+        node: 0,
+        path: Path3::Translation,
+        interpolation: Interpolation::Step,
+        times: vec![1.0, 2.0],
+        values: vec![0.0, 0.0, 0.0, 4.0, 4.0, 4.0],
+    };
+    let mut out = [0.0; 3];
+    let near = |a: [f32; 3], b: f32| a.iter().all(|x| (x - b).abs() < 1e-7);
+    step.sample_into(1.9, &mut out);
+    assert!(near(out, 0.0), "{out:?}");
+    step.sample_into(2.0, &mut out);
+    assert!(near(out, 4.0), "{out:?}");
+    step.sample_into(0.0, &mut out);
+    assert!(near(out, 0.0), "before the first key: clamped");
+    // Cubic spline 0 → 1 over 2 s with out-tangent 1/s and in-tangent 0: at the middle,
+    // h00·0 + h10·Δt·1 + h01·1 + h11·Δt·0 = 0.125·2 + 0.5 = 0.75.
+    let cubic = GltfChannel {
+        node: 0,
+        path: Path3::Translation,
+        interpolation: Interpolation::CubicSpline,
+        times: vec![0.0, 2.0],
+        values: vec![0., 0., 0., 0., 0., 0., 1., 1., 1., 0., 0., 0., 1., 1., 1., 0., 0., 0.],
+    };
+    cubic.sample_into(1.0, &mut out);
+    assert!((out[0] - 0.75).abs() < 1e-6, "{out:?}");
+    cubic.sample_into(2.0, &mut out);
+    assert!(near(out, 1.0), "{out:?}");
+}
+
+/// A JSON path (`accessors[2].count`), a line and column, or a byte offset / GLB chunk.
+fn names_a_place(error: &GltfError, _: &[u8]) -> bool {
+    if std::env::var_os("ESK_PRINT_ERRORS").is_some() {
+        eprintln!("{error}");
+    }
+    match error {
+        GltfError::Io { .. } => false,
+        // Validation messages read "invalid glTF: <JSON path>: <problem>".
+        GltfError::Invalid { message, .. } => {
+            ["invalid gltf: ", "[", "line ", "column", "byte", "offset", "chunk", "header"]
+                .iter()
+                .any(|place| message.to_ascii_lowercase().contains(place))
+        }
+        GltfError::Data { place, .. } => !place.is_empty(),
+    }
+}
+
+#[test]
+fn truncated_and_mutated_files_never_panic() {
+    let Some((dir, _)) = data("gltf robustness") else { return };
+    for file in FILES {
+        let path = dir.join(file);
+        let bytes = std::fs::read(&path).expect(file);
+        crate::damage::check(file, &bytes, |b| GltfScene::parse(b, &path), names_a_place);
+    }
+}
