@@ -116,7 +116,8 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
     Ok(())
 }
 
-fn sibling_asf(amc: &Path) -> Result<PathBuf> {
+/// The only `.asf` file in the folder of `amc`.
+pub fn sibling_asf(amc: &Path) -> Result<PathBuf> {
     let dir = amc.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("listing {}", dir.display()))?

@@ -125,3 +125,24 @@ fn convert_amc_to_bvh_agrees_with_cmus_own_conversion() {
     assert!(worst < 1e-3, "global rotations differ by {worst}°");
     std::fs::remove_file(&out).ok();
 }
+
+#[test]
+fn inspect_reads_gltf_and_asf_amc() {
+    let Some(dir) = testdata::data_dir("inspect_reads_gltf_and_asf_amc") else { return };
+    let output =
+        esk().arg("inspect").arg(dir.join("gltf/Fox.glb")).arg("--json").output().expect("run");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let ours: serde_json::Value = serde_json::from_slice(&output.stdout).expect("json");
+    assert_eq!(ours["nodes"], 26);
+    assert_eq!(ours["animations"][2]["name"], "Run");
+    assert_eq!(ours["animations"][2]["keyframe_counts"][0], 25);
+    let output = esk()
+        .arg("inspect")
+        .arg(dir.join("cmu_asfamc/02_01.amc"))
+        .arg("--json")
+        .output()
+        .expect("run");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let ours: serde_json::Value = serde_json::from_slice(&output.stdout).expect("json");
+    assert_eq!((ours["bones"].as_u64(), ours["frames"].as_u64()), (Some(30), Some(343)));
+}
