@@ -69,9 +69,9 @@ fn inspect_json_reports_the_manifest_facts_of_a_bvh() {
     for key in ["joints", "end_sites", "frames", "joint_names", "joint_parents", "root_channels"] {
         assert_eq!(ours[key], expected[key], "{key}");
     }
-    let output = esk().arg("inspect").arg(dir.join("gltf/Fox.glb")).output().expect("run");
+    let output = esk().arg("inspect").arg(dir.join("SOURCES.md")).output().expect("run");
     assert!(
-        !output.status.success() && String::from_utf8_lossy(&output.stderr).contains("Fox.glb")
+        !output.status.success() && String::from_utf8_lossy(&output.stderr).contains("SOURCES.md")
     );
 }
 
