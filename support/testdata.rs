@@ -31,3 +31,32 @@ pub fn skip(test: &str, why: &str, require: &str) {
         }
     }
 }
+
+/// Runs the Khronos glTF validator (`.ci/validator`, set up by `.ci/run` with npm) on `file`
+/// and returns its one-line JSON report; `None` (a skip, or a failure when
+/// `ESK_REQUIRE_VALIDATOR=1`) when node or the validator is missing.
+pub fn validate_gltf(test: &str, file: &std::path::Path) -> Option<String> {
+    let script = std::env::var_os("ESK_VALIDATOR").map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../.ci/validator/validate.mjs")
+    });
+    let installed = script.with_file_name("node_modules").join("gltf-validator").is_dir();
+    let output = installed
+        .then(|| std::process::Command::new("node").arg(&script).arg(file).output().ok())
+        .flatten();
+    match output {
+        Some(out) if out.status.success() => {
+            Some(String::from_utf8_lossy(&out.stdout).into_owned())
+        }
+        Some(out) => {
+            panic!("{test}: the validator failed: {}", String::from_utf8_lossy(&out.stderr))
+        }
+        None => {
+            let why = format!(
+                "no glTF validator at {} (cd .ci/validator && npm install)",
+                script.display()
+            );
+            skip(test, &why, "ESK_REQUIRE_VALIDATOR");
+            None
+        }
+    }
+}

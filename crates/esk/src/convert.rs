@@ -1,10 +1,10 @@
-//! `esk convert`: between motion formats (BVH, ASF/AMC → BVH today).
+//! `esk convert`: between motion formats (BVH or ASF/AMC in; BVH or glTF binary out).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use esk_io::{Asf, Bvh, BvhImportOptions, BvhWriteOptions, Motion, UpAxis};
+use esk_io::{Asf, Bvh, BvhImportOptions, BvhWriteOptions, Motion, UpAxis, write_glb};
 use esk_rig::EulerOrder;
 
 use crate::inspect::Up;
@@ -13,7 +13,7 @@ use crate::inspect::Up;
 pub struct ConvertArgs {
     /// Input: a .bvh file, or an .amc motion (with its skeleton from --asf).
     pub input: PathBuf,
-    /// Output: a .bvh file (written atomically).
+    /// Output: a .bvh or .glb file (written atomically).
     pub output: PathBuf,
     /// The ASF skeleton of an .amc input; default: the only .asf beside it.
     #[arg(long)]
@@ -93,19 +93,23 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
             bail!("{}: cannot read .{other} files yet (BVH and ASF/AMC)", args.input.display())
         }
     };
-    if extension(&args.output) != "bvh" {
-        bail!(
-            "{}: can only write .bvh so far (glTF export arrives with the characters issue)",
-            args.output.display()
-        );
-    }
-    let options =
-        BvhWriteOptions { rotation_order: args.rotation_order.euler(), precision: args.precision };
-    let (text, warnings) = motion.to_bvh(&options);
-    for warning in warnings {
-        eprintln!("warning: {warning}");
-    }
-    write_atomically(&args.output, text.as_bytes())?;
+    let bytes = match extension(&args.output).as_str() {
+        "bvh" => {
+            let order = args.rotation_order.euler();
+            let options = BvhWriteOptions { rotation_order: order, precision: args.precision };
+            let (text, warnings) = motion.to_bvh(&options);
+            for warning in warnings {
+                eprintln!("warning: {warning}");
+            }
+            text.into_bytes()
+        }
+        "glb" => {
+            let stem = args.input.file_stem().map(|s| s.to_string_lossy().into_owned());
+            write_glb(&motion, stem.as_deref().unwrap_or("clip"))
+        }
+        other => bail!("{}: cannot write .{other} files (.bvh, .glb)", args.output.display()),
+    };
+    write_atomically(&args.output, &bytes)?;
     eprintln!(
         "wrote {}: {} joints, {} frames at {:.3} fps",
         args.output.display(),

@@ -21,7 +21,7 @@ enum Command {
     /// Evaluate a built-in demo setup along a scripted performance and write every
     /// manipulator channel per frame.
     Demo(demo::DemoArgs),
-    /// Convert motion between formats: BVH or ASF/AMC in, BVH out.
+    /// Convert motion between formats: BVH or ASF/AMC in, BVH or .glb out.
     Convert(convert::ConvertArgs),
     /// Show what a character or motion file holds: skeleton tree, channels, frames.
     Inspect(inspect::InspectArgs),

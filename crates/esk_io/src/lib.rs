@@ -7,6 +7,7 @@
 pub mod asf;
 pub mod bvh;
 mod gltf_read;
+mod gltf_write;
 mod motion;
 
 pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, Dof};
@@ -18,4 +19,5 @@ pub use gltf_read::{
     GltfChannel, GltfClip, GltfError, GltfMesh, GltfNode, GltfPrimitive, GltfScene, GltfSkin,
     GltfSummary, Interpolation, Path3,
 };
+pub use gltf_write::write_glb;
 pub use motion::Motion;

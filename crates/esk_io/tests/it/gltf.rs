@@ -162,3 +162,67 @@ fn truncated_and_mutated_files_never_panic() {
         crate::damage::check(file, &bytes, |b| GltfScene::parse(b, &path), names_a_place);
     }
 }
+
+#[test]
+fn exported_motion_is_validator_clean_and_reads_back() {
+    use esk_io::{Bvh, BvhImportOptions, Motion, write_glb};
+    use esk_rig::{Transform, local_to_model};
+    let Some((dir, _)) = data("gltf export") else { return };
+    let bvh = Bvh::read(&dir.join("bvh/pirouette.bvh"), &BvhImportOptions::default()).expect("bvh");
+    let motion = Motion::from_bvh(&bvh);
+    let bytes = write_glb(&motion, "pirouette");
+    let out = std::env::temp_dir().join(format!("esk-export-{}.glb", std::process::id()));
+    std::fs::write(&out, &bytes).expect("write");
+    if let Some(report) =
+        testdata::validate_gltf("exported_motion_is_validator_clean_and_reads_back", &out)
+    {
+        let report: Value = serde_json::from_str(&report).expect("validator json");
+        assert_eq!(report["errors"], 0, "{report}");
+    }
+    // Read back through the gltf crate and compare posed joints with the BVH's own.
+    let scene = GltfScene::parse(&bytes, &out).expect("reads back");
+    assert_eq!(scene.nodes.len(), bvh.joints.len());
+    assert_eq!(scene.nodes[3].name, bvh.joints[3].name);
+    let skeleton = scene.skeleton();
+    let clip = &scene.clips[0];
+    let n = skeleton.len();
+    let height = 180.0;
+    let mut worst = 0.0f64;
+    for frame in (0..motion.frames()).step_by(23) {
+        let t = (frame as f64 * bvh.frame_time_s) as f32;
+        let mut locals: Vec<Transform> = skeleton.rest().to_vec();
+        for channel in &clip.channels {
+            let mut v = [0.0f32; 4];
+            channel.sample_into(t, &mut v);
+            let local = &mut locals[channel.node];
+            match channel.path {
+                Path3::Translation => {
+                    local.translation = glam::DVec3::new(v[0].into(), v[1].into(), v[2].into())
+                }
+                Path3::Rotation => {
+                    local.rotation =
+                        glam::DQuat::from_xyzw(v[0].into(), v[1].into(), v[2].into(), v[3].into())
+                            .normalize()
+                }
+                _ => {}
+            }
+        }
+        let mut ours = vec![glam::DAffine3::IDENTITY; n];
+        local_to_model(&skeleton, &locals, &mut ours);
+        let mut expected_locals = vec![Transform::IDENTITY; n];
+        bvh.local_pose(frame, &mut expected_locals);
+        let mut expected = vec![glam::DAffine3::IDENTITY; n];
+        local_to_model(&bvh.skeleton(), &expected_locals, &mut expected);
+        for (a, b) in ours.iter().zip(&expected) {
+            let error = a
+                .to_cols_array()
+                .iter()
+                .zip(b.to_cols_array())
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            worst = worst.max(error);
+        }
+    }
+    assert!(worst < 1e-5 * height, "joint matrices differ by {worst}");
+    std::fs::remove_file(&out).ok();
+}
