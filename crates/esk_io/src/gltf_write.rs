@@ -21,7 +21,7 @@ impl Blob {
     /// index. `min`/`max` are written for every accessor (the spec requires them for animation
     /// inputs; they cost nothing elsewhere).
     fn accessor(&mut self, values: &[f32], width: usize, kind: &str) -> usize {
-        while self.bytes.len() % 4 != 0 {
+        while !self.bytes.len().is_multiple_of(4) {
             self.bytes.push(0);
         }
         let offset = self.bytes.len();
