@@ -146,3 +146,30 @@ fn inspect_reads_gltf_and_asf_amc() {
     let ours: serde_json::Value = serde_json::from_slice(&output.stdout).expect("json");
     assert_eq!((ours["bones"].as_u64(), ours["frames"].as_u64()), (Some(30), Some(343)));
 }
+
+#[test]
+fn convert_bvh_to_a_validator_clean_glb() {
+    let Some(dir) = testdata::data_dir("convert_bvh_to_a_validator_clean_glb") else { return };
+    let out = std::env::temp_dir().join(format!("esk-convert-{}.glb", std::process::id()));
+    let output = esk()
+        .arg("convert")
+        .arg(dir.join("bvh/cmu_02_03_run.bvh"))
+        .arg(&out)
+        .args(["--frame-time", "0.0083333333"])
+        .output()
+        .expect("run");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    if let Some(report) = testdata::validate_gltf("convert_bvh_to_a_validator_clean_glb", &out) {
+        let report: serde_json::Value = serde_json::from_str(&report).expect("json");
+        assert_eq!(
+            (report["errors"].as_u64(), report["warnings"].as_u64()),
+            (Some(0), Some(0)),
+            "{report}"
+        );
+    }
+    let scene = esk_io::GltfScene::read(&out).expect("reads back");
+    assert_eq!(scene.nodes.len(), 31);
+    let end = scene.clips[0].channels[0].times.last().copied().expect("keys");
+    assert!((f64::from(end) - 172.0 / 120.0).abs() < 1e-4, "120 fps timing kept: {end}");
+    std::fs::remove_file(&out).ok();
+}

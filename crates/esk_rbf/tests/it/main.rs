@@ -2,6 +2,7 @@
 //! data, and the interpolation property.
 
 #[path = "../../../../support/testdata.rs"]
+#[allow(dead_code)] // shared helpers; this crate needs only the data folder
 mod testdata;
 
 mod figures;
