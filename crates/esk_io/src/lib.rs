@@ -20,4 +20,4 @@ pub use gltf_read::{
     GltfSummary, Interpolation, Path3,
 };
 pub use gltf_write::write_glb;
-pub use motion::Motion;
+pub use motion::{Motion, MotionError};

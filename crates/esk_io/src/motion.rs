@@ -1,7 +1,7 @@
 //! A sampled clip on a skeleton: what every importer produces and every exporter consumes.
 
 use esk_rig::{JointId, Skeleton, Transform};
-use glam::{DQuat, DVec3};
+use glam::{DAffine3, DQuat, DVec3};
 
 use crate::asf::{Amc, Asf};
 use crate::bvh::{Bvh, BvhWriteOptions, write_bvh};
@@ -88,4 +88,115 @@ impl Motion {
     pub fn to_bvh(&self, options: &BvhWriteOptions) -> (String, Vec<String>) {
         write_bvh(&self.skeleton, &self.end_sites, &self.locals, self.frame_time_s, options)
     }
+}
+
+/// Why a glTF clip could not become a [`Motion`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MotionError {
+    #[error("no clip {index}: the file has {count}")]
+    NoClip { index: usize, count: usize },
+    #[error("no skin {index}: the file has {count}")]
+    NoSkin { index: usize, count: usize },
+    #[error("frame rate must be positive, got {0}")]
+    BadRate(f64),
+}
+
+impl Motion {
+    /// Samples clip `clip` of a glTF scene at `fps` into a single-rooted skeleton: the nodes
+    /// from the lowest common ancestor of skin `skin`'s joints (every node when the file has no
+    /// skin) down to each joint. Non-joint ancestors above it (matrices, scale) are baked into
+    /// the root; a non-uniform scale there is approximated by its mean and reported.
+    pub fn from_gltf(
+        scene: &crate::GltfScene,
+        clip: usize,
+        skin: Option<usize>,
+        fps: f64,
+    ) -> Result<(Self, Vec<String>), MotionError> {
+        let mut warnings = Vec::new();
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(MotionError::BadRate(fps));
+        }
+        let clip_data = scene.clips.get(clip).ok_or(MotionError::NoClip { index: clip, count: scene.clips.len() })?;
+        let wanted: Vec<usize> = match (scene.skins.is_empty(), skin.unwrap_or(0)) {
+            (true, _) => (0..scene.nodes.len()).collect(),
+            (false, s) => scene.skins.get(s).ok_or(MotionError::NoSkin { index: s, count: scene.skins.len() })?.joints.clone(),
+        };
+        let ancestry = |n: usize| std::iter::successors(Some(n), |c| scene.nodes[*c].parent).collect::<Vec<_>>();
+        // Keep every node on a path from the top of the wanted joints down to one of them.
+        let mut keep = vec![false; scene.nodes.len()];
+        for &w in &wanted {
+            ancestry(w).into_iter().for_each(|a| keep[a] = true);
+        }
+        let top = {
+            let first = ancestry(wanted[0]);
+            let common = first.iter().copied().find(|a| wanted.iter().all(|w| ancestry(*w).contains(a)));
+            common.unwrap_or(*first.last().expect("a node is its own ancestor"))
+        };
+        ancestry(top).into_iter().skip(1).for_each(|a| keep[a] = false);
+        let above = ancestry(top).into_iter().skip(1).fold(DAffine3::IDENTITY, |acc, a| scene.nodes[a].rest.to_affine() * acc);
+        let (scale, rotation, translation) = above.to_scale_rotation_translation();
+        if (scale - DVec3::splat(scale.x)).abs().max_element() > 1e-6 * scale.x.abs() {
+            warnings.push(format!("non-uniform scale {scale} above the skeleton, baked as its mean"));
+        }
+        let uniform = (scale.x + scale.y + scale.z) / 3.0;
+        let baked = DAffine3::from_rotation_translation(rotation, translation);
+        let kept: Vec<usize> = (0..scene.nodes.len()).filter(|i| keep[*i]).collect();
+        let names = scene.skeleton();
+        let mut builder = esk_rig::SkeletonBuilder::new();
+        for &i in &kept {
+            let node = &scene.nodes[i];
+            let parent = node.parent.filter(|_| i != top).map(|p| names.name(JointId(p as u32)).to_owned());
+            builder.joint(names.name(JointId(i as u32)), parent.as_deref(), bake(node.rest, i == top, uniform, &baked));
+        }
+        let skeleton = builder.build().expect("kept nodes form a tree");
+        let index_of: Vec<Option<usize>> = {
+            let mut map = vec![None; scene.nodes.len()];
+            for &i in &kept {
+                map[i] = skeleton.find(names.name(JointId(i as u32))).map(JointId::index);
+            }
+            map
+        };
+        let (t_min, t_max) = clip_data.channels.iter().flat_map(|c| c.times.iter()).fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), t| (lo.min(*t), hi.max(*t)));
+        let frames = if t_max >= t_min { ((f64::from(t_max - t_min)) * fps).round() as usize + 1 } else { 1 };
+        let n = skeleton.len();
+        let mut locals = Vec::with_capacity(frames * n);
+        let mut value = [0.0f32; 4];
+        for f in 0..frames {
+            let t = if t_max >= t_min { t_min + (f as f64 / fps) as f32 } else { 0.0 };
+            let mut pose: Vec<Transform> = kept.iter().map(|i| scene.nodes[*i].rest).collect();
+            for channel in &clip_data.channels {
+                let Some(j) = index_of.get(channel.node).copied().flatten() else { continue };
+                if channel.width() > 4 {
+                    continue;
+                }
+                channel.sample_into(t, &mut value);
+                let v = value.map(f64::from);
+                match channel.path {
+                    crate::Path3::Translation => pose[j].translation = DVec3::new(v[0], v[1], v[2]),
+                    crate::Path3::Rotation => pose[j].rotation = DQuat::from_xyzw(v[0], v[1], v[2], v[3]).normalize(),
+                    crate::Path3::Scale => pose[j].scale = DVec3::new(v[0], v[1], v[2]),
+                    crate::Path3::Weights => {}
+                }
+            }
+            for (j, local) in pose.iter_mut().enumerate() {
+                let is_top = skeleton.parent(JointId(j as u32)).is_none();
+                *local = bake(*local, is_top, uniform, &baked);
+            }
+            locals.extend(pose);
+        }
+        let end_sites = Vec::new();
+        Ok((Self { skeleton, end_sites, locals, frame_time_s: 1.0 / fps }, warnings))
+    }
+}
+
+/// A node's local transform with the ancestors' uniform scale applied to its translation and,
+/// for the top node, the ancestors' rigid transform composed in front.
+fn bake(local: Transform, top: bool, scale: f64, above: &DAffine3) -> Transform {
+    let mut local = Transform { translation: local.translation * scale, ..local };
+    if top {
+        let (_, rotation, _) = above.to_scale_rotation_translation();
+        local.translation = above.transform_point3(local.translation);
+        local.rotation = (rotation * local.rotation).normalize();
+    }
+    local
 }
