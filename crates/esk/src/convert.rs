@@ -1,26 +1,33 @@
-//! `esk convert`: between motion formats (BVH or ASF/AMC in; BVH or glTF binary out).
+//! `esk convert`: between motion formats (glTF, BVH or ASF/AMC in; BVH or glTF binary out).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use esk_io::{Asf, Bvh, BvhImportOptions, BvhWriteOptions, Motion, UpAxis, write_glb};
+use esk_io::{Asf, Bvh, BvhImportOptions, BvhWriteOptions, GltfScene, Motion, UpAxis, write_glb};
 use esk_rig::EulerOrder;
 
 use crate::inspect::Up;
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// Input: a .bvh file, or an .amc motion (with its skeleton from --asf).
+    /// Input: a .glb/.gltf clip, a .bvh file, or an .amc motion (skeleton from --asf).
     pub input: PathBuf,
     /// Output: a .bvh or .glb file (written atomically).
     pub output: PathBuf,
+    /// The clip of a glTF input, by name or index; default the first.
+    #[arg(long)]
+    pub clip: Option<String>,
+    /// The skin of a glTF input whose joints become the skeleton; default 0.
+    #[arg(long)]
+    pub skin: Option<usize>,
     /// The ASF skeleton of an .amc input; default: the only .asf beside it.
     #[arg(long)]
     pub asf: Option<PathBuf>,
-    /// Frames per second of an AMC input (AMC stores none; CMU captured at 120).
-    #[arg(long, default_value_t = 120.0)]
-    pub fps: f64,
+    /// Frames per second to sample a glTF clip at (default: its key rate), or of an AMC
+    /// input (AMC stores none; default 120, CMU's capture rate).
+    #[arg(long)]
+    pub fps: Option<f64>,
     /// Seconds per frame, overriding a BVH header.
     #[arg(long)]
     pub frame_time: Option<f64>,
@@ -73,9 +80,34 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
             let options = BvhImportOptions { frame_time_s: args.frame_time, scale: args.scale, up };
             Motion::from_bvh(&Bvh::read(&args.input, &options)?)
         }
+        "glb" | "gltf" => {
+            let scene = GltfScene::read(&args.input)?;
+            let clip = match &args.clip {
+                None => 0,
+                Some(name) => match name.parse::<usize>() {
+                    Ok(index) => index,
+                    Err(_) => scene
+                        .clips
+                        .iter()
+                        .position(|c| c.name.as_deref() == Some(name))
+                        .with_context(|| {
+                            format!("{}: no clip called {name:?}", args.input.display())
+                        })?,
+                },
+            };
+            let fps = args.fps.unwrap_or_else(|| key_rate(&scene, clip));
+            let (mut motion, warnings) = Motion::from_gltf(&scene, clip, args.skin, fps)
+                .with_context(|| args.input.display().to_string())?;
+            warnings.iter().for_each(|w| eprintln!("warning: {w}"));
+            if let Some(scale) = args.scale {
+                motion.scale(scale);
+            }
+            motion
+        }
         "amc" => {
-            if !(args.fps.is_finite() && args.fps > 0.0) {
-                bail!("--fps must be positive, got {}", args.fps);
+            let fps = args.fps.unwrap_or(120.0);
+            if !(fps.is_finite() && fps > 0.0) {
+                bail!("--fps must be positive, got {fps}");
             }
             let asf_path = match &args.asf {
                 Some(path) => path.clone(),
@@ -83,7 +115,7 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
             };
             let asf = Asf::read(&asf_path)?;
             let amc = asf.read_amc(&args.input)?;
-            let mut motion = Motion::from_asf_amc(&asf, &amc, 1.0 / args.fps);
+            let mut motion = Motion::from_asf_amc(&asf, &amc, 1.0 / fps);
             if let Some(scale) = args.scale {
                 motion.scale(scale);
             }
@@ -118,6 +150,20 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         1.0 / motion.frame_time_s
     );
     Ok(())
+}
+
+/// The clip's key rate: 1 / the median key spacing, 30 if it has none.
+fn key_rate(scene: &GltfScene, clip: usize) -> f64 {
+    let mut steps: Vec<f32> = scene
+        .clips
+        .get(clip)
+        .into_iter()
+        .flat_map(|c| c.channels.iter())
+        .flat_map(|c| c.times.windows(2).map(|w| w[1] - w[0]))
+        .filter(|d| *d > 0.0)
+        .collect();
+    steps.sort_by(f32::total_cmp);
+    steps.get(steps.len() / 2).map_or(30.0, |d| (1.0 / f64::from(*d)).round().max(1.0))
 }
 
 /// The only `.asf` file in the folder of `amc`.

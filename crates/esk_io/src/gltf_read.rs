@@ -206,7 +206,9 @@ impl GltfScene {
         builder.build().expect("a validated glTF node tree is a forest")
     }
 
-    fn unique_names(&self) -> Vec<String> {
+    /// Node names made unique (a repeated name gets `#<file index>`), by file index: the
+    /// names [`Self::skeleton`] uses.
+    pub fn unique_names(&self) -> Vec<String> {
         let mut seen = std::collections::HashSet::new();
         self.nodes
             .iter()

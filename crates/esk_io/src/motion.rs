@@ -116,12 +116,22 @@ impl Motion {
         if !(fps.is_finite() && fps > 0.0) {
             return Err(MotionError::BadRate(fps));
         }
-        let clip_data = scene.clips.get(clip).ok_or(MotionError::NoClip { index: clip, count: scene.clips.len() })?;
+        let clip_data = scene
+            .clips
+            .get(clip)
+            .ok_or(MotionError::NoClip { index: clip, count: scene.clips.len() })?;
         let wanted: Vec<usize> = match (scene.skins.is_empty(), skin.unwrap_or(0)) {
             (true, _) => (0..scene.nodes.len()).collect(),
-            (false, s) => scene.skins.get(s).ok_or(MotionError::NoSkin { index: s, count: scene.skins.len() })?.joints.clone(),
+            (false, s) => scene
+                .skins
+                .get(s)
+                .ok_or(MotionError::NoSkin { index: s, count: scene.skins.len() })?
+                .joints
+                .clone(),
         };
-        let ancestry = |n: usize| std::iter::successors(Some(n), |c| scene.nodes[*c].parent).collect::<Vec<_>>();
+        let ancestry = |n: usize| {
+            std::iter::successors(Some(n), |c| scene.nodes[*c].parent).collect::<Vec<_>>()
+        };
         // Keep every node on a path from the top of the wanted joints down to one of them.
         let mut keep = vec![false; scene.nodes.len()];
         for &w in &wanted {
@@ -129,41 +139,60 @@ impl Motion {
         }
         let top = {
             let first = ancestry(wanted[0]);
-            let common = first.iter().copied().find(|a| wanted.iter().all(|w| ancestry(*w).contains(a)));
+            let common =
+                first.iter().copied().find(|a| wanted.iter().all(|w| ancestry(*w).contains(a)));
             common.unwrap_or(*first.last().expect("a node is its own ancestor"))
         };
         ancestry(top).into_iter().skip(1).for_each(|a| keep[a] = false);
-        let above = ancestry(top).into_iter().skip(1).fold(DAffine3::IDENTITY, |acc, a| scene.nodes[a].rest.to_affine() * acc);
+        let above = ancestry(top)
+            .into_iter()
+            .skip(1)
+            .fold(DAffine3::IDENTITY, |acc, a| scene.nodes[a].rest.to_affine() * acc);
         let (scale, rotation, translation) = above.to_scale_rotation_translation();
         if (scale - DVec3::splat(scale.x)).abs().max_element() > 1e-6 * scale.x.abs() {
-            warnings.push(format!("non-uniform scale {scale} above the skeleton, baked as its mean"));
+            warnings
+                .push(format!("non-uniform scale {scale} above the skeleton, baked as its mean"));
         }
         let uniform = (scale.x + scale.y + scale.z) / 3.0;
         let baked = DAffine3::from_rotation_translation(rotation, translation);
         let kept: Vec<usize> = (0..scene.nodes.len()).filter(|i| keep[*i]).collect();
-        let names = scene.skeleton();
+        let names = scene.unique_names();
         let mut builder = esk_rig::SkeletonBuilder::new();
         for &i in &kept {
             let node = &scene.nodes[i];
-            let parent = node.parent.filter(|_| i != top).map(|p| names.name(JointId(p as u32)).to_owned());
-            builder.joint(names.name(JointId(i as u32)), parent.as_deref(), bake(node.rest, i == top, uniform, &baked));
+            let parent = node.parent.filter(|_| i != top).map(|p| names[p].as_str());
+            builder.joint(&names[i], parent, bake(node.rest, i == top, uniform, &baked));
         }
         let skeleton = builder.build().expect("kept nodes form a tree");
         let index_of: Vec<Option<usize>> = {
             let mut map = vec![None; scene.nodes.len()];
             for &i in &kept {
-                map[i] = skeleton.find(names.name(JointId(i as u32))).map(JointId::index);
+                map[i] = skeleton.find(&names[i]).map(JointId::index);
             }
             map
         };
-        let (t_min, t_max) = clip_data.channels.iter().flat_map(|c| c.times.iter()).fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), t| (lo.min(*t), hi.max(*t)));
-        let frames = if t_max >= t_min { ((f64::from(t_max - t_min)) * fps).round() as usize + 1 } else { 1 };
+        let (t_min, t_max) = clip_data
+            .channels
+            .iter()
+            .flat_map(|c| c.times.iter())
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), t| (lo.min(*t), hi.max(*t)));
+        let frames = if t_max >= t_min {
+            ((f64::from(t_max - t_min)) * fps).round() as usize + 1
+        } else {
+            1
+        };
         let n = skeleton.len();
         let mut locals = Vec::with_capacity(frames * n);
         let mut value = [0.0f32; 4];
         for f in 0..frames {
             let t = if t_max >= t_min { t_min + (f as f64 / fps) as f32 } else { 0.0 };
-            let mut pose: Vec<Transform> = kept.iter().map(|i| scene.nodes[*i].rest).collect();
+            // In skeleton order (depth-first), which need not be the file's.
+            let mut pose: Vec<Transform> = skeleton.rest().to_vec();
+            for &i in &kept {
+                if let Some(j) = index_of[i] {
+                    pose[j] = scene.nodes[i].rest;
+                }
+            }
             for channel in &clip_data.channels {
                 let Some(j) = index_of.get(channel.node).copied().flatten() else { continue };
                 if channel.width() > 4 {
@@ -173,7 +202,9 @@ impl Motion {
                 let v = value.map(f64::from);
                 match channel.path {
                     crate::Path3::Translation => pose[j].translation = DVec3::new(v[0], v[1], v[2]),
-                    crate::Path3::Rotation => pose[j].rotation = DQuat::from_xyzw(v[0], v[1], v[2], v[3]).normalize(),
+                    crate::Path3::Rotation => {
+                        pose[j].rotation = DQuat::from_xyzw(v[0], v[1], v[2], v[3]).normalize()
+                    }
                     crate::Path3::Scale => pose[j].scale = DVec3::new(v[0], v[1], v[2]),
                     crate::Path3::Weights => {}
                 }

@@ -41,25 +41,30 @@ pub fn write_bvh(
     assert!(frame_time_s > 0.0, "frame time must be positive");
     let frames = locals.len() / joints;
     let mut warnings = Vec::new();
+    // f32 sources (glTF) jitter around their rest values: only real motion gets channels.
     let animated_translation: Vec<bool> = skeleton
         .joints()
         .map(|j| {
             let rest = skeleton.rest()[j.index()].translation;
-            let tolerance = 1e-9 * rest.length().max(1.0);
+            let tolerance = 1e-5 * rest.length().max(1e-3);
             skeleton.parent(j).is_none()
                 || (0..frames)
                     .any(|f| locals[f * joints + j.index()].translation.distance(rest) > tolerance)
         })
         .collect();
-    for j in skeleton.joints() {
-        if (0..frames)
-            .any(|f| (locals[f * joints + j.index()].scale - DVec3::ONE).abs().max_element() > 1e-9)
-        {
-            warnings.push(format!(
-                "joint {:?} is scaled; BVH cannot store scale, written without it",
-                skeleton.name(j)
-            ));
-        }
+    let scale_error = |j: JointId| {
+        (0..frames)
+            .map(|f| (locals[f * joints + j.index()].scale - DVec3::ONE).abs().max_element())
+            .fold(0.0, f64::max)
+    };
+    let scaled: Vec<(JointId, f64)> =
+        skeleton.joints().map(|j| (j, scale_error(j))).filter(|(_, e)| *e > 1e-4).collect();
+    if let Some((worst, error)) = scaled.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1)) {
+        warnings.push(format!(
+            "{} joints are scaled (up to {error:.3} from 1, at {:?}); BVH cannot store scale, written without it",
+            scaled.len(),
+            skeleton.name(worst)
+        ));
     }
     let mut out = String::from("HIERARCHY\n");
     let context =

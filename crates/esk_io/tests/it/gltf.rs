@@ -226,3 +226,78 @@ fn exported_motion_is_validator_clean_and_reads_back() {
     assert!(worst < 1e-5 * height, "joint matrices differ by {worst}");
     std::fs::remove_file(&out).ok();
 }
+
+#[test]
+fn a_gltf_clip_as_bvh_keeps_every_joint_in_place() {
+    use esk_io::{Bvh, BvhWriteOptions, Motion};
+    use esk_rig::{JointId, Transform, local_to_model};
+    let Some((dir, _)) = data("gltf clip to bvh") else { return };
+    for (file, clip_name) in [
+        ("gltf/RobotExpressive.glb", "Running"),
+        ("gltf/CesiumMan.glb", ""),
+        ("gltf/Fox.glb", "Run"),
+    ] {
+        let scene = GltfScene::read(&dir.join(file)).expect(file);
+        let clip = scene
+            .clips
+            .iter()
+            .position(|c| c.name.as_deref().unwrap_or("") == clip_name)
+            .expect("clip");
+        let (motion, _) = Motion::from_gltf(&scene, clip, None, 24.0).expect("motion");
+        let (text, _) =
+            motion.to_bvh(&BvhWriteOptions { precision: 9, ..BvhWriteOptions::default() });
+        let bvh = Bvh::parse(text.as_bytes()).expect("reparse");
+        let bvh_skeleton = bvh.skeleton();
+        // The glTF side: every node, rest plus channels sampled at the key times.
+        let nodes = scene.skeleton();
+        let mut worst = 0.0f64;
+        let mut extent = 0.0f64;
+        for frame in 0..bvh.frames {
+            let t = scene.clips[clip]
+                .channels
+                .iter()
+                .flat_map(|c| c.times.first())
+                .fold(f32::INFINITY, |a, b| a.min(*b))
+                + frame as f32 / 24.0;
+            let mut locals: Vec<Transform> = scene.nodes.iter().map(|n| n.rest).collect();
+            for channel in &scene.clips[clip].channels {
+                if channel.width() > 4 {
+                    continue;
+                }
+                let mut v = [0.0f32; 4];
+                channel.sample_into(t, &mut v);
+                let v = v.map(f64::from);
+                let local = &mut locals[channel.node];
+                match channel.path {
+                    Path3::Translation => local.translation = glam::DVec3::new(v[0], v[1], v[2]),
+                    Path3::Rotation => {
+                        local.rotation = glam::DQuat::from_xyzw(v[0], v[1], v[2], v[3]).normalize()
+                    }
+                    Path3::Scale => local.scale = glam::DVec3::new(v[0], v[1], v[2]),
+                    Path3::Weights => {}
+                }
+            }
+            // `nodes` is in depth-first order: place each file node by its name.
+            let names = scene.unique_names();
+            let mut ordered = vec![Transform::IDENTITY; nodes.len()];
+            for (i, name) in names.iter().enumerate() {
+                ordered[nodes.find(name).expect("node").index()] = locals[i];
+            }
+            let mut world = vec![glam::DAffine3::IDENTITY; nodes.len()];
+            local_to_model(&nodes, &ordered, &mut world);
+            let mut bvh_locals = vec![Transform::IDENTITY; bvh_skeleton.len()];
+            bvh.local_pose(frame, &mut bvh_locals);
+            let mut bvh_world = vec![glam::DAffine3::IDENTITY; bvh_skeleton.len()];
+            local_to_model(&bvh_skeleton, &bvh_locals, &mut bvh_world);
+            for joint in bvh_skeleton.joints() {
+                let expected = world
+                    [nodes.find(bvh_skeleton.name(joint)).expect("same names").index()]
+                .translation;
+                worst = worst.max(bvh_world[joint.index()].translation.distance(expected));
+                extent = extent.max(expected.length());
+            }
+        }
+        eprintln!("{file}: {} frames, worst {worst:e}, extent {extent}", bvh.frames);
+        assert!(worst < 1e-5 * extent, "{file}: joints off by {worst} (extent {extent})");
+    }
+}
