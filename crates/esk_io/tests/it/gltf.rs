@@ -230,7 +230,7 @@ fn exported_motion_is_validator_clean_and_reads_back() {
 #[test]
 fn a_gltf_clip_as_bvh_keeps_every_joint_in_place() {
     use esk_io::{Bvh, BvhWriteOptions, Motion};
-    use esk_rig::{JointId, Transform, local_to_model};
+    use esk_rig::{Transform, local_to_model};
     let Some((dir, _)) = data("gltf clip to bvh") else { return };
     for (file, clip_name) in [
         ("gltf/RobotExpressive.glb", "Running"),
