@@ -129,12 +129,20 @@ pub fn solve_fabrik(
     let root_space = parent_model(skeleton, chain[0], model_from_joint);
     // The warm start buffer is the working buffer, in model space until the end.
     let points = warm_start;
+    let root = position(0, model_from_joint);
     if points.iter().all(|p| p.is_finite()) {
         points.iter_mut().for_each(|p| *p = root_space.transform_point3(*p));
     } else {
+        // A cold start turns the whole chain about its root toward the target first:
+        // FABRIK crawls when it has to fold a chain back through its root.
         (0..n).for_each(|i| points[i] = position(i, model_from_joint));
+        if let (Some(from), Some(to)) =
+            ((points[n - 1] - root).try_normalize(), (goal.target - root).try_normalize())
+        {
+            let turn = rotation_arc(from, to);
+            points.iter_mut().for_each(|p| *p = root + turn * (*p - root));
+        }
     }
-    let root = position(0, model_from_joint);
     points[0] = root;
     let mut iterations = 0;
     if root.distance(goal.target) >= total {

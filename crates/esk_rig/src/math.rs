@@ -162,12 +162,15 @@ pub fn make_hemisphere_continuous(track: &mut [DQuat]) {
     }
 }
 
-/// The rotation part of an affine map with positive, possibly non-uniform scale and no shear
-/// (columns normalised).
+/// The rotation part of an affine map with positive, possibly non-uniform scale: its columns
+/// orthonormalised by Gram–Schmidt, which commutes with rotations (so the result is exactly
+/// equivariant even when f32 data leaves scales a few ulps off 1).
 pub fn rotation_of(affine: &DAffine3) -> DQuat {
     let m = affine.matrix3;
-    let columns = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.normalize_or_zero());
-    DQuat::from_mat3(&DMat3::from_cols(columns[0], columns[1], columns[2])).normalize()
+    let x = m.x_axis.normalize_or_zero();
+    let y = (m.y_axis - x * m.y_axis.dot(x)).normalize_or_zero();
+    let z = x.cross(y);
+    DQuat::from_mat3(&DMat3::from_cols(x, y, z)).normalize()
 }
 
 /// The rigid part (rotation + translation, scale dropped) of an affine map.

@@ -7,3 +7,4 @@ mod asf;
 mod bvh;
 mod damage;
 mod gltf;
+mod hierarchy;
