@@ -1,24 +1,30 @@
-//! `esk demo`: a built-in setup driven by its scripted performance, written as CSV.
+//! `esk demo`: a built-in setup driven by its scripted performance, written as an animation
+//! file (glTF binary or BVH) and/or a CSV of every manipulator channel.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use esk_core::creatures::{IguanaScript, iguana_setup};
 use esk_core::{EvalBuffers, Evaluator, ManipulatorKind, Setup};
+use esk_io::{BvhWriteOptions, Motion, write_glb};
 use esk_rig::EulerOrder;
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::convert::write_atomically;
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
     /// Which demo: `iguana` (the paper's crawling iguana, 8 sets, 30 spatial keyframes).
     pub name: String,
+    /// Write the baked animation here: `.glb` (Blender, Godot, Unity, three.js) or `.bvh`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Write every manipulator channel per frame to this CSV file.
     #[arg(long)]
-    pub csv: PathBuf,
+    pub csv: Option<PathBuf>,
     /// Number of frames to evaluate.
     #[arg(long, default_value_t = 700)]
     pub frames: usize,
@@ -34,15 +40,16 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     if !(args.fps.is_finite() && args.fps > 0.0) {
         bail!("--fps must be a positive number, got {}", args.fps);
     }
+    if args.out.is_none() && args.csv.is_none() {
+        bail!("nothing to write: pass --out FILE.glb|FILE.bvh and/or --csv FILE.csv");
+    }
     let (character, setup) = iguana_setup();
     let evaluator = Evaluator::new(&character, &setup).context("compiling the iguana setup")?;
     let script =
         IguanaScript::new(&setup, &evaluator).context("the iguana setup lacks a top controller")?;
-    let file =
-        File::create(&args.csv).with_context(|| format!("creating {}", args.csv.display()))?;
-    let mut out = BufWriter::new(file);
     let columns = Columns::new(&setup, &evaluator);
-    columns.header(&mut out)?;
+    let mut csv = String::new();
+    columns.header(&mut csv);
     let bar = ProgressBar::new(args.frames as u64).with_style(
         ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames").expect("valid template"),
     );
@@ -50,22 +57,48 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let mut buffers = evaluator.buffers();
     let mut input = evaluator.rest_input();
     let mut previous: Vec<DVec3> = Vec::new();
+    let mut locals = Vec::with_capacity(args.frames * character.skeleton.len());
     for frame in 0..args.frames {
         let time_s = frame as f64 / args.fps;
         script.input_at(time_s, &mut input);
         evaluator.evaluate(&input, &mut buffers);
-        columns.row(&mut out, frame, time_s, &buffers, &mut previous)?;
+        columns.row(&mut csv, frame, time_s, &buffers, &mut previous);
+        locals.extend_from_slice(&buffers.locals);
         bar.inc(1);
     }
     bar.finish_and_clear();
-    out.flush().with_context(|| format!("writing {}", args.csv.display()))?;
-    eprintln!(
-        "wrote {} frames × {} channels of {} manipulators to {}",
-        args.frames,
-        columns.manipulators.len() * 6,
-        columns.manipulators.len(),
-        args.csv.display()
-    );
+    if let Some(path) = &args.csv {
+        write_atomically(path, csv.as_bytes())?;
+        let manipulators = columns.manipulators.len();
+        eprintln!(
+            "wrote {} frames × {} channels of {manipulators} manipulators to {}",
+            args.frames,
+            manipulators * 6,
+            path.display()
+        );
+    }
+    if let Some(path) = &args.out {
+        let motion = Motion {
+            skeleton: character.skeleton.clone(),
+            end_sites: Vec::new(),
+            locals,
+            frame_time_s: 1.0 / args.fps,
+        };
+        let bytes =
+            match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref()
+            {
+                Some("glb") => write_glb(&motion, "crawl"),
+                Some("bvh") => motion.to_bvh(&BvhWriteOptions::default()).0.into_bytes(),
+                _ => bail!("{}: --out writes .glb or .bvh", path.display()),
+            };
+        write_atomically(path, &bytes)?;
+        eprintln!(
+            "wrote {} frames of {} joints to {}",
+            args.frames,
+            motion.skeleton.len(),
+            path.display()
+        );
+    }
     Ok(())
 }
 
@@ -90,26 +123,25 @@ impl Columns {
         Self { manipulators }
     }
 
-    fn header(&self, out: &mut impl Write) -> Result<()> {
-        write!(out, "frame,time_s")?;
+    fn header(&self, out: &mut String) {
+        out.push_str("frame,time_s");
         for (name, _, _) in &self.manipulators {
             for channel in ["tx", "ty", "tz", "rx_deg", "ry_deg", "rz_deg"] {
-                write!(out, ",{name}.{channel}")?;
+                let _ = write!(out, ",{name}.{channel}");
             }
         }
-        writeln!(out)?;
-        Ok(())
+        out.push('\n');
     }
 
     fn row(
         &self,
-        out: &mut impl Write,
+        out: &mut String,
         frame: usize,
         time_s: f64,
         buffers: &EvalBuffers,
         previous: &mut Vec<DVec3>,
-    ) -> Result<()> {
-        write!(out, "{frame},{time_s:.6}")?;
+    ) {
+        let _ = write!(out, "{frame},{time_s:.6}");
         previous.resize(self.manipulators.len(), DVec3::NAN);
         for (i, (_, slot, order)) in self.manipulators.iter().enumerate() {
             let value = buffers.values[*slot];
@@ -120,10 +152,10 @@ impl Columns {
             previous[i] = angles;
             let t = value.translation;
             let r = angles * (180.0 / std::f64::consts::PI);
-            write!(out, ",{:.6},{:.6},{:.6},{:.4},{:.4},{:.4}", t.x, t.y, t.z, r.x, r.y, r.z)?;
+            let _ =
+                write!(out, ",{:.6},{:.6},{:.6},{:.4},{:.4},{:.4}", t.x, t.y, t.z, r.x, r.y, r.z);
         }
-        writeln!(out)?;
-        Ok(())
+        out.push('\n');
     }
 }
 

@@ -14,7 +14,14 @@ fn demo_iguana_writes_every_manipulator_channel_for_700_frames() {
     let dir = std::env::temp_dir().join(format!("esk-demo-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let csv = dir.join("iguana.csv");
-    let output = esk().args(["demo", "iguana", "--csv"]).arg(&csv).output().expect("run esk");
+    let glb = dir.join("iguana.glb");
+    let output = esk()
+        .args(["demo", "iguana", "--csv"])
+        .arg(&csv)
+        .arg("--out")
+        .arg(&glb)
+        .output()
+        .expect("run esk");
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let text = std::fs::read_to_string(&csv).expect("csv");
     let mut lines = text.lines();
@@ -31,6 +38,19 @@ fn demo_iguana_writes_every_manipulator_channel_for_700_frames() {
         (lo.min(r[column]), hi.max(r[column]))
     });
     assert!(hi - lo > 0.03, "foot height range {lo}..{hi}");
+    // The baked animation: validator-clean, 700 frames at 30 fps of the 32-joint iguana.
+    if let Some(report) = testdata::validate_gltf("demo glb", &glb) {
+        let report: serde_json::Value = serde_json::from_str(&report).expect("json");
+        assert_eq!(
+            (report["errors"].as_u64(), report["warnings"].as_u64()),
+            (Some(0), Some(0)),
+            "{report}"
+        );
+    }
+    let scene = esk_io::GltfScene::read(&glb).expect("glb");
+    assert_eq!(scene.nodes.len(), 32);
+    let last = scene.clips[0].channels[0].times.last().copied().expect("keys");
+    assert!((f64::from(last) - 699.0 / 30.0).abs() < 1e-4);
     std::fs::remove_dir_all(&dir).ok();
 }
 
