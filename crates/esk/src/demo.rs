@@ -79,7 +79,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     }
     if let Some(path) = &args.out {
         let motion = Motion {
-            skeleton: character.skeleton.clone(),
+            skeleton: character.skeleton,
             end_sites: Vec::new(),
             locals,
             frame_time_s: 1.0 / args.fps,
