@@ -1,5 +1,6 @@
 //! The `esk` command line: headless demos and (soon) the studio.
 
+mod characters;
 mod convert;
 mod demo;
 mod inspect;
@@ -21,6 +22,8 @@ enum Command {
     /// Evaluate a built-in demo setup along a scripted performance and write every
     /// manipulator channel per frame.
     Demo(demo::DemoArgs),
+    /// List the built-in creatures, or export one (`esk characters export iguana out.glb`).
+    Characters(characters::CharactersArgs),
     /// Convert motion between formats: BVH or ASF/AMC in, BVH or .glb out.
     Convert(convert::ConvertArgs),
     /// Show what a character or motion file holds: skeleton tree, channels, frames.
@@ -36,6 +39,13 @@ fn main() -> ExitCode {
             Ok(()) => ExitCode::SUCCESS,
             Err(error) => {
                 eprintln!("esk demo: {error:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Characters(args) => match characters::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(error) => {
+                eprintln!("esk characters: {error:#}");
                 ExitCode::FAILURE
             }
         },

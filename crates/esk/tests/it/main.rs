@@ -193,3 +193,25 @@ fn convert_bvh_to_a_validator_clean_glb() {
     assert!((f64::from(end) - 172.0 / 120.0).abs() < 1e-4, "120 fps timing kept: {end}");
     std::fs::remove_file(&out).ok();
 }
+
+#[test]
+fn characters_lists_and_exports_the_built_ins() {
+    let output = esk().arg("characters").output().expect("run");
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    for name in ["humanoid", "iguana", "fish", "mouse"] {
+        assert!(text.contains(name), "{text}");
+    }
+    let out = std::env::temp_dir().join(format!("esk-fish-{}.glb", std::process::id()));
+    let output = esk().args(["characters", "export", "fish"]).arg(&out).output().expect("run");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    if let Some(report) = testdata::validate_gltf("characters export", &out) {
+        let report: serde_json::Value = serde_json::from_str(&report).expect("json");
+        assert_eq!(report["errors"].as_u64(), Some(0), "{report}");
+    }
+    let scene = esk_io::GltfScene::read(&out).expect("glb");
+    assert!(scene.nodes.iter().any(|n| n.name == "tail_fin"));
+    std::fs::remove_file(&out).ok();
+    let output = esk().args(["characters", "export", "dragon", "x.glb"]).output().expect("run");
+    assert!(!output.status.success() && String::from_utf8_lossy(&output.stderr).contains("dragon"));
+}
