@@ -34,41 +34,25 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
-        Command::Demo(args) => match demo::run(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(error) => {
-                eprintln!("esk demo: {error:#}");
-                ExitCode::FAILURE
-            }
-        },
-        Command::Characters(args) => match characters::run(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(error) => {
-                eprintln!("esk characters: {error:#}");
-                ExitCode::FAILURE
-            }
-        },
-        Command::Convert(args) => match convert::run(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(error) => {
-                eprintln!("esk convert: {error:#}");
-                ExitCode::FAILURE
-            }
-        },
-        Command::Inspect(args) => match inspect::run(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(error) => {
-                eprintln!("esk inspect: {error:#}");
-                ExitCode::FAILURE
-            }
-        },
+    let (name, result) = match &cli.command {
+        Command::Demo(args) => ("demo", demo::run(args)),
+        Command::Characters(args) => ("characters", characters::run(args)),
+        Command::Convert(args) => ("convert", convert::run(args)),
+        Command::Inspect(args) => ("inspect", inspect::run(args)),
         Command::Studio => {
             eprintln!(
                 "esk studio is not built yet: it arrives with the studio issue. \
-                 Meanwhile `esk demo iguana --csv iguana.csv` evaluates the crawling iguana headless."
+                 Meanwhile `esk demo iguana --out iguana.glb` evaluates the crawling iguana headless."
             );
-            ExitCode::from(2)
+            return ExitCode::from(2);
+        }
+    };
+    // Every error is reported once, here, with its causes.
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("esk {name}: {error:#}");
+            ExitCode::FAILURE
         }
     }
 }
