@@ -10,6 +10,42 @@ use std::path::{Path, PathBuf};
 use esk_rig::{EulerOrder, Skeleton, SkeletonBuilder, Transform};
 use glam::{DQuat, DVec3};
 
+/// The cgspeed BVH conversions of the CMU database name the ASF bones differently; this is the
+/// correspondence (cgspeed joint, ASF bone), `root` being the ASF root.
+pub const CGSPEED_TO_ASF: [(&str, &str); 31] = [
+    ("Hips", "root"),
+    ("LHipJoint", "lhipjoint"),
+    ("LeftUpLeg", "lfemur"),
+    ("LeftLeg", "ltibia"),
+    ("LeftFoot", "lfoot"),
+    ("LeftToeBase", "ltoes"),
+    ("RHipJoint", "rhipjoint"),
+    ("RightUpLeg", "rfemur"),
+    ("RightLeg", "rtibia"),
+    ("RightFoot", "rfoot"),
+    ("RightToeBase", "rtoes"),
+    ("LowerBack", "lowerback"),
+    ("Spine", "upperback"),
+    ("Spine1", "thorax"),
+    ("Neck", "lowerneck"),
+    ("Neck1", "upperneck"),
+    ("Head", "head"),
+    ("LeftShoulder", "lclavicle"),
+    ("LeftArm", "lhumerus"),
+    ("LeftForeArm", "lradius"),
+    ("LeftHand", "lwrist"),
+    ("LeftFingerBase", "lhand"),
+    ("LeftHandIndex1", "lfingers"),
+    ("LThumb", "lthumb"),
+    ("RightShoulder", "rclavicle"),
+    ("RightArm", "rhumerus"),
+    ("RightForeArm", "rradius"),
+    ("RightHand", "rwrist"),
+    ("RightFingerBase", "rhand"),
+    ("RightHandIndex1", "rfingers"),
+    ("RThumb", "rthumb"),
+];
+
 /// A degree of freedom of a bone or the root.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dof {

@@ -10,7 +10,7 @@ mod gltf_read;
 mod gltf_write;
 mod motion;
 
-pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, Dof};
+pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, CGSPEED_TO_ASF, Dof};
 pub use bvh::{
     Bvh, BvhChannel, BvhError, BvhFileError, BvhImportOptions, BvhJoint, BvhSummary,
     BvhWriteOptions, UpAxis, write_bvh,

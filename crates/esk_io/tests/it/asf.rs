@@ -24,23 +24,24 @@ const LEGS_AND_SPINE: [&str; 13] = [
     "thorax",
 ];
 
-#[test]
-fn amc_forward_kinematics_matches_the_bvh_conversion() {
-    let Some(dir) = testdata::data_dir("amc_forward_kinematics_matches_the_bvh_conversion") else {
-        return;
-    };
-    let asf = Asf::read(&dir.join("cmu_asfamc/02.asf")).expect("asf");
-    assert_eq!(asf.bones.len(), 30);
-    let amc = asf.read_amc(&dir.join("cmu_asfamc/02_03.amc")).expect("amc");
-    let bvh =
-        Bvh::read(&dir.join("bvh/cmu_02_03_run.bvh"), &BvhImportOptions::default()).expect("bvh");
-    assert_eq!((amc.frames, bvh.frames), (173, 173));
+/// Worst (rotation °, leg and spine distance, upper-body distance) between the AMC forward
+/// kinematics and a BVH conversion of the same take. `asf_name` maps BVH joint names to ASF
+/// bones; `first_bvh_frame` skips a leading T-pose.
+fn compare(
+    asf: &Asf,
+    amc: &esk_io::Amc,
+    bvh: &Bvh,
+    asf_name: impl Fn(&str) -> String,
+    first_bvh_frame: usize,
+) -> (f64, f64, f64) {
+    assert_eq!(amc.frames + first_bvh_frame, bvh.frames);
     let skeleton = bvh.skeleton();
     let bone_of = |name: &str| {
-        if name == "hip" {
+        let bone = asf_name(name);
+        if bone == "root" {
             Some(0)
         } else {
-            asf.bones.iter().position(|b| b.name == name).map(|b| b + 1)
+            asf.bones.iter().position(|b| b.name == bone).map(|b| b + 1)
         }
     };
     let mut locals = vec![Transform::IDENTITY; skeleton.len()];
@@ -48,9 +49,9 @@ fn amc_forward_kinematics_matches_the_bvh_conversion() {
     let mut global = vec![DQuat::IDENTITY; asf.bones.len() + 1];
     let (mut worst_angle, mut worst_lower, mut worst_upper) = (0.0f64, 0.0f64, 0.0f64);
     for frame in 0..amc.frames {
-        bvh.local_pose(frame, &mut locals);
+        bvh.local_pose(frame + first_bvh_frame, &mut locals);
         local_to_model(&skeleton, &locals, &mut model);
-        let root = asf.global_rotations(&amc, frame, &mut global);
+        let root = asf.global_rotations(amc, frame, &mut global);
         // Bone starts: the root, then each bone's parent end.
         let mut start = vec![DVec3::ZERO; asf.bones.len() + 1];
         let mut end = vec![DVec3::ZERO; asf.bones.len()];
@@ -66,20 +67,52 @@ fn amc_forward_kinematics_matches_the_bvh_conversion() {
             worst_angle =
                 worst_angle.max(rotation_angle_between(bvh_rotation, global[b]).to_degrees());
             let distance = model[joint.index()].translation.distance(start[b]);
-            if name == "hip" || LEGS_AND_SPINE.contains(&name) {
+            let bone = if b == 0 { "root" } else { asf.bones[b - 1].name.as_str() };
+            if bone == "root" || LEGS_AND_SPINE.contains(&bone) {
                 worst_lower = worst_lower.max(distance);
             } else {
                 worst_upper = worst_upper.max(distance);
             }
         }
     }
+    (worst_angle, worst_lower, worst_upper)
+}
+
+fn check(what: &str, (angle, lower, upper): (f64, f64, f64)) {
     eprintln!(
-        "AMC vs BVH: rotations {worst_angle:.2e}°, legs and spine {worst_lower:.2e}, upper body {worst_upper:.3}"
+        "{what}: AMC vs BVH rotations {angle:.2e}°, legs and spine {lower:.2e}, upper body {upper:.3}"
     );
-    assert!(worst_angle < 1e-3, "global rotations differ by {worst_angle}°");
-    assert!(worst_lower < 1e-3, "leg and spine positions differ by {worst_lower}");
+    assert!(angle < 1e-3, "{what}: global rotations differ by {angle}°");
+    assert!(lower < 1e-3, "{what}: leg and spine positions differ by {lower}");
     // The BVH zeroes the lowerneck, clavicle and hand offsets: a known upper-body difference.
-    assert!(worst_upper > 1.0 && worst_upper < 3.5, "upper-body difference {worst_upper}");
+    assert!(upper > 1.0 && upper < 3.5, "{what}: upper-body difference {upper}");
+}
+
+#[test]
+fn amc_forward_kinematics_matches_the_bvh_conversions() {
+    let Some(dir) = testdata::data_dir("amc_forward_kinematics_matches_the_bvh_conversions") else {
+        return;
+    };
+    let asf = Asf::read(&dir.join("cmu_asfamc/02.asf")).expect("asf");
+    assert_eq!(asf.bones.len(), 30);
+    let run = asf.read_amc(&dir.join("cmu_asfamc/02_03.amc")).expect("amc");
+    let run_bvh =
+        Bvh::read(&dir.join("bvh/cmu_02_03_run.bvh"), &BvhImportOptions::default()).expect("bvh");
+    // 02_03 uses the ASF names themselves (the root is called hip).
+    let same = |name: &str| if name == "hip" { "root".to_owned() } else { name.to_owned() };
+    check("02_03 run", compare(&asf, &run, &run_bvh, same, 0));
+    // 02_01 uses cgspeed names and adds a T-pose as frame 0.
+    let walk = asf.read_amc(&dir.join("cmu_asfamc/02_01.amc")).expect("amc");
+    let walk_bvh =
+        Bvh::read(&dir.join("bvh/cmu_02_01_walk.bvh"), &BvhImportOptions::default()).expect("bvh");
+    let cgspeed = |name: &str| {
+        esk_io::CGSPEED_TO_ASF
+            .iter()
+            .find(|(c, _)| *c == name)
+            .map(|(_, a)| (*a).to_owned())
+            .unwrap_or_default()
+    };
+    check("02_01 walk", compare(&asf, &walk, &walk_bvh, cgspeed, 1));
 }
 
 #[test]
