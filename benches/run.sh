@@ -14,6 +14,6 @@ mkdir -p docs/bench
   for bench in "esk_rbf rbf" "esk_core evaluate"; do
     set -- $bench
     cargo bench -q -p "$1" --bench "$2" 2>&1 | grep -v -E \
-      '^(Benchmarking|Gnuplot|Warning: Unable| +(change|Compiling|Finished|Running)|No change|Change within|Performance has|Found [0-9]+ outliers| *[0-9]+ \([0-9.]+%\))'
+      '^ *(Benchmarking|Gnuplot|Warning: Unable|change|Compiling|Finished|Running|No change|Change within|Performance has|Found [0-9]+ outliers|[0-9]+ \([0-9.]+%\)|(time|thrpt): +\[[-+−])'
   done
 } | tee "$report"

@@ -190,7 +190,25 @@ impl GltfScene {
             scene.meshes.push(GltfMesh { name: mesh.name().map(str::to_owned), primitives });
         }
         for animation in document.animations() {
-            let channels = animation.channels().filter_map(|c| channel(&c, data)).collect();
+            let mut channels = Vec::new();
+            for c in animation.channels() {
+                let Some(read) = channel(&c, data) else { continue };
+                // Output counts are not checked against input counts by the gltf crate.
+                let per_key = if read.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                let width = match read.path {
+                    Path3::Translation | Path3::Scale => 3,
+                    Path3::Rotation => 4,
+                    Path3::Weights => read.values.len() / (read.times.len() * per_key).max(1),
+                };
+                if width == 0 || read.values.len() != read.times.len() * per_key * width {
+                    let place =
+                        format!("animations[{}].channels[{}]", animation.index(), c.index());
+                    let message =
+                        format!("{} outputs for {} key times", read.values.len(), read.times.len());
+                    return Err(GltfError::Data { path: path.to_owned(), place, message });
+                }
+                channels.push(read);
+            }
             scene.clips.push(GltfClip { name: animation.name().map(str::to_owned), channels });
         }
         Ok(scene)

@@ -99,6 +99,8 @@ pub enum MotionError {
     NoSkin { index: usize, count: usize },
     #[error("frame rate must be positive, got {0}")]
     BadRate(f64),
+    #[error("the file has no nodes to animate")]
+    Empty,
 }
 
 impl Motion {
@@ -129,6 +131,9 @@ impl Motion {
                 .joints
                 .clone(),
         };
+        if wanted.is_empty() {
+            return Err(MotionError::Empty);
+        }
         let ancestry = |n: usize| {
             std::iter::successors(Some(n), |c| scene.nodes[*c].parent).collect::<Vec<_>>()
         };
