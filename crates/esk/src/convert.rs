@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use esk_io::{Asf, Bvh, BvhImportOptions, BvhWriteOptions, GltfScene, Motion, UpAxis, write_glb};
+use esk_io::{
+    Asf, Bvh, BvhImportOptions, BvhWriteOptions, GltfScene, Motion, UpAxis, write_glb,
+    write_scene_glb,
+};
 use esk_rig::EulerOrder;
 
 use crate::inspect::Up;
@@ -74,6 +77,23 @@ fn extension(path: &Path) -> String {
 }
 
 pub fn run(args: &ConvertArgs) -> Result<()> {
+    let gltf_input = matches!(extension(&args.input).as_str(), "glb" | "gltf");
+    if gltf_input && extension(&args.output) == "glb" && args.scale.is_none() {
+        // glTF to glTF keeps the whole character: meshes, skins and every clip.
+        let scene = GltfScene::read(&args.input)?;
+        let (bytes, warnings) = write_scene_glb(&scene);
+        warnings.iter().for_each(|w| eprintln!("warning: {w}"));
+        write_atomically(&args.output, &bytes)?;
+        eprintln!(
+            "wrote {}: {} nodes, {} meshes, {} skins, {} clips (weights renormalised)",
+            args.output.display(),
+            scene.nodes.len(),
+            scene.meshes.len(),
+            scene.skins.len(),
+            scene.clips.len()
+        );
+        return Ok(());
+    }
     let motion = match extension(&args.input).as_str() {
         "bvh" => {
             let up = if args.up == Up::Z { UpAxis::Z } else { UpAxis::Y };

@@ -17,17 +17,58 @@ struct Blob {
 }
 
 impl Blob {
-    /// Adds `values` as an accessor of `kind` (`"SCALAR"`, `"VEC3"`, `"VEC4"`) and returns its
-    /// index. `min`/`max` are written for every accessor (the spec requires them for animation
-    /// inputs; they cost nothing elsewhere).
-    fn accessor(&mut self, values: &[f32], width: usize, kind: &str) -> usize {
+    /// Appends raw little-endian bytes as a 4-byte-aligned buffer view; returns its index.
+    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
         while !self.bytes.len().is_multiple_of(4) {
             self.bytes.push(0);
         }
         let offset = self.bytes.len();
-        self.bytes.extend(values.iter().flat_map(|v| v.to_le_bytes()));
-        self.views
-            .push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": values.len() * 4 }));
+        self.bytes.extend_from_slice(bytes);
+        let mut view = json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() });
+        if let Some(target) = target {
+            view["target"] = json!(target);
+        }
+        self.views.push(view);
+        self.views.len() - 1
+    }
+
+    /// Unsigned-short joint indices (`VEC4`).
+    fn joints(&mut self, joints: &[[u16; 4]]) -> usize {
+        let bytes: Vec<u8> = joints.iter().flatten().flat_map(|j| j.to_le_bytes()).collect();
+        let view = self.view(&bytes, Some(34962));
+        self.accessors.push(json!({ "bufferView": view, "componentType": 5123, "count": joints.len(), "type": "VEC4" }));
+        self.accessors.len() - 1
+    }
+
+    /// Triangle indices (`SCALAR` unsigned int).
+    fn indices(&mut self, indices: &[u32]) -> usize {
+        let bytes: Vec<u8> = indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let view = self.view(&bytes, Some(34963));
+        self.accessors.push(json!({ "bufferView": view, "componentType": 5125, "count": indices.len(), "type": "SCALAR" }));
+        self.accessors.len() - 1
+    }
+
+    /// Adds `values` as an accessor of `kind` (`"SCALAR"`, `"VEC3"`, `"VEC4"`) and returns its
+    /// index. `min`/`max` are written for every accessor (the spec requires them for animation
+    /// inputs; they cost nothing elsewhere).
+    fn accessor(&mut self, values: &[f32], width: usize, kind: &str) -> usize {
+        self.float_accessor(values, width, kind, None)
+    }
+
+    /// Float vertex attributes, in a view marked as vertex data.
+    fn vertex_accessor(&mut self, values: &[f32], width: usize, kind: &str) -> usize {
+        self.float_accessor(values, width, kind, Some(34962))
+    }
+
+    fn float_accessor(
+        &mut self,
+        values: &[f32],
+        width: usize,
+        kind: &str,
+        target: Option<u32>,
+    ) -> usize {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.view(&bytes, target);
         let mut min = vec![f32::INFINITY; width];
         let mut max = vec![f32::NEG_INFINITY; width];
         for chunk in values.chunks(width) {
@@ -150,4 +191,154 @@ fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
         out.extend(std::iter::repeat_n(0u8, pad(bin.len())));
     }
     out
+}
+
+/// A whole imported scene written back as `.glb`: every node (names and rest TRS kept), skinned
+/// and rigid meshes (positions, normals, indices, renormalised weights), skins with their
+/// inverse bind matrices, and every clip's translation, rotation and scale channels. Returns
+/// the bytes and what could not be kept (materials, textures, morph targets).
+pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
+    let mut blob = Blob::default();
+    let mut warnings = Vec::new();
+    let nodes: Vec<Value> = scene
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let children: Vec<usize> =
+                (0..scene.nodes.len()).filter(|c| scene.nodes[*c].parent == Some(i)).collect();
+            let mut node = json!({
+                "name": n.name,
+                "translation": n.rest.translation.to_array(),
+                "rotation": n.rest.rotation.to_array(),
+                "scale": n.rest.scale.to_array(),
+            });
+            if !children.is_empty() {
+                node["children"] = json!(children);
+            }
+            if let Some(mesh) = n.mesh {
+                node["mesh"] = json!(mesh);
+            }
+            if let Some(skin) = n.skin {
+                node["skin"] = json!(skin);
+            }
+            node
+        })
+        .collect();
+    let meshes: Vec<Value> = scene
+        .meshes
+        .iter()
+        .map(|mesh| {
+            let primitives: Vec<Value> =
+                mesh.primitives.iter().map(|p| primitive(&mut blob, p, &mut warnings)).collect();
+            let mut value = json!({ "primitives": primitives });
+            if let Some(name) = &mesh.name {
+                value["name"] = json!(name);
+            }
+            value
+        })
+        .collect();
+    let skins: Vec<Value> = scene
+        .skins
+        .iter()
+        .map(|skin| {
+            let matrices: Vec<f32> = skin
+                .inverse_bind
+                .iter()
+                .flat_map(|m| glam::DMat4::from(*m).to_cols_array().map(|v| v as f32))
+                .collect();
+            let mut value = json!({ "joints": skin.joints, "inverseBindMatrices": blob.accessor(&matrices, 16, "MAT4") });
+            if let Some(name) = &skin.name {
+                value["name"] = json!(name);
+            }
+            if let Some(root) = skin.skeleton {
+                value["skeleton"] = json!(root);
+            }
+            value
+        })
+        .collect();
+    let mut animations = Vec::new();
+    for clip in &scene.clips {
+        let (mut samplers, mut channels) = (Vec::new(), Vec::new());
+        for c in &clip.channels {
+            let (path, kind, width) = match c.path {
+                crate::Path3::Translation => ("translation", "VEC3", 3),
+                crate::Path3::Rotation => ("rotation", "VEC4", 4),
+                crate::Path3::Scale => ("scale", "VEC3", 3),
+                crate::Path3::Weights => {
+                    warnings.push(
+                        "morph-target weight channels dropped (morph targets are not kept)"
+                            .to_owned(),
+                    );
+                    continue;
+                }
+            };
+            let input = blob.accessor(&c.times, 1, "SCALAR");
+            let output = blob.accessor(&c.values, width, kind);
+            let interpolation = match c.interpolation {
+                crate::Interpolation::Linear => "LINEAR",
+                crate::Interpolation::Step => "STEP",
+                crate::Interpolation::CubicSpline => "CUBICSPLINE",
+            };
+            samplers
+                .push(json!({ "input": input, "output": output, "interpolation": interpolation }));
+            channels.push(json!({ "sampler": samplers.len() - 1, "target": { "node": c.node, "path": path } }));
+        }
+        if !channels.is_empty() {
+            let mut value = json!({ "channels": channels, "samplers": samplers });
+            if let Some(name) = &clip.name {
+                value["name"] = json!(name);
+            }
+            animations.push(value);
+        }
+    }
+    let roots: Vec<usize> =
+        (0..scene.nodes.len()).filter(|i| scene.nodes[*i].parent.is_none()).collect();
+    let mut document = json!({
+        "asset": { "version": "2.0", "generator": concat!("esk ", env!("CARGO_PKG_VERSION")) },
+        "scene": 0,
+        "scenes": [{ "nodes": roots }],
+        "nodes": nodes,
+    });
+    for (key, value) in [("meshes", meshes), ("skins", skins), ("animations", animations)] {
+        if !value.is_empty() {
+            document[key] = json!(value);
+        }
+    }
+    if !blob.bytes.is_empty() {
+        document["buffers"] = json!([{ "byteLength": blob.bytes.len() }]);
+        document["bufferViews"] = json!(blob.views);
+        document["accessors"] = json!(blob.accessors);
+    }
+    warnings.sort();
+    warnings.dedup();
+    (glb(&serde_json::to_vec(&document).expect("a JSON value serialises"), &blob.bytes), warnings)
+}
+
+fn primitive(blob: &mut Blob, p: &crate::GltfPrimitive, warnings: &mut Vec<String>) -> Value {
+    let positions: Vec<f32> = p.positions.iter().flat_map(|v| v.to_array()).collect();
+    let mut attributes = json!({ "POSITION": blob.vertex_accessor(&positions, 3, "VEC3") });
+    if p.normals.len() == p.positions.len() && !p.normals.is_empty() {
+        let normals: Vec<f32> =
+            p.normals.iter().flat_map(|n| n.normalize_or_zero().to_array()).collect();
+        attributes["NORMAL"] = json!(blob.vertex_accessor(&normals, 3, "VEC3"));
+    }
+    if let Some(influences) = &p.influences {
+        let joints: Vec<[u16; 4]> = influences.iter().map(|i| i.joints).collect();
+        // Weights were renormalised on import.
+        let weights: Vec<f32> = influences.iter().flat_map(|i| i.weights).collect();
+        attributes["JOINTS_0"] = json!(blob.joints(&joints));
+        attributes["WEIGHTS_0"] = json!(blob.vertex_accessor(&weights, 4, "VEC4"));
+    }
+    if p.morph_targets > 0 {
+        warnings.push("morph targets dropped".to_owned());
+    }
+    if p.attributes.iter().any(|a| a.starts_with("TEXCOORD") || a.starts_with("COLOR")) {
+        warnings.push("texture coordinates, colours and materials dropped".to_owned());
+    }
+    let mut value = json!({ "attributes": attributes });
+    if let Some(indices) = &p.indices {
+        value["indices"] = json!(blob.indices(indices));
+    }
+    value
 }

@@ -19,5 +19,5 @@ pub use gltf_read::{
     GltfChannel, GltfClip, GltfError, GltfMesh, GltfNode, GltfPrimitive, GltfScene, GltfSkin,
     GltfSummary, Interpolation, Path3,
 };
-pub use gltf_write::write_glb;
+pub use gltf_write::{write_glb, write_scene_glb};
 pub use motion::{Motion, MotionError};

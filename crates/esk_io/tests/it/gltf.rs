@@ -301,3 +301,73 @@ fn a_gltf_clip_as_bvh_keeps_every_joint_in_place() {
         assert!(worst < 1e-5 * extent, "{file}: joints off by {worst} (extent {extent})");
     }
 }
+
+#[test]
+fn whole_scenes_round_trip_validator_clean_with_renormalised_weights() {
+    use esk_io::write_scene_glb;
+    let Some((dir, _)) = data("gltf scene round trip") else { return };
+    for file in FILES {
+        let original = GltfScene::read(&dir.join(file)).expect(file);
+        let (bytes, warnings) = write_scene_glb(&original);
+        let out = std::env::temp_dir().join(format!(
+            "esk-scene-{}-{}.glb",
+            std::process::id(),
+            original.file
+        ));
+        std::fs::write(&out, &bytes).expect("write");
+        if let Some(report) = testdata::validate_gltf("whole_scenes_round_trip", &out) {
+            let report: Value = serde_json::from_str(&report).expect("validator json");
+            assert_eq!(
+                report["errors"], 0,
+                "{file}: {report} (warnings of the writer: {warnings:?})"
+            );
+        }
+        let back = GltfScene::parse(&bytes, &out).expect("reads back");
+        std::fs::remove_file(&out).ok();
+        // Structure kept: names, parents, rest transforms, skins, mesh sizes.
+        assert_eq!(back.nodes.len(), original.nodes.len());
+        for (a, b) in back.nodes.iter().zip(&original.nodes) {
+            assert_eq!(
+                (&a.name, a.parent, a.mesh, a.skin),
+                (&b.name, b.parent, b.mesh, b.skin),
+                "{file}"
+            );
+            assert!(
+                a.rest.translation.distance(b.rest.translation)
+                    < 1e-6 * b.rest.translation.length().max(1.0)
+            );
+        }
+        assert_eq!(
+            back.skins.iter().map(|s| s.joints.clone()).collect::<Vec<_>>(),
+            original.skins.iter().map(|s| s.joints.clone()).collect::<Vec<_>>()
+        );
+        for (m, n) in back.meshes.iter().zip(&original.meshes) {
+            for (p, q) in m.primitives.iter().zip(&n.primitives) {
+                assert_eq!(
+                    (p.positions.len(), p.indices.as_ref().map(Vec::len)),
+                    (q.positions.len(), q.indices.as_ref().map(Vec::len))
+                );
+                if let Some(influences) = &p.influences {
+                    let (lo, hi) = p.raw_weight_sums.expect("weights");
+                    assert!(
+                        (lo - 1.0).abs() < 1e-5 && (hi - 1.0).abs() < 1e-5,
+                        "{file}: weights stored renormalised"
+                    );
+                    assert_eq!(influences.len(), q.positions.len());
+                }
+            }
+        }
+        // Every key value survives exactly (f32 in, f32 out), against the original accessors.
+        for (clip, original_clip) in back.clips.iter().zip(&original.clips) {
+            let kept: Vec<&GltfChannel> =
+                original_clip.channels.iter().filter(|c| c.path != Path3::Weights).collect();
+            assert_eq!(clip.channels.len(), kept.len());
+            for (c, o) in clip.channels.iter().zip(kept) {
+                assert_eq!((c.node, c.path, &c.times), (o.node, o.path, &o.times));
+                for k in 0..c.times.len() {
+                    assert_eq!(c.key(k), o.key(k), "{file}: key {k}");
+                }
+            }
+        }
+    }
+}
