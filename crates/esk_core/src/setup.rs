@@ -9,7 +9,9 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::character::Character;
-use crate::manipulator::{Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue};
+use crate::manipulator::{
+    IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
+};
 use crate::rotation::RotationMode;
 
 /// Identifies a set (and its one controller) within a setup; stable across edits.
@@ -107,8 +109,10 @@ pub enum SetupError {
         "IK chain {start:?} → {end:?} is invalid: the start must be a proper ancestor of the end"
     )]
     BadChain { start: String, end: String },
-    #[error("manipulator {0:?} is already in set {1:?}; remove it there first")]
+    #[error("manipulator {0:?} is used by {1:?}; remove it there first")]
     ManipulatorInUse(String, String),
+    #[error("an IK pole must be a locator manipulator, and {0:?} is not")]
+    NotALocator(String),
     #[error("set {0:?} is already driven by synchronizing set {1:?}")]
     AlreadyDriven(String, String),
     #[error("a set needs at least one manipulator or child")]
@@ -189,6 +193,11 @@ impl Setup {
             return Err(SetupError::DuplicateName(manipulator.name));
         }
         check_joints(skeleton, &manipulator)?;
+        if let ManipulatorKind::Ik(IkHandle { pole: Pole::Locator(pole), .. }) = manipulator.kind
+            && !matches!(self.manipulator(pole)?.kind, ManipulatorKind::Locator { .. })
+        {
+            return Err(SetupError::NotALocator(self.manipulator(pole)?.name.clone()));
+        }
         for joint in manipulator.driven_joints(skeleton) {
             if let Some(other) =
                 self.manipulators.values().find(|m| m.driven_joints(skeleton).contains(&joint))
@@ -205,9 +214,18 @@ impl Setup {
         Ok(id)
     }
 
-    /// Removes a manipulator that no set uses.
+    /// Removes a manipulator that no set uses and no IK handle has as its pole.
     pub fn manipulator_remove(&mut self, id: ManipulatorId) -> Result<Manipulator, SetupError> {
         let manipulator = self.manipulator(id)?;
+        let pole_of = self.manipulators.values().find(|m| {
+            matches!(m.kind, ManipulatorKind::Ik(IkHandle { pole: Pole::Locator(p), .. }) if p == id)
+        });
+        if let Some(handle) = pole_of {
+            return Err(SetupError::ManipulatorInUse(
+                manipulator.name.clone(),
+                handle.name.clone(),
+            ));
+        }
         if let Some(set) = self.set_of_manipulator(id) {
             return Err(SetupError::ManipulatorInUse(
                 manipulator.name.clone(),

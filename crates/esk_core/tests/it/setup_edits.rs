@@ -159,3 +159,31 @@ fn a_driven_controller_under_an_empty_set_stays_put_frame_after_frame() {
         );
     }
 }
+
+#[test]
+fn an_ik_pole_must_be_an_existing_locator_and_stays_while_used() {
+    let built = Creature::Iguana.build();
+    let s = &built.character.skeleton;
+    let mut setup = esk_core::Setup::new();
+    let head = setup
+        .manipulator_add(s, Manipulator::joint(s, s.find("head").expect("head")))
+        .expect("head");
+    let mut leg =
+        Manipulator::ik(s, "leg", s.find("l_thigh").expect("j"), s.find("l_foot").expect("j"));
+    if let ManipulatorKind::Ik(ik) = &mut leg.kind {
+        ik.pole = esk_core::Pole::Locator(head);
+    }
+    assert!(matches!(setup.manipulator_add(s, leg.clone()), Err(SetupError::NotALocator(_))));
+    let locator = Manipulator {
+        name: "knee_target".into(),
+        kind: ManipulatorKind::Locator { parent: None, rest: esk_rig::Transform::IDENTITY },
+        mask: esk_core::ChannelMask::ALL,
+    };
+    let pole = setup.manipulator_add(s, locator).expect("locator");
+    if let ManipulatorKind::Ik(ik) = &mut leg.kind {
+        ik.pole = esk_core::Pole::Locator(pole);
+    }
+    setup.manipulator_add(s, leg).expect("leg with a locator pole");
+    assert!(matches!(setup.manipulator_remove(pole), Err(SetupError::ManipulatorInUse(..))));
+    Evaluator::new(&built.character, &setup).expect("compiles");
+}
