@@ -308,6 +308,10 @@ impl Evaluator {
 
     /// Evaluates one time step. `input[slot]` is the absolute position of a top controller,
     /// or the additive offset of a driven one, in the set's frame. Allocates nothing.
+    ///
+    /// # Panics
+    /// If `input` has fewer entries than there are sets, or `buffers` came from another
+    /// evaluator.
     pub fn evaluate(&self, input: &[DVec3], buffers: &mut EvalBuffers) {
         if buffers.channels.len() < self.max_channels {
             // Only after a refit added channels; never in steady state.

@@ -240,11 +240,14 @@ impl Bvh {
         builder.build().expect("a parsed BVH hierarchy is a valid skeleton")
     }
 
-    /// Local transforms of every joint at `frame` (clamped to the last), in file order.
+    /// Local transforms of every joint at `frame` (clamped to the last; rest for a file without
+    /// frames), in file order.
     pub fn local_pose(&self, frame: usize, out: &mut [Transform]) {
         let width = self.channel_count();
         let frame = frame.min(self.frames.saturating_sub(1));
-        let values = &self.motion[frame * width..(frame + 1) * width];
+        // A file with no frames poses at rest: every channel 0.
+        let rest = vec![0.0; if self.frames == 0 { width } else { 0 }];
+        let values = self.motion.get(frame * width..(frame + 1) * width).unwrap_or(&rest);
         let mut column = 0;
         for (joint, local) in self.joints.iter().zip(out.iter_mut()) {
             let mut translation = joint.offset;

@@ -94,6 +94,16 @@ fn a_hand_computed_pose() {
 }
 
 #[test]
+fn a_file_without_frames_poses_at_rest() {
+    let empty = TINY.replace("Frames: 2", "Frames: 0");
+    let cut = &empty[..empty.find("0 0 0 0 0 0 0 0 0").expect("first frame")];
+    let bvh = Bvh::parse(cut.as_bytes()).expect("parse");
+    let mut locals = vec![Transform::IDENTITY; 2];
+    bvh.local_pose(5, &mut locals);
+    assert!(locals[1].translation.distance(DVec3::X) < 1e-15);
+}
+
+#[test]
 fn malformed_files_give_the_line() {
     let cases: [(&str, &str, usize); 4] = [
         ("\r\n1 2 3 90 0 0 0 0 90\r\n", "\r\n1 2 3 90 0 0 0 90\r\n", 20),
