@@ -5,6 +5,7 @@
 mod fish;
 mod humanoid;
 mod iguana;
+pub mod mesh;
 mod mouse;
 mod script;
 

@@ -5,6 +5,7 @@ mod alloc;
 mod hierarchy;
 mod iguana;
 mod ik;
+mod meshes;
 mod rotations;
 mod setup_edits;
 
