@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use esk_core::creatures::{Creature, GENERATOR_VERSION};
-use esk_io::{Motion, write_glb};
+use esk_io::{GltfScene, write_scene_glb};
 
 use crate::convert::write_atomically;
 use crate::inspect::print;
@@ -18,8 +18,7 @@ pub struct CharactersArgs {
 
 #[derive(Debug, Subcommand)]
 pub enum CharactersCommand {
-    /// Write a built-in creature's skeleton in its rest pose as a .glb (meshes arrive with the
-    /// creature-mesh work of the characters issue).
+    /// Write a built-in creature (skinned body and skeleton, rest pose) as a .glb.
     Export {
         /// humanoid, iguana, fish or mouse.
         name: String,
@@ -52,15 +51,25 @@ pub fn run(args: &CharactersArgs) -> Result<()> {
             if !out.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb")) {
                 bail!("{}: characters export writes .glb", out.display());
             }
-            let skeleton = creature.build().character.skeleton;
-            let locals = skeleton.rest().to_vec();
-            let motion =
-                Motion { skeleton, end_sites: Vec::new(), locals, frame_time_s: 1.0 / 30.0 };
-            write_atomically(out, &write_glb(&motion, "rest")).context("exporting")?;
-            eprintln!(
-                "wrote {} ({} joints) to {}",
+            let character = creature.build().character;
+            let mesh = creature.mesh();
+            let scene = GltfScene::from_skinned_mesh(
                 creature.name(),
-                motion.skeleton.len(),
+                &character.skeleton,
+                &character.rest_model,
+                &mesh.positions,
+                &mesh.normals,
+                &mesh.triangles,
+                &mesh.influences,
+            );
+            let (bytes, _) = write_scene_glb(&scene);
+            write_atomically(out, &bytes).context("exporting")?;
+            eprintln!(
+                "wrote {} ({} joints, {} vertices, {} triangles) to {}",
+                creature.name(),
+                character.skeleton.len(),
+                mesh.positions.len(),
+                mesh.triangles.len(),
                 out.display()
             );
             Ok(())

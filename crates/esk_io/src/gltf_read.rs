@@ -764,3 +764,70 @@ impl GltfChannel {
         }
     }
 }
+
+impl GltfScene {
+    /// A skinned character as a scene ready for [`crate::write_scene_glb`]: one node per joint
+    /// (rest TRS, names kept), one skin over all joints with inverse bind matrices from the rest
+    /// pose, and the mesh (bind pose, model space) on a root node of its own.
+    pub fn from_skinned_mesh(
+        name: &str,
+        skeleton: &Skeleton,
+        rest_model: &[DAffine3],
+        positions: &[DVec3],
+        normals: &[DVec3],
+        triangles: &[[u32; 3]],
+        influences: &[Influences],
+    ) -> Self {
+        let mut nodes: Vec<GltfNode> = skeleton
+            .joints()
+            .map(|j| GltfNode {
+                name: skeleton.name(j).to_owned(),
+                parent: skeleton.parent(j).map(|p| p.index()),
+                rest: skeleton.rest()[j.index()],
+                mesh: None,
+                skin: None,
+            })
+            .collect();
+        nodes.push(GltfNode {
+            name: format!("{name}_body"),
+            parent: None,
+            rest: Transform::IDENTITY,
+            mesh: Some(0),
+            skin: Some(0),
+        });
+        let to_f32 = |v: &DVec3| v.as_vec3();
+        let primitive = GltfPrimitive {
+            positions: positions.iter().map(to_f32).collect(),
+            normals: normals.iter().map(to_f32).collect(),
+            indices: Some(triangles.iter().flatten().copied().collect()),
+            influences: Some(influences.to_vec()),
+            raw_weight_sums: Some((1.0, 1.0)),
+            attributes: vec![
+                "JOINTS_0".into(),
+                "NORMAL".into(),
+                "POSITION".into(),
+                "WEIGHTS_0".into(),
+            ],
+            morph_targets: 0,
+        };
+        let skin = GltfSkin {
+            name: Some(name.to_owned()),
+            joints: (0..skeleton.len()).collect(),
+            inverse_bind: rest_model.iter().map(DAffine3::inverse).collect(),
+            skeleton: skeleton.joints().find(|j| skeleton.parent(*j).is_none()).map(|j| j.index()),
+        };
+        Self {
+            file: format!("{name}.glb"),
+            generator: Some(concat!("esk ", env!("CARGO_PKG_VERSION")).to_owned()),
+            version: "2.0".to_owned(),
+            extensions_used: Vec::new(),
+            nodes,
+            skins: vec![skin],
+            meshes: vec![GltfMesh {
+                name: Some(format!("{name}_body")),
+                primitives: vec![primitive],
+            }],
+            clips: Vec::new(),
+        }
+    }
+}

@@ -207,10 +207,19 @@ fn characters_lists_and_exports_the_built_ins() {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     if let Some(report) = testdata::validate_gltf("characters export", &out) {
         let report: serde_json::Value = serde_json::from_str(&report).expect("json");
-        assert_eq!(report["errors"].as_u64(), Some(0), "{report}");
+        assert_eq!(
+            (report["errors"].as_u64(), report["warnings"].as_u64()),
+            (Some(0), Some(0)),
+            "{report}"
+        );
     }
     let scene = esk_io::GltfScene::read(&out).expect("glb");
     assert!(scene.nodes.iter().any(|n| n.name == "tail_fin"));
+    // The skinned body came along: 3-10k vertices bound to the fish's 11 joints.
+    let body = &scene.meshes[0].primitives[0];
+    assert!((3000..=10_000).contains(&body.positions.len()));
+    assert_eq!(scene.skins[0].joints.len(), 11);
+    assert!(body.influences.as_ref().is_some_and(|i| i.len() == body.positions.len()));
     std::fs::remove_file(&out).ok();
     let output = esk().args(["characters", "export", "dragon", "x.glb"]).output().expect("run");
     assert!(!output.status.success() && String::from_utf8_lossy(&output.stderr).contains("dragon"));

@@ -128,9 +128,9 @@ fn keep_largest_component(mesh: &mut CreatureMesh) {
     let mut remap = vec![u32::MAX; n];
     let mut positions = Vec::new();
     let mut normals = Vec::new();
-    for i in 0..n {
+    for (i, slot) in remap.iter_mut().enumerate() {
         if root(&mut parent, i) == largest {
-            remap[i] = positions.len() as u32;
+            *slot = positions.len() as u32;
             positions.push(mesh.positions[i]);
             normals.push(mesh.normals[i]);
         }
@@ -226,6 +226,18 @@ fn polygonise(blobs: &[Blob], lo: DVec3, hi: DVec3, cell: f64) -> CreatureMesh {
         }
     }
     mesh.normals = mesh.positions.iter().map(|p| gradient_normal(blobs, *p, cell * 0.25)).collect();
+    // Where the blended field is flat the gradient vanishes: use the faces around the vertex.
+    let mut face_normals = vec![DVec3::ZERO; mesh.positions.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        let n = (b - a).cross(c - a);
+        t.iter().for_each(|i| face_normals[*i as usize] += n);
+    }
+    for (normal, fallback) in mesh.normals.iter_mut().zip(face_normals) {
+        if normal.length_squared() < 0.25 {
+            *normal = fallback.try_normalize().unwrap_or(DVec3::Y);
+        }
+    }
     mesh
 }
 
@@ -289,6 +301,9 @@ pub fn blobs_along_bones(
     blobs
 }
 
+/// A tip part: the joint it grows from, its offset (model space) and its end radius.
+type Tip = (&'static str, DVec3, f64);
+
 impl super::Creature {
     /// The creature's body: 3–10k vertices, closed, connected and skinned.
     pub fn mesh(self) -> CreatureMesh {
@@ -296,7 +311,7 @@ impl super::Creature {
         let character = &built.character;
         let z = DVec3::Z;
         let y = DVec3::Y;
-        let (radius, tips): (fn(&str) -> f64, Vec<(&str, DVec3, f64)>) = match self {
+        let (radius, tips): (fn(&str) -> f64, Vec<Tip>) = match self {
             super::Creature::Iguana => (
                 iguana_radius,
                 vec![
