@@ -125,3 +125,103 @@ fn joints_blend_between_their_bones() {
         );
     }
 }
+
+/// A small CPU rasteriser: orthographic three-quarter view, z-buffer, Lambert shading.
+fn render(mesh: &CreatureMesh, width: usize, height: usize) -> Vec<u8> {
+    use glam::{DQuat, DVec3};
+    let view = DQuat::from_rotation_x(0.35) * DQuat::from_rotation_y(-0.8);
+    let points: Vec<DVec3> = mesh.positions.iter().map(|p| view * *p).collect();
+    let (lo, hi) = points
+        .iter()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
+    let scale = 0.9 * (width as f64 / (hi.x - lo.x)).min(height as f64 / (hi.y - lo.y));
+    let centre = (lo + hi) * 0.5;
+    let screen = |p: DVec3| {
+        DVec3::new(
+            width as f64 / 2.0 + (p.x - centre.x) * scale,
+            height as f64 / 2.0 - (p.y - centre.y) * scale,
+            p.z,
+        )
+    };
+    let light = DVec3::new(-0.4, 0.7, 0.6).normalize();
+    let mut depth = vec![f64::NEG_INFINITY; width * height];
+    let mut image = vec![0u8; width * height * 3];
+    for pixel in image.chunks_mut(3) {
+        pixel.copy_from_slice(&[236, 232, 224]);
+    }
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| screen(points[i as usize]));
+        let normal = (view
+            * (mesh.positions[t[1] as usize] - mesh.positions[t[0] as usize])
+                .cross(mesh.positions[t[2] as usize] - mesh.positions[t[0] as usize]))
+        .normalize_or_zero();
+        if normal.z <= 0.0 {
+            continue; // facing away
+        }
+        let vertex_normals = t.map(|i| view * mesh.normals[i as usize]);
+        let (x0, x1) = (
+            a.x.min(b.x).min(c.x).floor().max(0.0) as usize,
+            (a.x.max(b.x).max(c.x).ceil() as usize).min(width - 1),
+        );
+        let (y0, y1) = (
+            a.y.min(b.y).min(c.y).floor().max(0.0) as usize,
+            (a.y.max(b.y).max(c.y).ceil() as usize).min(height - 1),
+        );
+        let area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                let w0 = ((b.x - px) * (c.y - py) - (b.y - py) * (c.x - px)) / area;
+                let w1 = ((c.x - px) * (a.y - py) - (c.y - py) * (a.x - px)) / area;
+                let w2 = 1.0 - w0 - w1;
+                if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
+                    continue;
+                }
+                let z = w0 * a.z + w1 * b.z + w2 * c.z;
+                let i = y * width + x;
+                if z > depth[i] {
+                    depth[i] = z;
+                    // Smooth shading from the interpolated vertex normals.
+                    let n =
+                        (vertex_normals[0] * w0 + vertex_normals[1] * w1 + vertex_normals[2] * w2)
+                            .normalize_or_zero();
+                    let shade = 0.25 + 0.75 * n.dot(light).max(0.0);
+                    let colour = [
+                        (70.0 + 120.0 * shade) as u8,
+                        (110.0 + 120.0 * shade) as u8,
+                        (60.0 + 90.0 * shade) as u8,
+                    ];
+                    image[i * 3..i * 3 + 3].copy_from_slice(&colour);
+                }
+            }
+        }
+    }
+    image
+}
+
+#[test]
+fn renders_of_every_creature_for_the_readme() {
+    let (width, height) = (320, 200);
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/creatures");
+    std::fs::create_dir_all(&docs).expect("docs folder");
+    for creature in Creature::ALL {
+        let image = render(&creature.mesh(), width, height);
+        let covered = image.chunks(3).filter(|p| p != &[236, 232, 224]).count();
+        assert!(
+            covered * 20 > width * height,
+            "{}: the body covers only {covered} pixels",
+            creature.name()
+        );
+        let path = docs.join(format!("{}.png", creature.name()));
+        let file = std::io::BufWriter::new(std::fs::File::create(&path).expect("png file"));
+        let mut encoder = png::Encoder::new(file, width as u32, height as u32);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.write_header().expect("png header").write_image_data(&image).expect("png data");
+    }
+}
