@@ -6,10 +6,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_core::creatures::{IguanaScript, iguana_setup};
+use esk_core::creatures::{Creature, IguanaScript, iguana_setup};
 use esk_core::{EvalBuffers, Evaluator, ManipulatorKind, Setup};
-use esk_io::{BvhWriteOptions, Motion, write_glb};
-use esk_rig::EulerOrder;
+use esk_io::{BvhWriteOptions, GltfClip, GltfScene, Motion, write_scene_glb};
+use esk_rig::{EulerOrder, JointId};
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -84,13 +84,26 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             locals,
             frame_time_s: 1.0 / args.fps,
         };
-        let bytes =
-            match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref()
-            {
-                Some("glb") => write_glb(&motion, "crawl"),
-                Some("bvh") => motion.to_bvh(&BvhWriteOptions::default()).0.into_bytes(),
-                _ => bail!("{}: --out writes .glb or .bvh", path.display()),
-            };
+        let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let bytes = match extension.as_deref() {
+            // The character itself (skinned body) with the baked crawl.
+            Some("glb") => {
+                let mesh = Creature::Iguana.mesh();
+                let mut scene = GltfScene::from_skinned_mesh(
+                    "iguana",
+                    &motion.skeleton,
+                    &character.rest_model,
+                    &mesh.positions,
+                    &mesh.normals,
+                    &mesh.triangles,
+                    &mesh.influences,
+                );
+                scene.clips.push(GltfClip::from_motion(&motion, "crawl", JointId::index));
+                write_scene_glb(&scene).0
+            }
+            Some("bvh") => motion.to_bvh(&BvhWriteOptions::default()).0.into_bytes(),
+            _ => bail!("{}: --out writes .glb or .bvh", path.display()),
+        };
         write_atomically(path, &bytes)?;
         eprintln!(
             "wrote {} frames of {} joints to {}",

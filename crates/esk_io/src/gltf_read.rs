@@ -831,3 +831,49 @@ impl GltfScene {
         }
     }
 }
+
+impl GltfClip {
+    /// A baked [`crate::Motion`] as LINEAR channels on the nodes `node_of(joint)`: rotation for
+    /// every joint (hemisphere-continuous), translation for the roots and any joint that moves.
+    pub fn from_motion(
+        motion: &crate::Motion,
+        name: &str,
+        node_of: impl Fn(esk_rig::JointId) -> usize,
+    ) -> Self {
+        let skeleton = &motion.skeleton;
+        let frames = motion.frames();
+        let times: Vec<f32> =
+            (0..frames).map(|f| (f as f64 * motion.frame_time_s) as f32).collect();
+        let mut channels = Vec::new();
+        for j in skeleton.joints() {
+            let track = |f: usize| motion.frame(f)[j.index()];
+            let rest = skeleton.rest()[j.index()].translation;
+            let moves = (0..frames)
+                .any(|f| track(f).translation.distance(rest) > 1e-9 * rest.length().max(1.0));
+            if moves || skeleton.parent(j).is_none() {
+                let values = (0..frames)
+                    .flat_map(|f| track(f).translation.to_array().map(|v| v as f32))
+                    .collect();
+                channels.push(GltfChannel {
+                    node: node_of(j),
+                    path: Path3::Translation,
+                    interpolation: Interpolation::Linear,
+                    times: times.clone(),
+                    values,
+                });
+            }
+            let mut rotations: Vec<DQuat> =
+                (0..frames).map(|f| track(f).rotation.normalize()).collect();
+            esk_rig::make_hemisphere_continuous(&mut rotations);
+            let values = rotations.iter().flat_map(|q| q.to_array().map(|v| v as f32)).collect();
+            channels.push(GltfChannel {
+                node: node_of(j),
+                path: Path3::Rotation,
+                interpolation: Interpolation::Linear,
+                times: times.clone(),
+                values,
+            });
+        }
+        Self { name: Some(name.to_owned()), channels }
+    }
+}

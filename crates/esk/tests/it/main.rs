@@ -38,7 +38,8 @@ fn demo_iguana_writes_every_manipulator_channel_for_700_frames() {
         (lo.min(r[column]), hi.max(r[column]))
     });
     assert!(hi - lo > 0.03, "foot height range {lo}..{hi}");
-    // The baked animation: validator-clean, 700 frames at 30 fps of the 32-joint iguana.
+    // The character with its baked crawl: validator-clean, 700 frames at 30 fps on the
+    // 32-joint iguana and its skinned body.
     if let Some(report) = testdata::validate_gltf("demo glb", &glb) {
         let report: serde_json::Value = serde_json::from_str(&report).expect("json");
         assert_eq!(
@@ -48,7 +49,7 @@ fn demo_iguana_writes_every_manipulator_channel_for_700_frames() {
         );
     }
     let scene = esk_io::GltfScene::read(&glb).expect("glb");
-    assert_eq!(scene.nodes.len(), 32);
+    assert_eq!((scene.nodes.len(), scene.meshes.len(), scene.skins.len()), (33, 1, 1));
     let last = scene.clips[0].channels[0].times.last().copied().expect("keys");
     assert!((f64::from(last) - 699.0 / 30.0).abs() < 1e-4);
     std::fs::remove_dir_all(&dir).ok();
