@@ -1,9 +1,8 @@
-//! glTF 2.0 binary (`.glb`) export of a skeleton and a baked clip: one node per joint with its
-//! rest TRS and name, one animation with LINEAR translation (where it moves) and rotation
-//! channels. Quaternion tracks are hemisphere-continuous.
+//! glTF 2.0 binary (`.glb`) export: a whole [`crate::GltfScene`] (nodes, meshes, skins, clips),
+//! and a baked [`Motion`] as a skeleton with one LINEAR clip (rotation for every joint,
+//! translation where it moves; quaternion tracks hemisphere-continuous).
 
-use esk_rig::{JointId, make_hemisphere_continuous};
-use glam::DQuat;
+use esk_rig::JointId;
 use serde_json::{Value, json};
 
 use crate::motion::Motion;
@@ -86,87 +85,35 @@ impl Blob {
 }
 
 /// The clip as a `.glb`: nodes named as the joints, rest pose kept, the animation called
-/// `clip_name`.
+/// `clip_name` (no animation for a clip without frames).
 pub fn write_glb(motion: &Motion, clip_name: &str) -> Vec<u8> {
     let skeleton = &motion.skeleton;
-    let frames = motion.frames();
-    let mut blob = Blob::default();
-    let nodes: Vec<Value> = skeleton
+    let nodes = skeleton
         .joints()
-        .map(|j| {
-            let rest = skeleton.rest()[j.index()];
-            let children: Vec<u32> = skeleton.children(j).map(|c| c.0).collect();
-            let mut node = json!({
-                "name": skeleton.name(j),
-                "translation": rest.translation.to_array(),
-                "rotation": rest.rotation.to_array(),
-                "scale": rest.scale.to_array(),
-            });
-            if !children.is_empty() {
-                node["children"] = json!(children);
-            }
-            node
+        .map(|j| crate::GltfNode {
+            name: skeleton.name(j).to_owned(),
+            parent: skeleton.parent(j).map(|p| p.index()),
+            rest: skeleton.rest()[j.index()],
+            mesh: None,
+            skin: None,
         })
         .collect();
-    let roots: Vec<u32> =
-        skeleton.joints().filter(|j| skeleton.parent(*j).is_none()).map(|j| j.0).collect();
-    let mut channels = Vec::new();
-    let mut samplers = Vec::new();
-    if frames > 0 {
-        let times: Vec<f32> =
-            (0..frames).map(|f| (f as f64 * motion.frame_time_s) as f32).collect();
-        let input = blob.accessor(&times, 1, "SCALAR");
-        for j in skeleton.joints() {
-            let track = |f: usize| motion.frame(f)[j.index()];
-            let rest = skeleton.rest()[j.index()].translation;
-            let moves = (0..frames)
-                .any(|f| track(f).translation.distance(rest) > 1e-9 * rest.length().max(1.0));
-            if moves || skeleton.parent(j).is_none() {
-                let values: Vec<f32> = (0..frames)
-                    .flat_map(|f| track(f).translation.to_array().map(|v| v as f32))
-                    .collect();
-                let output = blob.accessor(&values, 3, "VEC3");
-                add_channel(&mut samplers, &mut channels, input, output, j, "translation");
-            }
-            let mut rotations: Vec<DQuat> =
-                (0..frames).map(|f| track(f).rotation.normalize()).collect();
-            make_hemisphere_continuous(&mut rotations);
-            let values: Vec<f32> =
-                rotations.iter().flat_map(|q| q.to_array().map(|v| v as f32)).collect();
-            let output = blob.accessor(&values, 4, "VEC4");
-            add_channel(&mut samplers, &mut channels, input, output, j, "rotation");
-        }
-    }
-    let mut document = json!({
-        "asset": { "version": "2.0", "generator": concat!("esk ", env!("CARGO_PKG_VERSION")) },
-        "scene": 0,
-        "scenes": [{ "nodes": roots }],
-        "nodes": nodes,
-    });
-    if !channels.is_empty() {
-        document["animations"] =
-            json!([{ "name": clip_name, "channels": channels, "samplers": samplers }]);
-    }
-    if !blob.bytes.is_empty() {
-        document["buffers"] = json!([{ "byteLength": blob.bytes.len() }]);
-        document["bufferViews"] = json!(blob.views);
-        document["accessors"] = json!(blob.accessors);
-    }
-    glb(&serde_json::to_vec(&document).expect("a JSON value serialises"), &blob.bytes)
-}
-
-fn add_channel(
-    samplers: &mut Vec<Value>,
-    channels: &mut Vec<Value>,
-    input: usize,
-    output: usize,
-    joint: JointId,
-    path: &str,
-) {
-    samplers.push(json!({ "input": input, "output": output, "interpolation": "LINEAR" }));
-    channels.push(
-        json!({ "sampler": samplers.len() - 1, "target": { "node": joint.0, "path": path } }),
-    );
+    let clips = if motion.frames() > 0 {
+        vec![crate::GltfClip::from_motion(motion, clip_name, JointId::index)]
+    } else {
+        Vec::new()
+    };
+    let scene = crate::GltfScene {
+        file: format!("{clip_name}.glb"),
+        generator: None,
+        version: "2.0".to_owned(),
+        extensions_used: Vec::new(),
+        nodes,
+        skins: Vec::new(),
+        meshes: Vec::new(),
+        clips,
+    };
+    write_scene_glb(&scene).0
 }
 
 /// The GLB container: a 12-byte header, the JSON chunk padded with spaces, the BIN chunk padded
