@@ -34,6 +34,22 @@ pub struct GltfNode {
     pub skin: Option<usize>,
 }
 
+impl GltfNode {
+    /// One node per joint, in skeleton order: names, parents and rest transforms kept.
+    pub fn from_skeleton(skeleton: &Skeleton) -> Vec<Self> {
+        skeleton
+            .joints()
+            .map(|j| Self {
+                name: skeleton.name(j).to_owned(),
+                parent: skeleton.parent(j).map(|p| p.index()),
+                rest: skeleton.rest()[j.index()],
+                mesh: None,
+                skin: None,
+            })
+            .collect()
+    }
+}
+
 /// A skin: joints (node indices) and their inverse bind matrices.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GltfSkin {
@@ -778,16 +794,7 @@ impl GltfScene {
         triangles: &[[u32; 3]],
         influences: &[Influences],
     ) -> Self {
-        let mut nodes: Vec<GltfNode> = skeleton
-            .joints()
-            .map(|j| GltfNode {
-                name: skeleton.name(j).to_owned(),
-                parent: skeleton.parent(j).map(|p| p.index()),
-                rest: skeleton.rest()[j.index()],
-                mesh: None,
-                skin: None,
-            })
-            .collect();
+        let mut nodes = GltfNode::from_skeleton(skeleton);
         nodes.push(GltfNode {
             name: format!("{name}_body"),
             parent: None,

@@ -87,17 +87,7 @@ impl Blob {
 /// The clip as a `.glb`: nodes named as the joints, rest pose kept, the animation called
 /// `clip_name` (no animation for a clip without frames).
 pub fn write_glb(motion: &Motion, clip_name: &str) -> Vec<u8> {
-    let skeleton = &motion.skeleton;
-    let nodes = skeleton
-        .joints()
-        .map(|j| crate::GltfNode {
-            name: skeleton.name(j).to_owned(),
-            parent: skeleton.parent(j).map(|p| p.index()),
-            rest: skeleton.rest()[j.index()],
-            mesh: None,
-            skin: None,
-        })
-        .collect();
+    let nodes = crate::GltfNode::from_skeleton(&motion.skeleton);
     let clips = if motion.frames() > 0 {
         vec![crate::GltfClip::from_motion(motion, clip_name, JointId::index)]
     } else {
