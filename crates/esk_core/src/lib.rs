@@ -6,19 +6,32 @@
 //! evaluator factors each set once and then evaluates over caller-owned [`EvalBuffers`]
 //! without allocating.
 
+pub mod camera;
 mod character;
 pub mod creatures;
 mod evaluator;
+pub mod history;
+pub mod keys;
 mod manipulator;
+pub mod performance;
+pub mod project;
+pub mod recorder;
 pub mod rotation;
+pub mod session;
 mod setup;
 
+pub use camera::Camera;
 pub use character::Character;
 pub use evaluator::{CompileError, EvalBuffers, Evaluator, SetReport};
+pub use history::{Command, CommandError, History};
 pub use manipulator::{
     ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
 };
+pub use performance::{Layer, LayerId, LayerMode, LayerSource, Performance, Playback, Timeline};
+pub use project::{CharacterSource, Project, SOLVER_VERSION};
+pub use recorder::{Recorder, Take, TakeSettings};
 pub use rotation::RotationMode;
+pub use session::{Session, SessionError};
 pub use setup::{
     Frame, Marker, MarkerAdded, MarkerOutputs, SetId, SetKind, SetOptions, Setup, SetupError,
     SpatialSet,

@@ -551,6 +551,126 @@ impl Setup {
     }
 }
 
+/// Undo support: entries put back exactly as they were, id counters included, so an undone
+/// document serialises byte-identically.
+impl Setup {
+    pub(crate) fn counters(&self) -> (u32, u32) {
+        (self.next_manipulator, self.next_set)
+    }
+
+    pub(crate) fn restore_counters(&mut self, (next_manipulator, next_set): (u32, u32)) {
+        self.next_manipulator = next_manipulator;
+        self.next_set = next_set;
+    }
+
+    pub(crate) fn restore_set(&mut self, id: SetId, set: Option<SpatialSet>) {
+        match set {
+            Some(set) => self.sets.insert(id, set),
+            None => self.sets.remove(&id),
+        };
+    }
+
+    pub(crate) fn restore_manipulator(&mut self, id: ManipulatorId, m: Option<Manipulator>) {
+        match m {
+            Some(m) => self.manipulators.insert(id, m),
+            None => self.manipulators.remove(&id),
+        };
+    }
+
+    /// Puts a removed marker back at `index` (no coincidence check: it was there before).
+    pub(crate) fn marker_insert(
+        &mut self,
+        id: SetId,
+        index: usize,
+        marker: Marker,
+    ) -> Result<(), SetupError> {
+        self.check_marker(id, &marker)?;
+        let set = self.set_mut(id)?;
+        if index > set.markers.len() {
+            return Err(SetupError::UnknownMarker { set: id, index });
+        }
+        set.markers.insert(index, marker);
+        Ok(())
+    }
+
+    /// Checks a setup that did not come through the editing methods (a loaded file): every
+    /// reference resolves, joints exist, no joint is driven twice, marker outputs match their
+    /// sets, ids are below their counters and the evaluation graph is acyclic. The error names
+    /// the manipulator or set.
+    pub fn validate(&self, skeleton: &Skeleton) -> Result<(), (String, SetupError)> {
+        let mut driven: BTreeMap<JointId, &str> = BTreeMap::new();
+        for (id, m) in &self.manipulators {
+            let at = || format!("manipulator {} ({:?})", id.0, m.name);
+            if id.0 >= self.next_manipulator {
+                return Err((at(), SetupError::UnknownManipulator(*id)));
+            }
+            check_joints(skeleton, m).map_err(|e| (at(), e))?;
+            if let ManipulatorKind::Ik(IkHandle { pole: Pole::Locator(pole), .. }) = m.kind {
+                match self.manipulators.get(&pole) {
+                    Some(p) if matches!(p.kind, ManipulatorKind::Locator { .. }) => {}
+                    Some(p) => return Err((at(), SetupError::NotALocator(p.name.clone()))),
+                    None => return Err((at(), SetupError::UnknownManipulator(pole))),
+                }
+            }
+            for joint in m.driven_joints(skeleton) {
+                if let Some(by) = driven.insert(joint, &m.name) {
+                    let joint = skeleton.name(joint).to_owned();
+                    return Err((at(), SetupError::JointConflict { joint, by: by.to_owned() }));
+                }
+            }
+        }
+        let mut owner: BTreeMap<ManipulatorId, SetId> = BTreeMap::new();
+        let mut parent: BTreeMap<SetId, SetId> = BTreeMap::new();
+        for (id, set) in &self.sets {
+            let at = || format!("set {} ({:?})", id.0, set.name);
+            if id.0 >= self.next_set {
+                return Err((at(), SetupError::UnknownSet(*id)));
+            }
+            if !set.controller.is_finite() {
+                return Err((at(), SetupError::NonFinite));
+            }
+            match &set.kind {
+                SetKind::Individual { manipulators } => {
+                    if manipulators.is_empty() {
+                        return Err((at(), SetupError::EmptySet));
+                    }
+                    for m in manipulators {
+                        let name = &self.manipulator(*m).map_err(|e| (at(), e))?.name;
+                        if let Some(other) = owner.insert(*m, *id) {
+                            let other = self.sets[&other].name.clone();
+                            return Err((at(), SetupError::ManipulatorInUse(name.clone(), other)));
+                        }
+                    }
+                }
+                SetKind::Synchronizing { children } => {
+                    if children.is_empty() {
+                        return Err((at(), SetupError::EmptySet));
+                    }
+                    for child in children {
+                        let child_set = self.set(*child).map_err(|e| (at(), e))?;
+                        if child == id {
+                            return Err((at(), SetupError::SelfReference(set.name.clone())));
+                        }
+                        if let Some(other) = parent.insert(*child, *id) {
+                            let other = self.sets[&other].name.clone();
+                            return Err((
+                                at(),
+                                SetupError::AlreadyDriven(child_set.name.clone(), other),
+                            ));
+                        }
+                    }
+                }
+            }
+            for (index, marker) in set.markers.iter().enumerate() {
+                self.check_marker(*id, marker)
+                    .map_err(|e| (format!("set {} ({:?}) marker {index}", id.0, set.name), e))?;
+            }
+        }
+        self.evaluation_order(skeleton).map_err(|e| ("sets".to_owned(), e))?;
+        Ok(())
+    }
+}
+
 fn matches_kind(kind: &SetKind, outputs: &MarkerOutputs) -> bool {
     matches!(
         (kind, outputs),

@@ -3,9 +3,12 @@
 
 mod alloc;
 mod hierarchy;
+mod history;
 mod iguana;
 mod ik;
+mod layers;
 mod meshes;
+mod recorder;
 mod rotations;
 mod setup_edits;
 

@@ -1,0 +1,528 @@
+//! Performances (DESIGN §5): per controller a stack of layers, each a recorded path or a keyed
+//! curve over scene time, combined by Eq. 6–7 read as a telescoped sum:
+//! `Y_c(t) = a_c(t) + Σ_{j≥2} w_j δ_cj(t)` with `δ_cj(t) = x_j(t) − x_j(t_j0)`, held after the
+//! pass. Paths are stored in the controller's set frame; poses are never stored, so editing a
+//! marker re-propagates to every take.
+
+use std::collections::BTreeMap;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::evaluator::Evaluator;
+use crate::keys::KeyCurve;
+use crate::setup::SetId;
+
+/// Frame rates a project may use.
+pub const FRAME_RATES: [u32; 4] = [24, 25, 30, 60];
+
+/// Default cross-fade of replace layers and punch-in/out, in frames (DESIGN §5).
+pub const DEFAULT_FADE_FRAMES: f64 = 3.0;
+
+/// A span of scene time in frames, half-open: `start <= t < end`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FrameRange {
+    pub start: f64,
+    pub end: f64,
+}
+
+impl FrameRange {
+    pub fn new(start: f64, end: f64) -> Self {
+        Self { start, end }
+    }
+
+    /// `end - start`, in frames.
+    pub fn len(&self) -> f64 {
+        self.end - self.start
+    }
+
+    /// Whether the range is empty or not finite.
+    pub fn is_empty(&self) -> bool {
+        self.end <= self.start || !self.start.is_finite() || !self.end.is_finite()
+    }
+}
+
+/// The project's clock: frame grid, length and loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Timeline {
+    /// Frames per second, one of [`FRAME_RATES`].
+    pub fps: u32,
+    /// Scene length in frames (the bake range is `0..frames`).
+    pub frames: u32,
+    /// Playback and loop-recording range, if looping.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub loop_range: Option<FrameRange>,
+    /// Whether the clip is cyclic: recorded displacements are made periodic so it still loops.
+    #[serde(default)]
+    pub cyclic: bool,
+}
+
+impl Default for Timeline {
+    fn default() -> Self {
+        Self { fps: 30, frames: 300, loop_range: None, cyclic: false }
+    }
+}
+
+/// Identifies a layer within a performance; stable across edits. Layers of one controller
+/// stack in id order (the order they were recorded).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct LayerId(pub u32);
+
+/// How a layer combines with the layers below it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LayerMode {
+    /// Adds `weight × δ(t)`, the displacement since the layer began.
+    Additive,
+    /// Lerps from the layers below to the layer's own path by `weight` (absolute). Layer 1 of
+    /// a top controller. On a driven controller it acts as additive (driven controllers only
+    /// take offsets, DESIGN §1).
+    Replace,
+}
+
+/// Smoothing of a recorded path: a saved, re-editable parameter (the raw path is kept).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Smoothing {
+    #[default]
+    None,
+    /// Centred Gaussian over the frames, σ in frames (truncated at 3σ, renormalised at ends).
+    Gaussian { sigma_frames: f64 },
+    /// The One Euro filter (Casiez et al. 2012), run forward over the frames.
+    OneEuro { min_cutoff_hz: f64, beta: f64, derivative_cutoff_hz: f64 },
+}
+
+/// A recorded controller path on the frame grid: `positions[i]` at frame `start_frame + i`,
+/// in the controller's set frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordedPath {
+    pub start_frame: f64,
+    pub positions: Vec<DVec3>,
+}
+
+/// What a layer plays.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LayerSource {
+    Path(RecordedPath),
+    Keys(KeyCurve),
+}
+
+/// One pass on one controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Layer {
+    pub name: String,
+    /// The set whose controller this layer moves.
+    pub controller: SetId,
+    pub source: LayerSource,
+    pub mode: LayerMode,
+    /// Scales δ (additive) or the lerp toward the layer (replace).
+    pub weight: f64,
+    #[serde(default)]
+    pub muted: bool,
+    /// When any layer of a controller is soloed, only its soloed layers play.
+    #[serde(default)]
+    pub solo: bool,
+    /// Punch-in/out: active only inside this range, faded over `fade_frames` at both ends.
+    /// `None`: the whole timeline (an absolute layer holds its ends, δ holds after the pass).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<FrameRange>,
+    pub fade_frames: f64,
+    pub smoothing: Smoothing,
+    /// Made periodic (the drift of the pass spread linearly over it) for cyclic clips.
+    #[serde(default)]
+    pub periodic: bool,
+}
+
+impl Layer {
+    /// A layer with the defaults: weight 1, no range, the default fade, no smoothing.
+    pub fn new(name: &str, controller: SetId, source: LayerSource, mode: LayerMode) -> Self {
+        Self {
+            name: name.to_owned(),
+            controller,
+            source,
+            mode,
+            weight: 1.0,
+            muted: false,
+            solo: false,
+            range: None,
+            fade_frames: DEFAULT_FADE_FRAMES,
+            smoothing: Smoothing::None,
+            periodic: false,
+        }
+    }
+
+    /// The frames the layer's source covers (a single key or sample covers one frame).
+    pub fn span(&self) -> FrameRange {
+        match &self.source {
+            LayerSource::Path(path) => FrameRange::new(
+                path.start_frame,
+                path.start_frame + path.positions.len().saturating_sub(1) as f64,
+            ),
+            LayerSource::Keys(curve) => match (curve.keys.first(), curve.keys.last(), curve.period)
+            {
+                // A cyclic curve spans its whole period (its end repeats its start).
+                (Some(a), _, Some(period)) => FrameRange::new(a.frame, a.frame + period),
+                (Some(a), Some(b), None) => FrameRange::new(a.frame, b.frame),
+                _ => FrameRange::new(0.0, 0.0),
+            },
+        }
+    }
+
+    /// Checks the values a file or a command could get wrong.
+    pub fn validate(&self) -> Result<(), LayerError> {
+        let finite = |v: f64| v.is_finite();
+        if !finite(self.weight) || !finite(self.fade_frames) || self.fade_frames < 0.0 {
+            return Err(LayerError::BadValue("weight and fade must be finite, fade ≥ 0"));
+        }
+        if let Some(range) = self.range
+            && range.is_empty()
+        {
+            return Err(LayerError::BadValue("range must have end > start"));
+        }
+        match self.smoothing {
+            Smoothing::None => {}
+            Smoothing::Gaussian { sigma_frames } => {
+                if !(sigma_frames > 0.0 && sigma_frames.is_finite()) {
+                    return Err(LayerError::BadValue("Gaussian σ must be positive"));
+                }
+            }
+            Smoothing::OneEuro { min_cutoff_hz, beta, derivative_cutoff_hz } => {
+                let ok = min_cutoff_hz > 0.0
+                    && derivative_cutoff_hz > 0.0
+                    && beta >= 0.0
+                    && [min_cutoff_hz, beta, derivative_cutoff_hz].iter().all(|v| v.is_finite());
+                if !ok {
+                    return Err(LayerError::BadValue("One Euro cut-offs must be positive"));
+                }
+            }
+        }
+        match &self.source {
+            LayerSource::Path(path) => {
+                if path.positions.is_empty() {
+                    return Err(LayerError::Empty);
+                }
+                if !path.start_frame.is_finite() || !path.positions.iter().all(|p| p.is_finite()) {
+                    return Err(LayerError::BadValue("path positions must be finite"));
+                }
+            }
+            LayerSource::Keys(curve) => {
+                if curve.keys.is_empty() {
+                    return Err(LayerError::Empty);
+                }
+                let finite = curve.keys.iter().all(|k| {
+                    k.frame.is_finite()
+                        && k.position.is_finite()
+                        && k.tangent.is_none_or(|t| t.is_finite())
+                });
+                let sorted = curve.keys.windows(2).all(|w| w[0].frame < w[1].frame);
+                if !finite || !sorted {
+                    return Err(LayerError::BadValue(
+                        "keys must be finite and strictly increasing",
+                    ));
+                }
+                if let Some(period) = curve.period
+                    && !(period > 0.0
+                        && curve.keys.last().map(|k| k.frame)
+                            < curve.keys.first().map(|k| k.frame + period))
+                {
+                    return Err(LayerError::BadValue(
+                        "a cyclic curve's keys must lie within one period",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A layer that cannot be played.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LayerError {
+    #[error("no layer {0:?}")]
+    Unknown(LayerId),
+    #[error("the layer has no samples or keys")]
+    Empty,
+    #[error("{0}")]
+    BadValue(&'static str),
+    #[error("frame rate {0} fps is not one of 24, 25, 30, 60")]
+    FrameRate(u32),
+    #[error("the layer is not a keyed curve")]
+    NotKeys,
+    #[error("the layer is not a recorded path")]
+    NotPath,
+}
+
+/// Every layer of every controller, and the clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Performance {
+    pub timeline: Timeline,
+    layers: BTreeMap<LayerId, Layer>,
+    next_layer: u32,
+}
+
+impl Performance {
+    /// An empty performance on `timeline`.
+    pub fn new(timeline: Timeline) -> Result<Self, LayerError> {
+        if !FRAME_RATES.contains(&timeline.fps) {
+            return Err(LayerError::FrameRate(timeline.fps));
+        }
+        Ok(Self { timeline, layers: BTreeMap::new(), next_layer: 0 })
+    }
+
+    /// All layers, in stacking order.
+    pub fn layers(&self) -> impl Iterator<Item = (LayerId, &Layer)> {
+        self.layers.iter().map(|(id, l)| (*id, l))
+    }
+
+    /// The layers of one controller, bottom first.
+    pub fn layers_of(&self, controller: SetId) -> impl Iterator<Item = (LayerId, &Layer)> {
+        self.layers().filter(move |(_, l)| l.controller == controller)
+    }
+
+    pub fn layer(&self, id: LayerId) -> Result<&Layer, LayerError> {
+        self.layers.get(&id).ok_or(LayerError::Unknown(id))
+    }
+
+    pub(crate) fn layer_mut(&mut self, id: LayerId) -> Result<&mut Layer, LayerError> {
+        self.layers.get_mut(&id).ok_or(LayerError::Unknown(id))
+    }
+
+    /// The id the next added layer gets.
+    pub fn next_layer_id(&self) -> LayerId {
+        LayerId(self.next_layer)
+    }
+
+    /// Adds a layer on top of its controller's stack.
+    pub fn layer_add(&mut self, layer: Layer) -> Result<LayerId, LayerError> {
+        layer.validate()?;
+        let id = LayerId(self.next_layer);
+        self.next_layer += 1;
+        self.layers.insert(id, layer);
+        Ok(id)
+    }
+
+    /// Removes a layer.
+    pub fn layer_remove(&mut self, id: LayerId) -> Result<Layer, LayerError> {
+        self.layers.remove(&id).ok_or(LayerError::Unknown(id))
+    }
+
+    /// Puts a layer back under its old id, or takes it out (undo).
+    pub(crate) fn layer_restore(&mut self, id: LayerId, layer: Option<Layer>) {
+        match layer {
+            Some(layer) => self.layers.insert(id, layer),
+            None => self.layers.remove(&id),
+        };
+    }
+
+    pub(crate) fn restore_layer_counter(&mut self, next_layer: u32) {
+        self.next_layer = next_layer;
+    }
+
+    pub(crate) fn next_layer_counter(&self) -> u32 {
+        self.next_layer
+    }
+
+    /// Checks every layer and the timeline (after loading a file).
+    pub fn validate(&self) -> Result<(), (Option<LayerId>, LayerError)> {
+        if !FRAME_RATES.contains(&self.timeline.fps) {
+            return Err((None, LayerError::FrameRate(self.timeline.fps)));
+        }
+        if let Some(range) = self.timeline.loop_range
+            && range.is_empty()
+        {
+            return Err((None, LayerError::BadValue("loop range must have end > start")));
+        }
+        for (id, layer) in &self.layers {
+            layer.validate().map_err(|e| (Some(*id), e))?;
+            if id.0 >= self.next_layer {
+                return Err((Some(*id), LayerError::BadValue("layer id beyond the id counter")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A layer prepared for playback: its source smoothed and made periodic once.
+#[derive(Debug, Clone)]
+struct PlaybackLayer {
+    slot: usize,
+    additive: bool,
+    weight: f64,
+    range: Option<FrameRange>,
+    fade: f64,
+    source: PreparedSource,
+    /// Subtracted drift per frame of the pass (periodic layers), from its start.
+    drift_per_frame: DVec3,
+    start: f64,
+    end: f64,
+    origin: DVec3,
+}
+
+#[derive(Debug, Clone)]
+enum PreparedSource {
+    Path { start_frame: f64, positions: Vec<DVec3> },
+    Keys(KeyCurve),
+}
+
+impl PreparedSource {
+    fn raw(&self, frame: f64) -> DVec3 {
+        match self {
+            PreparedSource::Keys(curve) => curve.eval(frame),
+            PreparedSource::Path { start_frame, positions } => {
+                let u = (frame - start_frame).clamp(0.0, (positions.len() - 1) as f64);
+                let i = (u.floor() as usize).min(positions.len().saturating_sub(2));
+                match positions.get(i + 1) {
+                    Some(next) => positions[i].lerp(*next, u - i as f64),
+                    None => positions[i],
+                }
+            }
+        }
+    }
+}
+
+impl PlaybackLayer {
+    /// The layer's position after periodic correction, held outside its span.
+    fn position(&self, frame: f64) -> DVec3 {
+        let progress = (frame.clamp(self.start, self.end) - self.start).max(0.0);
+        self.source.raw(frame) - self.drift_per_frame * progress
+    }
+
+    /// The punch-in/out envelope: 1 inside the range, linear fades at both ends inside it.
+    fn envelope(&self, frame: f64) -> f64 {
+        let Some(range) = self.range else { return 1.0 };
+        if frame < range.start || frame >= range.end {
+            return 0.0;
+        }
+        if self.fade <= 0.0 {
+            return 1.0;
+        }
+        let fade = self.fade.min(range.len() / 2.0);
+        ((frame - range.start) / fade).min((range.end - frame) / fade).min(1.0)
+    }
+}
+
+/// A performance compiled against an evaluator: fills its input per scene frame without
+/// allocating.
+#[derive(Debug, Clone)]
+pub struct Playback {
+    rest: Vec<DVec3>,
+    layers: Vec<PlaybackLayer>,
+}
+
+impl Playback {
+    /// Prepares every playing layer (mute and solo applied, smoothing run once). Layers of
+    /// controllers the evaluator does not know are skipped.
+    pub fn new(performance: &Performance, evaluator: &Evaluator) -> Self {
+        let fps = f64::from(performance.timeline.fps);
+        let soloed: Vec<SetId> =
+            performance.layers().filter(|(_, l)| l.solo).map(|(_, l)| l.controller).collect();
+        let layers = performance
+            .layers()
+            .filter(|(_, l)| !l.muted && (!soloed.contains(&l.controller) || l.solo))
+            .filter_map(|(_, layer)| {
+                let slot = evaluator.slot(layer.controller)?;
+                Some(prepare(layer, slot, !evaluator.is_top(slot), fps))
+            })
+            .collect();
+        Self { rest: evaluator.rest_input(), layers }
+    }
+
+    /// The evaluator input at scene frame `frame`: top controllers absolute, driven
+    /// controllers as offsets.
+    pub fn input_at(&self, frame: f64, input: &mut [DVec3]) {
+        input[..self.rest.len()].copy_from_slice(&self.rest);
+        for layer in &self.layers {
+            let weight = layer.weight * layer.envelope(frame);
+            if weight == 0.0 {
+                continue;
+            }
+            let y = &mut input[layer.slot];
+            let x = layer.position(frame);
+            if layer.additive {
+                *y += weight * (x - layer.origin);
+            } else {
+                *y = y.lerp(x, weight);
+            }
+        }
+    }
+
+    /// Whether anything plays (a performance with no audible layer leaves the rest pose).
+    pub fn is_empty(&self) -> bool {
+        self.layers.is_empty()
+    }
+}
+
+fn prepare(layer: &Layer, slot: usize, driven: bool, fps: f64) -> PlaybackLayer {
+    let source = match &layer.source {
+        LayerSource::Keys(curve) => PreparedSource::Keys(curve.clone()),
+        LayerSource::Path(path) => PreparedSource::Path {
+            start_frame: path.start_frame,
+            positions: smooth(&path.positions, layer.smoothing, fps),
+        },
+    };
+    let span = layer.span();
+    let origin = source.raw(span.start);
+    let drift_per_frame = if layer.periodic && span.len() > 0.0 {
+        (source.raw(span.end) - origin) / span.len()
+    } else {
+        DVec3::ZERO
+    };
+    PlaybackLayer {
+        slot,
+        additive: driven || layer.mode == LayerMode::Additive,
+        weight: layer.weight,
+        range: layer.range,
+        fade: layer.fade_frames,
+        source,
+        drift_per_frame,
+        start: span.start,
+        end: span.end,
+        origin,
+    }
+}
+
+/// Smooths a path sampled at `fps`.
+pub fn smooth(positions: &[DVec3], smoothing: Smoothing, fps: f64) -> Vec<DVec3> {
+    match smoothing {
+        Smoothing::None => positions.to_vec(),
+        Smoothing::Gaussian { sigma_frames } => {
+            let radius = (3.0 * sigma_frames).ceil() as isize;
+            let weights: Vec<f64> = (-radius..=radius)
+                .map(|d| (-0.5 * (d as f64 / sigma_frames).powi(2)).exp())
+                .collect();
+            let n = positions.len() as isize;
+            (0..n)
+                .map(|i| {
+                    let (mut sum, mut total) = (DVec3::ZERO, 0.0);
+                    for (k, w) in weights.iter().enumerate() {
+                        let j = i + k as isize - radius;
+                        if (0..n).contains(&j) {
+                            sum += *w * positions[j as usize];
+                            total += w;
+                        }
+                    }
+                    sum / total
+                })
+                .collect()
+        }
+        Smoothing::OneEuro { min_cutoff_hz, beta, derivative_cutoff_hz } => {
+            let dt = 1.0 / fps;
+            let alpha = |cutoff: f64| {
+                let tau = 1.0 / (std::f64::consts::TAU * cutoff);
+                1.0 / (1.0 + tau / dt)
+            };
+            let mut out = Vec::with_capacity(positions.len());
+            let Some(&first) = positions.first() else { return out };
+            let (mut x, mut dx) = (first, DVec3::ZERO);
+            out.push(x);
+            for &p in &positions[1..] {
+                let raw_dx = (p - x) / dt;
+                dx = dx.lerp(raw_dx, alpha(derivative_cutoff_hz));
+                let cutoff = min_cutoff_hz + beta * dx.length();
+                x = x.lerp(p, alpha(cutoff));
+                out.push(x);
+            }
+            out
+        }
+    }
+}

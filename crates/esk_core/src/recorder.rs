@@ -1,0 +1,318 @@
+//! The recorder (DESIGN §5): a state machine, idle → armed → recording → idle, driven by
+//! events that carry their own wall-clock stamps, so the studio, the CLI and the tests drive the
+//! same code. It maps wall time to scene time (playback speed, loop range), stores pointer
+//! samples in the controller's set frame at each sample's scene time, and turns a finished
+//! take into layers on the project's frame grid.
+
+use glam::{DAffine3, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::performance::{
+    FrameRange, Layer, LayerMode, LayerSource, Performance, RecordedPath, Smoothing,
+};
+use crate::setup::SetId;
+
+/// Playback speeds the recorder accepts.
+pub const SPEED_RANGE: std::ops::RangeInclusive<f64> = 0.25..=1.0;
+
+/// What to record, chosen when arming.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TakeSettings {
+    /// The set whose controller is performed.
+    pub controller: SetId,
+    /// Scene seconds per wall second, in [`SPEED_RANGE`].
+    pub speed: f64,
+    /// Scene frame where the take starts (the playhead when recording begins).
+    pub start_frame: f64,
+    /// Loop recording: scene time wraps inside this range and each cycle becomes a layer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub loop_range: Option<FrameRange>,
+    /// Punch-in/out: only this range is kept, cross-faded at its ends.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub punch: Option<FrameRange>,
+    /// Layer mode; `None` picks replace for the first playing layer of a top controller and
+    /// additive otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<LayerMode>,
+    #[serde(default)]
+    pub smoothing: Smoothing,
+    /// Project frame rate (the grid the take is resampled to).
+    pub fps: u32,
+    /// Base name of the layers made from this take.
+    pub name: String,
+}
+
+/// One stored pointer sample: scene time and the controller position in its set frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TakeSample {
+    /// Loop cycle (0 without loop recording).
+    pub cycle: u32,
+    /// Scene time in frames.
+    pub frame: f64,
+    /// Position in the controller's set frame.
+    pub local: DVec3,
+}
+
+/// A take: its settings and every sample so far. The journal writes exactly this.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Take {
+    pub settings: TakeSettings,
+    pub samples: Vec<TakeSample>,
+}
+
+/// Where the recorder is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RecorderState {
+    Idle,
+    Armed(TakeSettings),
+    Recording { take: Take, wall_start_s: f64, last_wall_s: f64 },
+}
+
+/// A refused recorder event; the recorder's state is unchanged.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecorderError {
+    #[error("the recorder is {0}, which this event needs it not to be")]
+    WrongState(&'static str),
+    #[error("playback speed {0} is outside 0.25–1×")]
+    Speed(f64),
+    #[error("event at wall time {at} s comes before the previous one at {previous} s")]
+    OutOfOrder { at: f64, previous: f64 },
+    #[error("a pointer sample or stamp is not finite")]
+    NonFinite,
+    #[error("the loop range is empty")]
+    EmptyLoop,
+    #[error("frame rate {0} fps is not one of 24, 25, 30, 60")]
+    FrameRate(u32),
+}
+
+/// The recorder. Events: [`Recorder::arm`], [`Recorder::start`], [`Recorder::pointer`],
+/// [`Recorder::stop`], [`Recorder::disarm`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recorder {
+    state: RecorderState,
+}
+
+impl Default for Recorder {
+    fn default() -> Self {
+        Self { state: RecorderState::Idle }
+    }
+}
+
+impl Recorder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn state(&self) -> &RecorderState {
+        &self.state
+    }
+
+    /// The take being recorded, if any.
+    pub fn take(&self) -> Option<&Take> {
+        match &self.state {
+            RecorderState::Recording { take, .. } => Some(take),
+            _ => None,
+        }
+    }
+
+    fn state_name(&self) -> &'static str {
+        match self.state {
+            RecorderState::Idle => "idle",
+            RecorderState::Armed(_) => "armed",
+            RecorderState::Recording { .. } => "recording",
+        }
+    }
+
+    /// Idle or armed → armed with `settings`.
+    pub fn arm(&mut self, settings: TakeSettings) -> Result<(), RecorderError> {
+        if matches!(self.state, RecorderState::Recording { .. }) {
+            return Err(RecorderError::WrongState(self.state_name()));
+        }
+        if !SPEED_RANGE.contains(&settings.speed) {
+            return Err(RecorderError::Speed(settings.speed));
+        }
+        if !crate::performance::FRAME_RATES.contains(&settings.fps) {
+            return Err(RecorderError::FrameRate(settings.fps));
+        }
+        if !settings.start_frame.is_finite() {
+            return Err(RecorderError::NonFinite);
+        }
+        if settings.loop_range.is_some_and(|r| r.is_empty())
+            || settings.punch.is_some_and(|r| r.is_empty())
+        {
+            return Err(RecorderError::EmptyLoop);
+        }
+        self.state = RecorderState::Armed(settings);
+        Ok(())
+    }
+
+    /// Armed → idle.
+    pub fn disarm(&mut self) -> Result<(), RecorderError> {
+        match self.state {
+            RecorderState::Armed(_) => {
+                self.state = RecorderState::Idle;
+                Ok(())
+            }
+            _ => Err(RecorderError::WrongState(self.state_name())),
+        }
+    }
+
+    /// Armed → recording, the clock starting at `wall_s`.
+    pub fn start(&mut self, wall_s: f64) -> Result<(), RecorderError> {
+        if !wall_s.is_finite() {
+            return Err(RecorderError::NonFinite);
+        }
+        let RecorderState::Armed(settings) = &self.state else {
+            return Err(RecorderError::WrongState(self.state_name()));
+        };
+        let take = Take { settings: settings.clone(), samples: Vec::new() };
+        self.state = RecorderState::Recording { take, wall_start_s: wall_s, last_wall_s: wall_s };
+        Ok(())
+    }
+
+    /// The scene frame and loop cycle at wall time `wall_s` while recording: what the caller
+    /// plays back the other layers at.
+    pub fn scene_time(&self, wall_s: f64) -> Option<(f64, u32)> {
+        let RecorderState::Recording { take, wall_start_s, .. } = &self.state else {
+            return None;
+        };
+        Some(scene_time(&take.settings, wall_s - wall_start_s))
+    }
+
+    /// Stores a pointer sample: `world` is the controller position the caller unprojected onto
+    /// the view plane; `world_from_frame(frame)` gives the controller's set frame at that scene
+    /// frame (from the lower layers the caller plays back).
+    pub fn pointer(
+        &mut self,
+        wall_s: f64,
+        world: DVec3,
+        world_from_frame: impl FnOnce(f64) -> DAffine3,
+    ) -> Result<TakeSample, RecorderError> {
+        if !wall_s.is_finite() || !world.is_finite() {
+            return Err(RecorderError::NonFinite);
+        }
+        let name = self.state_name();
+        let RecorderState::Recording { take, wall_start_s, last_wall_s } = &mut self.state else {
+            return Err(RecorderError::WrongState(name));
+        };
+        if wall_s < *last_wall_s {
+            return Err(RecorderError::OutOfOrder { at: wall_s, previous: *last_wall_s });
+        }
+        let (frame, cycle) = scene_time(&take.settings, wall_s - *wall_start_s);
+        let local = world_from_frame(frame).inverse().transform_point3(world);
+        if !local.is_finite() {
+            return Err(RecorderError::NonFinite);
+        }
+        *last_wall_s = wall_s;
+        let sample = TakeSample { cycle, frame, local };
+        take.samples.push(sample);
+        Ok(sample)
+    }
+
+    /// Recording → idle, returning the take.
+    pub fn stop(&mut self, wall_s: f64) -> Result<Take, RecorderError> {
+        let name = self.state_name();
+        let RecorderState::Recording { last_wall_s, .. } = &self.state else {
+            return Err(RecorderError::WrongState(name));
+        };
+        if !wall_s.is_finite() {
+            return Err(RecorderError::NonFinite);
+        }
+        if wall_s < *last_wall_s {
+            return Err(RecorderError::OutOfOrder { at: wall_s, previous: *last_wall_s });
+        }
+        let state = std::mem::replace(&mut self.state, RecorderState::Idle);
+        let RecorderState::Recording { take, .. } = state else { unreachable!("checked above") };
+        Ok(take)
+    }
+}
+
+fn scene_time(settings: &TakeSettings, wall_elapsed_s: f64) -> (f64, u32) {
+    let elapsed = wall_elapsed_s.max(0.0) * settings.speed * f64::from(settings.fps);
+    // Stamps like 100 + k/30 s carry rounding noise; within a microframe of a frame is on it
+    // (so a loop seam falls where the performer meant it).
+    let elapsed = if (elapsed - elapsed.round()).abs() < 1e-6 { elapsed.round() } else { elapsed };
+    let frame = settings.start_frame + elapsed;
+    match settings.loop_range {
+        Some(range) if frame >= range.start => {
+            let cycles = ((frame - range.start) / range.len()).floor();
+            (range.start + (frame - range.start) - cycles * range.len(), cycles as u32)
+        }
+        _ => (frame, 0),
+    }
+}
+
+impl Take {
+    /// The layers this take makes on `performance`: one per loop cycle, each resampled to the
+    /// frame grid (linear between samples), clipped to the punch range. Cycles that cover no
+    /// grid frame are dropped.
+    pub fn layers(&self, performance: &Performance, top: bool) -> Vec<Layer> {
+        let settings = &self.settings;
+        let cycles = self.samples.iter().map(|s| s.cycle).max().map_or(0, |c| c + 1);
+        let mut first_playing = top
+            && !performance
+                .layers_of(settings.controller)
+                .any(|(_, l)| !l.muted && l.weight != 0.0);
+        let mut layers = Vec::new();
+        for cycle in 0..cycles {
+            let samples: Vec<&TakeSample> = self
+                .samples
+                .iter()
+                .filter(|s| s.cycle == cycle)
+                .filter(|s| settings.punch.is_none_or(|p| s.frame >= p.start && s.frame < p.end))
+                .collect();
+            let Some(path) = resample(&samples) else { continue };
+            let mode = settings.mode.unwrap_or(if first_playing {
+                LayerMode::Replace
+            } else {
+                LayerMode::Additive
+            });
+            first_playing = false;
+            let name = if cycles > 1 {
+                format!("{} · cycle {}", settings.name, cycle + 1)
+            } else {
+                settings.name.clone()
+            };
+            let mut layer = Layer::new(&name, settings.controller, LayerSource::Path(path), mode);
+            layer.smoothing = settings.smoothing;
+            layer.range = settings.punch.or(settings.loop_range);
+            if settings.punch.is_none() && settings.loop_range.is_some() {
+                // A loop layer covers its whole cycle; a fade would dip at the seam.
+                layer.fade_frames = 0.0;
+            }
+            layer.periodic = performance.timeline.cyclic;
+            layers.push(layer);
+        }
+        layers
+    }
+}
+
+/// Resamples samples (in time order) to every whole frame they span; a take too short to span
+/// one frame boundary becomes a single frame at the nearest one.
+fn resample(samples: &[&TakeSample]) -> Option<RecordedPath> {
+    let (first, last) = (samples.first()?, samples.last()?);
+    let start = first.frame.ceil();
+    let end = last.frame.floor();
+    if end < start {
+        let frame = first.frame.round();
+        return Some(RecordedPath { start_frame: frame, positions: vec![first.local] });
+    }
+    let mut positions = Vec::with_capacity((end - start) as usize + 1);
+    let mut j = 0;
+    let mut frame = start;
+    while frame <= end {
+        while j + 1 < samples.len() && samples[j + 1].frame <= frame {
+            j += 1;
+        }
+        let a = samples[j];
+        let position = match samples.get(j + 1) {
+            Some(b) if b.frame > a.frame => {
+                a.local.lerp(b.local, ((frame - a.frame) / (b.frame - a.frame)).clamp(0.0, 1.0))
+            }
+            _ => a.local,
+        };
+        positions.push(position);
+        frame += 1.0;
+    }
+    Some(RecordedPath { start_frame: start, positions })
+}

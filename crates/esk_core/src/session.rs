@@ -1,0 +1,216 @@
+//! A working session on one project: the document, its compiled evaluator and playback, the
+//! history and the recorder. The CLI and the studio both edit and perform through this, so
+//! they share every rule.
+
+use glam::{DAffine3, DVec3};
+
+use crate::character::Character;
+use crate::evaluator::{CompileError, EvalBuffers, Evaluator};
+use crate::history::{Command, CommandError, History, Touched};
+use crate::performance::{LayerId, Playback};
+use crate::project::Project;
+use crate::recorder::{Recorder, RecorderError, Take, TakeSample, TakeSettings};
+use crate::setup::SetId;
+
+/// Why a session could not start or an edit was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SessionError {
+    #[error(transparent)]
+    Compile(#[from] CompileError),
+    #[error(transparent)]
+    Command(#[from] CommandError),
+    #[error(transparent)]
+    Recorder(#[from] RecorderError),
+    #[error("no set {0:?}")]
+    UnknownSet(SetId),
+}
+
+/// One project being edited and performed.
+#[derive(Debug, Clone)]
+pub struct Session {
+    project: Project,
+    character: Character,
+    evaluator: Evaluator,
+    playback: Playback,
+    history: History,
+    recorder: Recorder,
+    buffers: EvalBuffers,
+    input: Vec<DVec3>,
+    /// Bumped by every edit, undo and redo: compare with a saved revision for "unsaved".
+    revision: u64,
+}
+
+impl Session {
+    /// Compiles `project` against `character`.
+    pub fn new(project: Project, character: Character) -> Result<Self, SessionError> {
+        let evaluator = Evaluator::new(&character, &project.setup)?;
+        let playback = Playback::new(&project.performance, &evaluator);
+        Ok(Self {
+            buffers: evaluator.buffers(),
+            input: evaluator.rest_input(),
+            project,
+            character,
+            evaluator,
+            playback,
+            history: History::new(),
+            recorder: Recorder::new(),
+            revision: 0,
+        })
+    }
+
+    pub fn project(&self) -> &Project {
+        &self.project
+    }
+
+    pub fn character(&self) -> &Character {
+        &self.character
+    }
+
+    pub fn evaluator(&self) -> &Evaluator {
+        &self.evaluator
+    }
+
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+
+    pub fn recorder(&self) -> &Recorder {
+        &self.recorder
+    }
+
+    /// Changes with every edit, undo and redo.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Applies an edit through the history. A setup the evaluator cannot compile is undone
+    /// again and reported, so the session never holds a document it cannot play.
+    pub fn execute(&mut self, command: Command) -> Result<(), SessionError> {
+        let touched = self.history.execute(&mut self.project, &self.character, command)?;
+        if let Err(e) = self.refresh(touched) {
+            self.history.undo(&mut self.project, &self.character)?;
+            self.refresh(touched)?;
+            return Err(e);
+        }
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Undoes the last edit; returns its label.
+    pub fn undo(&mut self) -> Result<Option<String>, SessionError> {
+        let step = self.history.undo(&mut self.project, &self.character)?;
+        self.after_step(step)
+    }
+
+    /// Redoes the last undone edit; returns its label.
+    pub fn redo(&mut self) -> Result<Option<String>, SessionError> {
+        let step = self.history.redo(&mut self.project, &self.character)?;
+        self.after_step(step)
+    }
+
+    fn after_step(
+        &mut self,
+        step: Option<(String, Touched)>,
+    ) -> Result<Option<String>, SessionError> {
+        let Some((label, touched)) = step else { return Ok(None) };
+        self.refresh(touched)?;
+        self.revision += 1;
+        Ok(Some(label))
+    }
+
+    fn refresh(&mut self, touched: Touched) -> Result<(), SessionError> {
+        if touched.setup {
+            self.evaluator = Evaluator::new(&self.character, &self.project.setup)?;
+            self.buffers = self.evaluator.buffers();
+            self.input = self.evaluator.rest_input();
+        }
+        if touched.setup || touched.performance {
+            self.playback = Playback::new(&self.project.performance, &self.evaluator);
+        }
+        Ok(())
+    }
+
+    /// Evaluates the performance at scene frame `frame`.
+    pub fn evaluate_at(&mut self, frame: f64) -> &EvalBuffers {
+        self.playback.input_at(frame, &mut self.input);
+        self.evaluator.evaluate(&self.input, &mut self.buffers);
+        &self.buffers
+    }
+
+    /// The evaluated state of the last [`Session::evaluate_at`].
+    pub fn buffers(&self) -> &EvalBuffers {
+        &self.buffers
+    }
+
+    /// `world_from_frame` of `set` at scene frame `frame` under the current performance.
+    pub fn world_from_frame_at(
+        &mut self,
+        set: SetId,
+        frame: f64,
+    ) -> Result<DAffine3, SessionError> {
+        let slot = self.evaluator.slot(set).ok_or(SessionError::UnknownSet(set))?;
+        self.evaluate_at(frame);
+        Ok(self.evaluator.world_from_frame(slot, &self.buffers.model_from_joint))
+    }
+
+    /// The world position of `set`'s controller at scene frame `frame`.
+    pub fn controller_world_at(&mut self, set: SetId, frame: f64) -> Result<DVec3, SessionError> {
+        let slot = self.evaluator.slot(set).ok_or(SessionError::UnknownSet(set))?;
+        self.evaluate_at(frame);
+        let world_from_frame =
+            self.evaluator.world_from_frame(slot, &self.buffers.model_from_joint);
+        Ok(world_from_frame.transform_point3(self.buffers.controllers[slot]))
+    }
+
+    /// Arms the recorder on a controller.
+    pub fn arm(&mut self, settings: TakeSettings) -> Result<(), SessionError> {
+        self.evaluator
+            .slot(settings.controller)
+            .ok_or(SessionError::UnknownSet(settings.controller))?;
+        Ok(self.recorder.arm(settings)?)
+    }
+
+    /// Starts recording at wall time `wall_s`.
+    pub fn start(&mut self, wall_s: f64) -> Result<(), SessionError> {
+        Ok(self.recorder.start(wall_s)?)
+    }
+
+    /// Records a pointer sample at wall time `wall_s`: `world` is the point the caller's camera
+    /// unprojected. The controller's frame comes from the layers playing at that sample's
+    /// scene time.
+    pub fn pointer(&mut self, wall_s: f64, world: DVec3) -> Result<TakeSample, SessionError> {
+        let Some(take) = self.recorder.take() else {
+            return Ok(self.recorder.pointer(wall_s, world, |_| DAffine3::IDENTITY)?);
+        };
+        let set = take.settings.controller;
+        let slot = self.evaluator.slot(set).ok_or(SessionError::UnknownSet(set))?;
+        let (playback, evaluator) = (&self.playback, &self.evaluator);
+        let (input, buffers) = (&mut self.input, &mut self.buffers);
+        let sample = self.recorder.pointer(wall_s, world, |frame| {
+            playback.input_at(frame, input);
+            evaluator.evaluate(input, buffers);
+            evaluator.world_from_frame(slot, &buffers.model_from_joint)
+        })?;
+        Ok(sample)
+    }
+
+    /// Stops recording and adds the take's layers as one undoable edit; returns the take (for
+    /// the journal) and the new layers' ids.
+    pub fn stop(&mut self, wall_s: f64) -> Result<(Take, Vec<LayerId>), SessionError> {
+        let take = self.recorder.stop(wall_s)?;
+        let ids = self.add_take(&take)?;
+        Ok((take, ids))
+    }
+
+    /// Adds a take's layers (a finished or a recovered one) as one undoable edit.
+    pub fn add_take(&mut self, take: &Take) -> Result<Vec<LayerId>, SessionError> {
+        let top = self.project.setup.is_top(take.settings.controller);
+        let layers = take.layers(&self.project.performance, top);
+        let first = self.project.performance.next_layer_id().0;
+        let count = layers.len() as u32;
+        if count > 0 {
+            self.execute(Command::Batch(layers.into_iter().map(Command::LayerAdd).collect()))?;
+        }
+        Ok((first..first + count).map(LayerId).collect())
+    }
+}

@@ -1,0 +1,201 @@
+//! Commands and history: 20 mixed edits undo to a byte-identical document and redo to the
+//! final one; refused edits change nothing; history memory scales with the edits.
+
+use esk_core::creatures::{GENERATOR_VERSION, iguana_setup};
+use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
+use esk_core::performance::RecordedPath;
+use esk_core::{
+    ChannelMask, CharacterSource, Command, History, Layer, LayerId, LayerMode, LayerSource,
+    Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Marker, MarkerOutputs, Project,
+    RotationMode, SetId, SetOptions, Timeline,
+};
+use esk_rig::Transform;
+use glam::{DQuat, DVec3};
+
+fn project() -> (esk_core::Character, Project) {
+    let (character, setup) = iguana_setup();
+    let source =
+        CharacterSource::Builtin { builtin: "iguana".into(), generator_version: GENERATOR_VERSION };
+    (character, Project::new(source, setup, Timeline::default()).expect("project"))
+}
+
+fn bytes(project: &Project) -> Vec<u8> {
+    serde_json::to_vec(project).expect("serialise")
+}
+
+fn locator(name: &str) -> Manipulator {
+    let rest = Transform {
+        translation: DVec3::new(0.1, 0.2, 0.3),
+        rotation: DQuat::IDENTITY,
+        scale: DVec3::ONE,
+    };
+    Manipulator {
+        name: name.into(),
+        kind: ManipulatorKind::Locator { parent: None, rest },
+        mask: ChannelMask::ALL,
+    }
+}
+
+fn pose(x: f64) -> MarkerOutputs {
+    MarkerOutputs::Pose(vec![ManipulatorValue {
+        translation: DVec3::new(x, 0.0, 0.0),
+        rotation: DQuat::from_rotation_y(x),
+    }])
+}
+
+fn path_layer(controller: SetId, frames: usize) -> Layer {
+    let positions = (0..frames)
+        .map(|i| DVec3::new(0.0, 0.06, 0.2) + DVec3::X * (i as f64 * 0.01).sin())
+        .collect();
+    let source = LayerSource::Path(RecordedPath { start_frame: 0.0, positions });
+    Layer::new("take", controller, source, LayerMode::Replace)
+}
+
+#[test]
+fn twenty_mixed_edits_undo_byte_identically_and_redo_to_the_end() {
+    let (character, mut project) = project();
+    let setup = project.setup.clone();
+    let head = setup.set_by_controller("Head").unwrap();
+    let mouth = setup.set_by_controller("Mouth").unwrap();
+    let tail = setup.set_by_controller("Tail").unwrap();
+    let crawling = setup.set_by_controller("Crawling").unwrap();
+    let next_manipulator =
+        ManipulatorId(setup.manipulators().map(|(id, _)| id.0).max().unwrap() + 1);
+    let next_set = SetId(setup.sets().map(|(id, _)| id.0).max().unwrap() + 1);
+    let (path_id, keys_id) = (LayerId(0), LayerId(1));
+    let keys = KeyCurve::new(
+        vec![
+            ControllerKey::new(0.0, DVec3::new(0.0, 0.6, 0.08)),
+            ControllerKey::new(30.0, DVec3::new(0.1, 0.6, 0.3)),
+        ],
+        Interpolation::CatmullRom,
+    );
+    let commands = vec![
+        Command::ManipulatorAdd(locator("helper")),
+        Command::SetAddIndividual {
+            name: "Extra".into(),
+            manipulators: vec![next_manipulator],
+            controller: DVec3::new(0.0, 1.0, 0.0),
+        },
+        Command::MarkerAdd {
+            set: next_set,
+            marker: Marker { position: DVec3::new(0.0, 1.0, 0.0), outputs: pose(0.0) },
+        },
+        Command::MarkerAdd {
+            set: next_set,
+            marker: Marker { position: DVec3::new(0.5, 1.0, 0.0), outputs: pose(0.4) },
+        },
+        Command::MarkerMove { set: next_set, index: 0, position: DVec3::new(-0.2, 1.0, 0.1) },
+        Command::MarkerRepose { set: next_set, index: 1, outputs: pose(0.7) },
+        Command::MarkerRemove { set: head, index: 0 },
+        Command::SetOptions {
+            set: tail,
+            options: SetOptions { rotation: RotationMode::Euler, ..SetOptions::default() },
+        },
+        Command::SetController { set: mouth, position: DVec3::new(0.0, -0.05, 0.12) },
+        Command::ControllerRename { set: tail, name: "Tail wag".into() },
+        Command::LayerAdd(path_layer(head, 40)),
+        Command::LayerAdd(Layer::new(
+            "keys",
+            crawling,
+            LayerSource::Keys(keys),
+            LayerMode::Replace,
+        )),
+        Command::LayerMute { layer: path_id, muted: true },
+        Command::LayerWeight { layer: keys_id, weight: 0.75 },
+        Command::KeyAdd {
+            layer: keys_id,
+            key: ControllerKey::new(12.0, DVec3::new(0.05, 0.65, 0.2)),
+        },
+        Command::KeyMove {
+            layer: keys_id,
+            index: 1,
+            key: ControllerKey::new(14.0, DVec3::new(0.06, 0.62, 0.2)),
+        },
+        Command::LayerToKeys { layer: path_id, tolerance: 1e-3 },
+        Command::SetAddSynchronizing {
+            name: "Head & mouth".into(),
+            children: vec![head, mouth],
+            controller: DVec3::new(0.0, 0.9, 0.3),
+        },
+        Command::SetRemove(tail),
+        Command::LayerRemove(keys_id),
+    ];
+    assert_eq!(commands.len(), 20);
+    let mut history = History::new();
+    let mut states = vec![bytes(&project)];
+    for command in commands {
+        let label = command.label();
+        history
+            .execute(&mut project, &character, command)
+            .unwrap_or_else(|e| panic!("{label}: {e}"));
+        states.push(bytes(&project));
+    }
+    // Each edit changed the document.
+    assert!(states.windows(2).all(|w| w[0] != w[1]));
+    for expected in states.iter().rev().skip(1) {
+        history.undo(&mut project, &character).unwrap().expect("an edit to undo");
+        assert!(bytes(&project) == *expected, "undo mismatch");
+    }
+    assert!(history.undo(&mut project, &character).unwrap().is_none());
+    assert_eq!(bytes(&project), states[0]);
+    for expected in states.iter().skip(1) {
+        history.redo(&mut project, &character).unwrap().expect("an edit to redo");
+        assert!(bytes(&project) == *expected, "redo mismatch");
+    }
+    assert!(history.redo(&mut project, &character).unwrap().is_none());
+}
+
+#[test]
+fn refused_edits_change_nothing_and_name_the_problem() {
+    let (character, mut project) = project();
+    let head = project.setup.set_by_controller("Head").unwrap();
+    let before = bytes(&project);
+    let mut history = History::new();
+    let refused = [
+        Command::MarkerMove { set: head, index: 99, position: DVec3::ZERO },
+        Command::MarkerMove { set: head, index: 0, position: DVec3::NAN },
+        Command::SetRemove(SetId(999)),
+        Command::LayerMute { layer: LayerId(3), muted: true },
+        Command::KeyAdd { layer: LayerId(0), key: ControllerKey::new(0.0, DVec3::ZERO) },
+        // The batch fails at step 1 after step 0 applied: step 0 is rolled back.
+        Command::Batch(vec![
+            Command::SetController { set: head, position: DVec3::ONE },
+            Command::MarkerRemove { set: head, index: 77 },
+        ]),
+    ];
+    for command in refused {
+        let error = history.execute(&mut project, &character, command).unwrap_err();
+        assert!(!error.to_string().is_empty());
+        assert_eq!(bytes(&project), before, "{error}");
+    }
+    assert!(!history.can_undo());
+}
+
+#[test]
+fn history_memory_grows_with_the_edits_not_with_the_take() {
+    let (character, mut project) = project();
+    let head = project.setup.set_by_controller("Head").unwrap();
+    let mut history = History::new();
+    // A long take: 20,000 frames.
+    history.execute(&mut project, &character, Command::LayerAdd(path_layer(head, 20_000))).unwrap();
+    let take_bytes = 20_000 * size_of::<DVec3>();
+    let before = crate::alloc::live_bytes();
+    for i in 0..20 {
+        let edit = match i % 4 {
+            0 => Command::LayerMute { layer: LayerId(0), muted: i % 8 == 0 },
+            1 => Command::LayerWeight { layer: LayerId(0), weight: 0.5 + i as f64 * 0.01 },
+            2 => Command::MarkerMove {
+                set: head,
+                index: 1,
+                position: DVec3::new(0.0, 0.1, 0.2 + i as f64 * 0.001),
+            },
+            _ => Command::LayerRename { layer: LayerId(0), name: format!("take {i}") },
+        };
+        history.execute(&mut project, &character, edit).unwrap();
+    }
+    let grown = crate::alloc::live_bytes() - before;
+    // 20 small edits: a few kB, far below one copy of the take (480 kB).
+    assert!(grown < 16 * 1024, "history grew {grown} bytes over 20 edits");
+    assert!((grown as usize) < take_bytes / 20);
+}
