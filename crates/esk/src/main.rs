@@ -4,6 +4,9 @@ mod characters;
 mod convert;
 mod demo;
 mod inspect;
+mod layers;
+mod project_cmd;
+mod record;
 
 use std::process::ExitCode;
 
@@ -28,6 +31,14 @@ enum Command {
     Convert(convert::ConvertArgs),
     /// Show what a character or motion file holds: skeleton tree, channels, frames.
     Inspect(inspect::InspectArgs),
+    /// Create a project on a built-in creature or a character file.
+    New(project_cmd::NewArgs),
+    /// Perform a scripted take (timed pointer drags through a camera) into a project.
+    Record(record::RecordArgs),
+    /// List a project's layers, or mute/solo/weight/rename/delete/reduce one.
+    Layers(layers::LayersArgs),
+    /// Fold takes journaled before a crash into a project and save it.
+    Recover(project_cmd::RecoverArgs),
     /// The interactive editor (arrives with the studio issue).
     Studio,
 }
@@ -39,6 +50,10 @@ fn main() -> ExitCode {
         Command::Characters(args) => ("characters", characters::run(args)),
         Command::Convert(args) => ("convert", convert::run(args)),
         Command::Inspect(args) => ("inspect", inspect::run(args)),
+        Command::New(args) => ("new", project_cmd::new(args)),
+        Command::Record(args) => ("record", record::run(args)),
+        Command::Layers(args) => ("layers", layers::run(args)),
+        Command::Recover(args) => ("recover", project_cmd::recover(args)),
         Command::Studio => {
             eprintln!(
                 "esk studio is not built yet: it arrives with the studio issue. \

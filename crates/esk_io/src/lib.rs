@@ -1,14 +1,15 @@
 //! Reading and writing characters, motion and esk projects.
 //!
-//! Today: BVH import (any channel order per joint, End Sites, CRLF/LF/tabs, frame-time override,
-//! scale, Z-up) with typed errors naming the line, and BVH export with a chosen rotation order
-//! and precision. glTF, ASF/AMC and project files follow (issues #3 and #4).
+//! glTF 2.0 import and export, BVH import and export, ASF/AMC import, each with typed errors
+//! naming the file and the place; and esk project files (versioned, migrated, saved
+//! atomically, with a journal for takes in progress).
 
 pub mod asf;
 pub mod bvh;
 mod gltf_read;
 mod gltf_write;
 mod motion;
+pub mod project;
 
 pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, CGSPEED_TO_ASF, Dof};
 pub use bvh::{

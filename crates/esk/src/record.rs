@@ -1,0 +1,208 @@
+//! `esk record PROJECT --script DRAGS.json`: a scripted performance through the same recorder,
+//! journal and history the studio uses. Each take is journaled while it runs and the project is
+//! saved atomically at the end.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use esk_core::performance::{FrameRange, Smoothing};
+use esk_core::recorder::TakeSettings;
+use esk_core::{Camera, LayerMode};
+use esk_io::project::{self, Journal};
+use glam::DVec2;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Deserialize;
+
+use crate::project_cmd;
+
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// The project to perform on (`.esk.json`); saved atomically when the script ends.
+    pub project: PathBuf,
+    /// The performance: a JSON file with a camera and takes of timed pointer positions
+    /// (see the README's "Scripted performances").
+    #[arg(long)]
+    pub script: PathBuf,
+    /// Play the script in real time (as a person would perform it) instead of as fast as
+    /// possible.
+    #[arg(long)]
+    pub realtime: bool,
+}
+
+/// A scripted performance.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Script {
+    /// The view the pointer positions are in.
+    pub camera: Camera,
+    pub takes: Vec<ScriptTake>,
+}
+
+/// One take: which controller, how, and the pointer path.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScriptTake {
+    /// The controller's name (e.g. "Head", "Crawling").
+    pub controller: String,
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Playback speed while recording, 0.25–1.
+    #[serde(default = "one")]
+    pub speed: f64,
+    #[serde(default)]
+    pub start_frame: f64,
+    /// Loop recording range `[start, end)` in frames.
+    #[serde(default)]
+    pub loop_range: Option<[f64; 2]>,
+    /// Punch-in/out range `[start, end)` in frames.
+    #[serde(default)]
+    pub punch: Option<[f64; 2]>,
+    #[serde(default)]
+    pub mode: Option<LayerMode>,
+    #[serde(default)]
+    pub smoothing: Smoothing,
+    /// Pointer events `[t_s, x_px, y_px]`, time from the take's start, pixels offset from where
+    /// the controller appears when the take starts (the grab point).
+    pub drag_px: Vec<[f64; 3]>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Reads and checks a script.
+pub fn read_script(path: &Path) -> Result<Script> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let script: Script = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}:{}:{}: {e}", path.display(), e.line(), e.column()))?;
+    if !script.camera.is_valid() {
+        bail!(
+            "{}: the camera is degenerate (eye = target, up along the view, or bad field of view)",
+            path.display()
+        );
+    }
+    for (i, take) in script.takes.iter().enumerate() {
+        let times: Vec<f64> = take.drag_px.iter().map(|e| e[0]).collect();
+        if take.drag_px.iter().flatten().any(|v| !v.is_finite()) {
+            bail!("{}: take {i}: a pointer event is not finite", path.display());
+        }
+        if times.windows(2).any(|w| w[1] < w[0]) {
+            bail!("{}: take {i}: pointer times must not decrease", path.display());
+        }
+        if take.drag_px.is_empty() {
+            bail!("{}: take {i}: no pointer events", path.display());
+        }
+    }
+    Ok(script)
+}
+
+pub fn run(args: &RecordArgs) -> Result<()> {
+    let script = read_script(&args.script)?;
+    let project_cmd::Opening { mut session, opened_sha256, .. } = project_cmd::open(&args.project)?;
+    let mut journal = Journal::open(&args.project, &opened_sha256)?;
+    let fps = session.project().performance.timeline.fps;
+    let clock = Instant::now();
+    let mut wall_offset = 0.0;
+    for (index, take) in script.takes.iter().enumerate() {
+        let Some(controller) = session.project().setup.set_by_controller(&take.controller) else {
+            let names: Vec<String> =
+                session.project().setup.sets().map(|(_, s)| s.controller_name.clone()).collect();
+            bail!(
+                "take {index}: no controller {:?} (controllers: {})",
+                take.controller,
+                names.join(", ")
+            );
+        };
+        let range = |r: Option<[f64; 2]>| r.map(|[a, b]| FrameRange::new(a, b));
+        let settings = TakeSettings {
+            controller,
+            speed: take.speed,
+            start_frame: take.start_frame,
+            loop_range: range(take.loop_range),
+            punch: range(take.punch),
+            mode: take.mode,
+            smoothing: take.smoothing,
+            fps,
+            name: take
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("{} take {}", take.controller, index + 1)),
+        };
+        // Grab the controller where it is when the take starts; drag on its view plane.
+        let grab_world = session.controller_world_at(controller, take.start_frame)?;
+        let Some(grab_px) = script.camera.project(grab_world) else {
+            bail!("take {index}: controller {:?} is behind the camera", take.controller);
+        };
+        session.arm(settings.clone()).with_context(|| format!("take {index}"))?;
+        let t0 = take.drag_px[0][0];
+        let wall = |t: f64| wall_offset + (t - t0);
+        session.start(wall(t0))?;
+        journal.begin(&settings, wall(t0))?;
+        let bar = progress(take.drag_px.len(), &settings.name);
+        for event in &take.drag_px {
+            let [t, dx, dy] = *event;
+            if args.realtime {
+                let due = Duration::from_secs_f64(wall(t).max(0.0));
+                if let Some(wait) = due.checked_sub(clock.elapsed()) {
+                    std::thread::sleep(wait);
+                }
+            }
+            let world =
+                script.camera.unproject_on_view_plane(grab_px + DVec2::new(dx, dy), grab_world);
+            session.pointer(wall(t), world).with_context(|| format!("take {index} at {t} s"))?;
+            let recording = session.recorder().take().expect("recording");
+            journal.record(recording, wall(t), false)?;
+            bar.inc(1);
+        }
+        let end = wall(take.drag_px[take.drag_px.len() - 1][0]);
+        let recording = session.recorder().take().expect("recording");
+        journal.record(recording, end, true)?;
+        let (recorded, layers) = session.stop(end)?;
+        bar.finish_and_clear();
+        report_take(&session, &recorded, &layers);
+        wall_offset = end + 1.0;
+    }
+    project::save(&args.project, session.project())?;
+    println!(
+        "{}: saved, {} layers",
+        args.project.display(),
+        session.project().performance.layers().count()
+    );
+    Ok(())
+}
+
+fn progress(len: usize, name: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>20} [{bar:30}] {pos}/{len} events")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(name.to_owned());
+    bar
+}
+
+fn report_take(session: &esk_core::Session, take: &esk_core::Take, layers: &[esk_core::LayerId]) {
+    for id in layers {
+        if let Ok(layer) = session.project().performance.layer(*id) {
+            let span = layer.span();
+            let controller = session
+                .project()
+                .setup
+                .set(take.settings.controller)
+                .map_or("?", |s| s.controller_name.as_str());
+            println!(
+                "layer {}: {:?} on {controller}, {:?}, frames {}–{} ({} samples)",
+                id.0,
+                layer.name,
+                layer.mode,
+                span.start,
+                span.end,
+                take.samples.len()
+            );
+        }
+    }
+}

@@ -1,0 +1,466 @@
+//! Project files (`.esk.json`, DESIGN §7): a versioned header with a migration chain, the
+//! character by built-in name or by file + SHA-256, lossless floats, atomic saves, and the take
+//! journal that makes a crash mid-take lose at most the last second.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+
+use esk_core::creatures::{Creature, GENERATOR_VERSION};
+use esk_core::project::ProjectError;
+use esk_core::recorder::{Take, TakeSample, TakeSettings};
+use esk_core::{Character, CharacterSource, Project, SOLVER_VERSION};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::bvh::Bvh;
+use crate::gltf_read::GltfScene;
+
+/// The `format` every project file starts with.
+pub const PROJECT_FORMAT: &str = "esk-project";
+/// The version this build writes; older ones load through [`migrate`].
+pub const PROJECT_VERSION: u32 = 1;
+/// How often a take in progress reaches the disk at the latest, in seconds of event time.
+pub const JOURNAL_FLUSH_INTERVAL_S: f64 = 0.5;
+
+/// Why a project could not be opened or saved. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ProjectFileError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}:{line}:{column}: {message}")]
+    Json { path: PathBuf, line: usize, column: usize, message: String },
+    #[error("{path}: not an esk project (its \"format\" is {found:?}, expected \"esk-project\")")]
+    NotAProject { path: PathBuf, found: Option<String> },
+    #[error(
+        "{path}: project version {version} is newer than this esk reads (up to {PROJECT_VERSION}); \
+         update esk — the file was not changed"
+    )]
+    Newer { path: PathBuf, version: u32 },
+    #[error("{path}: migrating from version {from}: {message}")]
+    Migration { path: PathBuf, from: u32, message: String },
+    #[error("{path}: {source}")]
+    Invalid { path: PathBuf, source: ProjectError },
+    #[error("{path}: character: {message}")]
+    Character { path: PathBuf, message: String },
+    #[error(
+        "{path}: character file {file} changed since the project was saved (sha256 {found}, \
+         expected {expected}); the setup may not fit it"
+    )]
+    CharacterChanged { path: PathBuf, file: String, expected: String, found: String },
+}
+
+/// A project opened from disk.
+#[derive(Debug, Clone)]
+pub struct Opened {
+    pub project: Project,
+    pub character: Character,
+    /// The version the file was written in (older than [`PROJECT_VERSION`] if migrated).
+    pub file_version: u32,
+    pub solver_version: u32,
+    /// Things the user should hear about (migration, solver or generator version drift,
+    /// a stale journal).
+    pub warnings: Vec<String>,
+    /// Takes found in the journal next to the file: recorded after the last save, not yet in
+    /// `project`. Add them (`Session::add_take`) and save to keep them.
+    pub recovered: Vec<Take>,
+    /// SHA-256 of the file's bytes (the base a new journal refers to).
+    pub sha256: String,
+}
+
+/// Lowercase hex SHA-256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[derive(Serialize)]
+struct Header<'a> {
+    format: &'a str,
+    version: u32,
+    solver_version: u32,
+    #[serde(flatten)]
+    project: &'a Project,
+}
+
+#[derive(Deserialize)]
+struct HeaderIn {
+    format: Option<String>,
+    version: Option<u32>,
+    solver_version: Option<u32>,
+}
+
+/// The project as the current version's JSON (pretty, lossless floats, stable key order).
+pub fn to_json(project: &Project) -> String {
+    let header = Header {
+        format: PROJECT_FORMAT,
+        version: PROJECT_VERSION,
+        solver_version: SOLVER_VERSION,
+        project,
+    };
+    let mut text = serde_json::to_string_pretty(&header).expect("a project always serialises");
+    text.push('\n');
+    text
+}
+
+fn json_error(path: &Path, e: &serde_json::Error) -> ProjectFileError {
+    ProjectFileError::Json {
+        path: path.to_owned(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    }
+}
+
+/// Parses project text (any supported version) without resolving the character. Returns the
+/// project, the file's version and solver version.
+pub fn parse(text: &str, path: &Path) -> Result<(Project, u32, u32), ProjectFileError> {
+    let header: HeaderIn = serde_json::from_str(text).map_err(|e| json_error(path, &e))?;
+    if header.format.as_deref() != Some(PROJECT_FORMAT) {
+        return Err(ProjectFileError::NotAProject { path: path.to_owned(), found: header.format });
+    }
+    let version = header.version.ok_or_else(|| ProjectFileError::Json {
+        path: path.to_owned(),
+        line: 1,
+        column: 1,
+        message: "missing \"version\"".to_owned(),
+    })?;
+    if version > PROJECT_VERSION {
+        return Err(ProjectFileError::Newer { path: path.to_owned(), version });
+    }
+    let solver_version = header.solver_version.unwrap_or(1);
+    let project = if version == PROJECT_VERSION {
+        // The current version parses straight from the text, so errors carry line and column.
+        serde_json::from_str(text).map_err(|e| json_error(path, &e))?
+    } else {
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| json_error(path, &e))?;
+        let value = migrate(value, version).map_err(|message| ProjectFileError::Migration {
+            path: path.to_owned(),
+            from: version,
+            message,
+        })?;
+        serde_json::from_value(value).map_err(|e| ProjectFileError::Migration {
+            path: path.to_owned(),
+            from: version,
+            message: e.to_string(),
+        })?
+    };
+    Ok((project, version, solver_version))
+}
+
+/// Brings a parsed file of `version` up to [`PROJECT_VERSION`], one step per version.
+pub fn migrate(value: serde_json::Value, version: u32) -> Result<serde_json::Value, String> {
+    match version {
+        PROJECT_VERSION => Ok(value),
+        v => Err(format!("no migration from version {v}")),
+    }
+}
+
+/// Builds the character a project names; `project_dir` anchors relative file paths.
+pub fn resolve_character(
+    source: &CharacterSource,
+    project_dir: &Path,
+    path: &Path,
+) -> Result<(Character, Vec<String>), ProjectFileError> {
+    let mut warnings = Vec::new();
+    let character_error =
+        |message: String| ProjectFileError::Character { path: path.to_owned(), message };
+    match source {
+        CharacterSource::Builtin { builtin, generator_version } => {
+            let creature = Creature::from_name(builtin).ok_or_else(|| {
+                let names: Vec<&str> = Creature::ALL.iter().map(|c| c.name()).collect();
+                character_error(format!(
+                    "no built-in creature {builtin:?} (try {})",
+                    names.join(", ")
+                ))
+            })?;
+            if *generator_version != GENERATOR_VERSION {
+                warnings.push(format!(
+                    "the built-in {builtin} was generated by version {generator_version}, this esk \
+                     generates version {GENERATOR_VERSION}: its shape may differ"
+                ));
+            }
+            Ok((creature.build().character, warnings))
+        }
+        CharacterSource::File { file, sha256 } => {
+            let full = project_dir.join(file);
+            let bytes = std::fs::read(&full)
+                .map_err(|e| character_error(format!("{}: {e}", full.display())))?;
+            let found = sha256_hex(&bytes);
+            if &found != sha256 {
+                return Err(ProjectFileError::CharacterChanged {
+                    path: path.to_owned(),
+                    file: full.display().to_string(),
+                    expected: sha256.clone(),
+                    found,
+                });
+            }
+            Ok((character_from_file(&full, &bytes).map_err(character_error)?, warnings))
+        }
+    }
+}
+
+/// A character (skeleton and rest pose) from a glTF or BVH file's bytes.
+pub fn character_from_file(path: &Path, bytes: &[u8]) -> Result<Character, String> {
+    let name = path.file_stem().and_then(|n| n.to_str()).unwrap_or("character");
+    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let skeleton = match extension.as_str() {
+        "glb" | "gltf" => GltfScene::parse(bytes, path).map_err(|e| e.to_string())?.skeleton(),
+        "bvh" => Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?.skeleton(),
+        _ => return Err(format!("{}: not a .glb, .gltf or .bvh file", path.display())),
+    };
+    Ok(Character::new(name, skeleton))
+}
+
+/// Opens a project: parses (migrating older versions), resolves and checks the character,
+/// validates the setup and performance against it, and collects journaled takes.
+pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
+    let io = |source| ProjectFileError::Io { path: path.to_owned(), source };
+    let bytes = std::fs::read(path).map_err(io)?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| ProjectFileError::Json {
+        path: path.to_owned(),
+        line: 1,
+        column: 1,
+        message: format!("not UTF-8 text: {e}"),
+    })?;
+    let (project, file_version, solver_version) = parse(text, path)?;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let (character, mut warnings) = resolve_character(&project.character, dir, path)?;
+    project
+        .validate(&character)
+        .map_err(|source| ProjectFileError::Invalid { path: path.to_owned(), source })?;
+    if file_version < PROJECT_VERSION {
+        warnings.push(format!(
+            "migrated from project version {file_version} to {PROJECT_VERSION}; saving writes \
+             version {PROJECT_VERSION}"
+        ));
+    }
+    if solver_version != SOLVER_VERSION {
+        warnings.push(format!(
+            "made with solver version {solver_version}, this esk evaluates with version \
+             {SOLVER_VERSION}: baked output may differ"
+        ));
+    }
+    let sha256 = sha256_hex(&bytes);
+    let mut recovered = Vec::new();
+    if let Some(journal) = read_journal(&journal_path(path))? {
+        if journal.base_sha256 == sha256 {
+            recovered = journal.takes;
+        } else {
+            warnings.push(format!(
+                "ignored journal {}: it belongs to an earlier save of this project",
+                journal_path(path).display()
+            ));
+        }
+    }
+    Ok(Opened { project, character, file_version, solver_version, warnings, recovered, sha256 })
+}
+
+/// Test hook: milliseconds to pause inside a save after the new file is written and synced
+/// but before it replaces the old one (lets a test kill a save half-way).
+pub const SAVE_PAUSE_ENV: &str = "ESK_TEST_SAVE_PAUSE_MS";
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, fsync, rename, fsync of
+/// the directory. A crash leaves either the old file or the new one, never a mix.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut file = File::create(&temporary)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        if let Some(ms) = std::env::var(SAVE_PAUSE_ENV).ok().and_then(|v| v.parse::<u64>().ok()) {
+            std::thread::sleep(std::time::Duration::from_millis(ms));
+        }
+        std::fs::rename(&temporary, path)?;
+        // Durability of the rename itself; not every platform can open a directory.
+        if let Ok(d) = File::open(dir) {
+            d.sync_all().ok();
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        std::fs::remove_file(&temporary).ok();
+    }
+    result
+}
+
+/// Saves a project atomically and then retires its journal (its takes are in the file now).
+/// Refuses to replace a file that is not a project this esk can read, so a corrupt or newer
+/// file is never overwritten. Returns the SHA-256 of what was written.
+pub fn save(path: &Path, project: &Project) -> Result<String, ProjectFileError> {
+    let io = |source| ProjectFileError::Io { path: path.to_owned(), source };
+    match std::fs::read(path) {
+        Ok(existing) => {
+            let text = String::from_utf8_lossy(&existing);
+            parse(&text, path)?;
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(io(e)),
+    }
+    let text = to_json(project);
+    write_atomically(path, text.as_bytes()).map_err(io)?;
+    match std::fs::remove_file(journal_path(path)) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(ProjectFileError::Io { path: journal_path(path), source: e }),
+    }
+    Ok(sha256_hex(text.as_bytes()))
+}
+
+/// Where the journal of `project_path` lives: `<file>.journal` beside it.
+pub fn journal_path(project_path: &Path) -> PathBuf {
+    let mut name = project_path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".journal");
+    project_path.with_file_name(name)
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum JournalLine {
+    /// First line: which save the journal continues from.
+    Journal { format: String, base_sha256: String },
+    /// A take begins.
+    Take(TakeSettings),
+    /// Samples of the current take.
+    Samples(Vec<TakeSample>),
+}
+
+/// What a journal held.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JournalContents {
+    pub base_sha256: String,
+    pub takes: Vec<Take>,
+    /// A torn last line (the process died while writing it) was skipped.
+    pub torn_tail: bool,
+}
+
+/// Reads a journal; `None` if there is none. A torn final line is skipped; damage elsewhere is
+/// an error naming the line.
+pub fn read_journal(path: &Path) -> Result<Option<JournalContents>, ProjectFileError> {
+    let file = match File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(ProjectFileError::Io { path: path.to_owned(), source: e }),
+    };
+    let lines: Vec<String> = BufReader::new(file)
+        .lines()
+        .collect::<Result<_, _>>()
+        .map_err(|e| ProjectFileError::Io { path: path.to_owned(), source: e })?;
+    let mut contents =
+        JournalContents { base_sha256: String::new(), takes: Vec::new(), torn_tail: false };
+    for (index, line) in lines.iter().enumerate() {
+        let parsed = match serde_json::from_str::<JournalLine>(line) {
+            Ok(parsed) => parsed,
+            Err(_) if index + 1 == lines.len() => {
+                contents.torn_tail = true;
+                break;
+            }
+            Err(e) => {
+                return Err(ProjectFileError::Json {
+                    path: path.to_owned(),
+                    line: index + 1,
+                    column: e.column(),
+                    message: e.to_string(),
+                });
+            }
+        };
+        match parsed {
+            JournalLine::Journal { base_sha256, .. } if index == 0 => {
+                contents.base_sha256 = base_sha256
+            }
+            JournalLine::Take(settings) if index > 0 => {
+                contents.takes.push(Take { settings, samples: Vec::new() })
+            }
+            JournalLine::Samples(samples) if index > 0 => match contents.takes.last_mut() {
+                Some(take) => take.samples.extend(samples),
+                None => return Err(journal_order(path, index)),
+            },
+            _ => return Err(journal_order(path, index)),
+        }
+    }
+    Ok(Some(contents))
+}
+
+fn journal_order(path: &Path, index: usize) -> ProjectFileError {
+    ProjectFileError::Json {
+        path: path.to_owned(),
+        line: index + 1,
+        column: 1,
+        message: "journal lines out of order (header, then a take, then its samples)".to_owned(),
+    }
+}
+
+/// Appends takes in progress to a project's journal and syncs it at least every
+/// [`JOURNAL_FLUSH_INTERVAL_S`] of event time.
+#[derive(Debug)]
+pub struct Journal {
+    path: PathBuf,
+    file: File,
+    /// Samples of the current take already written.
+    written: usize,
+    last_flush_wall_s: Option<f64>,
+}
+
+impl Journal {
+    /// Opens (or starts) the journal of `project_path`, continuing from the save whose bytes
+    /// hash to `base_sha256`. An existing journal from the same save is appended to.
+    pub fn open(project_path: &Path, base_sha256: &str) -> Result<Self, ProjectFileError> {
+        let path = journal_path(project_path);
+        let io = |source| ProjectFileError::Io { path: path.clone(), source };
+        let continuing = matches!(read_journal(&path), Ok(Some(j)) if j.base_sha256 == base_sha256 && !j.torn_tail);
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(continuing)
+            .write(true)
+            .truncate(!continuing)
+            .open(&path)
+            .map_err(io)?;
+        if !continuing {
+            let header = JournalLine::Journal {
+                format: "esk-journal".to_owned(),
+                base_sha256: base_sha256.to_owned(),
+            };
+            writeln!(file, "{}", serde_json::to_string(&header).expect("serialises"))
+                .map_err(io)?;
+            file.sync_data().map_err(io)?;
+        }
+        Ok(Self { path, file, written: 0, last_flush_wall_s: None })
+    }
+
+    fn io(&self) -> impl Fn(std::io::Error) -> ProjectFileError + '_ {
+        |source| ProjectFileError::Io { path: self.path.clone(), source }
+    }
+
+    /// Starts a take (call once recording starts).
+    pub fn begin(&mut self, settings: &TakeSettings, wall_s: f64) -> Result<(), ProjectFileError> {
+        let line = serde_json::to_string(&JournalLine::Take(settings.clone())).expect("serialises");
+        writeln!(self.file, "{line}").map_err(self.io())?;
+        self.file.sync_data().map_err(self.io())?;
+        self.written = 0;
+        self.last_flush_wall_s = Some(wall_s);
+        Ok(())
+    }
+
+    /// Writes the take's new samples if the flush interval passed since the last write (or
+    /// `force`). Returns whether it wrote.
+    pub fn record(
+        &mut self,
+        take: &Take,
+        wall_s: f64,
+        force: bool,
+    ) -> Result<bool, ProjectFileError> {
+        let due = self.last_flush_wall_s.is_none_or(|t| wall_s - t >= JOURNAL_FLUSH_INTERVAL_S);
+        if !(due || force) || self.written >= take.samples.len() {
+            return Ok(false);
+        }
+        let fresh = take.samples[self.written..].to_vec();
+        let line = serde_json::to_string(&JournalLine::Samples(fresh)).expect("serialises");
+        writeln!(self.file, "{line}").map_err(self.io())?;
+        self.file.sync_data().map_err(self.io())?;
+        self.written = take.samples.len();
+        self.last_flush_wall_s = Some(wall_s);
+        Ok(true)
+    }
+}
