@@ -71,6 +71,11 @@ pub enum Command {
     /// Adds a layer (a recorded take or a keyed curve) on top of its controller's stack.
     LayerAdd(Layer),
     LayerRemove(LayerId),
+    /// Moves a layer to stack position `index` (0 = bottom).
+    LayerMove {
+        layer: LayerId,
+        index: usize,
+    },
     LayerMute {
         layer: LayerId,
         muted: bool,
@@ -136,7 +141,7 @@ pub enum Command {
 pub struct Snapshot {
     sets: Vec<(SetId, Option<SpatialSet>)>,
     manipulators: Vec<(ManipulatorId, Option<Manipulator>)>,
-    layers: Vec<(LayerId, Option<Layer>)>,
+    layers: Vec<(LayerId, Option<(usize, Layer)>)>,
     setup_counters: (u32, u32),
     layer_counter: u32,
 }
@@ -156,7 +161,12 @@ impl Snapshot {
                 .collect(),
             layers: layers
                 .iter()
-                .map(|id| (*id, project.performance.layer(*id).ok().cloned()))
+                .map(|id| {
+                    let performance = &project.performance;
+                    let entry =
+                        performance.index_of(*id).ok().zip(performance.layer(*id).ok().cloned());
+                    (*id, entry)
+                })
                 .collect(),
             setup_counters: project.setup.counters(),
             layer_counter: project.performance.next_layer_counter(),
@@ -239,6 +249,7 @@ impl Command {
             Command::MarkerInsert { .. } => "Insert marker",
             Command::LayerAdd(layer) => return format!("Record {}", layer.name),
             Command::LayerRemove(_) => "Delete layer",
+            Command::LayerMove { .. } => "Reorder layer",
             Command::LayerMute { muted: true, .. } => "Mute layer",
             Command::LayerMute { muted: false, .. } => "Unmute layer",
             Command::LayerSolo { .. } => "Solo layer",
@@ -372,6 +383,10 @@ impl Command {
                 let before = Snapshot::take(project, &[], &[], &[id]);
                 project.performance.layer_remove(id)?;
                 (Command::Restore(Box::new(before)), PERFORMANCE)
+            }
+            Command::LayerMove { layer, index } => {
+                let from = project.performance.layer_move(layer, index)?;
+                (Command::LayerMove { layer, index: from }, PERFORMANCE)
             }
             Command::LayerMute { layer, muted } => {
                 let l = project.performance.layer_mut(layer)?;

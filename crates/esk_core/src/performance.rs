@@ -4,8 +4,6 @@
 //! pass. Paths are stored in the controller's set frame; poses are never stored, so editing a
 //! marker re-propagates to every take.
 
-use std::collections::BTreeMap;
-
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -252,11 +250,18 @@ pub enum LayerError {
     NotPath,
 }
 
-/// Every layer of every controller, and the clock.
+/// A layer with its id, in a performance's stacking order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LayerEntry {
+    pub id: LayerId,
+    pub layer: Layer,
+}
+
+/// Every layer of every controller, in stacking order (bottom first), and the clock.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Performance {
     pub timeline: Timeline,
-    layers: BTreeMap<LayerId, Layer>,
+    layers: Vec<LayerEntry>,
     next_layer: u32,
 }
 
@@ -266,12 +271,12 @@ impl Performance {
         if !FRAME_RATES.contains(&timeline.fps) {
             return Err(LayerError::FrameRate(timeline.fps));
         }
-        Ok(Self { timeline, layers: BTreeMap::new(), next_layer: 0 })
+        Ok(Self { timeline, layers: Vec::new(), next_layer: 0 })
     }
 
-    /// All layers, in stacking order.
+    /// All layers, bottom first.
     pub fn layers(&self) -> impl Iterator<Item = (LayerId, &Layer)> {
-        self.layers.iter().map(|(id, l)| (*id, l))
+        self.layers.iter().map(|e| (e.id, &e.layer))
     }
 
     /// The layers of one controller, bottom first.
@@ -279,12 +284,18 @@ impl Performance {
         self.layers().filter(move |(_, l)| l.controller == controller)
     }
 
+    /// Where a layer sits in the stack.
+    pub fn index_of(&self, id: LayerId) -> Result<usize, LayerError> {
+        self.layers.iter().position(|e| e.id == id).ok_or(LayerError::Unknown(id))
+    }
+
     pub fn layer(&self, id: LayerId) -> Result<&Layer, LayerError> {
-        self.layers.get(&id).ok_or(LayerError::Unknown(id))
+        Ok(&self.layers[self.index_of(id)?].layer)
     }
 
     pub(crate) fn layer_mut(&mut self, id: LayerId) -> Result<&mut Layer, LayerError> {
-        self.layers.get_mut(&id).ok_or(LayerError::Unknown(id))
+        let index = self.index_of(id)?;
+        Ok(&mut self.layers[index].layer)
     }
 
     /// The id the next added layer gets.
@@ -292,26 +303,38 @@ impl Performance {
         LayerId(self.next_layer)
     }
 
-    /// Adds a layer on top of its controller's stack.
+    /// Adds a layer on top of the stack.
     pub fn layer_add(&mut self, layer: Layer) -> Result<LayerId, LayerError> {
         layer.validate()?;
         let id = LayerId(self.next_layer);
         self.next_layer += 1;
-        self.layers.insert(id, layer);
+        self.layers.push(LayerEntry { id, layer });
         Ok(id)
     }
 
     /// Removes a layer.
     pub fn layer_remove(&mut self, id: LayerId) -> Result<Layer, LayerError> {
-        self.layers.remove(&id).ok_or(LayerError::Unknown(id))
+        let index = self.index_of(id)?;
+        Ok(self.layers.remove(index).layer)
     }
 
-    /// Puts a layer back under its old id, or takes it out (undo).
-    pub(crate) fn layer_restore(&mut self, id: LayerId, layer: Option<Layer>) {
-        match layer {
-            Some(layer) => self.layers.insert(id, layer),
-            None => self.layers.remove(&id),
-        };
+    /// Moves a layer to stack position `index` (0 = bottom); returns where it was.
+    pub fn layer_move(&mut self, id: LayerId, index: usize) -> Result<usize, LayerError> {
+        let from = self.index_of(id)?;
+        if index >= self.layers.len() {
+            return Err(LayerError::BadValue("stack position beyond the top"));
+        }
+        let entry = self.layers.remove(from);
+        self.layers.insert(index, entry);
+        Ok(from)
+    }
+
+    /// Puts a layer back at its old stack position, or takes it out (undo).
+    pub(crate) fn layer_restore(&mut self, id: LayerId, layer: Option<(usize, Layer)>) {
+        self.layers.retain(|e| e.id != id);
+        if let Some((index, layer)) = layer {
+            self.layers.insert(index.min(self.layers.len()), LayerEntry { id, layer });
+        }
     }
 
     pub(crate) fn restore_layer_counter(&mut self, next_layer: u32) {
@@ -332,10 +355,13 @@ impl Performance {
         {
             return Err((None, LayerError::BadValue("loop range must have end > start")));
         }
-        for (id, layer) in &self.layers {
+        for (index, LayerEntry { id, layer }) in self.layers.iter().enumerate() {
             layer.validate().map_err(|e| (Some(*id), e))?;
             if id.0 >= self.next_layer {
                 return Err((Some(*id), LayerError::BadValue("layer id beyond the id counter")));
+            }
+            if self.layers[..index].iter().any(|e| e.id == *id) {
+                return Err((Some(*id), LayerError::BadValue("two layers share this id")));
             }
         }
         Ok(())

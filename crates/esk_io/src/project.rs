@@ -19,7 +19,10 @@ use crate::gltf_read::GltfScene;
 /// The `format` every project file starts with.
 pub const PROJECT_FORMAT: &str = "esk-project";
 /// The version this build writes; older ones load through [`migrate`].
-pub const PROJECT_VERSION: u32 = 1;
+///
+/// - 1: layers as a map from id to layer, stacked in id order.
+/// - 2: layers as a list of `{"id", "layer"}` in stacking order, so layers can be reordered.
+pub const PROJECT_VERSION: u32 = 2;
 /// How often a take in progress reaches the disk at the latest, in seconds of event time.
 pub const JOURNAL_FLUSH_INTERVAL_S: f64 = 0.5;
 
@@ -97,9 +100,46 @@ pub fn to_json(project: &Project) -> String {
         solver_version: SOLVER_VERSION,
         project,
     };
-    let mut text = serde_json::to_string_pretty(&header).expect("a project always serialises");
+    let pretty = serde_json::to_string_pretty(&header).expect("a project always serialises");
+    let mut text = inline_number_arrays(&pretty);
     text.push('\n');
     text
+}
+
+/// Puts every array holding only numbers on one line (`[0.1, 0.2, 0.3]`), so positions and
+/// takes stay readable and diffable instead of one number per line.
+fn inline_number_arrays(pretty: &str) -> String {
+    let bytes = pretty.as_bytes();
+    let mut out: Vec<u8> = Vec::with_capacity(pretty.len());
+    let (mut i, mut in_string, mut escaped) = (0, false, false);
+    while i < bytes.len() {
+        let c = bytes[i];
+        if in_string {
+            in_string = c != b'"' || escaped;
+            escaped = c == b'\\' && !escaped;
+        } else if c == b'"' {
+            in_string = true;
+        } else if c == b'[' {
+            let close = pretty[i..].find(']').map(|k| i + k);
+            if let Some(close) = close {
+                let inner = &pretty[i + 1..close];
+                let numeric =
+                    inner.bytes().all(|b| b.is_ascii_digit() || b"-+.eE, \n".contains(&b));
+                if numeric && inner.bytes().any(|b| b.is_ascii_digit()) {
+                    let items: Vec<&str> = inner.split(',').map(str::trim).collect();
+                    out.push(b'[');
+                    out.extend_from_slice(items.join(", ").as_bytes());
+                    out.push(b']');
+                    i = close + 1;
+                    continue;
+                }
+            }
+        }
+        out.push(c);
+        i += 1;
+    }
+    // Only ASCII brackets, digits and whitespace were rewritten; multi-byte text is copied whole.
+    String::from_utf8(out).expect("still UTF-8")
 }
 
 fn json_error(path: &Path, e: &serde_json::Error) -> ProjectFileError {
@@ -149,11 +189,39 @@ pub fn parse(text: &str, path: &Path) -> Result<(Project, u32, u32), ProjectFile
 }
 
 /// Brings a parsed file of `version` up to [`PROJECT_VERSION`], one step per version.
-pub fn migrate(value: serde_json::Value, version: u32) -> Result<serde_json::Value, String> {
-    match version {
-        PROJECT_VERSION => Ok(value),
-        v => Err(format!("no migration from version {v}")),
+pub fn migrate(mut value: serde_json::Value, version: u32) -> Result<serde_json::Value, String> {
+    let mut version = version;
+    while version < PROJECT_VERSION {
+        value = match version {
+            1 => v1_to_v2(value)?,
+            v => return Err(format!("no migration from version {v}")),
+        };
+        version += 1;
     }
+    Ok(value)
+}
+
+/// v1 → v2: `performance.layers` from `{"<id>": layer}` (stacked in id order) to
+/// `[{"id": id, "layer": layer}]` in that order.
+fn v1_to_v2(mut value: serde_json::Value) -> Result<serde_json::Value, String> {
+    let layers = value.pointer_mut("/performance/layers").ok_or("performance.layers is missing")?;
+    let map = layers.as_object().ok_or("performance.layers is not an object in version 1")?;
+    let mut entries = Vec::with_capacity(map.len());
+    for (key, layer) in map {
+        let id: u32 = key
+            .parse()
+            .map_err(|_| format!("performance.layers: key {key:?} is not a layer id"))?;
+        entries.push((id, layer.clone()));
+    }
+    entries.sort_by_key(|(id, _)| *id);
+    *layers = serde_json::Value::Array(
+        entries
+            .into_iter()
+            .map(|(id, layer)| serde_json::json!({ "id": id, "layer": layer }))
+            .collect(),
+    );
+    value["version"] = serde_json::json!(2);
+    Ok(value)
 }
 
 /// Builds the character a project names; `project_dir` anchors relative file paths.
@@ -301,12 +369,31 @@ pub fn save(path: &Path, project: &Project) -> Result<String, ProjectFileError> 
     }
     let text = to_json(project);
     write_atomically(path, text.as_bytes()).map_err(io)?;
+    remove_stale_temporaries(path);
     match std::fs::remove_file(journal_path(path)) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
         Err(e) => return Err(ProjectFileError::Io { path: journal_path(path), source: e }),
     }
     Ok(sha256_hex(text.as_bytes()))
+}
+
+/// Removes temporary files that saves killed half-way left beside `path` (they never replaced
+/// the project, so nothing in them is needed).
+fn remove_stale_temporaries(path: &Path) {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name().and_then(|n| n.to_str())) else {
+        return;
+    };
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    let prefix = format!(".{name}.");
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(file_name) = file_name.to_str() else { continue };
+        if file_name.starts_with(&prefix) && file_name.ends_with(".tmp") {
+            std::fs::remove_file(entry.path()).ok();
+        }
+    }
 }
 
 /// Where the journal of `project_path` lives: `<file>.journal` beside it.

@@ -3,9 +3,11 @@
 #[path = "../../../../support/testdata.rs"]
 mod testdata;
 
+mod record;
+
 use std::process::Command;
 
-fn esk() -> Command {
+pub fn esk() -> Command {
     Command::new(env!("CARGO_BIN_EXE_esk"))
 }
 

@@ -8,3 +8,4 @@ mod bvh;
 mod damage;
 mod gltf;
 mod hierarchy;
+mod project;
