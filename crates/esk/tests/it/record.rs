@@ -58,7 +58,7 @@ fn script(dir: &Path, takes: &[(&str, f64, f64)]) -> PathBuf {
         "takes": takes,
     });
     let path = dir.join("drags.json");
-    std::fs::write(&path, serde_json::to_string(&script).unwrap()).unwrap();
+    std::fs::write(&path, serde_json::to_string(&script).expect("json")).expect("write script");
     path
 }
 

@@ -45,7 +45,7 @@ fn the_v1_fixture_loads_through_the_migration_and_saves_as_the_current_version()
     assert_eq!(layers.len(), 2);
     assert_eq!((layers[0].0.0, layers[0].1.name.as_str()), (0, "nod"));
     assert_eq!((layers[1].0.0, layers[1].1.name.as_str()), (1, "wag"));
-    assert_eq!(layers[1].1.weight, 0.8);
+    assert_eq!(layers[1].1.weight.to_bits(), 0.8_f64.to_bits());
     assert_eq!(layers[1].1.smoothing, Smoothing::Gaussian { sigma_frames: 1.0 });
     assert_eq!(opened.project.performance.timeline.fps, 24);
     let LayerSource::Path(path0) = &layers[0].1.source else { panic!("a take") };
@@ -66,7 +66,7 @@ fn floats_survive_a_save_bit_for_bit() {
     let path = dir.join("floats.esk.json");
     let mut project = iguana_project();
     let awkward =
-        [0.1 + 0.2, 1e-300, 5e-324, std::f64::consts::PI, -1.0 / 3.0, 123456789.123456789];
+        [0.1 + 0.2, 1e-300, 5e-324, std::f64::consts::PI, -1.0 / 3.0, 123_456_789.123_456_79];
     let positions: Vec<DVec3> = awkward.windows(3).map(|w| DVec3::new(w[0], w[1], w[2])).collect();
     let head = project.setup.set_by_controller("Head").expect("head");
     let source = LayerSource::Path(RecordedPath { start_frame: 0.0, positions: positions.clone() });
@@ -93,7 +93,7 @@ fn assert_refused_and_untouched(path: &Path, expect: impl Fn(&ProjectFileError) 
     assert!(error.to_string().contains(&path.display().to_string()), "names the file: {error}");
     let save = project::save(path, &iguana_project());
     assert!(save.is_err(), "saving over {} must be refused", path.display());
-    assert_eq!(std::fs::read(path).unwrap(), before, "never overwritten");
+    assert_eq!(std::fs::read(path).expect("read"), before, "never overwritten");
 }
 
 #[test]
@@ -175,7 +175,7 @@ fn a_character_file_is_checked_by_sha256() {
     let nodes = facts["inspection"]["nodes"].as_u64().unwrap() as usize;
     assert_eq!(opened.character.skeleton.len(), nodes, "the whole node tree");
     // The character changes behind the project's back.
-    let mut changed = bytes.clone();
+    let mut changed = bytes;
     let last = changed.len() - 1;
     changed[last] ^= 0x20;
     std::fs::write(&character, changed).unwrap();
