@@ -232,3 +232,46 @@ fn loop_recording_makes_a_layer_per_cycle_active_in_the_loop() {
     // Outside the loop range the cycle layers are silent.
     close(rig.at(&p, rig.head, 12.0), A);
 }
+
+#[test]
+fn smoothing_is_a_saved_parameter_over_the_kept_raw_take() {
+    let rig = rig();
+    let character = iguana_setup().0;
+    let mut project = project_of(Performance::new(Timeline::default()).expect("timeline"));
+    // A slow sweep with ±5 mm alternating jitter.
+    let clean = |i: usize| DVec3::new(0.01 * i as f64, 0.0, 0.0);
+    let noisy: Vec<DVec3> =
+        (0..90).map(|i| clean(i) + DVec3::Y * if i % 2 == 0 { 0.005 } else { -0.005 }).collect();
+    let id = project
+        .performance
+        .layer_add(Layer::new("jittery", rig.head, path(0.0, &noisy), LayerMode::Replace))
+        .unwrap();
+    let worst = |project: &esk_core::Project| {
+        (10..80)
+            .map(|i| rig.at(&project.performance, rig.head, i as f64).distance(clean(i)))
+            .fold(0.0, f64::max)
+    };
+    assert!((worst(&project) - 0.005).abs() < 1e-12);
+    let raw = project.clone();
+    for smoothing in [
+        Smoothing::Gaussian { sigma_frames: 2.0 },
+        Smoothing::OneEuro { min_cutoff_hz: 1.0, beta: 0.0, derivative_cutoff_hz: 1.0 },
+    ] {
+        let (inverse, _) = Command::LayerSmoothing { layer: id, smoothing }
+            .apply(&mut project, &character)
+            .unwrap();
+        // Gaussian: centred, so the jitter goes and the sweep stays (measured 3.8e-6). One Euro
+        // at 1 Hz is a causal first-order low-pass: it lags the 0.3 m/s sweep by τ·v =
+        // 0.159 s × 0.3 m/s = 0.048 m (measured 0.0477) while the jitter is gone.
+        let limit = if matches!(smoothing, Smoothing::Gaussian { .. }) { 1e-4 } else { 0.049 };
+        let error = worst(&project);
+        assert!(error < limit, "{smoothing:?}: {error}");
+        inverse.apply(&mut project, &character).unwrap();
+        assert_eq!(project, raw, "the raw take is kept; smoothing is undone exactly");
+    }
+    let bad = Command::LayerSmoothing {
+        layer: id,
+        smoothing: Smoothing::Gaussian { sigma_frames: -1.0 },
+    };
+    assert!(bad.apply(&mut project, &character).is_err());
+}
