@@ -6,6 +6,7 @@
 //! evaluator factors each set once and then evaluates over caller-owned [`EvalBuffers`]
 //! without allocating.
 
+pub mod bake;
 pub mod camera;
 mod character;
 pub mod creatures;
@@ -13,9 +14,11 @@ mod evaluator;
 pub mod history;
 pub mod keys;
 mod manipulator;
+pub mod metrics;
 pub mod performance;
 pub mod project;
 pub mod recorder;
+pub mod reduce;
 pub mod rotation;
 pub mod session;
 mod setup;

@@ -9,6 +9,7 @@ mod ik;
 mod layers;
 mod meshes;
 mod recorder;
+mod reduce;
 mod rotations;
 mod setup_edits;
 

@@ -1,0 +1,226 @@
+//! Key reduction (DESIGN §6): one algorithm, two uses, the error measured on exactly the curve
+//! that is written (linear or slerp between the kept keys).
+//!
+//! Bottom-up: every frame starts as a key; the key whose removal costs least (the largest
+//! error of the merged segment) goes first, until the cheapest removal would exceed the
+//! tolerance. DESIGN §6 describes insert-at-worst-then-remove; that greedy is not monotone in the
+//! tolerance (a property test found 3 keys at τ and 4 at 1.05 τ). Here the removal order does not
+//! depend on the tolerance, which only decides where to stop, so a larger tolerance always
+//! removes at least as many keys.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use esk_rig::{Transform, rotation_angle_between};
+use glam::{DQuat, DVec3};
+
+/// A sampled curve the reducer can thin out: the error at `frame` when it is reconstructed by
+/// interpolating between the keys at frames `a` and `b` (`a < frame < b`).
+pub trait Track {
+    /// Number of frames.
+    fn len(&self) -> usize;
+    /// Error at `frame` between the original and the interpolation from `a` to `b`.
+    fn error(&self, a: usize, b: usize, frame: usize) -> f64;
+}
+
+/// What a reduction kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reduced {
+    /// Kept frames, ascending; always the first and the last.
+    pub keys: Vec<usize>,
+    /// The largest error over all frames of the reconstructed curve.
+    pub max_error: f64,
+}
+
+fn segment_error(track: &impl Track, a: usize, b: usize) -> f64 {
+    ((a + 1)..b).map(|f| track.error(a, b, f)).fold(0.0, f64::max)
+}
+
+/// Total order on finite costs for the heap (NaN sorts last: never removed first).
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+struct Cost(f64);
+impl Eq for Cost {}
+impl Ord for Cost {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+/// Reduces `track` to keys within `tolerance` (in the track's error unit).
+pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
+    let n = track.len();
+    if n <= 2 {
+        return Reduced { keys: (0..n).collect(), max_error: 0.0 };
+    }
+    let mut prev: Vec<usize> = (0..n).map(|i| i.saturating_sub(1)).collect();
+    let mut next: Vec<usize> = (0..n).map(|i| (i + 1).min(n - 1)).collect();
+    let mut alive = vec![true; n];
+    // Each interior key's removal cost with its current neighbours; `stamp` invalidates stale
+    // heap entries after a neighbour changed.
+    let mut stamp = vec![0u32; n];
+    let mut heap = BinaryHeap::with_capacity(n);
+    for i in 1..n - 1 {
+        heap.push(Reverse((Cost(segment_error(track, i - 1, i + 1)), i, 0u32)));
+    }
+    let mut segment_max = vec![0.0f64; n];
+    while let Some(Reverse((Cost(cost), i, version))) = heap.pop() {
+        if !alive[i] || version != stamp[i] {
+            continue;
+        }
+        if cost.is_nan() || cost > tolerance {
+            break;
+        }
+        alive[i] = false;
+        let (a, b) = (prev[i], next[i]);
+        next[a] = b;
+        prev[b] = a;
+        segment_max[a] = cost;
+        for neighbour in [a, b] {
+            if neighbour != 0 && neighbour != n - 1 {
+                stamp[neighbour] += 1;
+                let c = segment_error(track, prev[neighbour], next[neighbour]);
+                heap.push(Reverse((Cost(c), neighbour, stamp[neighbour])));
+            }
+        }
+    }
+    let keys: Vec<usize> = (0..n).filter(|&i| alive[i]).collect();
+    let max_error = keys.iter().map(|&k| segment_max[k]).fold(0.0, f64::max);
+    Reduced { keys, max_error }
+}
+
+/// A group of channels sharing key times (a manipulator's translate xyz or rotate xyz),
+/// interpolated linearly; error = the largest absolute difference of any channel.
+#[derive(Debug)]
+pub struct ChannelGroup<'a> {
+    pub channels: Vec<&'a [f64]>,
+}
+
+impl Track for ChannelGroup<'_> {
+    fn len(&self) -> usize {
+        self.channels.first().map_or(0, |c| c.len())
+    }
+
+    fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
+        let s = (frame - a) as f64 / (b - a) as f64;
+        self.channels
+            .iter()
+            .map(|c| (c[a] + (c[b] - c[a]) * s - c[frame]).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// How joint-track error is measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointTolerance {
+    /// Translation distance (scene units) and rotation geodesic angle (degrees) of the local
+    /// transform.
+    Value { translation: f64, rotation_deg: f64 },
+    /// World-space displacement (scene units) of the joint and of points `reach` out along its
+    /// axes, with the parent's world transform taken from the original (the ACL measure, per
+    /// bone).
+    Visual { displacement: f64, reach: f64 },
+}
+
+/// A joint's translation track (LINEAR).
+#[derive(Debug)]
+pub struct TranslationTrack<'a> {
+    pub values: &'a [DVec3],
+    /// For the visual measure: the parent's world rotation per frame (identity for value).
+    pub parent_rotation: Option<&'a [DQuat]>,
+}
+
+impl Track for TranslationTrack<'_> {
+    fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
+        let s = (frame - a) as f64 / (b - a) as f64;
+        let delta = self.values[a].lerp(self.values[b], s) - self.values[frame];
+        match self.parent_rotation {
+            Some(rotations) => (rotations[frame] * delta).length(),
+            None => delta.length(),
+        }
+    }
+}
+
+/// A joint's rotation track (slerp). Value: geodesic angle in degrees. Visual: displacement of
+/// points `reach` out along the joint's axes (parent rotation preserves lengths, so only the
+/// local rotation error matters): `2 · reach · sin(θ/2)`.
+#[derive(Debug)]
+pub struct RotationTrack<'a> {
+    pub values: &'a [DQuat],
+    pub visual_reach: Option<f64>,
+}
+
+impl Track for RotationTrack<'_> {
+    fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
+        let s = (frame - a) as f64 / (b - a) as f64;
+        let angle =
+            rotation_angle_between(self.values[a].slerp(self.values[b], s), self.values[frame]);
+        match self.visual_reach {
+            Some(reach) => 2.0 * reach * (0.5 * angle).sin(),
+            None => angle.to_degrees(),
+        }
+    }
+}
+
+/// A reduced joint: kept key frames of its translation and rotation tracks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReducedJoint {
+    pub translation: Reduced,
+    pub rotation: Reduced,
+}
+
+/// Reduces every joint's translation and rotation track of dense locals `frames[f][joint]`
+/// (rotations made hemisphere-continuous first). `parent_world_rotation[f][joint]` is needed
+/// for the visual measure.
+pub fn reduce_joints(
+    frames: &[Vec<Transform>],
+    tolerance: JointTolerance,
+    parent_world_rotation: Option<&[Vec<DQuat>]>,
+) -> Vec<ReducedJoint> {
+    let joints = frames.first().map_or(0, Vec::len);
+    (0..joints)
+        .map(|j| {
+            let translations: Vec<DVec3> = frames.iter().map(|f| f[j].translation).collect();
+            let mut rotations: Vec<DQuat> = frames.iter().map(|f| f[j].rotation).collect();
+            for k in 1..rotations.len() {
+                if rotations[k].dot(rotations[k - 1]) < 0.0 {
+                    rotations[k] = -rotations[k];
+                }
+            }
+            let parents: Option<Vec<DQuat>> =
+                parent_world_rotation.map(|p| p.iter().map(|f| f[j]).collect());
+            match tolerance {
+                JointTolerance::Value { translation, rotation_deg } => ReducedJoint {
+                    translation: reduce(
+                        &TranslationTrack { values: &translations, parent_rotation: None },
+                        translation,
+                    ),
+                    rotation: reduce(
+                        &RotationTrack { values: &rotations, visual_reach: None },
+                        rotation_deg,
+                    ),
+                },
+                JointTolerance::Visual { displacement, reach } => ReducedJoint {
+                    translation: reduce(
+                        &TranslationTrack {
+                            values: &translations,
+                            parent_rotation: parents.as_deref(),
+                        },
+                        displacement,
+                    ),
+                    rotation: reduce(
+                        &RotationTrack { values: &rotations, visual_reach: Some(reach) },
+                        displacement,
+                    ),
+                },
+            }
+        })
+        .collect()
+}
