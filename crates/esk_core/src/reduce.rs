@@ -18,7 +18,7 @@ use glam::{DQuat, DVec3};
 /// interpolating between the keys at frames `a` and `b` (`a < frame < b`).
 pub trait Track {
     /// Number of frames.
-    fn len(&self) -> usize;
+    fn frames(&self) -> usize;
     /// Error at `frame` between the original and the interpolation from `a` to `b`.
     fn error(&self, a: usize, b: usize, frame: usize) -> f64;
 }
@@ -37,9 +37,14 @@ fn segment_error(track: &impl Track, a: usize, b: usize) -> f64 {
 }
 
 /// Total order on finite costs for the heap (NaN sorts last: never removed first).
-#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Cost(f64);
 impl Eq for Cost {}
+impl PartialOrd for Cost {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
 impl Ord for Cost {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
@@ -48,7 +53,7 @@ impl Ord for Cost {
 
 /// Reduces `track` to keys within `tolerance` (in the track's error unit).
 pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
-    let n = track.len();
+    let n = track.frames();
     if n <= 2 {
         return Reduced { keys: (0..n).collect(), max_error: 0.0 };
     }
@@ -96,7 +101,7 @@ pub struct ChannelGroup<'a> {
 }
 
 impl Track for ChannelGroup<'_> {
-    fn len(&self) -> usize {
+    fn frames(&self) -> usize {
         self.channels.first().map_or(0, |c| c.len())
     }
 
@@ -130,7 +135,7 @@ pub struct TranslationTrack<'a> {
 }
 
 impl Track for TranslationTrack<'_> {
-    fn len(&self) -> usize {
+    fn frames(&self) -> usize {
         self.values.len()
     }
 
@@ -154,7 +159,7 @@ pub struct RotationTrack<'a> {
 }
 
 impl Track for RotationTrack<'_> {
-    fn len(&self) -> usize {
+    fn frames(&self) -> usize {
         self.values.len()
     }
 
