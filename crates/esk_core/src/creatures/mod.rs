@@ -2,12 +2,15 @@
 //! humanoid, an iguana, a fish and a mouse, each with default manipulators. Y is up, the
 //! creature faces +Z, units are metres.
 
+pub mod demos;
 mod fish;
 mod humanoid;
 mod iguana;
 pub mod mesh;
 mod mouse;
+pub mod running;
 mod script;
+mod small;
 
 use esk_rig::{Skeleton, SkeletonBuilder, Transform};
 use glam::DVec3;
@@ -15,6 +18,7 @@ use glam::DVec3;
 use crate::character::Character;
 use crate::manipulator::Manipulator;
 
+pub use demos::Demo;
 pub use iguana::{IGUANA_TOP_CONTROLLERS, iguana_setup};
 pub use script::{GAIT_PERIOD_S, IguanaScript, closed_catmull_rom};
 

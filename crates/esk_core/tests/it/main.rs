@@ -2,6 +2,7 @@
 //! zero-allocation evaluation, and setup edits.
 
 mod alloc;
+mod demos;
 mod hierarchy;
 mod history;
 mod iguana;
