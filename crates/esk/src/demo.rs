@@ -1,182 +1,97 @@
-//! `esk demo`: a built-in setup driven by its scripted performance, written as an animation
-//! file (glTF binary or BVH) and/or a CSV of every manipulator channel.
+//! `esk demo NAME`: one of the paper's demos as a built-in project — its statistics printed,
+//! its bake written as an animation file (glTF binary or BVH) and/or a CSV of every
+//! manipulator channel.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_core::creatures::{Creature, IguanaScript, iguana_setup};
-use esk_core::{EvalBuffers, Evaluator, ManipulatorKind, Setup};
-use esk_io::{BvhWriteOptions, GltfClip, GltfScene, Motion, write_scene_glb};
-use esk_rig::{EulerOrder, JointId};
-use glam::DVec3;
-use indicatif::{ProgressBar, ProgressStyle};
+use esk_core::Session;
+use esk_core::bake::Bake;
+use esk_core::creatures::Demo;
+use esk_core::stats::DEFAULT_RANGE_FRACTION;
 
+use crate::bake_cmd::{BakeOptions, bake_with_progress, export, format_stats, stats_with_progress};
 use crate::convert::write_atomically;
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// Which demo: `iguana` (the paper's crawling iguana, 8 sets, 30 spatial keyframes).
+    /// Which demo: iguana (the crawling iguana, 8 sets, 700 frames), running-man,
+    /// running-man-exaggerated, fish or mouse.
     pub name: String,
-    /// Write the baked animation here: `.glb` (Blender, Godot, Unity, three.js) or `.bvh`.
+    /// Write the baked animation here: `.glb` (the creature's skinned body with the clip, for
+    /// Blender, Godot, Unity, three.js) or `.bvh`.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write every manipulator channel per frame to this CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Number of frames to evaluate.
-    #[arg(long, default_value_t = 700)]
-    pub frames: usize,
-    /// Frame rate in frames per second.
-    #[arg(long, default_value_t = 30.0)]
-    pub fps: f64,
+    /// Also save the demo as a project to open, edit and re-bake.
+    #[arg(long)]
+    pub project: Option<PathBuf>,
+    #[command(flatten)]
+    pub bake: BakeOptions,
 }
 
 pub fn run(args: &DemoArgs) -> Result<()> {
-    if args.name != "iguana" {
-        bail!("unknown demo {:?}; available: iguana", args.name);
+    let Some(demo) = Demo::from_name(&args.name) else {
+        let names: Vec<&str> = Demo::ALL.iter().map(|d| d.name()).collect();
+        bail!("unknown demo {:?}; available: {}", args.name, names.join(", "));
+    };
+    if args.out.is_none() && args.csv.is_none() && args.project.is_none() {
+        bail!(
+            "nothing to write: pass --out FILE.glb|FILE.bvh, --csv FILE.csv and/or --project FILE"
+        );
     }
-    if !(args.fps.is_finite() && args.fps > 0.0) {
-        bail!("--fps must be a positive number, got {}", args.fps);
+    let (character, project) = demo.build();
+    if let Some(path) = &args.project {
+        esk_io::project::save(path, &project)?;
+        eprintln!("saved the {} demo project to {}", demo.name(), path.display());
     }
-    if args.out.is_none() && args.csv.is_none() {
-        bail!("nothing to write: pass --out FILE.glb|FILE.bvh and/or --csv FILE.csv");
-    }
-    let (character, setup) = iguana_setup();
-    let evaluator = Evaluator::new(&character, &setup).context("compiling the iguana setup")?;
-    let script =
-        IguanaScript::new(&setup, &evaluator).context("the iguana setup lacks a top controller")?;
-    let columns = Columns::new(&setup, &evaluator);
-    let mut csv = String::new();
-    columns.header(&mut csv);
-    let bar = ProgressBar::new(args.frames as u64).with_style(
-        ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames").expect("valid template"),
-    );
-    bar.set_message("evaluating");
-    let mut buffers = evaluator.buffers();
-    let mut input = evaluator.rest_input();
-    let mut previous: Vec<DVec3> = Vec::new();
-    let mut locals = Vec::with_capacity(args.frames * character.skeleton.len());
-    for frame in 0..args.frames {
-        let time_s = frame as f64 / args.fps;
-        script.input_at(time_s, &mut input);
-        evaluator.evaluate(&input, &mut buffers);
-        columns.row(&mut csv, frame, time_s, &buffers, &mut previous);
-        locals.extend_from_slice(&buffers.locals);
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
+    let mut session = Session::new(project, character).context("compiling the demo")?;
+    let frames = session.project().performance.timeline.frames as usize;
+    let stats = stats_with_progress(&mut session, 4, DEFAULT_RANGE_FRACTION)?;
+    print!("{}", format_stats(demo.name(), &stats));
+    let baked = bake_with_progress(&mut session, frames, args.bake.sample)?;
     if let Some(path) = &args.csv {
-        write_atomically(path, csv.as_bytes())?;
-        let manipulators = columns.manipulators.len();
+        write_atomically(path, channels_csv(&baked).as_bytes())?;
         eprintln!(
-            "wrote {} frames × {} channels of {manipulators} manipulators to {}",
-            args.frames,
-            manipulators * 6,
+            "wrote {} frames × {} channels of {} manipulators to {}",
+            baked.sampled.len(),
+            baked.channels.len() * 6,
+            baked.channels.len(),
             path.display()
         );
     }
     if let Some(path) = &args.out {
-        let motion = Motion {
-            skeleton: character.skeleton,
-            end_sites: Vec::new(),
-            locals,
-            frame_time_s: 1.0 / args.fps,
-        };
-        let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        let bytes = match extension.as_deref() {
-            // The character itself (skinned body) with the baked crawl.
-            Some("glb") => {
-                let mesh = Creature::Iguana.mesh();
-                let mut scene = GltfScene::from_skinned_mesh(
-                    "iguana",
-                    &motion.skeleton,
-                    &character.rest_model,
-                    &mesh.positions,
-                    &mesh.normals,
-                    &mesh.triangles,
-                    &mesh.influences,
-                );
-                scene.clips.push(GltfClip::from_motion(&motion, "crawl", JointId::index));
-                write_scene_glb(&scene).0
-            }
-            Some("bvh") => motion.to_bvh(&BvhWriteOptions::default()).0.into_bytes(),
-            _ => bail!("{}: --out writes .glb or .bvh", path.display()),
-        };
-        write_atomically(path, &bytes)?;
-        eprintln!(
-            "wrote {} frames of {} joints to {}",
-            args.frames,
-            motion.skeleton.len(),
-            path.display()
-        );
+        let name = PathBuf::from(format!("{}.esk.json", demo.name()));
+        eprintln!("{}", export(&session, &baked, &args.bake, path, &name)?);
     }
     Ok(())
 }
 
-/// The CSV layout: per manipulator tx ty tz (scene units) and rx ry rz (degrees, in the
-/// manipulator's rotate order, unwrapped frame to frame).
-struct Columns {
-    manipulators: Vec<(String, usize, EulerOrder)>,
-}
-
-impl Columns {
-    fn new(setup: &Setup, evaluator: &Evaluator) -> Self {
-        let manipulators = setup
-            .manipulators()
-            .map(|(id, m)| {
-                let order = match m.kind {
-                    ManipulatorKind::Joint { rotate_order, .. } => rotate_order,
-                    _ => EulerOrder::Xyz,
-                };
-                (m.name.clone(), evaluator.manipulator_slot(id).expect("compiled"), order)
-            })
-            .collect();
-        Self { manipulators }
+/// Every manipulator channel per baked frame: tx ty tz in scene units, rx ry rz in degrees
+/// (the manipulator's rotate order, unwrapped frame to frame).
+fn channels_csv(baked: &Bake) -> String {
+    let mut out = String::from("frame,time_s");
+    for curves in &baked.channels {
+        for channel in ["tx", "ty", "tz", "rx_deg", "ry_deg", "rz_deg"] {
+            let _ = write!(out, ",{}.{channel}", curves.name);
+        }
     }
-
-    fn header(&self, out: &mut String) {
-        out.push_str("frame,time_s");
-        for (name, _, _) in &self.manipulators {
-            for channel in ["tx", "ty", "tz", "rx_deg", "ry_deg", "rz_deg"] {
-                let _ = write!(out, ",{name}.{channel}");
-            }
+    out.push('\n');
+    for (k, frame) in baked.sampled.iter().enumerate() {
+        let _ = write!(out, "{frame},{:.6}", *frame as f64 / f64::from(baked.fps));
+        for curves in &baked.channels {
+            let v = curves.values[k];
+            let _ = write!(
+                out,
+                ",{:.6},{:.6},{:.6},{:.4},{:.4},{:.4}",
+                v[0], v[1], v[2], v[3], v[4], v[5]
+            );
         }
         out.push('\n');
     }
-
-    fn row(
-        &self,
-        out: &mut String,
-        frame: usize,
-        time_s: f64,
-        buffers: &EvalBuffers,
-        previous: &mut Vec<DVec3>,
-    ) {
-        let _ = write!(out, "{frame},{time_s:.6}");
-        previous.resize(self.manipulators.len(), DVec3::NAN);
-        for (i, (_, slot, order)) in self.manipulators.iter().enumerate() {
-            let value = buffers.values[*slot];
-            let mut angles = order.from_quat(value.rotation);
-            if previous[i].is_finite() {
-                angles = unwrap3(angles, previous[i]);
-            }
-            previous[i] = angles;
-            let t = value.translation;
-            let r = angles * (180.0 / std::f64::consts::PI);
-            let _ =
-                write!(out, ",{:.6},{:.6},{:.6},{:.4},{:.4},{:.4}", t.x, t.y, t.z, r.x, r.y, r.z);
-        }
-        out.push('\n');
-    }
-}
-
-fn unwrap3(angles: DVec3, near: DVec3) -> DVec3 {
-    use esk_core::rotation::unwrap_near;
-    DVec3::new(
-        unwrap_near(angles.x, near.x),
-        unwrap_near(angles.y, near.y),
-        unwrap_near(angles.z, near.z),
-    )
+    out
 }

@@ -1,5 +1,6 @@
 //! The `esk` command line: headless demos and (soon) the studio.
 
+mod bake_cmd;
 mod characters;
 mod convert;
 mod demo;
@@ -7,6 +8,7 @@ mod inspect;
 mod layers;
 mod project_cmd;
 mod record;
+mod setup_cmd;
 
 use std::process::ExitCode;
 
@@ -22,9 +24,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Evaluate a built-in demo setup along a scripted performance and write every
-    /// manipulator channel per frame.
+    /// Run one of the paper's demos: print its statistics, write its bake.
     Demo(demo::DemoArgs),
+    /// Bake a project's performance to a .glb or .bvh (every N frames, or reduced to keys).
+    Bake(bake_cmd::BakeArgs),
+    /// The paper's statistics (Tables 3–5) for a project.
+    Stats(bake_cmd::StatsArgs),
     /// List the built-in creatures, or export one (`esk characters export iguana out.glb`).
     Characters(characters::CharactersArgs),
     /// Convert motion between formats: BVH or ASF/AMC in, BVH or .glb out.
@@ -37,6 +42,8 @@ enum Command {
     Record(record::RecordArgs),
     /// List a project's layers, or mute/solo/weight/rename/delete/reduce one.
     Layers(layers::LayersArgs),
+    /// List a project's sets and manipulators, or remove a manipulator.
+    Setup(setup_cmd::SetupArgs),
     /// Fold takes journaled before a crash into a project and save it.
     Recover(project_cmd::RecoverArgs),
     /// The interactive editor (arrives with the studio issue).
@@ -47,6 +54,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let (name, result) = match &cli.command {
         Command::Demo(args) => ("demo", demo::run(args)),
+        Command::Bake(args) => ("bake", bake_cmd::run_bake(args)),
+        Command::Stats(args) => ("stats", bake_cmd::run_stats(args)),
         Command::Characters(args) => ("characters", characters::run(args)),
         Command::Convert(args) => ("convert", convert::run(args)),
         Command::Inspect(args) => ("inspect", inspect::run(args)),
@@ -54,6 +63,7 @@ fn main() -> ExitCode {
         Command::Record(args) => ("record", record::run(args)),
         Command::Layers(args) => ("layers", layers::run(args)),
         Command::Recover(args) => ("recover", project_cmd::recover(args)),
+        Command::Setup(args) => ("setup", setup_cmd::run(args)),
         Command::Studio => {
             eprintln!(
                 "esk studio is not built yet: it arrives with the studio issue. \

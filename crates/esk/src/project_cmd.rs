@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_core::creatures::{Creature, GENERATOR_VERSION, iguana_setup};
+use esk_core::creatures::{Creature, Demo, GENERATOR_VERSION, iguana_setup};
 use esk_core::{CharacterSource, Project, Session, Setup, Timeline};
 use esk_io::project::{self, Opened};
 
@@ -15,8 +15,12 @@ pub struct NewArgs {
     pub project: PathBuf,
     /// A built-in creature: humanoid, iguana, fish or mouse. The iguana comes with the paper's
     /// 8-set crawling setup; the others with their default manipulators.
-    #[arg(long, conflicts_with = "character")]
+    #[arg(long, conflicts_with_all = ["character", "demo"])]
     pub builtin: Option<String>,
+    /// One of the paper's demos as an editable project: iguana, running-man,
+    /// running-man-exaggerated, fish or mouse.
+    #[arg(long, conflicts_with = "character")]
+    pub demo: Option<String>,
     /// A character file (.glb, .gltf or .bvh), stored relative to the project with its SHA-256.
     #[arg(long)]
     pub character: Option<PathBuf>,
@@ -37,6 +41,22 @@ pub struct NewArgs {
 pub fn new(args: &NewArgs) -> Result<()> {
     if args.project.exists() && !args.force {
         bail!("{} exists; pass --force to replace it", args.project.display());
+    }
+    if let Some(name) = &args.demo {
+        let Some(demo) = Demo::from_name(name) else {
+            let names: Vec<&str> = Demo::ALL.iter().map(|d| d.name()).collect();
+            bail!("no demo {name:?}; try {}", names.join(", "));
+        };
+        let (_, project) = demo.build();
+        project::save(&args.project, &project)?;
+        println!(
+            "{}: the {} demo, {} sets, {} layers",
+            args.project.display(),
+            demo.name(),
+            project.setup.sets().count(),
+            project.performance.layers().count()
+        );
+        return Ok(());
     }
     let timeline = Timeline { fps: args.fps, frames: args.frames, ..Timeline::default() };
     let (source, setup, description) = match (&args.builtin, &args.character) {

@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use crate::character::Character;
 use crate::keys::{ControllerKey, KeyCurve, KeyError, keys_from_path};
-use crate::manipulator::{Manipulator, ManipulatorId};
+use crate::manipulator::{Manipulator, ManipulatorId, ManipulatorValue};
 use crate::performance::{
     FRAME_RATES, FrameRange, Layer, LayerError, LayerId, LayerMode, LayerSource, Smoothing,
     Timeline,
@@ -32,6 +32,17 @@ pub enum Command {
     },
     /// Deletes a set and its layers; a synchronizing set's children become top controllers.
     SetRemove(SetId),
+    /// Adds a manipulator to an individual set, earlier markers back-filled with `value`.
+    SetAddManipulator {
+        set: SetId,
+        manipulator: ManipulatorId,
+        value: ManipulatorValue,
+    },
+    /// Takes a manipulator and its marker column out of an individual set.
+    SetRemoveManipulator {
+        set: SetId,
+        manipulator: ManipulatorId,
+    },
     SetOptions {
         set: SetId,
         options: SetOptions,
@@ -239,6 +250,8 @@ impl Command {
                 return format!("Create synchronizing set {name}");
             }
             Command::SetRemove(_) => "Delete set",
+            Command::SetAddManipulator { .. } => "Add manipulator to set",
+            Command::SetRemoveManipulator { .. } => "Remove manipulator from set",
             Command::SetOptions { .. } => "Change set options",
             Command::SetController { .. } => "Move controller",
             Command::ControllerRename { .. } => "Rename controller",
@@ -325,6 +338,15 @@ impl Command {
                 for layer in layers {
                     project.performance.layer_remove(layer)?;
                 }
+                (Command::Restore(Box::new(before)), SETUP)
+            }
+            Command::SetAddManipulator { set, manipulator, value } => {
+                project.setup.set_add_manipulator(set, manipulator, value)?;
+                (Command::SetRemoveManipulator { set, manipulator }, SETUP)
+            }
+            Command::SetRemoveManipulator { set, manipulator } => {
+                let before = Snapshot::take(project, &[set], &[], &[]);
+                project.setup.set_remove_manipulator(set, manipulator)?;
                 (Command::Restore(Box::new(before)), SETUP)
             }
             Command::SetOptions { set, options } => {

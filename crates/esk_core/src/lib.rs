@@ -22,6 +22,7 @@ pub mod reduce;
 pub mod rotation;
 pub mod session;
 mod setup;
+pub mod stats;
 
 pub use camera::Camera;
 pub use character::Character;

@@ -94,10 +94,12 @@ pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
 }
 
 /// A group of channels sharing key times (a manipulator's translate xyz or rotate xyz),
-/// interpolated linearly; error = the largest absolute difference of any channel.
+/// interpolated linearly; error = the largest absolute difference of any channel divided by
+/// that channel's scale (1 for channel units, its range for a fraction of the range).
 #[derive(Debug)]
 pub struct ChannelGroup<'a> {
     pub channels: Vec<&'a [f64]>,
+    pub scales: Vec<f64>,
 }
 
 impl Track for ChannelGroup<'_> {
@@ -109,7 +111,53 @@ impl Track for ChannelGroup<'_> {
         let s = (frame - a) as f64 / (b - a) as f64;
         self.channels
             .iter()
-            .map(|c| (c[a] + (c[b] - c[a]) * s - c[frame]).abs())
+            .zip(&self.scales)
+            .map(|(c, scale)| (c[a] + (c[b] - c[a]) * s - c[frame]).abs() / scale)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Like [`ChannelGroup`] but reconstructed as cubic Hermite segments whose key tangents are
+/// the original curve's slope at the key frame (central difference, one-sided at the ends):
+/// what a key with stored tangents plays back.
+#[derive(Debug)]
+pub struct HermiteGroup<'a> {
+    pub channels: Vec<&'a [f64]>,
+    pub scales: Vec<f64>,
+}
+
+/// The slope (per frame) of `c` at frame `f`.
+pub fn slope(c: &[f64], f: usize) -> f64 {
+    let n = c.len();
+    match (f.checked_sub(1), (f + 1 < n).then_some(f + 1)) {
+        (Some(a), Some(b)) => (c[b] - c[a]) / 2.0,
+        (None, Some(b)) => c[b] - c[f],
+        (Some(a), None) => c[f] - c[a],
+        (None, None) => 0.0,
+    }
+}
+
+/// Cubic Hermite between `(a, c[a], slope)` and `(b, c[b], slope)` at `frame`.
+pub fn hermite(c: &[f64], a: usize, b: usize, frame: usize) -> f64 {
+    let h = (b - a) as f64;
+    let s = (frame - a) as f64 / h;
+    let (s2, s3) = (s * s, s * s * s);
+    c[a] * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + slope(c, a) * h * (s3 - 2.0 * s2 + s)
+        + c[b] * (-2.0 * s3 + 3.0 * s2)
+        + slope(c, b) * h * (s3 - s2)
+}
+
+impl Track for HermiteGroup<'_> {
+    fn frames(&self) -> usize {
+        self.channels.first().map_or(0, |c| c.len())
+    }
+
+    fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
+        self.channels
+            .iter()
+            .zip(&self.scales)
+            .map(|(c, scale)| (hermite(c, a, b, frame) - c[frame]).abs() / scale)
             .fold(0.0, f64::max)
     }
 }

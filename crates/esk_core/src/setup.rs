@@ -335,6 +335,68 @@ impl Setup {
         Ok(id)
     }
 
+    /// Adds a manipulator to an individual set; every existing marker is back-filled with
+    /// `value` (the manipulator's value when it joined), so earlier poses keep it still.
+    pub fn set_add_manipulator(
+        &mut self,
+        id: SetId,
+        manipulator: ManipulatorId,
+        value: ManipulatorValue,
+    ) -> Result<(), SetupError> {
+        let name = self.manipulator(manipulator)?.name.clone();
+        if let Some(owner) = self.set_of_manipulator(manipulator) {
+            return Err(SetupError::ManipulatorInUse(name, self.sets[&owner].name.clone()));
+        }
+        if !value.translation.is_finite() || !value.rotation.is_finite() {
+            return Err(SetupError::NonFinite);
+        }
+        let set = self.set_mut(id)?;
+        let SetKind::Individual { manipulators } = &mut set.kind else {
+            return Err(SetupError::OutputsMismatch {
+                set: set.name.clone(),
+                what: "manipulator values",
+                expected: 0,
+                found: 1,
+            });
+        };
+        manipulators.push(manipulator);
+        for marker in &mut set.markers {
+            if let MarkerOutputs::Pose(values) = &mut marker.outputs {
+                values.push(value);
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes a manipulator out of its individual set with its column of every marker; the set
+    /// must keep at least one manipulator. Returns the removed column.
+    pub fn set_remove_manipulator(
+        &mut self,
+        id: SetId,
+        manipulator: ManipulatorId,
+    ) -> Result<Vec<ManipulatorValue>, SetupError> {
+        let name = self.manipulator(manipulator)?.name.clone();
+        let set = self.set_mut(id)?;
+        let SetKind::Individual { manipulators } = &mut set.kind else {
+            return Err(SetupError::UnknownManipulator(manipulator));
+        };
+        let Some(column) = manipulators.iter().position(|m| *m == manipulator) else {
+            return Err(SetupError::ManipulatorInUse(name, "no set: it is not in this one".into()));
+        };
+        if manipulators.len() == 1 {
+            return Err(SetupError::EmptySet);
+        }
+        manipulators.remove(column);
+        Ok(set
+            .markers
+            .iter_mut()
+            .filter_map(|m| match &mut m.outputs {
+                MarkerOutputs::Pose(values) => Some(values.remove(column)),
+                MarkerOutputs::Controllers(_) => None,
+            })
+            .collect())
+    }
+
     /// Deletes a set. A synchronizing set's children become top controllers; a child is
     /// removed from its synchronizing parent together with its column in the parent's markers.
     pub fn set_remove(&mut self, id: SetId) -> Result<SpatialSet, SetupError> {

@@ -847,37 +847,53 @@ impl GltfClip {
         name: &str,
         node_of: impl Fn(esk_rig::JointId) -> usize,
     ) -> Self {
+        Self::from_motion_keys(motion, name, node_of, None)
+    }
+
+    /// Like [`GltfClip::from_motion`], keeping per joint only the translation and rotation key
+    /// frames of `reduced` (LINEAR and slerp between them: what the reducer measured).
+    pub fn from_motion_keys(
+        motion: &crate::Motion,
+        name: &str,
+        node_of: impl Fn(esk_rig::JointId) -> usize,
+        reduced: Option<&[esk_core::reduce::ReducedJoint]>,
+    ) -> Self {
         let skeleton = &motion.skeleton;
         let frames = motion.frames();
-        let times: Vec<f32> =
-            (0..frames).map(|f| (f as f64 * motion.frame_time_s) as f32).collect();
+        let all: Vec<usize> = (0..frames).collect();
+        let time = |f: usize| (f as f64 * motion.frame_time_s) as f32;
         let mut channels = Vec::new();
         for j in skeleton.joints() {
             let track = |f: usize| motion.frame(f)[j.index()];
             let rest = skeleton.rest()[j.index()].translation;
+            let kept = reduced.and_then(|r| r.get(j.index()));
             let moves = (0..frames)
                 .any(|f| track(f).translation.distance(rest) > 1e-9 * rest.length().max(1.0));
             if moves || skeleton.parent(j).is_none() {
-                let values = (0..frames)
-                    .flat_map(|f| track(f).translation.to_array().map(|v| v as f32))
+                let keys = kept.map_or(all.as_slice(), |k| k.translation.keys.as_slice());
+                let values = keys
+                    .iter()
+                    .flat_map(|&f| track(f).translation.to_array().map(|v| v as f32))
                     .collect();
                 channels.push(GltfChannel {
                     node: node_of(j),
                     path: Path3::Translation,
                     interpolation: Interpolation::Linear,
-                    times: times.clone(),
+                    times: keys.iter().map(|&f| time(f)).collect(),
                     values,
                 });
             }
             let mut rotations: Vec<DQuat> =
                 (0..frames).map(|f| track(f).rotation.normalize()).collect();
             esk_rig::make_hemisphere_continuous(&mut rotations);
-            let values = rotations.iter().flat_map(|q| q.to_array().map(|v| v as f32)).collect();
+            let keys = kept.map_or(all.as_slice(), |k| k.rotation.keys.as_slice());
+            let values =
+                keys.iter().flat_map(|&f| rotations[f].to_array().map(|v| v as f32)).collect();
             channels.push(GltfChannel {
                 node: node_of(j),
                 path: Path3::Rotation,
                 interpolation: Interpolation::Linear,
-                times: times.clone(),
+                times: keys.iter().map(|&f| time(f)).collect(),
                 values,
             });
         }

@@ -3,6 +3,7 @@
 #[path = "../../../../support/testdata.rs"]
 mod testdata;
 
+mod bake;
 mod record;
 
 use std::process::Command;

@@ -45,7 +45,10 @@ fn curve() -> impl Strategy<Value = Vec<Vec<f64>>> {
 }
 
 fn reduce_group(channels: &[Vec<f64>], tolerance: f64) -> Reduced {
-    let group = ChannelGroup { channels: channels.iter().map(Vec::as_slice).collect() };
+    let group = ChannelGroup {
+        channels: channels.iter().map(Vec::as_slice).collect(),
+        scales: vec![1.0; channels.len()],
+    };
     reduce(&group, tolerance)
 }
 

@@ -1,0 +1,337 @@
+//! `esk bake` and `esk stats`: a project's performance baked to a .glb or .bvh (every frame,
+//! every N frames, or reduced to keys), and the paper's statistics tables.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+use clap::Args;
+use esk_core::bake::{Bake, bake};
+use esk_core::creatures::Creature;
+use esk_core::reduce::{JointTolerance, ReducedJoint, reduce_joints};
+use esk_core::stats::{DEFAULT_RANGE_FRACTION, PAPER_IGUANA_KEY_GROUPS, Stats, statistics};
+use esk_core::{CharacterSource, Session};
+use esk_io::{BvhWriteOptions, GltfClip, GltfScene, Motion, write_scene_glb};
+use esk_rig::{JointId, local_to_model};
+use glam::{DAffine3, DQuat};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::convert::write_atomically;
+use crate::inspect::print;
+use crate::project_cmd;
+
+#[derive(Debug, Args)]
+pub struct BakeArgs {
+    /// The project (`.esk.json`).
+    pub project: PathBuf,
+    /// The animation to write: `.glb` (the character with the clip) or `.bvh`.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub options: BakeOptions,
+}
+
+/// How to bake and reduce.
+#[derive(Debug, Args, Clone)]
+pub struct BakeOptions {
+    /// Evaluate every N frames (Maya's bake `sampleBy`); in-between frames are linear.
+    #[arg(long, default_value_t = 1)]
+    pub sample: usize,
+    /// Reduce each joint track to keys within the tolerances (LINEAR/slerp between keys).
+    #[arg(long)]
+    pub reduce: bool,
+    /// Value tolerance of rotations: geodesic angle in degrees.
+    #[arg(long, default_value_t = 0.5)]
+    pub value_tol: f64,
+    /// Value tolerance of translations, scene units (default: 0.1 % of the character's size).
+    #[arg(long)]
+    pub translation_tol: Option<f64>,
+    /// Use the visual measure instead: world displacement (scene units) of each joint and of
+    /// points 10 % of the character's size out along its axes.
+    #[arg(long)]
+    pub visual_tol: Option<f64>,
+}
+
+pub fn run_bake(args: &BakeArgs) -> Result<()> {
+    let project_cmd::Opening { mut session, .. } = project_cmd::open(&args.project)?;
+    let frames = session.project().performance.timeline.frames as usize;
+    let baked = bake_with_progress(&mut session, frames, args.options.sample)?;
+    let summary = export(&session, &baked, &args.options, &args.out, &args.project)?;
+    println!("{summary}");
+    Ok(())
+}
+
+fn progress_bar(len: usize, message: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64).with_style(
+        ProgressStyle::with_template("{msg:>12} {bar:40} {pos}/{len} frames")
+            .expect("valid template"),
+    );
+    bar.set_message(message.to_owned());
+    bar
+}
+
+/// Bakes with a progress bar.
+pub fn bake_with_progress(session: &mut Session, frames: usize, sample: usize) -> Result<Bake> {
+    if sample == 0 {
+        bail!("--sample must be at least 1");
+    }
+    let sampled = esk_core::bake::sample_frames(frames, sample).len();
+    let bar = progress_bar(sampled, "baking");
+    let baked = bake(session, frames, sample, |done| bar.set_position(done as u64));
+    bar.finish_and_clear();
+    Ok(baked)
+}
+
+/// Writes a bake as `.glb` or `.bvh`; returns a one-line summary.
+pub fn export(
+    session: &Session,
+    baked: &Bake,
+    options: &BakeOptions,
+    out: &Path,
+    project_path: &Path,
+) -> Result<String> {
+    let character = session.character();
+    let skeleton = &character.skeleton;
+    let dense = baked.dense_joints();
+    let motion = Motion {
+        skeleton: skeleton.clone(),
+        end_sites: Vec::new(),
+        locals: dense.iter().flatten().copied().collect(),
+        frame_time_s: 1.0 / f64::from(baked.fps),
+    };
+    let extent = character.rest_extent().max(1e-9);
+    // Which frames each joint keeps: all of a sparse bake's samples, or the reducer's keys.
+    let reduced: Option<Vec<ReducedJoint>> = if options.reduce {
+        let tolerance = match options.visual_tol {
+            Some(displacement) => JointTolerance::Visual { displacement, reach: 0.1 * extent },
+            None => JointTolerance::Value {
+                translation: options.translation_tol.unwrap_or(1e-3 * extent),
+                rotation_deg: options.value_tol,
+            },
+        };
+        let parents = parent_world_rotations(session, &dense);
+        Some(reduce_joints(&dense, tolerance, Some(&parents)))
+    } else if baked.sample_interval > 1 {
+        let keys = esk_core::reduce::Reduced { keys: baked.sampled.clone(), max_error: 0.0 };
+        Some(
+            (0..skeleton.len())
+                .map(|_| ReducedJoint { translation: keys.clone(), rotation: keys.clone() })
+                .collect(),
+        )
+    } else {
+        None
+    };
+    let extension = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let clip_name = project_path.file_stem().and_then(|s| s.to_str()).unwrap_or("take");
+    let clip_name = clip_name.trim_end_matches(".esk");
+    let (bytes, warnings) = match extension.as_deref() {
+        Some("glb") => {
+            let mut scene = scene_of(session)?;
+            let clip =
+                GltfClip::from_motion_keys(&motion, clip_name, JointId::index, reduced.as_deref());
+            scene.clips = vec![clip];
+            write_scene_glb(&scene)
+        }
+        Some("bvh") => {
+            let (text, warnings) = motion.to_bvh(&BvhWriteOptions::default());
+            (text.into_bytes(), warnings)
+        }
+        _ => bail!("{}: --out writes .glb or .bvh", out.display()),
+    };
+    for warning in warnings {
+        eprintln!("warning: {warning}");
+    }
+    write_atomically(out, &bytes)?;
+    let keys = reduced.as_ref().map(|r| {
+        let t: usize = r.iter().map(|j| j.translation.keys.len()).sum();
+        let q: usize = r.iter().map(|j| j.rotation.keys.len()).sum();
+        let worst_t = r.iter().map(|j| j.translation.max_error).fold(0.0, f64::max);
+        let worst_r = r.iter().map(|j| j.rotation.max_error).fold(0.0, f64::max);
+        format!(
+            ", {t} translation + {q} rotation keys kept (max error {worst_t:.3e}, {worst_r:.3e})"
+        )
+    });
+    Ok(format!(
+        "wrote {} frames of {} joints to {}{}",
+        baked.frames,
+        skeleton.len(),
+        out.display(),
+        keys.unwrap_or_default()
+    ))
+}
+
+/// Every joint's parent world rotation per dense frame (identity for roots).
+fn parent_world_rotations(session: &Session, dense: &[Vec<esk_rig::Transform>]) -> Vec<Vec<DQuat>> {
+    let skeleton = &session.character().skeleton;
+    let mut model = vec![DAffine3::IDENTITY; skeleton.len()];
+    dense
+        .iter()
+        .map(|locals| {
+            local_to_model(skeleton, locals, &mut model);
+            skeleton
+                .joints()
+                .map(|j| {
+                    skeleton.parent(j).map_or(DQuat::IDENTITY, |p| {
+                        let (_, rotation, _) = model[p.index()].to_scale_rotation_translation();
+                        rotation
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The character as a glTF scene to carry the clip: a built-in creature with its skinned
+/// body, or the project's glTF file as it is (a BVH character gets its skeleton).
+fn scene_of(session: &Session) -> Result<GltfScene> {
+    let character = session.character();
+    match &session.project().character {
+        CharacterSource::Builtin { builtin, .. } => {
+            let creature = Creature::from_name(builtin)
+                .ok_or_else(|| anyhow::anyhow!("no built-in creature {builtin:?}"))?;
+            let mesh = creature.mesh();
+            Ok(GltfScene::from_skinned_mesh(
+                creature.name(),
+                &character.skeleton,
+                &character.rest_model,
+                &mesh.positions,
+                &mesh.normals,
+                &mesh.triangles,
+                &mesh.influences,
+            ))
+        }
+        CharacterSource::File { .. } => Ok(GltfScene {
+            file: character.name.clone(),
+            generator: None,
+            version: "2.0".into(),
+            extensions_used: Vec::new(),
+            nodes: esk_io::GltfNode::from_skeleton(&character.skeleton),
+            skins: Vec::new(),
+            meshes: Vec::new(),
+            clips: Vec::new(),
+        }),
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct StatsArgs {
+    /// The project (`.esk.json`).
+    pub project: PathBuf,
+    /// Sample interval of the sparse bake compared with the dense one.
+    #[arg(long, default_value_t = 4)]
+    pub sample: usize,
+    /// Reduction tolerance as a fraction of each channel's range.
+    #[arg(long, default_value_t = DEFAULT_RANGE_FRACTION)]
+    pub range_fraction: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_stats(args: &StatsArgs) -> Result<()> {
+    let project_cmd::Opening { mut session, .. } = project_cmd::open(&args.project)?;
+    let name = args.project.file_stem().and_then(|s| s.to_str()).unwrap_or("project");
+    let stats = stats_with_progress(&mut session, args.sample, args.range_fraction)?;
+    if args.json {
+        print(&(serde_json::to_string_pretty(&stats)? + "\n"))
+    } else {
+        print(&format_stats(name.trim_end_matches(".esk"), &stats))
+    }
+}
+
+/// Statistics with a progress bar.
+pub fn stats_with_progress(session: &mut Session, sample: usize, fraction: f64) -> Result<Stats> {
+    if sample == 0 || !(fraction > 0.0 && fraction.is_finite()) {
+        bail!("--sample must be at least 1 and --range-fraction positive");
+    }
+    let frames = session.project().performance.timeline.frames as usize;
+    let bar = progress_bar(2 * frames, "statistics");
+    let stats = statistics(session, sample, fraction, |stage, done, _| {
+        let offset = if stage == "dense bake" { 0 } else { frames };
+        bar.set_position(
+            (offset + done * if offset == 0 { 1 } else { sample }).min(2 * frames) as u64
+        );
+    });
+    bar.finish_and_clear();
+    Ok(stats)
+}
+
+fn thousands(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// Tables 3–5 as text.
+pub fn format_stats(name: &str, s: &Stats) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{name}: {} sets ({} synchronizing), {} markers, {} manipulators, {} frames at {} fps",
+        s.sets, s.synchronizing_sets, s.markers, s.manipulators, s.frames, s.fps
+    );
+    let [(i1, p1), (i4, p4)] = s.eq11_paper;
+    let [(_, a1), (_, a4)] = s.eq11_animated;
+    let _ =
+        writeln!(t, "\nEq. 11 keyframes                         interval {i1:<4} interval {i4}");
+    let label = format!("paper (6 DOF × {} manipulators)", s.manipulators);
+    let _ = writeln!(t, "  {label:<38} {:>10} {:>11}", thousands(p1), thousands(p4));
+    let label = format!("animated ({} channels)", s.animated_channels);
+    let _ = writeln!(t, "  {label:<38} {:>10} {:>11}", thousands(a1), thousands(a4));
+    let _ = writeln!(
+        t,
+        "\nKey groups after reduction (Hermite keys, ≤ {:.1} % of each channel's range): {} \
+         ({} constant; linear keys: {})",
+        100.0 * s.range_fraction,
+        thousands(s.key_groups),
+        s.constant_groups,
+        thousands(s.key_groups_linear)
+    );
+    let verdict = if s.key_groups < PAPER_IGUANA_KEY_GROUPS {
+        format!(
+            "{:.0} % fewer",
+            100.0 * (1.0 - s.key_groups as f64 / PAPER_IGUANA_KEY_GROUPS as f64)
+        )
+    } else {
+        format!(
+            "misses by {:.0} %",
+            100.0 * (s.key_groups as f64 / PAPER_IGUANA_KEY_GROUPS as f64 - 1.0)
+        )
+    };
+    let _ = writeln!(
+        t,
+        "  against Table 4's {} for the iguana: {verdict}; largest error {:.2} % of a channel's range",
+        thousands(PAPER_IGUANA_KEY_GROUPS),
+        100.0 * s.reduced_max_fraction
+    );
+    let interval = s.eq11_paper[1].0;
+    let _ = writeln!(
+        t,
+        "\nPer-channel error against the dense bake (units; degrees for r*)\n  {:<22} {:>9} {:>11} {:>10} {:>11} {:>10}",
+        "channel",
+        "range",
+        "reduced max",
+        "rmse",
+        format!("sample-{interval} max"),
+        "rmse"
+    );
+    for c in s.channels.iter().filter(|c| c.range > 1e-9) {
+        let _ = writeln!(
+            t,
+            "  {:<22} {:>9.4} {:>11.5} {:>10.5} {:>11.5} {:>10.5}",
+            format!("{}.{}", c.manipulator, c.channel),
+            c.range,
+            c.reduced_max,
+            c.reduced_rmse,
+            c.sampled_max,
+            c.sampled_rmse
+        );
+    }
+    t
+}

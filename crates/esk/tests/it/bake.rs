@@ -1,0 +1,105 @@
+//! `esk demo`, `esk bake` and `esk stats` end to end: every demo bakes to a validator-clean
+//! .glb, Eq. 11 counts as the paper does, sparse and reduced bakes keep fewer keys.
+
+use std::path::{Path, PathBuf};
+
+use crate::{esk, testdata};
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bake-{test}"));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn ok(command: &mut std::process::Command) -> String {
+    let output = command.output().expect("run esk");
+    assert!(
+        output.status.success(),
+        "{command:?}: {}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn assert_valid(test: &str, glb: &Path) {
+    if let Some(report) = testdata::validate_gltf(test, glb) {
+        let report: serde_json::Value = serde_json::from_str(&report).expect("json");
+        assert_eq!(
+            (report["errors"].as_u64(), report["warnings"].as_u64()),
+            (Some(0), Some(0)),
+            "{report}"
+        );
+    }
+}
+
+#[test]
+fn every_demo_bakes_to_a_validator_clean_glb_and_prints_its_tables() {
+    let dir = scratch("demos");
+    for name in ["running-man", "running-man-exaggerated", "fish", "mouse"] {
+        let glb = dir.join(format!("{name}.glb"));
+        let out = ok(esk().args(["demo", name, "--out"]).arg(&glb));
+        assert!(
+            out.contains("Eq. 11 keyframes") && out.contains("Key groups after reduction"),
+            "{out}"
+        );
+        assert_valid(name, &glb);
+        let scene = esk_io::GltfScene::read(&glb).expect("glb");
+        assert_eq!((scene.meshes.len(), scene.skins.len(), scene.clips.len()), (1, 1, 1));
+    }
+}
+
+#[test]
+fn stats_counts_eq11_the_papers_way_with_one_manipulator_removed() {
+    let dir = scratch("stats");
+    let project = dir.join("iguana.esk.json");
+    ok(esk().args(["new", "--demo", "iguana"]).arg(&project));
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(esk().arg("stats").arg(&project).arg("--json"))).unwrap();
+    assert_eq!(
+        json["eq11_paper"],
+        serde_json::json!([[1, 18200], [4, 4550]]),
+        "(700, 6, 13, 1) and (…, 4)"
+    );
+    ok(esk().arg("setup").arg(&project).args(["remove-manipulator", "dewlap"]));
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(esk().arg("stats").arg(&project).arg("--json"))).unwrap();
+    assert_eq!(json["manipulators"], 12);
+    assert_eq!(json["eq11_paper"], serde_json::json!([[1, 16800], [4, 4200]]));
+    assert!(json["reduced_max_fraction"].as_f64().unwrap() <= 0.01, "within 1 % of each range");
+}
+
+#[test]
+fn sparse_and_reduced_bakes_keep_fewer_keys_and_stay_valid() {
+    let dir = scratch("reduce");
+    let project = dir.join("fish.esk.json");
+    ok(esk().args(["new", "--demo", "fish"]).arg(&project));
+    let keys = |glb: &Path| -> usize {
+        let scene = esk_io::GltfScene::read(glb).expect("glb");
+        scene.clips[0].channels.iter().map(|c| c.times.len()).sum()
+    };
+    let dense = dir.join("dense.glb");
+    ok(esk().arg("bake").arg(&project).arg("--out").arg(&dense));
+    let sparse = dir.join("sample4.glb");
+    ok(esk().arg("bake").arg(&project).arg("--out").arg(&sparse).args(["--sample", "4"]));
+    let reduced = dir.join("reduced.glb");
+    let out = ok(esk().arg("bake").arg(&project).arg("--out").arg(&reduced).arg("--reduce"));
+    assert!(out.contains("keys kept"), "{out}");
+    let visual = dir.join("visual.glb");
+    ok(esk().arg("bake").arg(&project).arg("--out").arg(&visual).args([
+        "--reduce",
+        "--visual-tol",
+        "0.002",
+    ]));
+    let (d, s, r, v) = (keys(&dense), keys(&sparse), keys(&reduced), keys(&visual));
+    eprintln!("keys: dense {d}, sample-4 {s}, reduced {r}, visual {v}");
+    assert!(s * 3 < d && r < d && v < d);
+    for glb in [&dense, &sparse, &reduced, &visual] {
+        assert_valid("bake", glb);
+    }
+    let bvh = dir.join("fish.bvh");
+    ok(esk().arg("bake").arg(&project).arg("--out").arg(&bvh));
+    let read = esk_io::Bvh::read(&bvh, &esk_io::BvhImportOptions::default()).expect("bvh");
+    assert_eq!(read.frames, 120);
+}

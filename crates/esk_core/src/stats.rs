@@ -1,0 +1,225 @@
+//! The paper's statistics (Tables 3–5) for a project: what it is made of, how many keyframes a
+//! bake would have by Eq. 11, how many key groups the reducer keeps, and what sparse baking and
+//! reduction cost in accuracy against the dense bake.
+
+use serde::Serialize;
+
+use crate::bake::{Bake, bake, eq11_keyframes};
+use crate::reduce::{ChannelGroup, HermiteGroup, hermite, reduce};
+use crate::session::Session;
+use crate::setup::SetKind;
+
+/// Table 4's key-group count for the paper's iguana, the figure to beat.
+pub const PAPER_IGUANA_KEY_GROUPS: usize = 1314;
+
+/// Default reduction tolerance: a fraction of each channel's range.
+pub const DEFAULT_RANGE_FRACTION: f64 = 0.01;
+
+/// Channel names in bake order.
+pub const CHANNELS: [&str; 6] = ["tx", "ty", "tz", "rx", "ry", "rz"];
+
+/// Errors of one channel against the dense bake.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChannelError {
+    pub manipulator: String,
+    pub channel: &'static str,
+    /// Range of the dense channel (scene units or degrees).
+    pub range: f64,
+    pub reduced_max: f64,
+    pub reduced_rmse: f64,
+    pub sampled_max: f64,
+    pub sampled_rmse: f64,
+}
+
+/// Everything `esk stats` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct Stats {
+    pub sets: usize,
+    pub synchronizing_sets: usize,
+    pub markers: usize,
+    pub manipulators: usize,
+    pub frames: usize,
+    pub fps: u32,
+    /// Eq. 11 as the paper counts (6 DOF per manipulator), sample intervals 1 and `interval`.
+    pub eq11_paper: [(usize, usize); 2],
+    /// Eq. 11 with the channels actually animated.
+    pub eq11_animated: [(usize, usize); 2],
+    pub animated_channels: usize,
+    /// Reduction: key groups kept (translate and rotate of each manipulator), tolerance.
+    pub key_groups: usize,
+    /// Groups whose channels never change (one key each, included in `key_groups`).
+    pub constant_groups: usize,
+    pub range_fraction: f64,
+    pub key_shape: KeyShape,
+    /// The same reduction with linear keys, for comparison.
+    pub key_groups_linear: usize,
+    /// Largest reduced error of any channel as a fraction of its range.
+    pub reduced_max_fraction: f64,
+    pub channels: Vec<ChannelError>,
+}
+
+fn rmse(a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len().max(1) as f64).sqrt()
+}
+
+fn max_abs(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// How reduced channel keys play back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum KeyShape {
+    Linear,
+    /// Cubic Hermite with each key's tangent the dense curve's slope there.
+    Hermite,
+}
+
+/// Reconstruction of `values` from the kept key frames.
+pub fn reconstruct(values: &[f64], keys: &[usize], shape: KeyShape) -> Vec<f64> {
+    let mut out = Vec::with_capacity(values.len());
+    for pair in keys.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        for f in a..b {
+            out.push(match shape {
+                KeyShape::Linear => {
+                    values[a] + (values[b] - values[a]) * (f - a) as f64 / (b - a) as f64
+                }
+                KeyShape::Hermite => hermite(values, a, b, f),
+            });
+        }
+    }
+    if let Some(&last) = keys.last() {
+        out.push(values[last]);
+    }
+    out
+}
+
+/// Reduces a dense bake's manipulator channel groups within `range_fraction` of each channel's
+/// range; returns per manipulator the kept keys of its translate and rotate groups (`None` for
+/// a constant group).
+pub fn reduce_channels(
+    dense: &Bake,
+    range_fraction: f64,
+    shape: KeyShape,
+) -> Vec<[Option<Vec<usize>>; 2]> {
+    (0..dense.channels.len())
+        .map(|m| {
+            let columns: Vec<Vec<f64>> = (0..6).map(|c| dense.dense_channel(m, c)).collect();
+            [0, 3].map(|first| {
+                let group: Vec<usize> = (first..first + 3).collect();
+                let ranges: Vec<f64> = group.iter().map(|&c| range(&columns[c])).collect();
+                let animated: Vec<usize> = group
+                    .iter()
+                    .zip(&ranges)
+                    .filter(|(_, r)| **r > 1e-9)
+                    .map(|(c, _)| *c)
+                    .collect();
+                if animated.is_empty() {
+                    return None;
+                }
+                let channels = animated.iter().map(|&c| columns[c].as_slice()).collect();
+                let scales = animated.iter().map(|&c| range(&columns[c])).collect();
+                Some(match shape {
+                    KeyShape::Linear => {
+                        reduce(&ChannelGroup { channels, scales }, range_fraction).keys
+                    }
+                    KeyShape::Hermite => {
+                        reduce(&HermiteGroup { channels, scales }, range_fraction).keys
+                    }
+                })
+            })
+        })
+        .collect()
+}
+
+fn range(values: &[f64]) -> f64 {
+    let (lo, hi) =
+        values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    if hi >= lo { hi - lo } else { 0.0 }
+}
+
+/// Computes the statistics of `session`'s performance over its timeline; `interval` is the
+/// sparse bake's sample interval (the paper's 4).
+pub fn statistics(
+    session: &mut Session,
+    interval: usize,
+    range_fraction: f64,
+    mut progress: impl FnMut(&str, usize, usize),
+) -> Stats {
+    let project = session.project();
+    let frames = project.performance.timeline.frames as usize;
+    let fps = project.performance.timeline.fps;
+    let sets = project.setup.sets().count();
+    let synchronizing_sets = project
+        .setup
+        .sets()
+        .filter(|(_, s)| matches!(s.kind, SetKind::Synchronizing { .. }))
+        .count();
+    let markers = project.setup.sets().map(|(_, s)| s.markers.len()).sum();
+    let manipulators = project.setup.manipulators().count();
+    let dense = bake(session, frames, 1, |done| progress("dense bake", done, frames));
+    let sampled_frames = crate::bake::sample_frames(frames, interval).len();
+    let sampled =
+        bake(session, frames, interval, |done| progress("sample bake", done, sampled_frames));
+    let reduced = reduce_channels(&dense, range_fraction, KeyShape::Hermite);
+    let key_groups_linear = reduce_channels(&dense, range_fraction, KeyShape::Linear)
+        .iter()
+        .flatten()
+        .map(|keys| keys.as_ref().map_or(1, Vec::len))
+        .sum();
+    let animated_channels = dense.animated_channels(1e-9);
+    let mut channels = Vec::new();
+    let mut reduced_max_fraction: f64 = 0.0;
+    let (mut key_groups, mut constant_groups) = (0, 0);
+    for (m, groups) in reduced.iter().enumerate() {
+        for (g, keys) in groups.iter().enumerate() {
+            match keys {
+                Some(keys) => key_groups += keys.len(),
+                None => {
+                    key_groups += 1;
+                    constant_groups += 1;
+                }
+            }
+            for (c, channel) in CHANNELS.iter().enumerate().skip(3 * g).take(3) {
+                let original = dense.dense_channel(m, c);
+                let reduced_curve = match keys {
+                    Some(keys) => reconstruct(&original, keys, KeyShape::Hermite),
+                    None => original.clone(),
+                };
+                let sparse = sampled.dense_channel(m, c);
+                let r = range(&original);
+                let reduced_max = max_abs(&original, &reduced_curve);
+                if r > 1e-9 {
+                    reduced_max_fraction = reduced_max_fraction.max(reduced_max / r);
+                }
+                channels.push(ChannelError {
+                    manipulator: dense.channels[m].name.clone(),
+                    channel,
+                    range: r,
+                    reduced_max,
+                    reduced_rmse: rmse(&original, &reduced_curve),
+                    sampled_max: max_abs(&original, &sparse),
+                    sampled_rmse: rmse(&original, &sparse),
+                });
+            }
+        }
+    }
+    Stats {
+        sets,
+        synchronizing_sets,
+        markers,
+        manipulators,
+        frames,
+        fps,
+        eq11_paper: [1, interval].map(|i| (i, eq11_keyframes(frames, 6, manipulators, i))),
+        eq11_animated: [1, interval].map(|i| (i, eq11_keyframes(frames, animated_channels, 1, i))),
+        animated_channels,
+        key_groups,
+        constant_groups,
+        range_fraction,
+        key_shape: KeyShape::Hermite,
+        key_groups_linear,
+        reduced_max_fraction,
+        channels,
+    }
+}
