@@ -13,6 +13,7 @@ mod recorder;
 mod reduce;
 mod rotations;
 mod setup_edits;
+mod snapshots;
 
 use esk_core::{EvalBuffers, Evaluator};
 use esk_rig::rotation_angle_between;

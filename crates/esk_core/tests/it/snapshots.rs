@@ -1,0 +1,42 @@
+//! Snapshots of every demo's baked channels at fixed precision: a change that silently moves
+//! an old project's output fails here (DESIGN §7: the solver must not drift between versions).
+//! After an intended change, review with `cargo insta review` and bump `SOLVER_VERSION`.
+
+use std::fmt::Write as _;
+
+use esk_core::Session;
+use esk_core::bake::bake;
+use esk_core::creatures::Demo;
+
+/// Every manipulator channel every `step` frames, 4 decimals (0.1 mm, 0.0001°).
+fn channels(demo: Demo, step: usize) -> String {
+    let (character, project) = demo.build();
+    let frames = project.performance.timeline.frames as usize;
+    let mut session = Session::new(project, character).expect("demo compiles");
+    let baked = bake(&mut session, frames, 1, |_| {});
+    let mut text = format!("solver {} · {} frames\n", esk_core::SOLVER_VERSION, frames);
+    for curves in &baked.channels {
+        let _ = writeln!(text, "{}", curves.name);
+        for (k, frame) in baked.sampled.iter().enumerate().step_by(step) {
+            let v = curves.values[k];
+            // `+ 0.0` turns −0.0 into 0.0 so the sign of a zero never shows as a change.
+            let row: Vec<String> =
+                v.iter().map(|x| format!("{:.4}", (x * 1e4).round() / 1e4 + 0.0)).collect();
+            let _ = writeln!(text, "  {frame:>4} {}", row.join(" "));
+        }
+    }
+    text
+}
+
+#[test]
+fn demo_bakes_do_not_drift() {
+    for (demo, step) in [
+        (Demo::Iguana, 25),
+        (Demo::RunningMan, 1),
+        (Demo::RunningManExaggerated, 1),
+        (Demo::Fish, 10),
+        (Demo::Mouse, 10),
+    ] {
+        insta::assert_snapshot!(demo.name(), channels(demo, step));
+    }
+}
