@@ -21,6 +21,20 @@ pub trait Track {
     fn frames(&self) -> usize;
     /// Error at `frame` between the original and the interpolation from `a` to `b`.
     fn error(&self, a: usize, b: usize, frame: usize) -> f64;
+
+    /// The largest error over the frames strictly between `a` and `b`, or infinity as soon as
+    /// one exceeds `tolerance`. Tracks override it to set up the interpolation once.
+    fn segment_error(&self, a: usize, b: usize, tolerance: f64) -> f64 {
+        let mut worst: f64 = 0.0;
+        for f in (a + 1)..b {
+            let e = self.error(a, b, f);
+            if !(e <= tolerance) {
+                return f64::INFINITY;
+            }
+            worst = worst.max(e);
+        }
+        worst
+    }
 }
 
 /// What a reduction kept.
@@ -32,8 +46,11 @@ pub struct Reduced {
     pub max_error: f64,
 }
 
-fn segment_error(track: &impl Track, a: usize, b: usize) -> f64 {
-    ((a + 1)..b).map(|f| track.error(a, b, f)).fold(0.0, f64::max)
+/// The merged segment's largest error, or `f64::INFINITY` as soon as one frame exceeds
+/// `tolerance`: such a key is never removed at this tolerance, so its exact cost cannot change
+/// the removal order of the keys that are (the result equals the uncapped one).
+fn segment_error(track: &impl Track, a: usize, b: usize, tolerance: f64) -> f64 {
+    track.segment_error(a, b, tolerance)
 }
 
 /// Total order on finite costs for the heap (NaN sorts last: never removed first).
@@ -57,6 +74,13 @@ pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
     if n <= 2 {
         return Reduced { keys: (0..n).collect(), max_error: 0.0 };
     }
+    // A track within tolerance of its end-to-end chord needs no more keys. (Bottom-up alone can
+    // stall above two keys on such a track; the shortcut keeps the count monotone: a larger
+    // tolerance only widens the cases it takes.)
+    let chord = segment_error(track, 0, n - 1, tolerance);
+    if chord <= tolerance {
+        return Reduced { keys: vec![0, n - 1], max_error: chord };
+    }
     let mut prev: Vec<usize> = (0..n).map(|i| i.saturating_sub(1)).collect();
     let mut next: Vec<usize> = (0..n).map(|i| (i + 1).min(n - 1)).collect();
     let mut alive = vec![true; n];
@@ -65,7 +89,7 @@ pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
     let mut stamp = vec![0u32; n];
     let mut heap = BinaryHeap::with_capacity(n);
     for i in 1..n - 1 {
-        heap.push(Reverse((Cost(segment_error(track, i - 1, i + 1)), i, 0u32)));
+        heap.push(Reverse((Cost(segment_error(track, i - 1, i + 1, tolerance)), i, 0u32)));
     }
     let mut segment_max = vec![0.0f64; n];
     while let Some(Reverse((Cost(cost), i, version))) = heap.pop() {
@@ -83,7 +107,7 @@ pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
         for neighbour in [a, b] {
             if neighbour != 0 && neighbour != n - 1 {
                 stamp[neighbour] += 1;
-                let c = segment_error(track, prev[neighbour], next[neighbour]);
+                let c = segment_error(track, prev[neighbour], next[neighbour], tolerance);
                 heap.push(Reverse((Cost(c), neighbour, stamp[neighbour])));
             }
         }
@@ -209,6 +233,37 @@ pub struct RotationTrack<'a> {
 impl Track for RotationTrack<'_> {
     fn frames(&self) -> usize {
         self.values.len()
+    }
+
+    fn segment_error(&self, a: usize, b: usize, tolerance: f64) -> f64 {
+        // Slerp set up once: q(s) = (sin((1−s)θ) qa + sin(sθ) qb) / sin θ.
+        let (qa, mut qb) = (self.values[a], self.values[b]);
+        let mut dot = qa.dot(qb);
+        if dot < 0.0 {
+            qb = -qb;
+            dot = -dot;
+        }
+        let theta = dot.min(1.0).acos();
+        let sin_theta = theta.sin();
+        let mut worst: f64 = 0.0;
+        for f in (a + 1)..b {
+            let s = (f - a) as f64 / (b - a) as f64;
+            let q = if sin_theta < 1e-9 {
+                qa.lerp(qb, s).normalize()
+            } else {
+                (qa * ((1.0 - s) * theta).sin() + qb * (s * theta).sin()) / sin_theta
+            };
+            let angle = rotation_angle_between(q, self.values[f]);
+            let e = match self.visual_reach {
+                Some(reach) => 2.0 * reach * (0.5 * angle).sin(),
+                None => angle.to_degrees(),
+            };
+            if !(e <= tolerance) {
+                return f64::INFINITY;
+            }
+            worst = worst.max(e);
+        }
+        worst
     }
 
     fn error(&self, a: usize, b: usize, frame: usize) -> f64 {

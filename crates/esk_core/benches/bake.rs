@@ -1,0 +1,104 @@
+//! Baking and reducing the 700-frame crawling iguana (the demo project), and a crowd of 1,000
+//! iguanas baked at 1 and 2 threads. Run with `benches/run.sh`.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, Throughput};
+use esk_core::bake::bake;
+use esk_core::creatures::Demo;
+use esk_core::reduce::{JointTolerance, reduce_joints};
+use esk_core::stats::{KeyShape, reduce_channels};
+use esk_core::{Evaluator, Playback, Session};
+use esk_rig::Transform;
+
+const FRAMES: usize = 700;
+const CROWD: usize = 1_000;
+
+fn iguana() -> Session {
+    let (character, project) = Demo::Iguana.build();
+    Session::new(project, character).expect("the demo compiles")
+}
+
+fn single(c: &mut Criterion) {
+    let mut session = iguana();
+    let mut group = c.benchmark_group("iguana_bake");
+    group.sample_size(30);
+    group.throughput(Throughput::Elements(FRAMES as u64));
+    group.bench_function("bake_700_frames", |b| {
+        b.iter(|| black_box(bake(&mut session, FRAMES, 1, |_| {})));
+    });
+    let dense = bake(&mut session, FRAMES, 1, |_| {});
+    let joints = dense.dense_joints();
+    let extent = session.character().rest_extent();
+    group.bench_function("reduce_joints_value", |b| {
+        let tolerance = JointTolerance::Value { translation: 1e-3 * extent, rotation_deg: 0.5 };
+        b.iter(|| black_box(reduce_joints(&joints, tolerance, None)));
+    });
+    let parents: Vec<Vec<glam::DQuat>> =
+        joints.iter().map(|f| vec![glam::DQuat::IDENTITY; f.len()]).collect();
+    group.bench_function("reduce_joints_visual", |b| {
+        let tolerance = JointTolerance::Visual { displacement: 0.002, reach: 0.1 * extent };
+        b.iter(|| black_box(reduce_joints(&joints, tolerance, Some(&parents))));
+    });
+    group.bench_function("reduce_channel_groups_hermite", |b| {
+        b.iter(|| black_box(reduce_channels(&dense, 0.01, KeyShape::Hermite)));
+    });
+    group.finish();
+}
+
+/// Every member bakes the same performance, offset in time, into its own joint tracks.
+fn crowd_bake(
+    evaluator: &Evaluator,
+    playback: &Playback,
+    threads: usize,
+    tracks: &mut [Vec<Transform>],
+) {
+    let chunk = tracks.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        for (t, part) in tracks.chunks_mut(chunk).enumerate() {
+            scope.spawn(move || {
+                let mut input = evaluator.rest_input();
+                let mut buffers = evaluator.buffers();
+                let joints = buffers.locals.len();
+                for (i, track) in part.iter_mut().enumerate() {
+                    let offset = ((t * chunk + i) % 36) as f64;
+                    for frame in 0..FRAMES {
+                        playback.input_at(frame as f64 + offset, &mut input);
+                        evaluator.evaluate(&input, &mut buffers);
+                        track[frame * joints..(frame + 1) * joints]
+                            .copy_from_slice(&buffers.locals);
+                    }
+                }
+            });
+        }
+    });
+}
+
+fn crowd(c: &mut Criterion) {
+    let session = iguana();
+    let evaluator = session.evaluator().clone();
+    let playback = Playback::new(&session.project().performance, &evaluator);
+    let joints = session.character().skeleton.len();
+    let mut tracks = vec![vec![Transform::IDENTITY; FRAMES * joints]; CROWD];
+    let mut group = c.benchmark_group("iguana_crowd_bake");
+    group.sample_size(10).measurement_time(Duration::from_secs(20));
+    group.throughput(Throughput::Elements((CROWD * FRAMES) as u64));
+    for threads in [1, 2] {
+        group.bench_with_input(
+            BenchmarkId::new("bake_1000x700", threads),
+            &threads,
+            |b, &threads| {
+                b.iter(|| crowd_bake(&evaluator, &playback, threads, &mut tracks));
+            },
+        );
+    }
+    group.finish();
+}
+
+fn main() {
+    let mut criterion = Criterion::default().configure_from_args();
+    single(&mut criterion);
+    crowd(&mut criterion);
+    criterion.final_summary();
+}
