@@ -94,57 +94,17 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let motion = match extension(&args.input).as_str() {
-        "bvh" => {
-            let up = if args.up == Up::Z { UpAxis::Z } else { UpAxis::Y };
-            let options = BvhImportOptions { frame_time_s: args.frame_time, scale: args.scale, up };
-            Motion::from_bvh(&Bvh::read(&args.input, &options)?)
-        }
-        "glb" | "gltf" => {
-            let scene = GltfScene::read(&args.input)?;
-            let clip = match &args.clip {
-                None => 0,
-                Some(name) => match name.parse::<usize>() {
-                    Ok(index) => index,
-                    Err(_) => scene
-                        .clips
-                        .iter()
-                        .position(|c| c.name.as_deref() == Some(name))
-                        .with_context(|| {
-                            format!("{}: no clip called {name:?}", args.input.display())
-                        })?,
-                },
-            };
-            let fps = args.fps.unwrap_or_else(|| key_rate(&scene, clip));
-            let (mut motion, warnings) = Motion::from_gltf(&scene, clip, args.skin, fps)
-                .with_context(|| args.input.display().to_string())?;
-            warnings.iter().for_each(|w| eprintln!("warning: {w}"));
-            if let Some(scale) = args.scale {
-                motion.scale(scale);
-            }
-            motion
-        }
-        "amc" => {
-            let fps = args.fps.unwrap_or(120.0);
-            if !(fps.is_finite() && fps > 0.0) {
-                bail!("--fps must be positive, got {fps}");
-            }
-            let asf_path = match &args.asf {
-                Some(path) => path.clone(),
-                None => sibling_asf(&args.input)?,
-            };
-            let asf = Asf::read(&asf_path)?;
-            let amc = asf.read_amc(&args.input)?;
-            let mut motion = Motion::from_asf_amc(&asf, &amc, 1.0 / fps);
-            if let Some(scale) = args.scale {
-                motion.scale(scale);
-            }
-            motion
-        }
-        other => {
-            bail!("{}: cannot read .{other} files yet (BVH and ASF/AMC)", args.input.display())
-        }
+    let options = MotionOptions {
+        frame_time: args.frame_time,
+        scale: args.scale,
+        up: args.up,
+        clip: args.clip.clone(),
+        skin: args.skin,
+        fps: args.fps,
+        asf: args.asf.clone(),
     };
+    let motion = read_motion(&args.input, &options)?;
+
     let bytes = match extension(&args.output).as_str() {
         "bvh" => {
             let order = args.rotation_order.euler();
@@ -205,4 +165,71 @@ pub fn sibling_asf(amc: &Path) -> Result<PathBuf> {
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     esk_io::project::write_atomically(path, bytes)
         .with_context(|| format!("writing {}", path.display()))
+}
+
+/// How to read motion from a file (the options `convert` and `imitate` share).
+#[derive(Debug, Clone, Default)]
+pub struct MotionOptions {
+    pub frame_time: Option<f64>,
+    pub scale: Option<f64>,
+    pub up: Up,
+    pub clip: Option<String>,
+    pub skin: Option<usize>,
+    pub fps: Option<f64>,
+    pub asf: Option<PathBuf>,
+}
+
+/// Reads a BVH, glTF clip or ASF/AMC take as a [`Motion`].
+pub fn read_motion(input: &Path, options: &MotionOptions) -> Result<Motion> {
+    let motion = match extension(&input).as_str() {
+        "bvh" => {
+            let up = if options.up == Up::Z { UpAxis::Z } else { UpAxis::Y };
+            let options =
+                BvhImportOptions { frame_time_s: options.frame_time, scale: options.scale, up };
+            Motion::from_bvh(&Bvh::read(&input, &options)?)
+        }
+        "glb" | "gltf" => {
+            let scene = GltfScene::read(&input)?;
+            let clip = match &options.clip {
+                None => 0,
+                Some(name) => match name.parse::<usize>() {
+                    Ok(index) => index,
+                    Err(_) => scene
+                        .clips
+                        .iter()
+                        .position(|c| c.name.as_deref() == Some(name))
+                        .with_context(|| format!("{}: no clip called {name:?}", input.display()))?,
+                },
+            };
+            let fps = options.fps.unwrap_or_else(|| key_rate(&scene, clip));
+            let (mut motion, warnings) = Motion::from_gltf(&scene, clip, options.skin, fps)
+                .with_context(|| input.display().to_string())?;
+            warnings.iter().for_each(|w| eprintln!("warning: {w}"));
+            if let Some(scale) = options.scale {
+                motion.scale(scale);
+            }
+            motion
+        }
+        "amc" => {
+            let fps = options.fps.unwrap_or(120.0);
+            if !(fps.is_finite() && fps > 0.0) {
+                bail!("--fps must be positive, got {fps}");
+            }
+            let asf_path = match &options.asf {
+                Some(path) => path.clone(),
+                None => sibling_asf(&input)?,
+            };
+            let asf = Asf::read(&asf_path)?;
+            let amc = asf.read_amc(&input)?;
+            let mut motion = Motion::from_asf_amc(&asf, &amc, 1.0 / fps);
+            if let Some(scale) = options.scale {
+                motion.scale(scale);
+            }
+            motion
+        }
+        other => {
+            bail!("{}: cannot read .{other} files yet (BVH and ASF/AMC)", input.display())
+        }
+    };
+    Ok(motion)
 }

@@ -27,8 +27,9 @@ pub struct InspectArgs {
     pub up: Up,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
 pub enum Up {
+    #[default]
     Y,
     Z,
 }

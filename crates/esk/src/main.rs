@@ -4,6 +4,7 @@ mod bake_cmd;
 mod characters;
 mod convert;
 mod demo;
+mod imitate;
 mod inspect;
 mod layers;
 mod project_cmd;
@@ -34,6 +35,8 @@ enum Command {
     Characters(characters::CharactersArgs),
     /// Convert motion between formats: BVH or ASF/AMC in, BVH or .glb out.
     Convert(convert::ConvertArgs),
+    /// The paper's imitation experiment (Table 2) on a humanoid clip.
+    Imitate(imitate::ImitateArgs),
     /// Show what a character or motion file holds: skeleton tree, channels, frames.
     Inspect(inspect::InspectArgs),
     /// Create a project on a built-in creature or a character file.
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
         Command::Characters(args) => ("characters", characters::run(args)),
         Command::Convert(args) => ("convert", convert::run(args)),
         Command::Inspect(args) => ("inspect", inspect::run(args)),
+        Command::Imitate(args) => ("imitate", imitate::run(args)),
         Command::New(args) => ("new", project_cmd::new(args)),
         Command::Record(args) => ("record", record::run(args)),
         Command::Layers(args) => ("layers", layers::run(args)),

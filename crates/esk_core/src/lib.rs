@@ -12,6 +12,7 @@ mod character;
 pub mod creatures;
 mod evaluator;
 pub mod history;
+pub mod imitate;
 pub mod keys;
 mod manipulator;
 pub mod metrics;

@@ -28,7 +28,7 @@ pub trait Track {
         let mut worst: f64 = 0.0;
         for f in (a + 1)..b {
             let e = self.error(a, b, f);
-            if !(e <= tolerance) {
+            if e > tolerance || e.is_nan() {
                 return f64::INFINITY;
             }
             worst = worst.max(e);
@@ -258,7 +258,7 @@ impl Track for RotationTrack<'_> {
                 Some(reach) => 2.0 * reach * (0.5 * angle).sin(),
                 None => angle.to_degrees(),
             };
-            if !(e <= tolerance) {
+            if e > tolerance || e.is_nan() {
                 return f64::INFINITY;
             }
             worst = worst.max(e);

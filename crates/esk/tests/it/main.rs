@@ -4,6 +4,7 @@
 mod testdata;
 
 mod bake;
+mod imitate;
 mod record;
 
 use std::process::Command;

@@ -1,0 +1,148 @@
+//! `esk imitate CLIP`: the paper's imitation experiment (Table 2) on real motion capture.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use esk_core::Character;
+use esk_core::imitate::{Imitation, imitate, map_roles};
+
+use crate::convert::{MotionOptions, read_motion, write_atomically};
+use crate::inspect::{Up, print};
+
+#[derive(Debug, Args)]
+pub struct ImitateArgs {
+    /// A humanoid clip: BVH, glTF/.glb (see --clip) or ASF/AMC.
+    pub clip: PathBuf,
+    /// Seconds per BVH frame, overriding the header (cmu_02_03_run.bvh says 1/30, it is 1/120).
+    #[arg(long)]
+    pub frame_time: Option<f64>,
+    /// Which glTF animation, by name or index (default: the first).
+    #[arg(long)]
+    pub clip_name: Option<String>,
+    /// Which glTF skin (default: the first).
+    #[arg(long)]
+    pub skin: Option<usize>,
+    /// Sampling rate for glTF clips, frames per second (default: the clip's key rate).
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Joint for a body role when its name is not recognised, e.g. `--map l_hand=LeftWrist`
+    /// (roles: hips spine chest head {l,r}_{upper_leg,lower_leg,foot,upper_arm,forearm,hand}).
+    #[arg(long, value_parser = parse_map)]
+    pub map: Vec<(String, String)>,
+    /// Write every channel of the clip and of the Hardy + tail imitation per cycle frame.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_map(text: &str) -> Result<(String, String), String> {
+    text.split_once('=')
+        .map(|(a, b)| (a.trim().to_owned(), b.trim().to_owned()))
+        .ok_or_else(|| format!("{text:?}: expected ROLE=JOINT"))
+}
+
+pub fn run(args: &ImitateArgs) -> Result<()> {
+    let options = MotionOptions {
+        frame_time: args.frame_time,
+        scale: None,
+        up: Up::Y,
+        clip: args.clip_name.clone(),
+        skin: args.skin,
+        fps: args.fps,
+        asf: None,
+    };
+    let motion = read_motion(&args.clip, &options)?;
+    let frames = motion.frames();
+    if frames < 10 {
+        bail!("{}: {frames} frames is too short to imitate", args.clip.display());
+    }
+    let fps = 1.0 / motion.frame_time_s;
+    let name = args.clip.file_stem().and_then(|s| s.to_str()).unwrap_or("clip");
+    let character = Character::new(name, motion.skeleton.clone());
+    let roles = map_roles(&character.skeleton, &args.map)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.clip.display()))?;
+    let locals: Vec<Vec<esk_rig::Transform>> =
+        (0..frames).map(|f| motion.frame(f).to_vec()).collect();
+    let result = imitate(&character, &locals, fps, &roles)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.clip.display()))?;
+    if let Some(path) = &args.csv {
+        write_atomically(path, curves_csv(&result).as_bytes())?;
+        eprintln!("wrote the clip and its imitation per cycle frame to {}", path.display());
+    }
+    if args.json {
+        print(&(serde_json::to_string_pretty(&result)? + "\n"))
+    } else {
+        print(&table(name, &result))
+    }
+}
+
+fn curves_csv(result: &Imitation) -> String {
+    let mut out = String::from("cycle_frame");
+    for (name, _, _) in &result.curves {
+        let _ = write!(out, ",{name}.clip,{name}.esk");
+    }
+    out.push('\n');
+    for k in 0..result.cycle_frames {
+        let _ = write!(out, "{k}");
+        for (_, original, imitated) in &result.curves {
+            let _ = write!(out, ",{:.6},{:.6}", original[k], imitated[k]);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Table 2's layout: per manipulator channel, MAPE for linear, Gaussian and Hardy, each
+/// without and with the tail; natural, then exaggerated.
+pub fn table(name: &str, r: &Imitation) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{name}: cycle of {} frames ({:.2} s) from frame {}, leg length {:.3}",
+        r.cycle_frames,
+        r.cycle_frames as f64 / r.fps,
+        r.cycle_start,
+        r.leg_length
+    );
+    for (set, keys) in &r.key_frames {
+        let _ = writeln!(t, "  {set:<6} key poses at cycle frames {keys:?}");
+    }
+    for exaggerated in [false, true] {
+        let variants: Vec<_> = r.variants.iter().filter(|v| v.exaggerated == exaggerated).collect();
+        let title = if exaggerated { "exaggerated ×1.5" } else { "natural" };
+        let _ = writeln!(t, "\nMAPE % ({title})");
+        let _ = write!(t, "  {:<22}", "channel");
+        for v in &variants {
+            let _ = write!(t, " {:>10}", format!("{}{}", v.kernel, if v.tail { "+t" } else { "" }));
+        }
+        t.push('\n');
+        let rows = variants.first().map_or(0, |v| v.channels.len());
+        for row in 0..rows {
+            let (manipulator, channel, _, skipped) = &variants[0].channels[row];
+            let label = format!("{manipulator}.{channel}");
+            let _ = write!(t, "  {label:<22}");
+            for v in &variants {
+                let _ = write!(t, " {:>10.2}", v.channels[row].2);
+            }
+            if *skipped > 0 {
+                let _ = write!(t, "  ({skipped} skipped)");
+            }
+            t.push('\n');
+        }
+        let _ = write!(t, "  {:<22}", "mean");
+        for v in &variants {
+            let _ = write!(t, " {:>10.2}", v.mean_mape);
+        }
+        t.push('\n');
+        let _ = write!(t, "  {:<22}", "mean MAE % of range");
+        for v in &variants {
+            let _ = write!(t, " {:>10.2}", v.mean_mae_percent);
+        }
+        t.push('\n');
+    }
+    t
+}

@@ -1,0 +1,102 @@
+//! `esk imitate` on real motion capture: the three clips run with no flags but 02_03's frame
+//! time; key poses are few and automatic; the imitation passes exactly through them and only
+//! interpolates elsewhere; the tail-less kernels show the paper's extrapolation failure.
+
+use crate::{esk, testdata};
+
+fn imitate(test: &str, args: &[&str]) -> Option<serde_json::Value> {
+    let dir = testdata::data_dir(test)?;
+    let mut command = esk();
+    command.arg("imitate").arg(dir.join(args[0])).args(&args[1..]).arg("--json");
+    let output = command.output().expect("run esk");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    Some(serde_json::from_slice(&output.stdout).expect("json"))
+}
+
+fn mean(result: &serde_json::Value, kernel: &str, tail: bool, exaggerated: bool, key: &str) -> f64 {
+    result["variants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|v| v["kernel"] == kernel && v["tail"] == tail && v["exaggerated"] == exaggerated)
+        .and_then(|v| v[key].as_f64())
+        .expect("variant")
+}
+
+fn check(name: &str, result: &serde_json::Value) {
+    let cycle = result["cycle_frames"].as_u64().unwrap() as usize;
+    let key_frames = result["key_frames"].as_array().unwrap();
+    assert_eq!(key_frames.len(), 4, "Spine, Legs, Arms, Head");
+    let sets = result["set_manipulators"].as_array().unwrap();
+    for (entry, set) in key_frames.iter().zip(sets) {
+        let frames: Vec<usize> =
+            entry[1].as_array().unwrap().iter().map(|f| f.as_u64().unwrap() as usize).collect();
+        assert!(!frames.is_empty() && frames.len() <= 6, "{name}: {entry}");
+        assert!(frames.iter().all(|&f| f < cycle));
+        // At its key frames the imitation (Hardy + tail, natural) is the clip, to rounding.
+        for manipulator in set[1].as_array().unwrap() {
+            let prefix = format!("{}.", manipulator.as_str().unwrap());
+            for curve in result["curves"].as_array().unwrap() {
+                if !curve[0].as_str().unwrap().starts_with(&prefix) {
+                    continue;
+                }
+                let (original, imitated) =
+                    (curve[1].as_array().unwrap(), curve[2].as_array().unwrap());
+                for &f in &frames {
+                    let (o, i) = (original[f].as_f64().unwrap(), imitated[f].as_f64().unwrap());
+                    assert!(
+                        (o - i).abs() < 1e-6 * (1.0 + o.abs()),
+                        "{name} {} frame {f}: {o} vs {i}",
+                        curve[0]
+                    );
+                }
+            }
+        }
+    }
+    // Exaggerated, the tail-less kernels cannot extrapolate: each is worse than with its tail.
+    for kernel in ["linear", "gaussian", "hardy"] {
+        let (without, with) = (
+            mean(result, kernel, false, true, "mean_mae_percent"),
+            mean(result, kernel, true, true, "mean_mae_percent"),
+        );
+        eprintln!(
+            "{name} exaggerated {kernel}: MAE {without:.2} % of range without the tail, {with:.2} % with"
+        );
+        assert!(without > with, "{name}: {kernel} without the tail {without} vs {with}");
+    }
+    eprintln!(
+        "{name}: Hardy + tail MAPE {:.2} % natural, {:.2} % exaggerated",
+        mean(result, "hardy", true, false, "mean_mape"),
+        mean(result, "hardy", true, true, "mean_mape")
+    );
+}
+
+#[test]
+fn imitates_the_cmu_run_with_its_true_frame_time() {
+    let Some(r) = imitate("imitate run", &["bvh/cmu_02_03_run.bvh", "--frame-time", "0.0083333"])
+    else {
+        return;
+    };
+    // A running stride at 120 fps: about 0.7 s.
+    let seconds = r["cycle_frames"].as_f64().unwrap() / r["fps"].as_f64().unwrap();
+    assert!((0.5..1.0).contains(&seconds), "{seconds} s");
+    check("02_03 run", &r);
+}
+
+#[test]
+fn imitates_the_cgspeed_walk_skipping_its_t_pose() {
+    let Some(r) = imitate("imitate walk", &["bvh/cmu_02_01_walk.bvh"]) else { return };
+    assert!(r["cycle_start"].as_u64().unwrap() >= 1, "the T-pose frame is not in the cycle");
+    let seconds = r["cycle_frames"].as_f64().unwrap() / r["fps"].as_f64().unwrap();
+    assert!((0.8..1.5).contains(&seconds), "a walking stride: {seconds} s");
+    check("02_01 walk", &r);
+}
+
+#[test]
+fn imitates_robot_expressive_running() {
+    let Some(r) = imitate("imitate robot", &["gltf/RobotExpressive.glb", "--clip-name", "Running"])
+    else {
+        return;
+    };
+    check("RobotExpressive Running", &r);
+}
