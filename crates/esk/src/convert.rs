@@ -181,15 +181,15 @@ pub struct MotionOptions {
 
 /// Reads a BVH, glTF clip or ASF/AMC take as a [`Motion`].
 pub fn read_motion(input: &Path, options: &MotionOptions) -> Result<Motion> {
-    let motion = match extension(&input).as_str() {
+    let motion = match extension(input).as_str() {
         "bvh" => {
             let up = if options.up == Up::Z { UpAxis::Z } else { UpAxis::Y };
             let options =
                 BvhImportOptions { frame_time_s: options.frame_time, scale: options.scale, up };
-            Motion::from_bvh(&Bvh::read(&input, &options)?)
+            Motion::from_bvh(&Bvh::read(input, &options)?)
         }
         "glb" | "gltf" => {
-            let scene = GltfScene::read(&input)?;
+            let scene = GltfScene::read(input)?;
             let clip = match &options.clip {
                 None => 0,
                 Some(name) => match name.parse::<usize>() {
@@ -217,10 +217,10 @@ pub fn read_motion(input: &Path, options: &MotionOptions) -> Result<Motion> {
             }
             let asf_path = match &options.asf {
                 Some(path) => path.clone(),
-                None => sibling_asf(&input)?,
+                None => sibling_asf(input)?,
             };
             let asf = Asf::read(&asf_path)?;
-            let amc = asf.read_amc(&input)?;
+            let amc = asf.read_amc(input)?;
             let mut motion = Motion::from_asf_amc(&asf, &amc, 1.0 / fps);
             if let Some(scale) = options.scale {
                 motion.scale(scale);

@@ -13,6 +13,7 @@ fn imitate(test: &str, args: &[&str]) -> Option<serde_json::Value> {
     Some(serde_json::from_slice(&output.stdout).expect("json"))
 }
 
+#[allow(clippy::unwrap_used)] // test helper: a missing field is a failed test
 fn mean(result: &serde_json::Value, kernel: &str, tail: bool, exaggerated: bool, key: &str) -> f64 {
     result["variants"]
         .as_array()
@@ -23,6 +24,7 @@ fn mean(result: &serde_json::Value, kernel: &str, tail: bool, exaggerated: bool,
         .expect("variant")
 }
 
+#[allow(clippy::unwrap_used)] // test helper
 fn check(name: &str, result: &serde_json::Value) {
     let cycle = result["cycle_frames"].as_u64().unwrap() as usize;
     let key_frames = result["key_frames"].as_array().unwrap();
