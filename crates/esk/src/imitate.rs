@@ -10,6 +10,7 @@ use esk_core::imitate::{Imitation, imitate, map_roles};
 
 use crate::convert::{MotionOptions, read_motion, write_atomically};
 use crate::inspect::{Up, print};
+use crate::plot::{Panel, Series, write_png};
 
 #[derive(Debug, Args)]
 pub struct ImitateArgs {
@@ -34,6 +35,9 @@ pub struct ImitateArgs {
     /// Write every channel of the clip and of the Hardy + tail imitation per cycle frame.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Plot the clip (dashed) against the Hardy + tail imitation, per channel (PNG).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Print JSON instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -73,11 +77,50 @@ pub fn run(args: &ImitateArgs) -> Result<()> {
         write_atomically(path, curves_csv(&result).as_bytes())?;
         eprintln!("wrote the clip and its imitation per cycle frame to {}", path.display());
     }
+    if let Some(path) = &args.plot {
+        plot(path, name, &result)?;
+        eprintln!("wrote {}", path.display());
+    }
     if args.json {
         print(&(serde_json::to_string_pretty(&result)? + "\n"))
     } else {
         print(&table(name, &result))
     }
+}
+
+/// The clip against its imitation for the most moving channel of each manipulator.
+fn plot(path: &std::path::Path, name: &str, result: &Imitation) -> Result<()> {
+    let mut panels: Vec<Panel> = Vec::new();
+    let spread = |v: &[f64]| {
+        let (lo, hi) =
+            v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+        hi - lo
+    };
+    for (_, manipulators) in &result.set_manipulators {
+        for manipulator in manipulators {
+            let prefix = format!("{manipulator}.");
+            let best = result
+                .curves
+                .iter()
+                .filter(|c| c.0.starts_with(&prefix) && c.0.contains(".r"))
+                .max_by(|a, b| spread(&a.1).total_cmp(&spread(&b.1)));
+            if let Some((channel, original, imitated)) = best {
+                panels.push(Panel {
+                    title: format!("{channel} (degrees)"),
+                    series: vec![
+                        Series { label: "clip".into(), values: original.clone(), dashed: true },
+                        Series {
+                            label: "esk hardy+tail".into(),
+                            values: imitated.clone(),
+                            dashed: false,
+                        },
+                    ],
+                });
+            }
+        }
+    }
+    let x_label = format!("cycle frames 0-{} at {:.0} fps", result.cycle_frames - 1, result.fps);
+    write_png(path, &format!("{name} - imitation, natural"), &x_label, &panels)
 }
 
 fn curves_csv(result: &Imitation) -> String {

@@ -7,6 +7,8 @@ mod demo;
 mod imitate;
 mod inspect;
 mod layers;
+mod plot;
+mod plot_cmd;
 mod project_cmd;
 mod record;
 mod setup_cmd;
@@ -31,6 +33,8 @@ enum Command {
     Bake(bake_cmd::BakeArgs),
     /// The paper's statistics (Tables 3–5) for a project.
     Stats(bake_cmd::StatsArgs),
+    /// Plot controller inputs and the manipulator curves they generate (PNG).
+    Plot(plot_cmd::PlotArgs),
     /// List the built-in creatures, or export one (`esk characters export iguana out.glb`).
     Characters(characters::CharactersArgs),
     /// Convert motion between formats: BVH or ASF/AMC in, BVH or .glb out.
@@ -59,6 +63,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => ("demo", demo::run(args)),
         Command::Bake(args) => ("bake", bake_cmd::run_bake(args)),
         Command::Stats(args) => ("stats", bake_cmd::run_stats(args)),
+        Command::Plot(args) => ("plot", plot_cmd::run(args)),
         Command::Characters(args) => ("characters", characters::run(args)),
         Command::Convert(args) => ("convert", convert::run(args)),
         Command::Inspect(args) => ("inspect", inspect::run(args)),

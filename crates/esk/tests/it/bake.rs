@@ -103,3 +103,34 @@ fn sparse_and_reduced_bakes_keep_fewer_keys_and_stay_valid() {
     let read = esk_io::Bvh::read(&bvh, &esk_io::BvhImportOptions::default()).expect("bvh");
     assert_eq!(read.frames, 120);
 }
+
+#[test]
+fn plot_draws_controller_inputs_above_the_generated_curves() {
+    let dir = scratch("plot");
+    let project = dir.join("mouse.esk.json");
+    ok(esk().args(["new", "--demo", "mouse"]).arg(&project));
+    let png_path = dir.join("curves.png");
+    let out = esk()
+        .arg("plot")
+        .arg(&project)
+        .arg("--out")
+        .arg(&png_path)
+        .args(["--channels", "3"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Three performed controllers, then up to three manipulators' translation/rotation panels.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let panels: usize =
+        stderr.split_whitespace().nth(1).and_then(|n| n.parse().ok()).expect("panel count");
+    assert!((4..=9).contains(&panels), "{stderr}");
+    let decoder =
+        png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png_path).unwrap()));
+    let reader = decoder.read_info().expect("a PNG");
+    let info = reader.info();
+    assert_eq!(info.width, 1200);
+    assert_eq!(info.height as usize, 40 + panels * 170 + 30);
+    let refused =
+        esk().arg("plot").arg(&project).arg("--out").arg(dir.join("x.svg")).output().unwrap();
+    assert!(!refused.status.success());
+}

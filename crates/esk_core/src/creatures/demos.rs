@@ -172,11 +172,17 @@ pub fn crawling_iguana() -> (Character, Project) {
     // The mouth as keys: shut, open, shut, every five seconds.
     let mouth_markers = markers(mouth);
     let mut keys = Vec::new();
+    // Flat (Hermite) tangents on the shut keys hold the jaw shut between snaps; Catmull-Rom
+    // tangents there would swing it past shut.
+    let shut = |frame: f64| ControllerKey {
+        tangent: Some(DVec3::ZERO),
+        ..ControllerKey::new(frame, mouth_markers[0])
+    };
     for pulse in 0..5 {
         let start = 150.0 * pulse as f64 + 10.0;
-        keys.push(ControllerKey::new(start, mouth_markers[0]));
+        keys.push(shut(start));
         keys.push(ControllerKey::new(start + 12.0, mouth_markers[1]));
-        keys.push(ControllerKey::new(start + 30.0, mouth_markers[0]));
+        keys.push(shut(start + 30.0));
     }
     session
         .execute(Command::LayerAdd(Layer::new(
