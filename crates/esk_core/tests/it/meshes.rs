@@ -128,6 +128,17 @@ fn joints_blend_between_their_bones() {
 
 /// A small CPU rasteriser: orthographic three-quarter view, z-buffer, Lambert shading.
 fn render(mesh: &CreatureMesh, width: usize, height: usize) -> Vec<u8> {
+    render_fitted(mesh, width, height, None).0
+}
+
+/// Renders `mesh` framed by `fit` (view-space centre and pixels per unit), or fitted to the
+/// image; returns the image and the framing used.
+fn render_fitted(
+    mesh: &CreatureMesh,
+    width: usize,
+    height: usize,
+    fit: Option<(glam::DVec3, f64)>,
+) -> (Vec<u8>, (glam::DVec3, f64)) {
     use glam::{DQuat, DVec3};
     let view = DQuat::from_rotation_x(0.35) * DQuat::from_rotation_y(-0.8);
     let points: Vec<DVec3> = mesh.positions.iter().map(|p| view * *p).collect();
@@ -136,8 +147,10 @@ fn render(mesh: &CreatureMesh, width: usize, height: usize) -> Vec<u8> {
         .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
             (lo.min(*p), hi.max(*p))
         });
-    let scale = 0.9 * (width as f64 / (hi.x - lo.x)).min(height as f64 / (hi.y - lo.y));
-    let centre = (lo + hi) * 0.5;
+    let (centre, scale) = fit.unwrap_or((
+        (lo + hi) * 0.5,
+        0.9 * (width as f64 / (hi.x - lo.x)).min(height as f64 / (hi.y - lo.y)),
+    ));
     let screen = |p: DVec3| {
         DVec3::new(
             width as f64 / 2.0 + (p.x - centre.x) * scale,
@@ -201,7 +214,7 @@ fn render(mesh: &CreatureMesh, width: usize, height: usize) -> Vec<u8> {
             }
         }
     }
-    image
+    (image, (centre, scale))
 }
 
 #[test]
@@ -223,5 +236,72 @@ fn renders_of_every_creature_for_the_readme() {
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
         encoder.write_header().expect("png header").write_image_data(&image).expect("png data");
+    }
+}
+
+/// Six frames of the crawling iguana demo's baked clip, skinned on the CPU, side by side: half a
+/// gait cycle apart in pairs, so the diagonal pairs of feet can be seen swapping.
+#[test]
+fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
+    use esk_core::Session;
+    use esk_core::bake::bake;
+    use esk_core::creatures::Demo;
+    use esk_rig::{local_to_model, skin_vertices, skinning_matrices};
+    use glam::{DAffine3, DVec3, Vec3};
+
+    let (character, project) = Demo::Iguana.build();
+    let mut session = Session::new(project, character.clone()).expect("demo");
+    let baked = bake(&mut session, 700, 1, |_| {});
+    let mesh = Creature::Iguana.mesh();
+    let joints: Vec<usize> = (0..character.skeleton.len()).collect();
+    let inverse_bind: Vec<DAffine3> = character.rest_model.iter().map(|m| m.inverse()).collect();
+    let bind_positions: Vec<Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
+    let bind_normals: Vec<Vec3> = mesh.normals.iter().map(|n| n.as_vec3()).collect();
+    let (width, height, frames) = (300, 120, [300, 306, 312, 318, 324, 330]);
+    let mut strip = vec![0u8; width * frames.len() * height * 3];
+    let mut fit = None;
+    let pelvis = character.skeleton.find("pelvis").expect("pelvis").index();
+    for (k, &frame) in frames.iter().enumerate() {
+        let mut model = vec![DAffine3::IDENTITY; character.skeleton.len()];
+        local_to_model(&character.skeleton, &baked.joints[frame], &mut model);
+        // Follow the iguana as it travels: keep its pelvis in the middle of every frame.
+        let follow = DVec3::new(model[pelvis].translation.x, 0.0, model[pelvis].translation.z);
+        let mut skin = vec![glam::Affine3A::IDENTITY; joints.len()];
+        skinning_matrices(&model, &joints, &inverse_bind, &mut skin);
+        let (mut positions, mut normals) = (bind_positions.clone(), bind_normals.clone());
+        skin_vertices(&skin, &mesh.influences, &bind_positions, &bind_normals, &mut positions, &mut normals);
+        let posed = CreatureMesh {
+            positions: positions.iter().map(|p| p.as_dvec3() - follow).collect(),
+            normals: normals.iter().map(|n| n.as_dvec3()).collect(),
+            triangles: mesh.triangles.clone(),
+            influences: mesh.influences.clone(),
+        };
+        // The first frame sets the framing (with room for the legs' swing) for all six.
+        let (mut image, used) = render_fitted(&posed, width, height, fit);
+        if fit.is_none() {
+            fit = Some((used.0, used.1 * 0.95));
+            image = render_fitted(&posed, width, height, fit).0;
+        }
+        for y in 0..height {
+            let row = &image[y * width * 3..(y + 1) * width * 3];
+            let at = (y * width * frames.len() + k * width) * 3;
+            strip[at..at + width * 3].copy_from_slice(row);
+        }
+    }
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/demos");
+    std::fs::create_dir_all(&docs).expect("docs folder");
+    let file = std::fs::File::create(docs.join("iguana_filmstrip.png")).expect("create");
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), (width * frames.len()) as u32, height as u32);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.write_header().expect("png header").write_image_data(&strip).expect("png data");
+    // Something was drawn in every frame.
+    for k in 0..frames.len() {
+        let background = [236u8, 232, 224];
+        let drawn = (0..height).any(|y| {
+            let at = (y * width * frames.len() + k * width + width / 2) * 3;
+            strip[at..at + 3] != background
+        });
+        assert!(drawn, "frame {k} is empty");
     }
 }
