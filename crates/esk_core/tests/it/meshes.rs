@@ -269,7 +269,14 @@ fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
         let mut skin = vec![glam::Affine3A::IDENTITY; joints.len()];
         skinning_matrices(&model, &joints, &inverse_bind, &mut skin);
         let (mut positions, mut normals) = (bind_positions.clone(), bind_normals.clone());
-        skin_vertices(&skin, &mesh.influences, &bind_positions, &bind_normals, &mut positions, &mut normals);
+        skin_vertices(
+            &skin,
+            &mesh.influences,
+            &bind_positions,
+            &bind_normals,
+            &mut positions,
+            &mut normals,
+        );
         let posed = CreatureMesh {
             positions: positions.iter().map(|p| p.as_dvec3() - follow).collect(),
             normals: normals.iter().map(|n| n.as_dvec3()).collect(),
@@ -291,7 +298,11 @@ fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
     let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/demos");
     std::fs::create_dir_all(&docs).expect("docs folder");
     let file = std::fs::File::create(docs.join("iguana_filmstrip.png")).expect("create");
-    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), (width * frames.len()) as u32, height as u32);
+    let mut encoder = png::Encoder::new(
+        std::io::BufWriter::new(file),
+        (width * frames.len()) as u32,
+        height as u32,
+    );
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.write_header().expect("png header").write_image_data(&strip).expect("png data");
