@@ -1,4 +1,4 @@
-//! The `esk` command line: headless demos and (soon) the studio.
+//! The `esk` command line: projects, performing, baking, the paper's demos, and the studio.
 
 mod bake_cmd;
 mod characters;
@@ -53,8 +53,11 @@ enum Command {
     Setup(setup_cmd::SetupArgs),
     /// Fold takes journaled before a crash into a project and save it.
     Recover(project_cmd::RecoverArgs),
-    /// The interactive editor (arrives with the studio issue).
-    Studio,
+    /// The interactive editor: a project file, or the crawling-iguana demo.
+    Studio {
+        /// The project to open (`.esk.json`); without one, the crawling-iguana demo.
+        file: Option<std::path::PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -73,12 +76,8 @@ fn main() -> ExitCode {
         Command::Layers(args) => ("layers", layers::run(args)),
         Command::Recover(args) => ("recover", project_cmd::recover(args)),
         Command::Setup(args) => ("setup", setup_cmd::run(args)),
-        Command::Studio => {
-            eprintln!(
-                "esk studio is not built yet: it arrives with the studio issue. \
-                 Meanwhile `esk demo iguana --out iguana.glb` evaluates the crawling iguana headless."
-            );
-            return ExitCode::from(2);
+        Command::Studio { file } => {
+            ("studio", esk_studio::run(file.as_deref()).map_err(anyhow::Error::from))
         }
     };
     // Every error is reported once, here, with its causes.

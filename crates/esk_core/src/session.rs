@@ -137,6 +137,19 @@ impl Session {
         &self.buffers
     }
 
+    /// Evaluates at scene frame `frame` with some controllers held at `overrides` (set frame;
+    /// absolute for top controllers, an offset for driven ones): a live drag or pose mode.
+    pub fn evaluate_with(&mut self, frame: f64, overrides: &[(SetId, DVec3)]) -> &EvalBuffers {
+        self.playback.input_at(frame, &mut self.input);
+        for (set, position) in overrides {
+            if let Some(slot) = self.evaluator.slot(*set) {
+                self.input[slot] = *position;
+            }
+        }
+        self.evaluator.evaluate(&self.input, &mut self.buffers);
+        &self.buffers
+    }
+
     /// The evaluated state of the last [`Session::evaluate_at`].
     pub fn buffers(&self) -> &EvalBuffers {
         &self.buffers

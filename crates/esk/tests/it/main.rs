@@ -71,10 +71,23 @@ fn unknown_demo_and_bad_path_fail_with_a_message() {
 }
 
 #[test]
-fn studio_says_it_is_not_built_yet_and_exits_2() {
-    let output = esk().arg("studio").output().expect("run");
-    assert_eq!(output.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&output.stderr).contains("studio issue"));
+fn studio_without_a_display_says_why_and_fails_cleanly() {
+    // CI has no display: the studio reports it instead of panicking. (The UI itself is tested
+    // headlessly with egui_kittest in esk_studio.)
+    let output = esk()
+        .arg("studio")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .output()
+        .expect("run");
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("esk studio: the window could not open"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let output = esk().args(["studio", "/nonexistent/p.esk.json"]).output().expect("run");
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("/nonexistent/p.esk.json"));
 }
 
 #[test]

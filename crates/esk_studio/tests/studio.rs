@@ -1,0 +1,113 @@
+//! The studio driven headlessly with egui_kittest: by label, and by drags at the projected
+//! screen positions of controllers, on a simulated clock.
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use esk_core::LayerSource;
+use esk_studio::{Studio, studio_for};
+
+const FPS_STEP: f32 = 1.0 / 30.0;
+
+fn harness() -> Harness<'static, Studio> {
+    let studio = studio_for(None).expect("the demo opens");
+    Harness::builder().with_size([1280.0, 800.0]).with_step_dt(FPS_STEP).build_eframe(|_cc| studio)
+}
+
+#[test]
+fn opens_on_the_crawling_iguana_with_its_controllers() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    for controller in ["Crawling", "Head", "Mouth", "Tail", "Spine"] {
+        harness.get_by_label(controller);
+    }
+    harness.get_by_label("Play");
+    assert_eq!(harness.state().session().project().performance.layers().count(), 5);
+}
+
+#[test]
+fn play_advances_the_playhead_by_the_clock() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Play").click();
+    harness.run_steps(31);
+    // 30 steps of 1/30 s at 1× and 30 fps: 30 frames (the click's own step adds up to one).
+    let frame = harness.state().frame();
+    assert!((29.0..=32.0).contains(&frame), "frame {frame}");
+    harness.get_by_label("Pause").click();
+    harness.run_steps(2);
+    let paused = harness.state().frame();
+    harness.run_steps(10);
+    assert!((harness.state().frame() - paused).abs() < 1e-9, "paused");
+}
+
+#[test]
+fn recording_a_drag_at_half_speed_while_layer_1_plays_makes_a_one_second_take() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Head").click();
+    harness.run_steps(1);
+    harness.state_mut().set_speed(0.5);
+    harness.get_by_label("Record").click();
+    harness.run_steps(1);
+    let head = harness.state().session().project().setup.set_by_controller("Head").expect("head");
+    let start = harness.state_mut().controller_screen(head).expect("on screen");
+    let layers_before = harness.state().session().project().performance.layers_of(head).count();
+    // 2 s of simulated clock, the pointer sweeping right and up.
+    harness.hover_at(start);
+    harness.step();
+    harness.drag_at(start);
+    harness.step();
+    for k in 1..=60 {
+        let t = k as f32 * FPS_STEP;
+        harness.hover_at(start + egui::vec2(60.0 * t, -25.0 * t));
+        harness.step();
+    }
+    harness.drop_at(start + egui::vec2(120.0, -50.0));
+    harness.run_steps(2);
+    let performance = &harness.state().session().project().performance;
+    let takes: Vec<_> = performance.layers_of(head).collect();
+    assert_eq!(takes.len(), layers_before + 1, "a new layer on Head");
+    let (_, take) = takes.last().expect("the take");
+    let LayerSource::Path(path) = &take.source else { panic!("a recorded path") };
+    let span = take.span().len();
+    // 2 s at 0.5× is 1 s of scene time: 30 frames ± 1.
+    assert!(
+        (span - 30.0).abs() <= 1.0,
+        "take spans {span} frames ({} samples)",
+        path.positions.len()
+    );
+    // After stop, playback shows both layers: the crawl still plays under the new take.
+    harness.get_by_label(&format!("Mute {}", take.name));
+    harness.get_by_label("Undo").click();
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().session().project().performance.layers_of(head).count(),
+        layers_before
+    );
+}
+
+#[test]
+fn dragging_without_recording_poses_live_and_leaves_the_document_alone() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    let tail = harness.state().session().project().setup.set_by_controller("Tail").expect("tail");
+    let before = harness.state().session().project().clone();
+    let start = harness.state_mut().controller_screen(tail).expect("on screen");
+    let pose = |h: &Harness<'_, Studio>| -> Vec<glam::DVec3> {
+        h.state().session().buffers().model_from_joint.iter().map(|m| m.translation).collect()
+    };
+    let rest = pose(&harness);
+    harness.hover_at(start);
+    harness.step();
+    harness.drag_at(start);
+    harness.step();
+    for k in 1..=10 {
+        harness.hover_at(start + egui::vec2(8.0 * k as f32, 0.0));
+        harness.step();
+    }
+    let moved = pose(&harness).iter().zip(&rest).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+    assert!(moved > 0.01, "the live drag moves the tail: {moved}");
+    harness.drop_at(start + egui::vec2(80.0, 0.0));
+    harness.run_steps(2);
+    assert_eq!(harness.state().session().project(), &before, "no edit without recording");
+}
