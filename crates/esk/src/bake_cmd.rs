@@ -189,16 +189,7 @@ fn scene_of(session: &Session) -> Result<GltfScene> {
         CharacterSource::Builtin { builtin, .. } => {
             let creature = Creature::from_name(builtin)
                 .ok_or_else(|| anyhow::anyhow!("no built-in creature {builtin:?}"))?;
-            let mesh = creature.mesh();
-            Ok(GltfScene::from_skinned_mesh(
-                creature.name(),
-                &character.skeleton,
-                &character.rest_model,
-                &mesh.positions,
-                &mesh.normals,
-                &mesh.triangles,
-                &mesh.influences,
-            ))
+            Ok(crate::characters::creature_scene(creature, character, &creature.mesh()))
         }
         CharacterSource::File { .. } => Ok(GltfScene {
             file: character.name.clone(),

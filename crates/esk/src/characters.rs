@@ -53,15 +53,7 @@ pub fn run(args: &CharactersArgs) -> Result<()> {
             }
             let character = creature.build().character;
             let mesh = creature.mesh();
-            let scene = GltfScene::from_skinned_mesh(
-                creature.name(),
-                &character.skeleton,
-                &character.rest_model,
-                &mesh.positions,
-                &mesh.normals,
-                &mesh.triangles,
-                &mesh.influences,
-            );
+            let scene = creature_scene(creature, &character, &mesh);
             let (bytes, _) = write_scene_glb(&scene);
             write_atomically(out, &bytes).context("exporting")?;
             eprintln!(
@@ -75,4 +67,21 @@ pub fn run(args: &CharactersArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// A built-in creature as a glTF scene: its skeleton and its skinned body in the rest pose.
+pub fn creature_scene(
+    creature: Creature,
+    character: &esk_core::Character,
+    mesh: &esk_core::creatures::mesh::CreatureMesh,
+) -> GltfScene {
+    GltfScene::from_skinned_mesh(
+        creature.name(),
+        &character.skeleton,
+        &character.rest_model,
+        &mesh.positions,
+        &mesh.normals,
+        &mesh.triangles,
+        &mesh.influences,
+    )
 }
