@@ -199,3 +199,68 @@ fn history_memory_grows_with_the_edits_not_with_the_take() {
     assert!(grown < 16 * 1024, "history grew {grown} bytes over 20 edits");
     assert!((grown as usize) < take_bytes / 20);
 }
+
+#[test]
+fn set_membership_edits_back_fill_markers_and_undo_exactly() {
+    let (character, mut project) = project();
+    let mouth = project.setup.set_by_controller("Mouth").unwrap();
+    let head_set = project.setup.set_by_controller("Head").unwrap();
+    let dewlap = project.setup.manipulator_by_name("dewlap").unwrap();
+    let markers = project.setup.set(mouth).unwrap().markers.len();
+    let before = bytes(&project);
+    let mut history = History::new();
+    // Out of Mouth (its column goes from every marker), into Head (back-filled with a value).
+    history
+        .execute(
+            &mut project,
+            &character,
+            Command::SetRemoveManipulator { set: mouth, manipulator: dewlap },
+        )
+        .unwrap();
+    let outputs = |p: &Project, set| match &p.setup.set(set).unwrap().markers[0].outputs {
+        MarkerOutputs::Pose(values) => values.len(),
+        MarkerOutputs::Controllers(_) => 0,
+    };
+    assert_eq!(outputs(&project, mouth), 1);
+    let value = ManipulatorValue {
+        translation: DVec3::new(0.0, -0.02, 0.05),
+        rotation: DQuat::from_rotation_x(0.1),
+    };
+    history
+        .execute(
+            &mut project,
+            &character,
+            Command::SetAddManipulator { set: head_set, manipulator: dewlap, value },
+        )
+        .unwrap();
+    let head = project.setup.set(head_set).unwrap();
+    assert!(
+        head.markers
+            .iter()
+            .all(|m| matches!(&m.outputs, MarkerOutputs::Pose(v) if v.len() == 2 && v[1] == value))
+    );
+    // The last manipulator of a set cannot leave it; a manipulator in a set cannot join another.
+    let jaw = project.setup.manipulator_by_name("jaw").unwrap();
+    assert!(
+        history
+            .execute(
+                &mut project,
+                &character,
+                Command::SetRemoveManipulator { set: mouth, manipulator: jaw }
+            )
+            .is_err()
+    );
+    assert!(
+        history
+            .execute(
+                &mut project,
+                &character,
+                Command::SetAddManipulator { set: head_set, manipulator: jaw, value }
+            )
+            .is_err()
+    );
+    history.undo(&mut project, &character).unwrap();
+    history.undo(&mut project, &character).unwrap();
+    assert_eq!(bytes(&project), before, "undo restores both sets byte for byte");
+    assert_eq!(project.setup.set(mouth).unwrap().markers.len(), markers);
+}
