@@ -38,6 +38,6 @@ pub use recorder::{Recorder, Take, TakeSettings};
 pub use rotation::RotationMode;
 pub use session::{Session, SessionError};
 pub use setup::{
-    Frame, Marker, MarkerAdded, MarkerOutputs, SetId, SetKind, SetOptions, Setup, SetupError,
-    SpatialSet,
+    Frame, Marker, MarkerAdded, MarkerOutputs, MarkerRegion, SetId, SetKind, SetOptions, Setup,
+    SetupError, SpatialSet,
 };

@@ -613,6 +613,46 @@ impl Setup {
     }
 }
 
+/// The region a set's markers cover, in its frame: their bounding box grown on every axis by
+/// half the mean distance to each marker's nearest neighbour (so a flat layout, markers on a
+/// circle say, still has thickness). Outside it the interpolation extrapolates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarkerRegion {
+    pub min: DVec3,
+    pub max: DVec3,
+}
+
+impl MarkerRegion {
+    pub fn contains(&self, p: DVec3) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+}
+
+impl Setup {
+    /// The region of `id`'s markers; `None` with fewer than two markers (nothing to cover).
+    pub fn marker_region(&self, id: SetId) -> Option<MarkerRegion> {
+        let positions: Vec<DVec3> = self.set(id).ok()?.markers.iter().map(|m| m.position).collect();
+        if positions.len() < 2 {
+            return None;
+        }
+        let nearest = |i: usize| {
+            positions
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, q)| q.distance(positions[i]))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let margin = 0.5 * (0..positions.len()).map(nearest).sum::<f64>() / positions.len() as f64;
+        let (min, max) = positions
+            .iter()
+            .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            });
+        Some(MarkerRegion { min: min - DVec3::splat(margin), max: max + DVec3::splat(margin) })
+    }
+}
+
 /// Undo support: entries put back exactly as they were, id counters included, so an undone
 /// document serialises byte-identically.
 impl Setup {

@@ -44,6 +44,8 @@ pub struct Studio {
     last_time: Option<f64>,
     /// The viewport's rectangle in the last frame (points), for tests and picking.
     viewport: egui::Rect,
+    /// Controllers (driven ones too) outside the region their markers cover, last frame.
+    outside: Vec<SetId>,
 }
 
 impl Studio {
@@ -74,6 +76,7 @@ impl Studio {
             journal: None,
             last_time: None,
             viewport: egui::Rect::NOTHING,
+            outside: Vec::new(),
         }
     }
 
@@ -83,6 +86,11 @@ impl Studio {
 
     pub fn frame(&self) -> f64 {
         self.frame
+    }
+
+    /// Controllers outside the region their markers cover, as of the last frame drawn.
+    pub fn outside(&self) -> &[SetId] {
+        &self.outside
     }
 
     pub fn set_speed(&mut self, speed: f64) {
@@ -268,9 +276,32 @@ impl Studio {
                     stack.extend(children.iter().rev().map(|c| (*c, depth + 1)));
                 }
             }
+            for id in &self.outside {
+                if let Ok(set) = setup.set(*id) {
+                    let text = format!("{} is outside its markers", set.controller_name);
+                    ui.label(RichText::new(text).color(Color32::from_rgb(240, 150, 60)))
+                        .on_hover_text("Its set extrapolates here: the pose follows the markers' trend, not a marker.");
+                }
+            }
             ui.separator();
             self.layers(ui);
         });
+    }
+
+    /// Which controllers sit outside the region their markers cover in the evaluated state.
+    fn update_outside(&mut self) {
+        let setup = &self.session.project().setup;
+        let evaluator = self.session.evaluator();
+        let controllers = &self.session.buffers().controllers;
+        self.outside = evaluator
+            .set_ids()
+            .iter()
+            .enumerate()
+            .filter(|(slot, id)| {
+                setup.marker_region(**id).is_some_and(|r| !r.contains(controllers[*slot]))
+            })
+            .map(|(_, id)| *id)
+            .collect();
     }
 
     fn layers(&mut self, ui: &mut egui::Ui) {
@@ -363,14 +394,14 @@ impl Studio {
                 self.drag.and_then(|d| d.local.map(|l| (d.set, l))).into_iter().collect();
             let frame = self.frame;
             self.session.evaluate_with(frame, &overrides);
+            self.update_outside();
             view::paint(
                 ui.painter(),
                 rect,
                 &camera,
                 &self.session.project().setup,
-                self.session.evaluator(),
-                self.session.buffers(),
-                self.selected,
+                (self.session.evaluator(), self.session.buffers()),
+                view::Highlight { selected: self.selected, outside: &self.outside },
             );
         });
     }

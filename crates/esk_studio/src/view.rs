@@ -84,16 +84,24 @@ pub fn controller_worlds(evaluator: &Evaluator, buffers: &EvalBuffers) -> Vec<(S
         .collect()
 }
 
-/// Draws the character and the controllers; `selected` also shows its markers.
+/// What the view marks besides the character: the selected set (with its markers) and the
+/// controllers outside their markers' region (a warning ring).
+#[derive(Debug, Clone, Copy)]
+pub struct Highlight<'a> {
+    pub selected: Option<SetId>,
+    pub outside: &'a [SetId],
+}
+
+/// Draws the character and the controllers.
 pub fn paint(
     painter: &egui::Painter,
     rect: Rect,
     camera: &Camera,
     setup: &Setup,
-    evaluator: &Evaluator,
-    buffers: &EvalBuffers,
-    selected: Option<SetId>,
+    (evaluator, buffers): (&Evaluator, &EvalBuffers),
+    highlight: Highlight<'_>,
 ) {
+    let Highlight { selected, outside } = highlight;
     painter.rect_filled(rect, 0.0, Color32::from_rgb(38, 40, 44));
     let skeleton = evaluator.skeleton();
     let model = &buffers.model_from_joint;
@@ -128,6 +136,13 @@ pub fn paint(
         let colour = set_colour(index);
         let radius = if setup.is_top(id) { 7.0 } else { 4.5 };
         painter.circle_filled(p, radius, colour);
+        if outside.contains(&id) {
+            painter.circle_stroke(
+                p,
+                radius + 6.0,
+                Stroke::new(1.5, Color32::from_rgb(240, 150, 60)),
+            );
+        }
         if Some(id) == selected {
             painter.circle_stroke(p, radius + 3.0, Stroke::new(2.0, Color32::WHITE));
             let frame: DAffine3 = evaluator

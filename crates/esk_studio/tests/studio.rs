@@ -107,7 +107,11 @@ fn dragging_without_recording_poses_live_and_leaves_the_document_alone() {
     }
     let moved = pose(&harness).iter().zip(&rest).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
     assert!(moved > 0.01, "the live drag moves the tail: {moved}");
+    // Dragged 80 px away, the tail controller has left its markers: the studio says so.
+    assert!(harness.state().outside().contains(&tail));
+    harness.get_by_label("Tail is outside its markers");
     harness.drop_at(start + egui::vec2(80.0, 0.0));
     harness.run_steps(2);
     assert_eq!(harness.state().session().project(), &before, "no edit without recording");
+    assert!(!harness.state().outside().contains(&tail), "released, it is back on its take");
 }

@@ -187,3 +187,24 @@ fn an_ik_pole_must_be_an_existing_locator_and_stays_while_used() {
     assert!(matches!(setup.manipulator_remove(pole), Err(SetupError::ManipulatorInUse(..))));
     Evaluator::new(&built.character, &setup).expect("compiles");
 }
+
+#[test]
+fn the_marker_region_covers_the_markers_and_flags_extrapolation() {
+    let (_, setup) = iguana_setup();
+    let head = setup.set_by_controller("Head").expect("head");
+    let region = setup.marker_region(head).expect("five markers");
+    for marker in &setup.set(head).unwrap().markers {
+        assert!(region.contains(marker.position));
+    }
+    // The Head markers: a centre and four at ±0.05 in x and y, all at z = 0.2. Every nearest
+    // neighbour is 0.05 away, so the box grows by 0.025: ±0.075 in x and y, ±0.025 in z.
+    let centre = DVec3::new(0.0, 0.06, 0.2);
+    let expected = DVec3::new(0.075, 0.075, 0.025);
+    assert!((region.min - (centre - expected)).abs().max_element() < 1e-12, "{region:?}");
+    assert!((region.max - (centre + expected)).abs().max_element() < 1e-12, "{region:?}");
+    assert!(region.contains(centre + DVec3::Z * 0.02), "flat layouts have thickness");
+    assert!(!region.contains(centre + DVec3::Z * 0.03));
+    assert!(!region.contains(centre + DVec3::X * 0.08));
+    let mouth = setup.set_by_controller("Mouth").expect("mouth");
+    assert!(setup.marker_region(mouth).is_some());
+}
