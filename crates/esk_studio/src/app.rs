@@ -485,8 +485,10 @@ impl Studio {
         if !drag.recording {
             return;
         }
-        if let (Some(journal), Some(take)) = (&mut self.journal, self.session.recorder().take()) {
-            let _ = journal.record(take, now, true);
+        if let (Some(journal), Some(take)) = (&mut self.journal, self.session.recorder().take())
+            && let Err(e) = journal.record(take, now, true)
+        {
+            self.status = format!("Journal not written, save soon: {e}");
         }
         match self.session.stop(now) {
             Ok((take, layers)) => {
