@@ -471,8 +471,9 @@ impl Studio {
                 self.status = format!("Recording: {e}");
             }
             if let (Some(journal), Some(take)) = (&mut self.journal, self.session.recorder().take())
+                && let Err(e) = journal.record(take, now, false)
             {
-                let _ = journal.record(take, now, false);
+                self.status = format!("Journal not written, save soon: {e}");
             }
         } else if let Ok(frame) = self.session.world_from_frame_at(drag.set, self.frame) {
             drag.local = Some(frame.inverse().transform_point3(world));
