@@ -115,3 +115,50 @@ fn dragging_without_recording_poses_live_and_leaves_the_document_alone() {
     assert_eq!(harness.state().session().project(), &before, "no edit without recording");
     assert!(!harness.state().outside().contains(&tail), "released, it is back on its take");
 }
+
+#[test]
+fn a_take_recorded_on_a_project_is_journaled_then_saved() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-journal");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("crawl.esk.json");
+    let (_, project) = esk_core::creatures::Demo::Iguana.build();
+    esk_io::project::save(&path, &project).expect("save the demo");
+    let studio = studio_for(Some(&path)).expect("opens");
+    let mut harness = Harness::builder()
+        .with_size([1280.0, 800.0])
+        .with_step_dt(FPS_STEP)
+        .build_eframe(|_cc| studio);
+    harness.run_steps(2);
+    harness.get_by_label("Mouth").click();
+    harness.get_by_label("Record").click();
+    harness.run_steps(1);
+    let mouth =
+        harness.state().session().project().setup.set_by_controller("Mouth").expect("mouth");
+    let start = harness.state_mut().controller_screen(mouth).expect("on screen");
+    harness.hover_at(start);
+    harness.step();
+    harness.drag_at(start);
+    harness.step();
+    for k in 1..=45 {
+        harness.hover_at(start + egui::vec2(0.0, 1.5 * k as f32));
+        harness.step();
+        if k == 40 {
+            // Mid-take, more than a second in: at least the first second is on disk.
+            let journal = esk_io::project::read_journal(&esk_io::project::journal_path(&path))
+                .expect("readable")
+                .expect("a journal while recording");
+            let samples = journal.takes.last().map_or(0, |t| t.samples.len());
+            assert!(samples >= 30, "{samples} samples journaled after 40 frames");
+        }
+    }
+    harness.drop_at(start + egui::vec2(0.0, 70.0));
+    harness.run_steps(2);
+    assert!(harness.state().unsaved());
+    harness.get_by_label("Save").click();
+    harness.run_steps(1);
+    assert!(!harness.state().unsaved());
+    assert!(!esk_io::project::journal_path(&path).exists(), "saved: the journal is retired");
+    let reopened = esk_io::project::open(&path).expect("reopen");
+    assert_eq!(reopened.project.performance.layers().count(), 6, "the demo's five and the take");
+}
