@@ -17,7 +17,8 @@ pub struct Mape {
     pub skipped: usize,
 }
 
-fn range(values: &[f64]) -> f64 {
+/// max − min of `values` (0 when empty).
+pub fn range(values: &[f64]) -> f64 {
     let (lo, hi) = values
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(*v), hi.max(*v)));

@@ -5,6 +5,7 @@
 use serde::Serialize;
 
 use crate::bake::{Bake, bake, eq11_keyframes};
+use crate::metrics::range;
 use crate::reduce::{ChannelGroup, HermiteGroup, hermite, reduce};
 use crate::session::Session;
 use crate::setup::SetKind;
@@ -130,12 +131,6 @@ pub fn reduce_channels(
             })
         })
         .collect()
-}
-
-fn range(values: &[f64]) -> f64 {
-    let (lo, hi) =
-        values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
-    if hi >= lo { hi - lo } else { 0.0 }
 }
 
 /// Computes the statistics of `session`'s performance over its timeline; `interval` is the
