@@ -6,14 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::Args;
+use esk_core::Session;
 use esk_core::bake::{Bake, bake};
-use esk_core::creatures::Creature;
-use esk_core::reduce::{JointTolerance, ReducedJoint, reduce_joints};
 use esk_core::stats::{DEFAULT_RANGE_FRACTION, PAPER_IGUANA_KEY_GROUPS, Stats, statistics};
-use esk_core::{CharacterSource, Session};
-use esk_io::{BvhWriteOptions, GltfClip, GltfScene, Motion, write_scene_glb};
-use esk_rig::{JointId, local_to_model};
-use glam::{DAffine3, DQuat};
+use esk_io::export::{ExportOptions, Format, encode};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::convert::write_atomically;
@@ -82,6 +78,18 @@ pub fn bake_with_progress(session: &mut Session, frames: usize, sample: usize) -
     Ok(baked)
 }
 
+impl BakeOptions {
+    /// The export settings these flags ask for.
+    pub fn export_options(&self) -> ExportOptions {
+        ExportOptions {
+            reduce: self.reduce,
+            rotation_tol_deg: self.value_tol,
+            translation_tol: self.translation_tol,
+            visual_tol: self.visual_tol,
+        }
+    }
+}
+
 /// Writes a bake as `.glb` or `.bvh`; returns a one-line summary.
 pub fn export(
     session: &Session,
@@ -90,118 +98,17 @@ pub fn export(
     out: &Path,
     project_path: &Path,
 ) -> Result<String> {
-    let character = session.character();
-    let skeleton = &character.skeleton;
-    let dense = baked.dense_joints();
-    let motion = Motion {
-        skeleton: skeleton.clone(),
-        end_sites: Vec::new(),
-        locals: dense.iter().flatten().copied().collect(),
-        frame_time_s: 1.0 / f64::from(baked.fps),
+    let Some(format) = Format::of(out) else {
+        bail!("{}: --out writes .glb or .bvh", out.display())
     };
-    let extent = character.rest_extent().max(1e-9);
-    // Which frames each joint keeps: all of a sparse bake's samples, or the reducer's keys.
-    let reduced: Option<Vec<ReducedJoint>> = if options.reduce {
-        let tolerance = match options.visual_tol {
-            Some(displacement) => JointTolerance::Visual { displacement, reach: 0.1 * extent },
-            None => JointTolerance::Value {
-                translation: options.translation_tol.unwrap_or(1e-3 * extent),
-                rotation_deg: options.value_tol,
-            },
-        };
-        let parents = parent_world_rotations(session, &dense);
-        Some(reduce_joints(&dense, tolerance, Some(&parents)))
-    } else if baked.sample_interval > 1 {
-        let keys = esk_core::reduce::Reduced { keys: baked.sampled.clone(), max_error: 0.0 };
-        Some(
-            (0..skeleton.len())
-                .map(|_| ReducedJoint { translation: keys.clone(), rotation: keys.clone() })
-                .collect(),
-        )
-    } else {
-        None
-    };
-    let extension = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let clip_name = project_path.file_stem().and_then(|s| s.to_str()).unwrap_or("take");
     let clip_name = clip_name.trim_end_matches(".esk");
-    let (bytes, warnings) = match extension.as_deref() {
-        Some("glb") => {
-            let mut scene = scene_of(session)?;
-            let clip =
-                GltfClip::from_motion_keys(&motion, clip_name, JointId::index, reduced.as_deref());
-            scene.clips = vec![clip];
-            write_scene_glb(&scene)
-        }
-        Some("bvh") => {
-            let (text, warnings) = motion.to_bvh(&BvhWriteOptions::default());
-            (text.into_bytes(), warnings)
-        }
-        _ => bail!("{}: --out writes .glb or .bvh", out.display()),
-    };
-    for warning in warnings {
+    let exported = encode(session, baked, &options.export_options(), format, clip_name)?;
+    for warning in &exported.warnings {
         eprintln!("warning: {warning}");
     }
-    write_atomically(out, &bytes)?;
-    let keys = reduced.as_ref().map(|r| {
-        let t: usize = r.iter().map(|j| j.translation.keys.len()).sum();
-        let q: usize = r.iter().map(|j| j.rotation.keys.len()).sum();
-        let worst_t = r.iter().map(|j| j.translation.max_error).fold(0.0, f64::max);
-        let worst_r = r.iter().map(|j| j.rotation.max_error).fold(0.0, f64::max);
-        format!(
-            ", {t} translation + {q} rotation keys kept (max error {worst_t:.3e}, {worst_r:.3e})"
-        )
-    });
-    Ok(format!(
-        "wrote {} frames of {} joints to {}{}",
-        baked.frames,
-        skeleton.len(),
-        out.display(),
-        keys.unwrap_or_default()
-    ))
-}
-
-/// Every joint's parent world rotation per dense frame (identity for roots).
-fn parent_world_rotations(session: &Session, dense: &[Vec<esk_rig::Transform>]) -> Vec<Vec<DQuat>> {
-    let skeleton = &session.character().skeleton;
-    let mut model = vec![DAffine3::IDENTITY; skeleton.len()];
-    dense
-        .iter()
-        .map(|locals| {
-            local_to_model(skeleton, locals, &mut model);
-            skeleton
-                .joints()
-                .map(|j| {
-                    skeleton.parent(j).map_or(DQuat::IDENTITY, |p| {
-                        let (_, rotation, _) = model[p.index()].to_scale_rotation_translation();
-                        rotation
-                    })
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// The character as a glTF scene to carry the clip: a built-in creature with its skinned
-/// body, or the project's glTF file as it is (a BVH character gets its skeleton).
-fn scene_of(session: &Session) -> Result<GltfScene> {
-    let character = session.character();
-    match &session.project().character {
-        CharacterSource::Builtin { builtin, .. } => {
-            let creature = Creature::from_name(builtin)
-                .ok_or_else(|| anyhow::anyhow!("no built-in creature {builtin:?}"))?;
-            Ok(crate::characters::creature_scene(creature, character, &creature.mesh()))
-        }
-        CharacterSource::File { .. } => Ok(GltfScene {
-            file: character.name.clone(),
-            generator: None,
-            version: "2.0".into(),
-            extensions_used: Vec::new(),
-            nodes: esk_io::GltfNode::from_skeleton(&character.skeleton),
-            skins: Vec::new(),
-            meshes: Vec::new(),
-            clips: Vec::new(),
-        }),
-    }
+    write_atomically(out, &exported.bytes)?;
+    Ok(format!("wrote {} to {}", exported.summary, out.display()))
 }
 
 #[derive(Debug, Args)]

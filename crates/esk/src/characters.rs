@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use esk_core::creatures::{Creature, GENERATOR_VERSION};
-use esk_io::{GltfScene, write_scene_glb};
+use esk_io::write_scene_glb;
 
 use crate::convert::write_atomically;
 use crate::inspect::print;
@@ -53,7 +53,7 @@ pub fn run(args: &CharactersArgs) -> Result<()> {
             }
             let character = creature.build().character;
             let mesh = creature.mesh();
-            let scene = creature_scene(creature, &character, &mesh);
+            let scene = esk_io::export::creature_scene(creature, &character, &mesh);
             let (bytes, _) = write_scene_glb(&scene);
             write_atomically(out, &bytes).context("exporting")?;
             eprintln!(
@@ -67,21 +67,4 @@ pub fn run(args: &CharactersArgs) -> Result<()> {
             Ok(())
         }
     }
-}
-
-/// A built-in creature as a glTF scene: its skeleton and its skinned body in the rest pose.
-pub fn creature_scene(
-    creature: Creature,
-    character: &esk_core::Character,
-    mesh: &esk_core::creatures::mesh::CreatureMesh,
-) -> GltfScene {
-    GltfScene::from_skinned_mesh(
-        creature.name(),
-        &character.skeleton,
-        &character.rest_model,
-        &mesh.positions,
-        &mesh.normals,
-        &mesh.triangles,
-        &mesh.influences,
-    )
 }

@@ -7,6 +7,7 @@ use glam::{DAffine3, DVec3};
 use crate::character::Character;
 use crate::evaluator::{CompileError, EvalBuffers, Evaluator};
 use crate::history::{Command, CommandError, History, Touched};
+use crate::manipulator::{ManipulatorId, ManipulatorValue};
 use crate::performance::{LayerId, Playback};
 use crate::project::Project;
 use crate::recorder::{Recorder, RecorderError, Take, TakeSample, TakeSettings};
@@ -147,6 +148,51 @@ impl Session {
             }
         }
         self.evaluator.evaluate(&self.input, &mut self.buffers);
+        &self.buffers
+    }
+
+    /// Pose mode: evaluates at `frame` with controllers held at absolute positions in their
+    /// set frames (driven ones too, as a synchronizing set's pose is made) and manipulators
+    /// held at values (as an individual set's pose is made), everything else as performed.
+    pub fn evaluate_posed(
+        &mut self,
+        frame: f64,
+        held_controllers: &[(SetId, DVec3)],
+        held_values: &[(ManipulatorId, ManipulatorValue)],
+    ) -> &EvalBuffers {
+        self.playback.input_at(frame, &mut self.input);
+        let held: Vec<(usize, DVec3)> = held_controllers
+            .iter()
+            .filter_map(|(set, position)| Some((self.evaluator.slot(*set)?, *position)))
+            .collect();
+        let mut driven = false;
+        for &(slot, position) in &held {
+            if self.evaluator.is_top(slot) {
+                self.input[slot] = position;
+            } else {
+                driven = true;
+            }
+        }
+        self.evaluator.evaluate(&self.input, &mut self.buffers);
+        if driven {
+            // A driven controller is its parent's output plus its input; the parent does not
+            // depend on the child, so one more pass with the difference holds it exactly.
+            for &(slot, position) in &held {
+                if !self.evaluator.is_top(slot) {
+                    let from_parent = self.buffers.controllers[slot] - self.input[slot];
+                    self.input[slot] = position - from_parent;
+                }
+            }
+            self.evaluator.evaluate(&self.input, &mut self.buffers);
+        }
+        if !held_values.is_empty() {
+            for (manipulator, value) in held_values {
+                if let Some(slot) = self.evaluator.manipulator_slot(*manipulator) {
+                    self.buffers.values[slot] = *value;
+                }
+            }
+            self.evaluator.pose_from_values(&mut self.buffers);
+        }
         &self.buffers
     }
 

@@ -651,6 +651,20 @@ impl Setup {
             });
         Some(MarkerRegion { min: min - DVec3::splat(margin), max: max + DVec3::splat(margin) })
     }
+
+    /// Each marker's share of the blend at `x` (set frame): the set's cardinal functions, the
+    /// output each marker would give if its pose were 1 and every other marker's 0. They sum
+    /// to 1 with a constant or affine tail. `None` without markers or for a singular layout.
+    pub fn marker_weights(&self, id: SetId, x: DVec3) -> Option<Vec<f64>> {
+        let set = self.set(id).ok()?;
+        let centres: Vec<DVec3> = set.markers.iter().map(|m| m.position).collect();
+        if centres.is_empty() {
+            return None;
+        }
+        let identity = esk_rbf::faer::Mat::<f64>::identity(centres.len(), centres.len());
+        let (rbf, _) = esk_rbf::try_fit(&centres, identity.as_ref(), &set.options.fit).ok()?;
+        Some(rbf.eval(x))
+    }
 }
 
 /// Undo support: entries put back exactly as they were, id counters included, so an undone

@@ -6,6 +6,7 @@
 
 pub mod asf;
 pub mod bvh;
+pub mod export;
 mod gltf_read;
 mod gltf_write;
 mod motion;

@@ -1,66 +1,111 @@
 //! The studio's state and its immediate-mode UI. Every edit goes through the session's
 //! history; the viewport drags controllers live or, armed, records a layer through the same
-//! recorder and journal as `esk record`.
+//! recorder and journal as `esk record`. Design mode holds poses and controllers until they
+//! are registered as markers (`design.rs`); the curves and export panels live beside it.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use egui::{Color32, RichText, Sense};
 use esk_core::performance::Smoothing;
 use esk_core::recorder::{RecorderState, TakeSettings};
-use esk_core::{Command, LayerSource, Session, SetId, SetKind};
+use esk_core::{Command, LayerSource, ManipulatorId, ManipulatorValue, Session, SetId, SetKind};
 use esk_io::project::{self, Journal};
 use glam::{DVec2, DVec3};
 
+use crate::body::Body;
+use crate::export::ExportDialog;
 use crate::view::{self, OrbitCamera};
 
-/// A drag in progress on a controller.
+/// What a press in the viewport grabbed.
 #[derive(Debug, Clone, Copy)]
-struct Drag {
-    set: SetId,
-    /// Where the controller was when grabbed; the drag stays on its view plane.
-    grab_world: DVec3,
-    /// The live position in the set's frame (shown while not recording).
-    local: Option<DVec3>,
-    recording: bool,
+pub(crate) enum Grab {
+    /// A controller; the drag stays on the view plane through where it was grabbed.
+    Controller { set: SetId, grab_world: DVec3, local: Option<DVec3>, recording: bool },
+    /// A manipulator handle in design mode: its value when grabbed, and the handle's point.
+    Manipulator { id: ManipulatorId, grab_world: DVec3, base: ManipulatorValue },
+    /// A marker of the selected set (design mode): moved on release.
+    Marker { set: SetId, index: usize, grab_world: DVec3, local: Option<DVec3> },
+}
+
+/// Perform plays and records; Design builds manipulators, sets and markers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Perform,
+    Design,
+}
+
+/// Design mode's held state: controllers left where they were dropped and manipulator values
+/// typed or dragged, overriding what the sets compute until a marker registers them.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Posing {
+    /// Absolute controller positions in their set frames.
+    pub controllers: BTreeMap<SetId, DVec3>,
+    pub values: BTreeMap<ManipulatorId, ManipulatorValue>,
+}
+
+/// Which bottom panel shows beside the timeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum BottomPanel {
+    Layers,
+    Curves,
 }
 
 /// The studio: one project being animated.
 #[derive(Debug)]
 pub struct Studio {
-    session: Session,
-    path: Option<PathBuf>,
+    pub(crate) session: Session,
+    pub(crate) path: Option<PathBuf>,
     saved_revision: u64,
     /// Playhead, scene frames.
-    frame: f64,
+    pub(crate) frame: f64,
     playing: bool,
     /// Playback and recording speed, 0.25–1×.
     speed: f64,
     camera: OrbitCamera,
-    selected: Option<SetId>,
+    /// The person moved the camera: the view no longer re-frames when panels open or close.
+    camera_touched: bool,
+    /// Frame everything in the next frame (on opening and after a mode switch).
+    reframe: bool,
+    pub(crate) selected: Option<SetId>,
+    pub(crate) mode: Mode,
+    pub(crate) posing: Posing,
     armed: bool,
-    drag: Option<Drag>,
-    status: String,
+    pub(crate) grab: Option<Grab>,
+    pub(crate) status: String,
     journal: Option<Journal>,
     last_time: Option<f64>,
     /// The viewport's rectangle in the last frame (points), for tests and picking.
     viewport: egui::Rect,
     /// Controllers (driven ones too) outside the region their markers cover, last frame.
     outside: Vec<SetId>,
+    body: Option<Body>,
+    /// Whether egui's wgpu renderer carries our pipelines (else the skeleton is drawn alone).
+    gpu: bool,
+    show_skeleton: bool,
+    vertices: Arc<Vec<[f32; 6]>>,
+    indices: Arc<Vec<u32>>,
+    pub(crate) design: crate::design::DesignState,
+    pub(crate) bottom: BottomPanel,
+    pub(crate) export: ExportDialog,
+    pub(crate) curves_state: crate::curves::CurvesState,
+    pub(crate) autosave: crate::autosave::Autosave,
 }
 
 impl Studio {
-    /// A studio on `session`, saved to `path` if given.
-    pub fn new(session: Session, path: Option<PathBuf>) -> Self {
-        let character = session.character();
-        let extent = character.rest_extent();
-        let centre = character.rest_model.iter().map(|m| m.translation).sum::<DVec3>()
-            / character.rest_model.len().max(1) as f64;
+    /// A studio on `session`, saved to `path` if given, wearing `body` if the character has one.
+    pub fn new(mut session: Session, path: Option<PathBuf>, body: Option<Body>) -> Self {
+        session.evaluate_at(0.0);
         let selected = session
             .project()
             .setup
             .sets()
             .find(|(id, _)| session.project().setup.is_top(*id))
             .map(|(id, _)| id);
+        let indices = Arc::new(body.as_ref().map(|b| b.indices.clone()).unwrap_or_default());
+        let export = ExportDialog::new(path.as_deref());
+        let autosave = crate::autosave::Autosave::new(path.as_deref());
         Self {
             saved_revision: session.revision(),
             session,
@@ -68,16 +113,39 @@ impl Studio {
             frame: 0.0,
             playing: false,
             speed: 1.0,
-            camera: OrbitCamera::framing(centre, extent),
+            camera: OrbitCamera::framing(DVec3::ZERO, 1.0),
+            camera_touched: false,
+            reframe: true,
             selected,
+            mode: Mode::Perform,
+            posing: Posing::default(),
             armed: false,
-            drag: None,
+            grab: None,
             status: String::from("Drag a controller to pose; arm Record to perform a layer."),
             journal: None,
             last_time: None,
             viewport: egui::Rect::NOTHING,
             outside: Vec::new(),
+            body,
+            gpu: false,
+            show_skeleton: true,
+            vertices: Arc::new(Vec::new()),
+            indices,
+            design: crate::design::DesignState::default(),
+            bottom: BottomPanel::Layers,
+            export,
+            curves_state: Default::default(),
+            autosave,
         }
+    }
+
+    /// Registers the skinned viewport with egui's wgpu renderer, when there is one.
+    pub fn with_renderer(mut self, cc: &eframe::CreationContext<'_>) -> Self {
+        if let Some(render_state) = &cc.wgpu_render_state {
+            crate::gpu::install(render_state);
+            self.gpu = true;
+        }
+        self
     }
 
     pub fn session(&self) -> &Session {
@@ -88,37 +156,99 @@ impl Studio {
         self.frame
     }
 
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    pub fn set_mode(&mut self, mode: Mode) {
+        if mode != self.mode {
+            self.posing = Posing::default();
+            self.armed = false;
+            self.reframe = true;
+        }
+        self.mode = mode;
+    }
+
+    /// The viewport's rectangle in points, as of the last frame drawn.
+    pub fn viewport_rect(&self) -> egui::Rect {
+        self.viewport
+    }
+
+    /// Whether the skinned body is drawn through wgpu.
+    pub fn renders_body(&self) -> bool {
+        self.gpu && self.body.is_some()
+    }
+
+    /// The body's display colour, if it has one.
+    pub fn body_colour(&self) -> Option<[u8; 3]> {
+        self.body.as_ref().map(|b| b.colour)
+    }
+
     /// Controllers outside the region their markers cover, as of the last frame drawn.
     pub fn outside(&self) -> &[SetId] {
         &self.outside
+    }
+
+    /// The status line (what the last action did, or why it failed).
+    pub fn status(&self) -> &str {
+        &self.status
     }
 
     pub fn set_speed(&mut self, speed: f64) {
         self.speed = speed.clamp(0.25, 1.0);
     }
 
+    pub fn selected(&self) -> Option<SetId> {
+        self.selected
+    }
+
     pub fn select(&mut self, set: SetId) {
         self.selected = Some(set);
     }
 
-    /// Where `set`'s controller appears on screen now (points), for scripted drags.
-    pub fn controller_screen(&mut self, set: SetId) -> Option<egui::Pos2> {
-        let world = self.session.controller_world_at(set, self.frame).ok()?;
-        let camera = self.camera.camera(rect_size(self.viewport));
-        view::to_screen(&camera, self.viewport, world)
+    /// Scene frames per second and frame count of the timeline.
+    pub(crate) fn frames(&self) -> f64 {
+        f64::from(self.session.project().performance.timeline.frames.max(1))
+    }
+
+    pub(crate) fn fps(&self) -> f64 {
+        f64::from(self.session.project().performance.timeline.fps)
+    }
+
+    /// The camera of the viewport as last drawn.
+    pub(crate) fn camera(&self) -> esk_core::Camera {
+        self.camera.camera(rect_size(self.viewport))
+    }
+
+    /// Where a world point appears on screen now (points), for scripted drags.
+    pub fn world_to_screen(&self, world: DVec3) -> Option<egui::Pos2> {
+        view::to_screen(&self.camera(), self.viewport, world)
+    }
+
+    /// Where `set`'s controller appears on screen in the last frame drawn (points).
+    pub fn controller_screen(&self, set: SetId) -> Option<egui::Pos2> {
+        let evaluator = self.session.evaluator();
+        let slot = evaluator.slot(set)?;
+        let buffers = self.session.buffers();
+        let world = evaluator
+            .world_from_frame(slot, &buffers.model_from_joint)
+            .transform_point3(buffers.controllers[slot]);
+        self.world_to_screen(world)
+    }
+
+    /// Frames everything in the next frame, unless the person has placed the camera.
+    pub(crate) fn request_reframe(&mut self) {
+        self.reframe = !self.camera_touched;
+    }
+
+    /// The document no longer matches the file (a recovered autosave).
+    pub(crate) fn mark_unsaved(&mut self) {
+        self.saved_revision = u64::MAX;
     }
 
     /// Whether there are edits since the last save.
     pub fn unsaved(&self) -> bool {
         self.session.revision() != self.saved_revision
-    }
-
-    fn frames(&self) -> f64 {
-        f64::from(self.session.project().performance.timeline.frames.max(1))
-    }
-
-    fn fps(&self) -> f64 {
-        f64::from(self.session.project().performance.timeline.fps)
     }
 
     /// Advances the clock: the recorder's scene time while recording, else playback.
@@ -128,15 +258,30 @@ impl Studio {
         if let Some((frame, _)) = self.session.recorder().scene_time(now) {
             self.frame = frame.min(self.frames() - 1.0);
         } else if self.playing {
-            self.frame = (self.frame + dt * self.fps() * self.speed).rem_euclid(self.frames());
+            let timeline = &self.session.project().performance.timeline;
+            let (start, end) = timeline
+                .loop_range
+                .map_or((0.0, self.frames()), |r| (r.start, r.end.max(r.start + 1.0)));
+            let advanced = self.frame + dt * self.fps() * self.speed;
+            self.frame = if advanced >= end || advanced < start {
+                start + (advanced - start).rem_euclid(end - start)
+            } else {
+                advanced
+            };
         }
     }
 
-    fn execute(&mut self, command: Command) {
+    pub(crate) fn execute(&mut self, command: Command) -> bool {
         let label = command.label();
         match self.session.execute(command) {
-            Ok(()) => self.status = label,
-            Err(e) => self.status = format!("{label}: {e}"),
+            Ok(()) => {
+                self.status = format!("{label}: done");
+                true
+            }
+            Err(e) => {
+                self.status = format!("{label}: {e}");
+                false
+            }
         }
     }
 
@@ -149,6 +294,7 @@ impl Studio {
             Ok(_) => {
                 self.saved_revision = self.session.revision();
                 self.journal = None;
+                self.autosave.saved();
                 self.status = format!("Saved {}", path.display());
             }
             Err(e) => self.status = format!("Not saved: {e}"),
@@ -162,8 +308,17 @@ impl Studio {
         self.top_bar(ui);
         self.timeline(ui);
         self.outliner(ui);
+        if self.mode == Mode::Design {
+            self.design_panel(ui);
+        }
+        self.bottom_panel(ui);
+        self.export_window(ui);
+        self.recovery_prompt(ui);
         self.viewport(ui, now);
-        if self.playing || self.drag.is_some() {
+        if let Some(message) = self.autosave.tick(now, self.unsaved(), self.session.project()) {
+            self.status = message;
+        }
+        if self.playing || self.grab.is_some() || self.export.running() {
             ui.ctx().request_repaint();
         }
     }
@@ -198,15 +353,63 @@ impl Studio {
                 if ui.button("Save").clicked() {
                     self.save();
                 }
+                if ui.button("Export...").clicked() {
+                    self.export.open = true;
+                }
+                ui.separator();
+                let mut mode = self.mode;
+                ui.selectable_value(&mut mode, Mode::Perform, "Perform");
+                ui.selectable_value(&mut mode, Mode::Design, "Design");
+                self.set_mode(mode);
+                ui.checkbox(&mut self.show_skeleton, "Skeleton");
+                if ui.button("Frame").on_hover_text("Frame the selected controller").clicked() {
+                    self.frame_selection();
+                }
+                ui.separator();
                 let name = self
                     .path
                     .as_ref()
-                    .map_or("unsaved demo".to_owned(), |p| p.display().to_string());
+                    .map_or("not saved to a file".to_owned(), |p| p.display().to_string());
                 ui.label(format!("{name}{}", if self.unsaved() { " (unsaved)" } else { "" }));
                 ui.separator();
                 ui.label(RichText::new(&self.status).color(Color32::from_gray(170)));
             });
         });
+    }
+
+    /// Frames the posed body (or skeleton) and every controller in a viewport of `aspect`.
+    fn frame_all(&mut self, aspect: f64) {
+        let buffers = self.session.buffers();
+        let mut points: Vec<DVec3> = match &self.body {
+            Some(body) => body.positions.iter().step_by(7).map(|p| p.as_dvec3()).collect(),
+            None => Vec::new(),
+        };
+        points.extend(buffers.model_from_joint.iter().map(|m| m.translation));
+        points.extend(
+            view::controller_worlds(self.session.evaluator(), buffers).into_iter().map(|c| c.1),
+        );
+        self.camera = OrbitCamera::framing_points(&points, aspect);
+    }
+
+    /// Centres the camera on the selected controller (or the character).
+    fn frame_selection(&mut self) {
+        let buffers = self.session.buffers();
+        let evaluator = self.session.evaluator();
+        let target = self
+            .selected
+            .and_then(|s| evaluator.slot(s))
+            .map(|slot| {
+                evaluator
+                    .world_from_frame(slot, &buffers.model_from_joint)
+                    .transform_point3(buffers.controllers[slot])
+            })
+            .unwrap_or_else(|| {
+                buffers.model_from_joint.iter().map(|m| m.translation).sum::<DVec3>()
+                    / buffers.model_from_joint.len().max(1) as f64
+            });
+        if target.is_finite() {
+            self.camera.target = target;
+        }
     }
 
     fn timeline(&mut self, ui: &mut egui::Ui) {
@@ -229,11 +432,12 @@ impl Studio {
                     self.frame = frame;
                 }
                 ui.add(egui::Slider::new(&mut self.speed, 0.25..=1.0).text("Speed"));
+                self.loop_range(ui);
                 let top = self.selected.is_some_and(|s| self.session.project().setup.is_top(s));
                 let label = if self.armed { "Armed: drag the controller" } else { "Record" };
                 if ui
                     .add_enabled(
-                        self.selected.is_some() && !recording,
+                        self.selected.is_some() && !recording && self.mode == Mode::Perform,
                         egui::Button::selectable(self.armed, label),
                     )
                     .clicked()
@@ -245,8 +449,33 @@ impl Studio {
                     }
                 }
                 ui.label(format!("{:.1} / {} at {} fps", self.frame, self.frames(), self.fps()));
+                ui.separator();
+                ui.selectable_value(&mut self.bottom, BottomPanel::Layers, "Layers");
+                ui.selectable_value(&mut self.bottom, BottomPanel::Curves, "Curves");
             });
         });
+    }
+
+    /// Loop range: on/off and its ends, a timeline command.
+    fn loop_range(&mut self, ui: &mut egui::Ui) {
+        let timeline = self.session.project().performance.timeline;
+        let mut looping = timeline.loop_range.is_some();
+        let last = self.frames();
+        let (mut start, mut end) = timeline.loop_range.map_or((0.0, last), |r| (r.start, r.end));
+        let mut changed = ui.checkbox(&mut looping, "Loop").changed();
+        if looping {
+            changed |= ui
+                .add(egui::DragValue::new(&mut start).range(0.0..=last).prefix("from "))
+                .changed();
+            changed |=
+                ui.add(egui::DragValue::new(&mut end).range(0.0..=last).prefix("to ")).changed();
+        }
+        if changed {
+            let mut next = timeline;
+            next.loop_range = looping
+                .then(|| esk_core::performance::FrameRange::new(start.min(end), start.max(end)));
+            self.execute(Command::Timeline(next));
+        }
     }
 
     fn outliner(&mut self, ui: &mut egui::Ui) {
@@ -271,10 +500,27 @@ impl Studio {
                     {
                         self.selected = Some(id);
                     }
+                    if self.mode == Mode::Design && setup.is_top(id) {
+                        let mut picked = self.design.sync_children.contains(&id);
+                        if ui
+                            .checkbox(&mut picked, format!("Sync {}", set.controller_name))
+                            .on_hover_text("Pick for a synchronizing set")
+                            .changed()
+                        {
+                            if picked {
+                                self.design.sync_children.push(id);
+                            } else {
+                                self.design.sync_children.retain(|c| *c != id);
+                            }
+                        }
+                    }
                 });
                 if let SetKind::Synchronizing { children } = &set.kind {
                     stack.extend(children.iter().rev().map(|c| (*c, depth + 1)));
                 }
+            }
+            if ids.is_empty() {
+                ui.label("No sets yet: switch to Design to make one.");
             }
             for id in &self.outside {
                 if let Ok(set) = setup.set(*id) {
@@ -283,8 +529,10 @@ impl Studio {
                         .on_hover_text("Its set extrapolates here: the pose follows the markers' trend, not a marker.");
                 }
             }
-            ui.separator();
-            self.layers(ui);
+            if self.mode == Mode::Design {
+                ui.separator();
+                self.sync_controls(ui);
+            }
         });
     }
 
@@ -304,8 +552,22 @@ impl Studio {
             .collect();
     }
 
+    fn bottom_panel(&mut self, ui: &mut egui::Ui) {
+        egui::Panel::bottom("bottom").resizable(true).default_size(190.0).show(ui, |ui| match self
+            .bottom
+        {
+            BottomPanel::Layers => {
+                egui::ScrollArea::vertical().show(ui, |ui| self.layers(ui));
+            }
+            BottomPanel::Curves => self.curves(ui),
+        });
+    }
+
     fn layers(&mut self, ui: &mut egui::Ui) {
-        let Some(selected) = self.selected else { return };
+        let Some(selected) = self.selected else {
+            ui.label("Select a controller to see its layers.");
+            return;
+        };
         let name = self
             .session
             .project()
@@ -323,47 +585,84 @@ impl Studio {
         if layers.is_empty() {
             ui.label("No layers: arm Record and drag the controller.");
         }
-        for (id, layer) in layers {
-            ui.group(|ui| {
-                let kind = match &layer.source {
-                    LayerSource::Path(p) => format!("take, {} frames", p.positions.len()),
-                    LayerSource::Keys(k) => format!("{} keys", k.keys.len()),
-                };
-                ui.label(format!("{} - {:?} - {kind}", layer.name, layer.mode));
-                ui.horizontal(|ui| {
-                    let mut muted = layer.muted;
-                    if ui.checkbox(&mut muted, format!("Mute {}", layer.name)).changed() {
-                        self.execute(Command::LayerMute { layer: id, muted });
+        ui.horizontal_wrapped(|ui| {
+            for (id, layer) in layers {
+                ui.group(|ui| {
+                    let kind = match &layer.source {
+                        LayerSource::Path(p) => format!("take, {} frames", p.positions.len()),
+                        LayerSource::Keys(k) => format!("{} keys", k.keys.len()),
+                    };
+                    ui.label(format!("{} - {:?} - {kind}", layer.name, layer.mode));
+                    ui.horizontal(|ui| {
+                        let mut muted = layer.muted;
+                        if ui.checkbox(&mut muted, format!("Mute {}", layer.name)).changed() {
+                            self.execute(Command::LayerMute { layer: id, muted });
+                        }
+                        let mut solo = layer.solo;
+                        if ui.checkbox(&mut solo, format!("Solo {}", layer.name)).changed() {
+                            self.execute(Command::LayerSolo { layer: id, solo });
+                        }
+                    });
+                    let mut weight = layer.weight;
+                    let slider = ui.add(egui::Slider::new(&mut weight, 0.0..=2.0).text("weight"));
+                    if slider.drag_stopped() || (slider.changed() && !slider.dragged()) {
+                        self.execute(Command::LayerWeight { layer: id, weight });
                     }
-                    let mut solo = layer.solo;
-                    if ui.checkbox(&mut solo, format!("Solo {}", layer.name)).changed() {
-                        self.execute(Command::LayerSolo { layer: id, solo });
-                    }
+                    ui.horizontal(|ui| {
+                        if ui.button(format!("Delete {}", layer.name)).clicked() {
+                            self.execute(Command::LayerRemove(id));
+                        }
+                        if matches!(layer.source, LayerSource::Path(_))
+                            && ui
+                                .button(format!("Keys {}", layer.name))
+                                .on_hover_text("Turn the take into editable controller keys")
+                                .clicked()
+                        {
+                            let tolerance = 0.01 * self.session.character().rest_extent();
+                            self.execute(Command::LayerToKeys { layer: id, tolerance });
+                        }
+                    });
                 });
-                let mut weight = layer.weight;
-                let slider = ui.add(egui::Slider::new(&mut weight, 0.0..=2.0).text("weight"));
-                if slider.drag_stopped() || (slider.changed() && !slider.dragged()) {
-                    self.execute(Command::LayerWeight { layer: id, weight });
-                }
-                if ui.button(format!("Delete {}", layer.name)).clicked() {
-                    self.execute(Command::LayerRemove(id));
-                }
-            });
-        }
+            }
+        });
     }
 
     fn viewport(&mut self, ui: &mut egui::Ui, now: f64) {
         egui::CentralPanel::default().show(ui, |ui| {
             let (rect, response) =
                 ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+            if self.reframe && !self.camera_touched {
+                // The first frame, or the mode's panels just opened or closed.
+                if let Some(body) = &mut self.body {
+                    body.pose(&self.session.buffers().model_from_joint);
+                }
+                self.frame_all(f64::from(rect.aspect_ratio()));
+            }
+            self.reframe = false;
             self.viewport = rect;
             let camera = self.camera.camera(rect_size(rect));
+            if response.dragged_by(egui::PointerButton::Secondary)
+                || response.dragged_by(egui::PointerButton::Middle)
+                || (response.hovered() && ui.input(|i| i.smooth_scroll_delta.y != 0.0))
+            {
+                self.camera_touched = true;
+            }
             if response.dragged_by(egui::PointerButton::Secondary) {
-                self.camera.orbit(response.drag_delta());
+                if ui.input(|i| i.modifiers.shift) {
+                    self.camera.pan(response.drag_delta(), rect.height());
+                } else {
+                    self.camera.orbit(response.drag_delta());
+                }
+            }
+            if response.dragged_by(egui::PointerButton::Middle) {
+                self.camera.pan(response.drag_delta(), rect.height());
             }
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if response.hovered() && scroll != 0.0 {
                 self.camera.zoom(scroll);
+            }
+            if response.hovered() && ui.input(|i| i.key_pressed(egui::Key::F)) {
+                self.frame_selection();
             }
             // A performance starts at the press and samples every frame while the button is
             // held, moving or not (egui's drag detection would start late, after a threshold).
@@ -377,53 +676,130 @@ impl Studio {
             });
             if let Some(at) = pointer
                 && pressed
-                && self.drag.is_none()
+                && self.grab.is_none()
                 && rect.contains(at)
             {
-                self.begin_drag(&camera, rect, at, now);
+                self.begin_grab(&camera, rect, at, now);
             }
-            if let (Some(drag), Some(at), true) = (self.drag, pointer, down) {
+            if let (Some(grab), Some(at), true) = (self.grab, pointer, down) {
                 let px = DVec2::new(f64::from(at.x - rect.min.x), f64::from(at.y - rect.min.y));
-                let world = camera.unproject_on_view_plane(px, drag.grab_world);
-                self.drag_to(drag, world, now);
+                self.drag_to(grab, &camera, px, now);
             }
-            if released || (self.drag.is_some() && !down) {
-                self.end_drag(now);
+            if released || (self.grab.is_some() && !down) {
+                self.end_grab(now);
             }
-            let overrides: Vec<(SetId, DVec3)> =
-                self.drag.and_then(|d| d.local.map(|l| (d.set, l))).into_iter().collect();
-            let frame = self.frame;
-            self.session.evaluate_with(frame, &overrides);
+            self.evaluate();
             self.update_outside();
-            view::paint(
-                ui.painter(),
+            let centre = self
+                .session
+                .buffers()
+                .model_from_joint
+                .first()
+                .map_or(DVec3::ZERO, |m| m.translation);
+            let painter = ui.painter_at(rect);
+            view::paint_ground(&painter, rect, &camera, centre);
+            self.paint_body(&painter, rect, &camera, ui.ctx().pixels_per_point());
+            view::paint_overlay(
+                &painter,
                 rect,
                 &camera,
                 &self.session.project().setup,
                 (self.session.evaluator(), self.session.buffers()),
-                view::Highlight { selected: self.selected, outside: &self.outside },
+                view::Highlight {
+                    selected: self.selected,
+                    outside: &self.outside,
+                    skeleton: self.show_skeleton || !self.renders_body(),
+                },
             );
+            if self.mode == Mode::Design {
+                self.paint_design(&painter, rect, &camera);
+            }
         });
     }
 
-    fn begin_drag(
+    /// Evaluates what the viewport shows: the performance at the playhead, with the live
+    /// drag in Perform mode, or with design mode's held controllers and values.
+    fn evaluate(&mut self) {
+        let frame = self.frame;
+        let live = match self.grab {
+            Some(Grab::Controller { set, local: Some(local), recording: false, .. }) => {
+                Some((set, local))
+            }
+            _ => None,
+        };
+        match self.mode {
+            Mode::Perform => {
+                let overrides: Vec<(SetId, DVec3)> = live.into_iter().collect();
+                self.session.evaluate_with(frame, &overrides);
+            }
+            Mode::Design => {
+                let mut controllers = self.posing.controllers.clone();
+                if let Some((set, local)) = live {
+                    controllers.insert(set, local);
+                }
+                let controllers: Vec<(SetId, DVec3)> = controllers.into_iter().collect();
+                let values: Vec<(ManipulatorId, ManipulatorValue)> =
+                    self.posing.values.iter().map(|(k, v)| (*k, *v)).collect();
+                self.session.evaluate_posed(frame, &controllers, &values);
+            }
+        }
+    }
+
+    fn paint_body(
+        &mut self,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        camera: &esk_core::Camera,
+        pixels_per_point: f32,
+    ) {
+        let (Some(body), true) = (&mut self.body, self.gpu) else { return };
+        body.pose(&self.session.buffers().model_from_joint);
+        body.write_vertices(Arc::make_mut(&mut self.vertices));
+        let size_px = [
+            (rect.width() * pixels_per_point).round().max(1.0) as u32,
+            (rect.height() * pixels_per_point).round().max(1.0) as u32,
+        ];
+        painter.add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            crate::gpu::SceneCallback {
+                vertices: Arc::clone(&self.vertices),
+                indices: Arc::clone(&self.indices),
+                clip_from_world: crate::gpu::clip_from_world(camera),
+                colour: body.colour,
+                size_px,
+            },
+        ));
+    }
+
+    /// What a press grabs: in design mode a handle first, then a controller (drawn over the
+    /// marker it sits on), then a marker; in perform mode a controller.
+    fn begin_grab(
         &mut self,
         camera: &esk_core::Camera,
         rect: egui::Rect,
         at: egui::Pos2,
         now: f64,
     ) {
-        let frame = self.frame;
-        let buffers = self.session.evaluate_at(frame).clone();
-        let worlds = view::controller_worlds(self.session.evaluator(), &buffers);
-        let Some((set, grab_world)) =
-            view::pick(camera, rect, &worlds, &self.session.project().setup, at, 14.0)
-        else {
+        let design = self.mode == Mode::Design;
+        if design && let Some(grab) = self.pick_handle(camera, rect, at) {
+            self.grab = Some(grab);
+            return;
+        }
+        let worlds = view::controller_worlds(self.session.evaluator(), self.session.buffers());
+        let picked = view::pick(camera, rect, &worlds, &self.session.project().setup, at, 14.0);
+        let Some((set, grab_world)) = picked else {
+            if design {
+                self.grab = self.pick_marker(camera, rect, at);
+            }
             return;
         };
-        self.selected = Some(set);
-        let recording = self.armed && self.start_take(set, now);
-        self.drag = Some(Drag { set, grab_world, local: None, recording });
+        // Posing a synchronizing set moves its children: the selection stays on the parent.
+        let posing_parent = design && self.session.project().setup.parent(set) == self.selected;
+        if !posing_parent {
+            self.selected = Some(set);
+        }
+        let recording = !design && self.armed && self.start_take(set, now);
+        self.grab = Some(Grab::Controller { set, grab_world, local: None, recording });
     }
 
     fn start_take(&mut self, set: SetId, now: f64) -> bool {
@@ -465,27 +841,64 @@ impl Studio {
         true
     }
 
-    fn drag_to(&mut self, mut drag: Drag, world: DVec3, now: f64) {
-        if drag.recording {
-            if let Err(e) = self.session.pointer(now, world) {
-                self.status = format!("Recording: {e}");
+    fn drag_to(&mut self, grab: Grab, camera: &esk_core::Camera, px: DVec2, now: f64) {
+        match grab {
+            Grab::Controller { set, grab_world, recording, .. } => {
+                let world = camera.unproject_on_view_plane(px, grab_world);
+                if recording {
+                    if let Err(e) = self.session.pointer(now, world) {
+                        self.status = format!("Recording: {e}");
+                    }
+                    if let (Some(journal), Some(take)) =
+                        (&mut self.journal, self.session.recorder().take())
+                        && let Err(e) = journal.record(take, now, false)
+                    {
+                        self.status = format!("Journal not written, save soon: {e}");
+                    }
+                } else if let Some(local) = self.world_to_set_frame(set, world) {
+                    self.grab =
+                        Some(Grab::Controller { set, grab_world, local: Some(local), recording });
+                }
             }
-            if let (Some(journal), Some(take)) = (&mut self.journal, self.session.recorder().take())
-                && let Err(e) = journal.record(take, now, false)
-            {
-                self.status = format!("Journal not written, save soon: {e}");
+            Grab::Manipulator { id, grab_world, base } => {
+                let world = camera.unproject_on_view_plane(px, grab_world);
+                if let Some(value) = self.dragged_value(id, base, grab_world, world) {
+                    self.posing.values.insert(id, value);
+                }
             }
-        } else if let Ok(frame) = self.session.world_from_frame_at(drag.set, self.frame) {
-            drag.local = Some(frame.inverse().transform_point3(world));
+            Grab::Marker { set, index, grab_world, .. } => {
+                let world = camera.unproject_on_view_plane(px, grab_world);
+                let local = self.world_to_set_frame(set, world);
+                self.grab = Some(Grab::Marker { set, index, grab_world, local });
+            }
         }
-        self.drag = Some(drag);
     }
 
-    fn end_drag(&mut self, now: f64) {
-        let Some(drag) = self.drag.take() else { return };
-        if !drag.recording {
-            return;
+    /// A world point in `set`'s frame, from the state last drawn.
+    pub(crate) fn world_to_set_frame(&self, set: SetId, world: DVec3) -> Option<DVec3> {
+        let evaluator = self.session.evaluator();
+        let slot = evaluator.slot(set)?;
+        let frame = evaluator.world_from_frame(slot, &self.session.buffers().model_from_joint);
+        Some(frame.inverse().transform_point3(world))
+    }
+
+    fn end_grab(&mut self, now: f64) {
+        let Some(grab) = self.grab.take() else { return };
+        match grab {
+            Grab::Controller { recording: true, .. } => self.stop_take(now),
+            Grab::Controller { set, local: Some(local), .. } if self.mode == Mode::Design => {
+                // Design mode keeps a dropped controller where it is, to register a marker.
+                self.posing.controllers.insert(set, local);
+            }
+            Grab::Controller { .. } | Grab::Manipulator { .. } => {}
+            Grab::Marker { set, index, local: Some(position), .. } => {
+                self.execute(Command::MarkerMove { set, index, position });
+            }
+            Grab::Marker { .. } => {}
         }
+    }
+
+    fn stop_take(&mut self, now: f64) {
         if let (Some(journal), Some(take)) = (&mut self.journal, self.session.recorder().take())
             && let Err(e) = journal.record(take, now, true)
         {

@@ -1,18 +1,26 @@
 //! `esk studio`: the interactive editor, a thin egui layer over [`esk_core::Session`] (DESIGN
-//! §5, §8). Every edit goes through the session's history; the viewport drags controllers live
-//! or, armed, records a layer through the same recorder and journal as `esk record`.
-//!
-//! This first slice draws the skeleton, controllers and markers with egui's painter; the
-//! skinned wgpu viewport, pose mode, set design and the curves panel follow.
+//! §5, §8). Every edit goes through the session's history. The viewport renders the skinned
+//! body through egui-wgpu (offscreen colour + depth, blitted into egui) under the painter's
+//! skeleton, controllers and handles; Perform mode drags controllers live or records layers,
+//! Design mode builds manipulators, sets and markers; curves, export and autosave sit beside.
 
 mod app;
+mod autosave;
+pub mod body;
+mod curves;
+mod design;
+mod export;
+mod gpu;
 pub mod view;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-pub use app::Studio;
-use esk_core::Session;
-use esk_core::creatures::Demo;
+pub use app::{Mode, Studio};
+pub use autosave::{AUTOSAVE_INTERVAL_S, autosave_path};
+pub use body::Body;
+use esk_core::creatures::{Creature, Demo, GENERATOR_VERSION};
+use esk_core::{CharacterSource, Performance, Project, Session, Setup, Timeline};
+pub use gpu::clip_from_world;
 
 /// Why the studio could not start.
 #[derive(Debug, thiserror::Error)]
@@ -21,26 +29,96 @@ pub enum StudioError {
     Project(#[from] esk_io::project::ProjectFileError),
     #[error(transparent)]
     Session(#[from] esk_core::SessionError),
+    #[error("{0}")]
+    Character(String),
     #[error("the window could not open: {0}")]
     Window(String),
 }
 
-/// The studio on a project file (journaled takes folded in), or on the crawling-iguana demo.
+fn is_character_file(path: &Path) -> bool {
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    matches!(extension.as_deref(), Some("glb" | "gltf" | "bvh"))
+}
+
+/// The studio on a project file (journaled takes folded in), on a character file (`.glb`,
+/// `.gltf`, `.bvh`: a new project saved beside it as `<name>.esk.json`), or on the
+/// crawling-iguana demo.
 pub fn studio_for(path: Option<&Path>) -> Result<Studio, StudioError> {
     match path {
+        Some(path) if is_character_file(path) => {
+            let bytes = std::fs::read(path)
+                .map_err(|e| StudioError::Character(format!("{}: {e}", path.display())))?;
+            let character = esk_io::project::character_from_file(path, &bytes)
+                .map_err(StudioError::Character)?;
+            let file = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
+            let project = Project {
+                character: CharacterSource::File {
+                    file,
+                    sha256: esk_io::project::sha256_hex(&bytes),
+                },
+                setup: Setup::new(),
+                performance: Performance::new(Timeline::default())
+                    .map_err(|e| StudioError::Character(e.to_string()))?,
+            };
+            let dir = project_dir(path);
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("character");
+            let save_as: PathBuf = dir.join(format!("{stem}.esk.json"));
+            let body =
+                Body::for_project(&project, &dir, &character.skeleton, &character.rest_model);
+            Ok(Studio::new(Session::new(project, character)?, Some(save_as), body))
+        }
         Some(path) => {
             let opened = esk_io::project::open(path)?;
+            let body = Body::for_project(
+                &opened.project,
+                &project_dir(path),
+                &opened.character.skeleton,
+                &opened.character.rest_model,
+            );
             let mut session = Session::new(opened.project, opened.character)?;
             for take in &opened.recovered {
                 session.add_take(take)?;
             }
-            Ok(Studio::new(session, Some(path.to_owned())))
+            Ok(Studio::new(session, Some(path.to_owned()), body))
         }
-        None => {
-            let (character, project) = Demo::Iguana.build();
-            Ok(Studio::new(Session::new(project, character)?, None))
-        }
+        None => Ok(studio_for_demo(Demo::Iguana)?),
     }
+}
+
+/// The studio on a built-in demo project (unsaved until given a path).
+pub fn studio_for_demo(demo: Demo) -> Result<Studio, StudioError> {
+    let (character, project) = demo.build();
+    let body =
+        Body::for_project(&project, Path::new("."), &character.skeleton, &character.rest_model);
+    Ok(Studio::new(Session::new(project, character)?, None, body))
+}
+
+/// The studio on a built-in creature with its default manipulators and no sets: a blank
+/// page for rigging and set design.
+pub fn studio_for_creature(creature: Creature) -> Result<Studio, StudioError> {
+    let built = creature.build();
+    let mut setup = Setup::new();
+    for manipulator in built.manipulators {
+        setup
+            .manipulator_add(&built.character.skeleton, manipulator)
+            .map_err(|e| StudioError::Character(e.to_string()))?;
+    }
+    let project = Project {
+        character: CharacterSource::Builtin {
+            builtin: creature.name().to_owned(),
+            generator_version: GENERATOR_VERSION,
+        },
+        setup,
+        performance: Performance::new(Timeline::default())
+            .map_err(|e| StudioError::Character(e.to_string()))?,
+    };
+    let character = built.character;
+    let body = Some(Body::builtin(creature, &character.rest_model));
+    Ok(Studio::new(Session::new(project, character)?, None, body))
+}
+
+fn project_dir(path: &Path) -> PathBuf {
+    path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned()
 }
 
 /// Opens the studio window (blocking until it closes).
@@ -48,10 +126,10 @@ pub fn run(path: Option<&Path>) -> Result<(), StudioError> {
     let studio = studio_for(path)?;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
-            .with_inner_size([1280.0, 800.0])
+            .with_inner_size([1400.0, 860.0])
             .with_title("esk studio"),
         ..Default::default()
     };
-    eframe::run_native("esk studio", options, Box::new(|_cc| Ok(Box::new(studio))))
+    eframe::run_native("esk studio", options, Box::new(|cc| Ok(Box::new(studio.with_renderer(cc)))))
         .map_err(|e| StudioError::Window(e.to_string()))
 }

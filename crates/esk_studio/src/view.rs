@@ -20,11 +20,59 @@ impl OrbitCamera {
     pub fn framing(centre: DVec3, size: f64) -> Self {
         Self {
             target: centre,
-            yaw: 0.7,
-            pitch: 0.35,
-            distance: 1.6 * size.max(1e-3),
+            yaw: 1.1,
+            pitch: 0.5,
+            distance: 0.8 * size.max(1e-3),
             fov_y_deg: 40.0,
         }
+    }
+
+    /// A three-quarter view as close as it can be with every finite point of `points` in
+    /// the middle 94 % of a viewport `aspect` times as wide as it is tall.
+    pub fn framing_points(points: &[DVec3], aspect: f64) -> Self {
+        let finite: Vec<DVec3> = points.iter().copied().filter(|p| p.is_finite()).collect();
+        let (lo, hi) = finite
+            .iter()
+            .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            });
+        if finite.is_empty() {
+            return Self::framing(DVec3::ZERO, 1.0);
+        }
+        let mut camera = Self::framing(0.5 * (lo + hi), (hi - lo).length());
+        let view = camera.camera(DVec2::ONE);
+        let forward = view.forward();
+        let right = forward.cross(DVec3::Y).normalize();
+        let up = right.cross(forward);
+        let tan_y = 0.94 * (0.5 * camera.fov_y_deg.to_radians()).tan();
+        let tan_x = aspect.max(0.1) * tan_y;
+        // A point at depth d − z (z toward the camera) is inside when |x|, |y| fit the cone;
+        // a few rounds of "fit, then centre the projected extent" make the framing tight.
+        for _ in 0..4 {
+            let relative = |p: &DVec3| {
+                let v = *p - camera.target;
+                (v.dot(right), v.dot(up), -v.dot(forward))
+            };
+            let needed = finite
+                .iter()
+                .map(|p| {
+                    let (x, y, z) = relative(p);
+                    z + (x.abs() / tan_x).max(y.abs() / tan_y)
+                })
+                .fold(0.0, f64::max);
+            camera.distance = needed.max(1e-3);
+            let (mut x_range, mut y_range) = ((f64::MAX, f64::MIN), (f64::MAX, f64::MIN));
+            for p in &finite {
+                let (x, y, z) = relative(p);
+                let depth = (camera.distance - z).max(1e-9);
+                let (sx, sy) = (x / depth, y / depth);
+                x_range = (x_range.0.min(sx), x_range.1.max(sx));
+                y_range = (y_range.0.min(sy), y_range.1.max(sy));
+            }
+            let shift = right * 0.5 * (x_range.0 + x_range.1) + up * 0.5 * (y_range.0 + y_range.1);
+            camera.target += shift * camera.distance;
+        }
+        camera
     }
 
     /// The pinhole camera for a viewport of `size` pixels.
@@ -44,6 +92,17 @@ impl OrbitCamera {
     pub fn orbit(&mut self, delta_px: egui::Vec2) {
         self.yaw -= f64::from(delta_px.x) * 0.01;
         self.pitch = (self.pitch + f64::from(delta_px.y) * 0.01).clamp(-1.45, 1.45);
+    }
+
+    /// Moves the target across the view by a pointer delta in a viewport `height_px` tall.
+    pub fn pan(&mut self, delta_px: egui::Vec2, height_px: f32) {
+        let camera = self.camera(DVec2::new(1.0, f64::from(height_px.max(1.0))));
+        let forward = camera.forward();
+        let right = forward.cross(DVec3::Y).normalize_or_zero();
+        let up = right.cross(forward);
+        let per_px = 2.0 * self.distance * (0.5 * self.fov_y_deg.to_radians()).tan()
+            / f64::from(height_px.max(1.0));
+        self.target += (-right * f64::from(delta_px.x) + up * f64::from(delta_px.y)) * per_px;
     }
 
     pub fn zoom(&mut self, scroll: f32) {
@@ -90,29 +149,19 @@ pub fn controller_worlds(evaluator: &Evaluator, buffers: &EvalBuffers) -> Vec<(S
 pub struct Highlight<'a> {
     pub selected: Option<SetId>,
     pub outside: &'a [SetId],
+    /// Draw the bones over the body.
+    pub skeleton: bool,
 }
 
-/// Draws the character and the controllers.
-pub fn paint(
-    painter: &egui::Painter,
-    rect: Rect,
-    camera: &Camera,
-    setup: &Setup,
-    (evaluator, buffers): (&Evaluator, &EvalBuffers),
-    highlight: Highlight<'_>,
-) {
-    let Highlight { selected, outside } = highlight;
-    painter.rect_filled(rect, 0.0, Color32::from_rgb(38, 40, 44));
-    let skeleton = evaluator.skeleton();
-    let model = &buffers.model_from_joint;
-    // A ground grid at y = 0, one unit apart around the character.
-    let centre = model.first().map_or(DVec3::ZERO, |m| m.translation);
+/// Draws the background and a ground grid at y = 0 around `centre`, beneath the body.
+pub fn paint_ground(painter: &egui::Painter, rect: Rect, camera: &Camera, centre: DVec3) {
+    painter.rect_filled(rect, 0.0, BACKGROUND);
     let size = (camera.eye - camera.target).length() * 0.6;
     let step = 10f64.powf((size / 5.0).log10().round());
     let grid = Stroke::new(1.0, Color32::from_gray(62));
+    let (x0, z0) = ((centre.x / step).round() * step, (centre.z / step).round() * step);
     for k in -10..=10 {
         let o = k as f64 * step;
-        let (x0, z0) = ((centre.x / step).round() * step, (centre.z / step).round() * step);
         for (a, b) in [
             (DVec3::new(x0 + o, 0.0, z0 - 10.0 * step), DVec3::new(x0 + o, 0.0, z0 + 10.0 * step)),
             (DVec3::new(x0 - 10.0 * step, 0.0, z0 + o), DVec3::new(x0 + 10.0 * step, 0.0, z0 + o)),
@@ -122,8 +171,25 @@ pub fn paint(
             }
         }
     }
-    let bone = Stroke::new(2.5, Color32::from_rgb(225, 225, 215));
-    for joint in skeleton.joints() {
+}
+
+/// The viewport's background colour.
+pub const BACKGROUND: Color32 = Color32::from_rgb(38, 40, 44);
+
+/// Draws the skeleton (when `skeleton` is set) and the controllers over the body.
+pub fn paint_overlay(
+    painter: &egui::Painter,
+    rect: Rect,
+    camera: &Camera,
+    setup: &Setup,
+    (evaluator, buffers): (&Evaluator, &EvalBuffers),
+    highlight: Highlight<'_>,
+) {
+    let Highlight { selected, outside, skeleton: show_skeleton } = highlight;
+    let skeleton = evaluator.skeleton();
+    let model = &buffers.model_from_joint;
+    let bone = Stroke::new(2.0, Color32::from_rgba_unmultiplied(230, 230, 220, 200));
+    for joint in skeleton.joints().filter(|_| show_skeleton) {
         let Some(parent) = skeleton.parent(joint) else { continue };
         let (a, b) = (model[parent.index()].translation, model[joint.index()].translation);
         if let (Some(a), Some(b)) = (to_screen(camera, rect, a), to_screen(camera, rect, b)) {

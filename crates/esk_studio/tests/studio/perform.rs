@@ -1,17 +1,11 @@
-//! The studio driven headlessly with egui_kittest: by label, and by drags at the projected
-//! screen positions of controllers, on a simulated clock.
+//! Perform mode: playback, live drags, recording layers, journaling and saving.
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use esk_core::LayerSource;
 use esk_studio::{Studio, studio_for};
 
-const FPS_STEP: f32 = 1.0 / 30.0;
-
-fn harness() -> Harness<'static, Studio> {
-    let studio = studio_for(None).expect("the demo opens");
-    Harness::builder().with_size([1280.0, 800.0]).with_step_dt(FPS_STEP).build_eframe(|_cc| studio)
-}
+use crate::{FPS_STEP, harness};
 
 #[test]
 fn opens_on_the_crawling_iguana_with_its_controllers() {

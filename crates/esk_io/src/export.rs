@@ -1,0 +1,196 @@
+//! A baked performance encoded for other tools: `.glb` (the character with the clip, dense,
+//! sampled or reduced to keys) or `.bvh`. The CLI's `esk bake` and the studio's export
+//! dialog both come here.
+
+use std::path::Path;
+
+use esk_core::bake::Bake;
+use esk_core::creatures::Creature;
+use esk_core::creatures::mesh::CreatureMesh;
+use esk_core::reduce::{JointTolerance, Reduced, ReducedJoint, reduce_joints};
+use esk_core::{Character, CharacterSource, Session};
+use esk_rig::{JointId, local_to_model};
+use glam::{DAffine3, DQuat};
+
+use crate::{BvhWriteOptions, GltfClip, GltfScene, Motion, write_scene_glb};
+
+/// How a bake becomes keys.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExportOptions {
+    /// Reduce each joint track to keys within the tolerances (LINEAR/slerp between keys).
+    pub reduce: bool,
+    /// Value tolerance of rotations: geodesic angle, degrees.
+    pub rotation_tol_deg: f64,
+    /// Value tolerance of translations, scene units (`None`: 0.1 % of the character's size).
+    pub translation_tol: Option<f64>,
+    /// The visual measure instead: world displacement (scene units) of each joint and of
+    /// points 10 % of the character's size out along its axes.
+    pub visual_tol: Option<f64>,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        Self { reduce: false, rotation_tol_deg: 0.5, translation_tol: None, visual_tol: None }
+    }
+}
+
+/// The file format, from the output's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Glb,
+    Bvh,
+}
+
+impl Format {
+    /// `.glb` or `.bvh` (any case), else `None`.
+    pub fn of(path: &Path) -> Option<Self> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "glb" => Some(Self::Glb),
+            "bvh" => Some(Self::Bvh),
+            _ => None,
+        }
+    }
+}
+
+/// An encoded animation file.
+#[derive(Debug, Clone)]
+pub struct Exported {
+    pub bytes: Vec<u8>,
+    /// What the format could not carry.
+    pub warnings: Vec<String>,
+    /// One line: frames, joints and, when reduced, keys kept and their worst error.
+    pub summary: String,
+}
+
+/// Why a bake could not be encoded.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("no built-in creature {0:?}")]
+    UnknownCreature(String),
+}
+
+/// Encodes a bake of `session`'s performance.
+pub fn encode(
+    session: &Session,
+    baked: &Bake,
+    options: &ExportOptions,
+    format: Format,
+    clip_name: &str,
+) -> Result<Exported, ExportError> {
+    let character = session.character();
+    let skeleton = &character.skeleton;
+    let dense = baked.dense_joints();
+    let motion = Motion {
+        skeleton: skeleton.clone(),
+        end_sites: Vec::new(),
+        locals: dense.iter().flatten().copied().collect(),
+        frame_time_s: 1.0 / f64::from(baked.fps),
+    };
+    let extent = character.rest_extent().max(1e-9);
+    // Which frames each joint keeps: all of a sparse bake's samples, or the reducer's keys.
+    let reduced: Option<Vec<ReducedJoint>> = if options.reduce {
+        let tolerance = match options.visual_tol {
+            Some(displacement) => JointTolerance::Visual { displacement, reach: 0.1 * extent },
+            None => JointTolerance::Value {
+                translation: options.translation_tol.unwrap_or(1e-3 * extent),
+                rotation_deg: options.rotation_tol_deg,
+            },
+        };
+        let parents = parent_world_rotations(character, &dense);
+        Some(reduce_joints(&dense, tolerance, Some(&parents)))
+    } else if baked.sample_interval > 1 {
+        let keys = Reduced { keys: baked.sampled.clone(), max_error: 0.0 };
+        Some(
+            (0..skeleton.len())
+                .map(|_| ReducedJoint { translation: keys.clone(), rotation: keys.clone() })
+                .collect(),
+        )
+    } else {
+        None
+    };
+    let (bytes, warnings) = match format {
+        Format::Glb => {
+            let mut scene = scene_of(session)?;
+            let clip =
+                GltfClip::from_motion_keys(&motion, clip_name, JointId::index, reduced.as_deref());
+            scene.clips = vec![clip];
+            write_scene_glb(&scene)
+        }
+        Format::Bvh => {
+            let (text, warnings) = motion.to_bvh(&BvhWriteOptions::default());
+            (text.into_bytes(), warnings)
+        }
+    };
+    let keys = reduced.as_ref().map(|r| {
+        let t: usize = r.iter().map(|j| j.translation.keys.len()).sum();
+        let q: usize = r.iter().map(|j| j.rotation.keys.len()).sum();
+        let worst_t = r.iter().map(|j| j.translation.max_error).fold(0.0, f64::max);
+        let worst_r = r.iter().map(|j| j.rotation.max_error).fold(0.0, f64::max);
+        format!(
+            ", {t} translation + {q} rotation keys kept (max error {worst_t:.3e}, {worst_r:.3e})"
+        )
+    });
+    let summary =
+        format!("{} frames of {} joints{}", baked.frames, skeleton.len(), keys.unwrap_or_default());
+    Ok(Exported { bytes, warnings, summary })
+}
+
+/// Every joint's parent world rotation per dense frame (identity for roots).
+fn parent_world_rotations(
+    character: &Character,
+    dense: &[Vec<esk_rig::Transform>],
+) -> Vec<Vec<DQuat>> {
+    let skeleton = &character.skeleton;
+    let mut model = vec![DAffine3::IDENTITY; skeleton.len()];
+    dense
+        .iter()
+        .map(|locals| {
+            local_to_model(skeleton, locals, &mut model);
+            skeleton
+                .joints()
+                .map(|j| {
+                    skeleton.parent(j).map_or(DQuat::IDENTITY, |p| {
+                        let (_, rotation, _) = model[p.index()].to_scale_rotation_translation();
+                        rotation
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// A built-in creature as a glTF scene: its skeleton and its skinned body in the rest pose.
+pub fn creature_scene(creature: Creature, character: &Character, mesh: &CreatureMesh) -> GltfScene {
+    GltfScene::from_skinned_mesh(
+        creature.name(),
+        &character.skeleton,
+        &character.rest_model,
+        &mesh.positions,
+        &mesh.normals,
+        &mesh.triangles,
+        &mesh.influences,
+    )
+}
+
+/// The character as a glTF scene to carry the clip: a built-in creature with its skinned
+/// body, or the project's character file as a skeleton.
+fn scene_of(session: &Session) -> Result<GltfScene, ExportError> {
+    let character = session.character();
+    match &session.project().character {
+        CharacterSource::Builtin { builtin, .. } => {
+            let creature = Creature::from_name(builtin)
+                .ok_or_else(|| ExportError::UnknownCreature(builtin.clone()))?;
+            Ok(creature_scene(creature, character, &creature.mesh()))
+        }
+        CharacterSource::File { .. } => Ok(GltfScene {
+            file: character.name.clone(),
+            generator: None,
+            version: "2.0".into(),
+            extensions_used: Vec::new(),
+            nodes: crate::GltfNode::from_skeleton(&character.skeleton),
+            skins: Vec::new(),
+            meshes: Vec::new(),
+            clips: Vec::new(),
+        }),
+    }
+}

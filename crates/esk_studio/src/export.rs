@@ -1,0 +1,179 @@
+//! The export dialog: bake the performance and write `.glb` or `.bvh` on a worker thread
+//! (the UI keeps drawing, with a progress bar), through the same encoder as `esk bake`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::thread::JoinHandle;
+
+use esk_core::bake::{bake, sample_frames};
+use esk_core::{Character, Project, Session};
+use esk_io::export::{ExportOptions, Format, encode};
+
+use crate::app::Studio;
+
+/// A bake and write in progress.
+#[derive(Debug)]
+struct Job {
+    done: Arc<AtomicUsize>,
+    total: usize,
+    handle: JoinHandle<Result<String, String>>,
+}
+
+/// What the dialog asks, and the job it runs.
+#[derive(Debug)]
+pub struct ExportDialog {
+    pub open: bool,
+    /// Output file; its extension picks the format.
+    pub path: String,
+    /// Evaluate every N frames.
+    pub sample: usize,
+    pub options: ExportOptions,
+    job: Option<Job>,
+    /// The last export's summary or error.
+    pub last: Option<Result<String, String>>,
+}
+
+impl ExportDialog {
+    /// A dialog writing beside the project (`walk.esk.json` → `walk.glb`).
+    pub fn new(project: Option<&Path>) -> Self {
+        let path = project.map_or_else(
+            || PathBuf::from("esk_export.glb"),
+            |p| {
+                let stem = p.file_name().and_then(|n| n.to_str()).unwrap_or("export");
+                let stem = stem.trim_end_matches(".json").trim_end_matches(".esk");
+                p.with_file_name(format!("{stem}.glb"))
+            },
+        );
+        Self {
+            open: false,
+            path: path.display().to_string(),
+            sample: 1,
+            options: ExportOptions::default(),
+            job: None,
+            last: None,
+        }
+    }
+
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Starts baking and writing on a worker with its own session on a copy of the document.
+    fn start(&mut self, project: Project, character: Character) {
+        let out = PathBuf::from(self.path.trim());
+        let Some(format) = Format::of(&out) else {
+            self.last = Some(Err(format!("{}: export writes .glb or .bvh", out.display())));
+            return;
+        };
+        let frames = project.performance.timeline.frames as usize;
+        let sample = self.sample.max(1);
+        let options = self.options;
+        let done = Arc::new(AtomicUsize::new(0));
+        let progress = Arc::clone(&done);
+        let handle = std::thread::spawn(move || {
+            let clip = out.file_stem().and_then(|s| s.to_str()).unwrap_or("take").to_owned();
+            let mut session = Session::new(project, character).map_err(|e| e.to_string())?;
+            let baked =
+                bake(&mut session, frames, sample, |n| progress.store(n, Ordering::Relaxed));
+            let exported =
+                encode(&session, &baked, &options, format, &clip).map_err(|e| e.to_string())?;
+            esk_io::project::write_atomically(&out, &exported.bytes)
+                .map_err(|e| format!("{}: {e}", out.display()))?;
+            let mut summary = format!("Exported {} to {}", exported.summary, out.display());
+            for warning in exported.warnings {
+                summary.push_str(&format!("; {warning}"));
+            }
+            Ok(summary)
+        });
+        self.job = Some(Job { done, total: sample_frames(frames, sample).len(), handle });
+        self.last = None;
+    }
+
+    /// Collects a finished job's result.
+    fn poll(&mut self) -> Option<&Result<String, String>> {
+        if self.job.as_ref().is_some_and(|j| j.handle.is_finished()) {
+            let job = self.job.take()?;
+            self.last = Some(job.handle.join().unwrap_or_else(|_| Err("the export failed".into())));
+            return self.last.as_ref();
+        }
+        None
+    }
+}
+
+impl Studio {
+    /// Points the export dialog at a file (tests and scripts; the dialog has a text field).
+    pub fn set_export_path(&mut self, path: &Path) {
+        self.export.path = path.display().to_string();
+    }
+
+    /// Whether an export is running, and the last one's summary or error.
+    pub fn export_result(&self) -> (bool, Option<&Result<String, String>>) {
+        (self.export.running(), self.export.last.as_ref())
+    }
+
+    pub(crate) fn export_window(&mut self, ui: &mut egui::Ui) {
+        if let Some(result) = self.export.poll() {
+            self.status = match result {
+                Ok(summary) => summary.clone(),
+                Err(e) => format!("Export failed: {e}"),
+            };
+        }
+        let mut open = self.export.open;
+        let mut start = false;
+        egui::Window::new("Export").open(&mut open).resizable(false).show(ui.ctx(), |ui| {
+            let dialog = &mut self.export;
+            ui.horizontal(|ui| {
+                ui.label("File (.glb or .bvh)");
+                ui.text_edit_singleline(&mut dialog.path);
+            });
+            ui.add(egui::DragValue::new(&mut dialog.sample).range(1..=30).prefix("sample every "));
+            ui.checkbox(&mut dialog.options.reduce, "Reduce keys");
+            if dialog.options.reduce {
+                ui.add(
+                    egui::DragValue::new(&mut dialog.options.rotation_tol_deg)
+                        .range(0.001..=45.0)
+                        .speed(0.05)
+                        .prefix("rotation tolerance ")
+                        .suffix(" deg"),
+                );
+                let mut visual = dialog.options.visual_tol.is_some();
+                ui.checkbox(&mut visual, "Visual tolerance (world displacement)");
+                let extent = 1e-3;
+                match (visual, &mut dialog.options.visual_tol) {
+                    (true, Some(tol)) => {
+                        ui.add(egui::DragValue::new(tol).range(1e-6..=10.0).speed(1e-4));
+                    }
+                    (true, none) => *none = Some(extent),
+                    (false, tol) => *tol = None,
+                }
+            }
+            let running = dialog.running();
+            if ui.add_enabled(!running, egui::Button::new("Export")).clicked() {
+                start = true;
+            }
+            if let Some(job) = &dialog.job {
+                let done = job.done.load(Ordering::Relaxed);
+                let fraction = done as f32 / job.total.max(1) as f32;
+                ui.add(
+                    egui::ProgressBar::new(fraction).text(format!("{done}/{} frames", job.total)),
+                );
+            }
+            match &dialog.last {
+                Some(Ok(summary)) => {
+                    ui.label(summary);
+                }
+                Some(Err(e)) => {
+                    ui.colored_label(egui::Color32::from_rgb(240, 120, 90), e);
+                }
+                None => {}
+            }
+        });
+        self.export.open = open;
+        if start {
+            let project = self.session.project().clone();
+            let character = self.session.character().clone();
+            self.export.start(project, character);
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! Design mode: sets made from picked manipulators, poses made by dragging handles, markers
+//! registered with "Add marker", synchronizing sets over two sets.
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use esk_core::creatures::Creature;
+use esk_core::{MarkerOutputs, SetId};
+use esk_studio::{Mode, Studio, studio_for_creature};
+use glam::{DQuat, DVec3};
+
+use crate::{drag, rendering, save_shot, with_studio};
+
+fn blank_iguana(render: bool) -> Harness<'static, Studio> {
+    let studio = studio_for_creature(Creature::Iguana).expect("iguana");
+    let mut harness = if render { rendering(studio) } else { with_studio(studio) };
+    harness.run_steps(2);
+    harness.get_by_label("Design").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().mode(), Mode::Design);
+    harness
+}
+
+fn value_of(harness: &Harness<'_, Studio>, name: &str) -> (DVec3, DQuat) {
+    let session = harness.state().session();
+    let id = session.project().setup.manipulator_by_name(name).expect("manipulator");
+    let slot = session.evaluator().manipulator_slot(id).expect("slot");
+    let value = session.buffers().values[slot];
+    (value.translation, value.rotation)
+}
+
+fn controller_local(harness: &Harness<'_, Studio>, set: SetId) -> DVec3 {
+    let session = harness.state().session();
+    session.buffers().controllers[session.evaluator().slot(set).expect("slot")]
+}
+
+/// Makes a one-manipulator set and registers one marker per (handle drag, controller drag).
+fn design_set(
+    harness: &mut Harness<'static, Studio>,
+    manipulator: &str,
+    name: &str,
+    moves: &[(egui::Vec2, egui::Vec2)],
+) -> SetId {
+    harness.get_by_label(manipulator).click();
+    harness.run_steps(1);
+    harness.state_mut().design_set_name(name);
+    harness.get_by_label("Create set").click();
+    harness.run_steps(2);
+    let set = harness.state().session().project().setup.set_by_name(name).expect("set made");
+    assert_eq!(harness.state().selected(), Some(set), "the new set is selected");
+    let id = harness.state().session().project().setup.manipulator_by_name(manipulator);
+    let id = id.expect("manipulator");
+    for (handle_move, controller_move) in moves {
+        let handle = harness.state().handle_screen(id).expect("handle on screen");
+        drag(harness, handle, handle + *handle_move, 8);
+        harness.get_by_label("Posing: the set's output is overridden");
+        let controller = harness.state().controller_screen(set).expect("controller on screen");
+        drag(harness, controller, controller + *controller_move, 8);
+        harness.get_by_label("Add marker").click();
+        harness.run_steps(2);
+    }
+    set
+}
+
+#[test]
+fn a_set_made_in_pose_mode_reproduces_its_three_poses_at_its_markers() {
+    let mut harness = blank_iguana(true);
+    let moves = [
+        (egui::vec2(0.0, 0.0), egui::vec2(0.0, 0.0)),
+        (egui::vec2(0.0, -40.0), egui::vec2(90.0, 0.0)),
+        (egui::vec2(35.0, 20.0), egui::vec2(0.0, 80.0)),
+    ];
+    let set = design_set(&mut harness, "head", "Head set", &moves);
+    let markers = harness.state().session().project().setup.set(set).expect("set").markers.clone();
+    assert_eq!(markers.len(), 3, "three markers: {}", harness.state().status());
+    let poses: Vec<DQuat> = markers
+        .iter()
+        .map(|m| match &m.outputs {
+            MarkerOutputs::Pose(values) => values[0].rotation,
+            MarkerOutputs::Controllers(_) => panic!("an individual set"),
+        })
+        .collect();
+    // The three registered poses differ (the handle drags turned the head).
+    assert!(poses[0].angle_between(poses[1]) > 0.05 && poses[1].angle_between(poses[2]) > 0.05);
+    save_shot_if_rendering(&mut harness);
+
+    // Dragging the controller from marker 3 to marker 1 changes the pose on the way and
+    // arrives at marker 1's pose.
+    let at_three = value_of(&harness, "head").1;
+    let from = harness.state().marker_screen(set, 2).expect("marker 3");
+    let to = harness.state().marker_screen(set, 0).expect("marker 1");
+    let controller = harness.state().controller_screen(set).expect("controller");
+    assert!(controller.distance(from) < 1.0, "the controller sits on the last marker");
+    harness.hover_at(from);
+    harness.step();
+    harness.drag_at(from);
+    harness.step();
+    for k in 1..=8 {
+        harness.hover_at(from + (to - from) * (k as f32 / 8.0));
+        harness.step();
+        if k == 4 {
+            let midway = value_of(&harness, "head").1;
+            assert!(midway.angle_between(at_three) > 0.01, "the pose changes during the drag");
+        }
+    }
+    harness.drop_at(to);
+    harness.run_steps(2);
+    let arrived = value_of(&harness, "head").1;
+    assert!(
+        arrived.angle_between(poses[0]) < 1e-3,
+        "at marker 1: {}",
+        arrived.angle_between(poses[0])
+    );
+    // Exactly at each marker ("Go to"), the registered pose.
+    for (index, pose) in poses.iter().enumerate() {
+        harness.get_by_label(&format!("Go to {}", index + 1)).click();
+        harness.run_steps(2);
+        let (_, rotation) = value_of(&harness, "head");
+        assert!(rotation.angle_between(*pose) < 1e-6, "marker {}", index + 1);
+        let local = controller_local(&harness, set);
+        assert!(local.distance(markers[index].position) < 1e-12);
+    }
+}
+
+/// The design screenshot comes from the render test harness; painter-only runs skip it.
+fn save_shot_if_rendering(harness: &mut Harness<'static, Studio>) {
+    if harness.state().renders_body() {
+        save_shot(harness, "design");
+    }
+}
+
+#[test]
+fn a_synchronizing_set_over_two_sets_drives_both_controllers() {
+    let mut harness = blank_iguana(false);
+    let two = [
+        (egui::vec2(0.0, 0.0), egui::vec2(0.0, 0.0)),
+        (egui::vec2(0.0, -40.0), egui::vec2(0.0, -70.0)),
+    ];
+    let head = design_set(&mut harness, "head", "Head set", &two);
+    let tail = design_set(&mut harness, "tail_ik", "Tail set", &two);
+    harness.get_by_label("Sync Head set").click();
+    harness.get_by_label("Sync Tail set").click();
+    harness.run_steps(1);
+    harness.state_mut().design_sync_name("Body");
+    harness.get_by_label("Create synchronizing set").click();
+    harness.run_steps(2);
+    let setup = &harness.state().session().project().setup;
+    let body = setup.set_by_name("Body").expect("synchronizing set");
+    assert_eq!(setup.parent(head), Some(body));
+    assert_eq!(setup.parent(tail), Some(body));
+    // Pose 1: the children where they are. Pose 2: the sync controller up, both children moved.
+    harness.get_by_label("Add marker").click();
+    harness.run_steps(2);
+    let first = (controller_local(&harness, head), controller_local(&harness, tail));
+    let sync = harness.state().controller_screen(body).expect("sync controller");
+    drag(&mut harness, sync, sync + egui::vec2(100.0, -30.0), 8);
+    for child in [head, tail] {
+        let at = harness.state().controller_screen(child).expect("child");
+        drag(&mut harness, at, at + egui::vec2(-60.0, -20.0), 8);
+    }
+    harness.get_by_label("Add marker").click();
+    harness.run_steps(2);
+    let second = (controller_local(&harness, head), controller_local(&harness, tail));
+    assert!(first.0.distance(second.0) > 1e-3 && first.1.distance(second.1) > 1e-3);
+    let markers = harness.state().session().project().setup.set(body).expect("body").markers.len();
+    assert_eq!(markers, 2, "{}", harness.state().status());
+    // Dragging the sync controller back to marker 1 carries both children back.
+    let from = harness.state().controller_screen(body).expect("sync");
+    let to = harness.state().marker_screen(body, 0).expect("marker 1");
+    drag(&mut harness, from, to, 10);
+    let back = (controller_local(&harness, head), controller_local(&harness, tail));
+    assert!(back.0.distance(first.0) < 1e-3, "head back: {}", back.0.distance(first.0));
+    assert!(back.1.distance(first.1) < 1e-3, "tail back: {}", back.1.distance(first.1));
+}

@@ -1,0 +1,67 @@
+//! The wgpu viewport: the skinned body really renders, and a drag changes what it shows.
+
+use egui_kittest::kittest::Queryable;
+use esk_studio::studio_for;
+
+use crate::{rendering, save_shot};
+
+/// The viewport's pixels (RGB) cut out of a full-window render.
+fn viewport_pixels(harness: &mut egui_kittest::Harness<'_, esk_studio::Studio>) -> Vec<[u8; 3]> {
+    let image = harness.render().expect("kittest renders through wgpu");
+    let ppp = harness.ctx.pixels_per_point();
+    let rect = harness.state().viewport_rect();
+    let (x0, y0) = ((rect.min.x * ppp).ceil() as u32, (rect.min.y * ppp).ceil() as u32);
+    let x1 = ((rect.max.x * ppp).floor() as u32).min(image.width());
+    let y1 = ((rect.max.y * ppp).floor() as u32).min(image.height());
+    (y0..y1)
+        .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let [r, g, b, _] = image.get_pixel(x, y).0;
+            [r, g, b]
+        })
+        .collect()
+}
+
+/// Whether a pixel is a lit or shaded tone of `colour` (same hue ratios, any brightness).
+fn is_body(pixel: [u8; 3], colour: [u8; 3]) -> bool {
+    let [r, g, b] = pixel.map(f32::from);
+    let [cr, cg, cb] = colour.map(f32::from);
+    g > 20.0 && (r / g - cr / cg).abs() < 0.08 && (b / g - cb / cg).abs() < 0.08
+}
+
+#[test]
+fn the_viewport_renders_the_skinned_body_and_a_drag_changes_it() {
+    let mut harness = rendering(studio_for(None).expect("demo"));
+    harness.run_steps(3);
+    assert!(harness.state().renders_body(), "the wgpu viewport is installed");
+    let colour = harness.state().body_colour().expect("a body");
+    let before = viewport_pixels(&mut harness);
+    let body = before.iter().filter(|p| is_body(**p, colour)).count();
+    save_shot(&mut harness, "perform");
+    assert!(body * 20 >= before.len(), "{body} of {} viewport pixels are the body", before.len());
+
+    // Hold the top controller 120 px to the left: the whole body moves.
+    let crawling =
+        harness.state().session().project().setup.set_by_controller("Crawling").expect("set");
+    let from = harness.state().controller_screen(crawling).expect("on screen");
+    harness.hover_at(from);
+    harness.step();
+    harness.drag_at(from);
+    harness.step();
+    for k in 1..=12 {
+        harness.hover_at(from + egui::vec2(-10.0 * k as f32, 0.0));
+        harness.step();
+    }
+    let during = viewport_pixels(&mut harness);
+    let changed = before
+        .iter()
+        .zip(&during)
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 24))
+        .count();
+    assert!(changed * 100 >= before.len(), "the drag changed {changed} of {} pixels", before.len());
+    harness.drop_at(from + egui::vec2(-120.0, 0.0));
+    harness.run_steps(2);
+    harness.get_by_label("Curves").click();
+    harness.run_steps(3);
+    save_shot(&mut harness, "curves");
+}
