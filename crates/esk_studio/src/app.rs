@@ -156,6 +156,11 @@ impl Studio {
         self.frame
     }
 
+    /// Moves the playhead (clamped to the timeline).
+    pub fn set_frame(&mut self, frame: f64) {
+        self.frame = frame.clamp(0.0, self.frames() - 1.0);
+    }
+
     pub fn mode(&self) -> Mode {
         self.mode
     }
@@ -585,46 +590,45 @@ impl Studio {
         if layers.is_empty() {
             ui.label("No layers: arm Record and drag the controller.");
         }
-        ui.horizontal_wrapped(|ui| {
-            for (id, layer) in layers {
-                ui.group(|ui| {
-                    let kind = match &layer.source {
-                        LayerSource::Path(p) => format!("take, {} frames", p.positions.len()),
-                        LayerSource::Keys(k) => format!("{} keys", k.keys.len()),
-                    };
-                    ui.label(format!("{} - {:?} - {kind}", layer.name, layer.mode));
-                    ui.horizontal(|ui| {
-                        let mut muted = layer.muted;
-                        if ui.checkbox(&mut muted, format!("Mute {}", layer.name)).changed() {
-                            self.execute(Command::LayerMute { layer: id, muted });
-                        }
-                        let mut solo = layer.solo;
-                        if ui.checkbox(&mut solo, format!("Solo {}", layer.name)).changed() {
-                            self.execute(Command::LayerSolo { layer: id, solo });
-                        }
-                    });
-                    let mut weight = layer.weight;
-                    let slider = ui.add(egui::Slider::new(&mut weight, 0.0..=2.0).text("weight"));
-                    if slider.drag_stopped() || (slider.changed() && !slider.dragged()) {
-                        self.execute(Command::LayerWeight { layer: id, weight });
-                    }
-                    ui.horizontal(|ui| {
-                        if ui.button(format!("Delete {}", layer.name)).clicked() {
-                            self.execute(Command::LayerRemove(id));
-                        }
-                        if matches!(layer.source, LayerSource::Path(_))
-                            && ui
-                                .button(format!("Keys {}", layer.name))
-                                .on_hover_text("Turn the take into editable controller keys")
-                                .clicked()
-                        {
-                            let tolerance = 0.01 * self.session.character().rest_extent();
-                            self.execute(Command::LayerToKeys { layer: id, tolerance });
-                        }
-                    });
-                });
-            }
-        });
+        // One row per layer, bottom of the stack first.
+        for (id, layer) in layers {
+            ui.horizontal(|ui| {
+                let kind = match &layer.source {
+                    LayerSource::Path(p) => format!("take, {} frames", p.positions.len()),
+                    LayerSource::Keys(k) => format!("{} keys", k.keys.len()),
+                };
+                ui.label(RichText::new(&layer.name).strong());
+                ui.label(
+                    RichText::new(format!("{:?}, {kind}", layer.mode))
+                        .color(Color32::from_gray(150)),
+                );
+                let mut muted = layer.muted;
+                if ui.checkbox(&mut muted, format!("Mute {}", layer.name)).changed() {
+                    self.execute(Command::LayerMute { layer: id, muted });
+                }
+                let mut solo = layer.solo;
+                if ui.checkbox(&mut solo, format!("Solo {}", layer.name)).changed() {
+                    self.execute(Command::LayerSolo { layer: id, solo });
+                }
+                let mut weight = layer.weight;
+                let slider = ui.add(egui::Slider::new(&mut weight, 0.0..=2.0).text("weight"));
+                if slider.drag_stopped() || (slider.changed() && !slider.dragged()) {
+                    self.execute(Command::LayerWeight { layer: id, weight });
+                }
+                if ui.button(format!("Delete {}", layer.name)).clicked() {
+                    self.execute(Command::LayerRemove(id));
+                }
+                if matches!(layer.source, LayerSource::Path(_))
+                    && ui
+                        .button(format!("Keys {}", layer.name))
+                        .on_hover_text("Turn the take into editable controller keys")
+                        .clicked()
+                {
+                    let tolerance = 0.01 * self.session.character().rest_extent();
+                    self.execute(Command::LayerToKeys { layer: id, tolerance });
+                }
+            });
+        }
     }
 
     fn viewport(&mut self, ui: &mut egui::Ui, now: f64) {

@@ -126,6 +126,8 @@ impl Studio {
         let position = self.session.buffers().controllers[slot];
         let key = ControllerKey { frame: self.frame.round(), position, tangent: None };
         let first = self.session.project().performance.layers_of(set).next().map(|(id, _)| id);
+        // A key replaces what design mode holds: the controller follows its curve again.
+        self.posing.controllers.remove(&set);
         match (self.key_layer(set).map(|(id, _)| id), first) {
             (Some(layer), _) => {
                 self.execute(Command::KeyAdd { layer, key });

@@ -167,7 +167,10 @@ impl Studio {
             let Some(middle) = skeleton.children(start).next() else { continue };
             let Some(end) = skeleton.children(middle).next() else { continue };
             let handle = format!("{}_ik", skeleton.name(end));
-            if setup.manipulator_by_name(&handle).is_none() {
+            let covered = setup.manipulators().any(|(_, m)| {
+                matches!(m.kind, ManipulatorKind::Ik(ik) if ik.start == start && ik.end == end)
+            });
+            if !covered && setup.manipulator_by_name(&handle).is_none() {
                 commands
                     .push(Command::ManipulatorAdd(Manipulator::ik(&skeleton, &handle, start, end)));
             }
@@ -299,7 +302,15 @@ impl Studio {
         };
         let setup = self.session.project().setup.clone();
         let Ok(set) = setup.set(id) else { return };
-        ui.heading(format!("Set {}", set.name));
+        ui.horizontal_wrapped(|ui| {
+            ui.heading(format!("Set {}", set.name));
+            if ui.button(format!("Delete set {}", set.name)).clicked() {
+                self.posing = Default::default();
+                if self.execute(Command::SetRemove(id)) {
+                    self.selected = None;
+                }
+            }
+        });
         let held = self.held_for(&setup, id);
         if held {
             ui.label(
@@ -338,13 +349,6 @@ impl Studio {
         }
         ui.separator();
         self.marker_list(ui, &setup, id);
-        ui.separator();
-        if ui.button(format!("Delete set {}", set.name)).clicked() {
-            self.posing = Default::default();
-            if self.execute(Command::SetRemove(id)) {
-                self.selected = None;
-            }
-        }
     }
 
     /// Whether pose mode holds anything this set registers.
@@ -459,7 +463,7 @@ impl Studio {
                 ui.add(
                     egui::ProgressBar::new(w.clamp(0.0, 1.0) as f32)
                         .desired_width(70.0)
-                        .text(format!("{w:.2}")),
+                        .text(format!("{:.2}", if w.abs() < 5e-3 { 0.0 } else { w })),
                 )
                 .on_hover_text("This marker's share of the blend at the controller");
                 if ui.small_button(format!("Go to {n}")).clicked() {
@@ -538,10 +542,15 @@ impl Studio {
             ManipulatorKind::Joint { joint, .. } => {
                 let children: Vec<DVec3> =
                     skeleton.children(joint).map(|c| model[c.index()].translation).collect();
+                let pivot = model[joint.index()].translation;
                 if manipulator.mask.any_translation() || children.is_empty() {
-                    model[joint.index()].translation
+                    pivot
                 } else {
-                    children.iter().sum::<DVec3>() / children.len() as f64
+                    // Out along the bone, at least a lever long enough to turn it gently.
+                    let tip = children.iter().sum::<DVec3>() / children.len() as f64;
+                    let lever = 0.08 * self.session.character().rest_extent();
+                    let along = tip - pivot;
+                    pivot + along.normalize_or(DVec3::Y) * along.length().max(lever)
                 }
             }
             ManipulatorKind::Ik(ik) => ik

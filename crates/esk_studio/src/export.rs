@@ -149,7 +149,7 @@ impl Studio {
                 }
             }
             let running = dialog.running();
-            if ui.add_enabled(!running, egui::Button::new("Export")).clicked() {
+            if ui.add_enabled(!running, egui::Button::new("Bake and export")).clicked() {
                 start = true;
             }
             if let Some(job) = &dialog.job {

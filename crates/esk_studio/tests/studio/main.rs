@@ -3,6 +3,7 @@
 //! tests run the real wgpu viewport on a software adapter (llvmpipe).
 
 mod design;
+mod finish;
 mod perform;
 mod render;
 
