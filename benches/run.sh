@@ -11,7 +11,7 @@ mkdir -p docs/bench
   echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'), $(nproc) cores"
   echo "rustc: $(rustc --version)"
   python3 benches/scipy_rbf.py docs/bench/scipy_rbf.json 2>&1 || echo "scipy reference skipped (pip install numpy scipy)"
-  for bench in "esk_rbf rbf" "esk_core evaluate" "esk_core bake"; do
+  for bench in "esk_rbf rbf" "esk_core evaluate" "esk_core bake" "esk_studio frame"; do
     set -- $bench
     cargo bench -q -p "$1" --bench "$2" 2>&1 | grep -v -E \
       '^ *(Benchmarking|Gnuplot|Warning: Unable|change|Compiling|Finished|Running|No change|Change within|Performance has|Found [0-9]+ outliers|[0-9]+ \([0-9.]+%\)|(time|thrpt): +\[[-+−])'
