@@ -82,13 +82,16 @@ pub struct Studio {
     outside: Vec<SetId>,
     body: Option<Body>,
     /// Whether egui's wgpu renderer carries our pipelines (else the skeleton is drawn alone).
-    gpu: bool,
+    pub(crate) gpu: bool,
     show_skeleton: bool,
     vertices: Arc<Vec<[f32; 6]>>,
     indices: Arc<Vec<u32>>,
     pub(crate) design: crate::design::DesignState,
     pub(crate) bottom: BottomPanel,
     pub(crate) export: ExportDialog,
+    pub(crate) open_dialog: crate::open::OpenDialog,
+    /// A layer being re-recorded: removed when the new take lands.
+    rerecord: Option<esk_core::LayerId>,
     pub(crate) curves_state: crate::curves::CurvesState,
     pub(crate) autosave: crate::autosave::Autosave,
 }
@@ -135,6 +138,8 @@ impl Studio {
             bottom: BottomPanel::Layers,
             export,
             curves_state: Default::default(),
+            open_dialog: Default::default(),
+            rerecord: None,
             autosave,
         }
     }
@@ -318,6 +323,7 @@ impl Studio {
         }
         self.bottom_panel(ui);
         self.export_window(ui);
+        self.open_window(ui);
         self.recovery_prompt(ui);
         self.viewport(ui, now);
         if let Some(message) = self.autosave.tick(now, self.unsaved(), self.session.project()) {
@@ -354,6 +360,9 @@ impl Studio {
                         Ok(None) => {}
                         Err(e) => self.status = format!("Redo failed: {e}"),
                     }
+                }
+                if ui.button("Open...").clicked() {
+                    self.open_dialog.open = true;
                 }
                 if ui.button("Save").clicked() {
                     self.save();
@@ -448,6 +457,9 @@ impl Studio {
                     .clicked()
                 {
                     self.armed = !self.armed;
+                    if !self.armed {
+                        self.rerecord = None;
+                    }
                     if self.armed && !top {
                         self.status =
                             "Armed on a driven controller: the take is an offset layer.".into();
@@ -617,6 +629,17 @@ impl Studio {
                 }
                 if ui.button(format!("Delete {}", layer.name)).clicked() {
                     self.execute(Command::LayerRemove(id));
+                }
+                if ui
+                    .button(format!("Re-record {}", layer.name))
+                    .on_hover_text("Arm Record from the layer's start; the new take replaces it")
+                    .clicked()
+                {
+                    self.rerecord = Some(id);
+                    self.armed = true;
+                    self.set_mode(Mode::Perform);
+                    self.frame = layer.span().start.max(0.0);
+                    self.status = format!("Re-recording {}: drag the controller", layer.name);
                 }
                 if matches!(layer.source, LayerSource::Path(_))
                     && ui
@@ -916,6 +939,11 @@ impl Studio {
                     take.samples.len(),
                     layers.len()
                 );
+                if let Some(old) = self.rerecord.take()
+                    && !layers.is_empty()
+                {
+                    self.execute(Command::LayerRemove(old));
+                }
             }
             Err(e) => self.status = format!("Recording: {e}"),
         }

@@ -30,6 +30,9 @@ pub struct DesignState {
     pub ik_end: Option<usize>,
     /// Manipulator to add to the selected set.
     pub add_to_set: Option<ManipulatorId>,
+    /// A clip to take a pose from, and its frame.
+    pub clip_path: String,
+    pub clip_frame: usize,
 }
 
 /// Names of limb chains' first joints, for the IK presets (ASF, Mixamo, cgspeed, ours).
@@ -56,11 +59,11 @@ impl Studio {
     pub(crate) fn design_panel(&mut self, ui: &mut egui::Ui) {
         egui::Panel::right("design").resizable(true).default_size(380.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
+                self.selected_set_controls(ui);
+                ui.separator();
                 egui::CollapsingHeader::new("Rig").default_open(true).show(ui, |ui| {
                     self.rig_controls(ui);
                 });
-                ui.separator();
-                self.selected_set_controls(ui);
             });
         });
     }
@@ -331,6 +334,7 @@ impl Studio {
                 for manipulator in manipulators {
                     self.value_editor(ui, &setup, *manipulator);
                 }
+                self.clip_pose_controls(ui);
                 self.add_manipulator_to_set(ui, &setup, id);
             }
             SetKind::Synchronizing { children } => {

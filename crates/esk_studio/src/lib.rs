@@ -7,10 +7,12 @@
 mod app;
 mod autosave;
 pub mod body;
+mod clip_pose;
 mod curves;
 mod design;
 mod export;
 mod gpu;
+mod open;
 pub mod view;
 
 use std::path::{Path, PathBuf};
@@ -18,6 +20,7 @@ use std::path::{Path, PathBuf};
 pub use app::{Mode, Studio};
 pub use autosave::{AUTOSAVE_INTERVAL_S, autosave_path};
 pub use body::Body;
+pub use clip_pose::read_clip;
 use esk_core::creatures::{Creature, Demo, GENERATOR_VERSION};
 use esk_core::{CharacterSource, Performance, Project, Session, Setup, Timeline};
 pub use gpu::clip_from_world;

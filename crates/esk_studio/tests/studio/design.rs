@@ -171,3 +171,36 @@ fn a_synchronizing_set_over_two_sets_drives_both_controllers() {
     assert!(back.0.distance(first.0) < 1e-3, "head back: {}", back.0.distance(first.0));
     assert!(back.1.distance(first.1) < 1e-3, "tail back: {}", back.1.distance(first.1));
 }
+
+#[test]
+fn a_pose_comes_from_a_frame_of_an_imported_clip() {
+    // The clip: the crawling iguana baked and written as BVH through the export encoder.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-clip");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let clip = dir.join("crawl.bvh");
+    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let mut session = esk_core::Session::new(project, character).expect("session");
+    let baked = esk_core::bake::bake(&mut session, 700, 1, |_| {});
+    let options = esk_io::export::ExportOptions::default();
+    let bvh =
+        esk_io::export::encode(&session, &baked, &options, esk_io::export::Format::Bvh, "crawl")
+            .expect("encode");
+    std::fs::write(&clip, &bvh.bytes).expect("write");
+    let head_joint = session.character().skeleton.find("head").expect("head joint");
+    let expected = baked.dense_joints()[100][head_joint.index()].rotation;
+
+    let mut harness = blank_iguana(false);
+    harness.get_by_label("head").click();
+    harness.run_steps(1);
+    harness.get_by_label("Create set").click();
+    harness.run_steps(2);
+    harness.state_mut().set_clip(&clip, 100);
+    harness.run_steps(1); // the row lays out with the typed path first
+    harness.get_by_label("Pose from clip").click();
+    harness.run_steps(2);
+    assert!(harness.state().status().starts_with("Posed 1 of 1"), "{}", harness.state().status());
+    harness.get_by_label("Posing: the set's output is overridden");
+    let (_, rotation) = value_of(&harness, "head");
+    // BVH stores Euler degrees at 6 decimals.
+    assert!(rotation.angle_between(expected) < 1e-5, "{}", rotation.angle_between(expected));
+}

@@ -251,3 +251,31 @@ fn keys_added_in_the_curves_panel_make_a_keyed_layer() {
     assert!(at.distance(placed[1]) < 1e-9, "at the key: {}", at.distance(placed[1]));
     assert_eq!(harness.state().mode(), Mode::Perform);
 }
+
+#[test]
+fn open_switches_documents_and_asks_before_dropping_edits() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Open...").click();
+    harness.run_steps(2);
+    harness.get_by_label("New fish").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().session().character().name, "fish");
+    assert!(harness.state().session().project().setup.sets().next().is_none(), "blank");
+    // An edit, then a demo: the window asks first.
+    harness.get_by_label("Design").click();
+    harness.run_steps(2);
+    harness.get_by_label("IK presets").click();
+    harness.run_steps(1);
+    let edited = harness.state().unsaved();
+    harness.get_by_label("Open...").click();
+    harness.run_steps(2);
+    harness.get_by_label("Demo running-man").click();
+    harness.run_steps(2);
+    if edited {
+        assert_eq!(harness.state().session().character().name, "fish", "not dropped unasked");
+        harness.get_by_label("Discard edits and open").click();
+        harness.run_steps(2);
+    }
+    assert_eq!(harness.state().session().project().performance.timeline.frames, 25);
+}

@@ -1,0 +1,120 @@
+//! Pose mode from a frame of an imported clip: each manipulator of the selected set takes the
+//! clip's value for the joint of the same name (a joint's local rotation, and translation when
+//! its mask has it; an IK handle's end joint in its space joint's frame).
+
+use std::path::Path;
+
+use esk_core::{ManipulatorKind, ManipulatorValue, SetKind};
+use esk_io::{Bvh, BvhImportOptions, GltfScene, Motion};
+use esk_rig::local_to_model;
+use glam::DAffine3;
+
+use crate::app::Studio;
+
+/// Clip frames are sampled at this rate from glTF files (BVH files carry their own).
+const GLTF_SAMPLE_FPS: f64 = 30.0;
+
+/// Reads a BVH or the first clip of a glTF file as motion.
+pub fn read_clip(path: &Path) -> Result<Motion, String> {
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("bvh") => Bvh::read(path, &BvhImportOptions::default())
+            .map(|bvh| Motion::from_bvh(&bvh))
+            .map_err(|e| e.to_string()),
+        Some("glb" | "gltf") => {
+            let scene = GltfScene::read(path).map_err(|e| e.to_string())?;
+            Motion::from_gltf(&scene, 0, None, GLTF_SAMPLE_FPS)
+                .map(|(motion, _)| motion)
+                .map_err(|e| format!("{}: {e}", path.display()))
+        }
+        _ => Err(format!("{}: a clip is a .bvh, .glb or .gltf file", path.display())),
+    }
+}
+
+fn rigid(m: &DAffine3) -> DAffine3 {
+    let (_, rotation, translation) = m.to_scale_rotation_translation();
+    DAffine3::from_rotation_translation(rotation, translation)
+}
+
+impl Studio {
+    /// Types the clip path and frame of the "Pose from clip" row.
+    pub fn set_clip(&mut self, path: &Path, frame: usize) {
+        self.design.clip_path = path.display().to_string();
+        self.design.clip_frame = frame;
+    }
+
+    /// Holds the selected set's manipulators at frame `frame` of the clip in `path`; says how
+    /// many it matched by joint name.
+    pub fn pose_from_clip(&mut self, path: &Path, frame: usize) -> Result<String, String> {
+        let set_id = self.selected.ok_or("select a set first")?;
+        let setup = &self.session.project().setup;
+        let set = setup.set(set_id).map_err(|e| e.to_string())?;
+        let SetKind::Individual { manipulators } = &set.kind else {
+            return Err("a synchronizing set is posed by its children's controllers".into());
+        };
+        let motion = read_clip(path)?;
+        if frame >= motion.frames() {
+            return Err(format!("{}: frame {frame} of {} frames", path.display(), motion.frames()));
+        }
+        let clip = &motion.skeleton;
+        let locals = motion.frame(frame);
+        let mut model = vec![DAffine3::IDENTITY; clip.len()];
+        local_to_model(clip, locals, &mut model);
+        let skeleton = &self.session.character().skeleton;
+        let in_clip = |joint: esk_rig::JointId| clip.find(skeleton.name(joint));
+        let mut held = Vec::new();
+        for id in manipulators {
+            let Ok(manipulator) = setup.manipulator(*id) else { continue };
+            let Some(slot) = self.session.evaluator().manipulator_slot(*id) else { continue };
+            let mut value: ManipulatorValue = self.session.buffers().values[slot];
+            let matched = match manipulator.kind {
+                ManipulatorKind::Joint { joint, .. } => in_clip(joint).map(|c| {
+                    let local = locals[c.index()];
+                    value.rotation = local.rotation;
+                    if manipulator.mask.any_translation() {
+                        value.translation = local.translation;
+                    }
+                }),
+                ManipulatorKind::Ik(ik) => in_clip(ik.end).map(|end| {
+                    let space = ik
+                        .space
+                        .and_then(in_clip)
+                        .map_or(DAffine3::IDENTITY, |s| rigid(&model[s.index()]));
+                    let (_, rotation, translation) = (space.inverse() * rigid(&model[end.index()]))
+                        .to_scale_rotation_translation();
+                    value.translation = translation;
+                    value.rotation = rotation.normalize();
+                }),
+                ManipulatorKind::Locator { .. } => None,
+            };
+            if matched.is_some() {
+                held.push((*id, value));
+            }
+        }
+        let matched = held.len();
+        self.posing.values.extend(held);
+        Ok(format!(
+            "Posed {matched} of {} manipulators from {} frame {frame}",
+            manipulators.len(),
+            path.display()
+        ))
+    }
+
+    pub(crate) fn clip_pose_controls(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Clip");
+            ui.add(egui::TextEdit::singleline(&mut self.design.clip_path).desired_width(150.0));
+            ui.add(egui::DragValue::new(&mut self.design.clip_frame).prefix("frame "));
+            if ui
+                .button("Pose from clip")
+                .on_hover_text("Hold the set's manipulators at this frame of a .bvh or .glb clip")
+                .clicked()
+            {
+                let path = std::path::PathBuf::from(self.design.clip_path.trim());
+                self.status = match self.pose_from_clip(&path, self.design.clip_frame) {
+                    Ok(message) | Err(message) => message,
+                };
+            }
+        });
+    }
+}
