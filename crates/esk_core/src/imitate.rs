@@ -540,11 +540,7 @@ fn run_variant(
         setup.set_options(id, options).map_err(err)?;
         for &k in keys {
             // The markers hold the clip's own key poses in both runs; only the path changes.
-            let pose = set
-                .manipulators
-                .iter()
-                .map(|m| reference(clip_values, cycle, k, slot(m), false))
-                .collect();
+            let pose = set.manipulators.iter().map(|m| clip_values[cycle[k]][slot(m)]).collect();
             setup
                 .marker_add(
                     id,
@@ -568,16 +564,20 @@ fn run_variant(
     let mut input = evaluator.rest_input();
     let manipulators: Vec<(ManipulatorId, Manipulator)> =
         setup.manipulators().map(|(id, m)| (id, m.clone())).collect();
+    let references: Vec<Vec<ManipulatorValue>> = manipulators
+        .iter()
+        .map(|(id, _)| reference(clip_values, cycle, slot(id), exaggerated))
+        .collect();
     let mut original: Vec<Vec<[f64; 6]>> = vec![Vec::new(); manipulators.len()];
     let mut imitated: Vec<Vec<[f64; 6]>> = vec![Vec::new(); manipulators.len()];
-    for k in 0..cycle.len() {
+    for (k, _) in cycle.iter().enumerate() {
         for (set, curve) in &curves {
             input[evaluator.slot(*set).expect("compiled")] = curve.eval(k as f64);
         }
         evaluator.evaluate(&input, &mut buffers);
         for (i, (id, m)) in manipulators.iter().enumerate() {
             let order = order_of(m);
-            let o = reference(clip_values, cycle, k, slot(id), exaggerated);
+            let o = references[i][k];
             let near_o = original[i].last().copied();
             original[i].push(channels_of(&o, order, near_o));
             let near_i = imitated[i].last().copied().or(near_o);
@@ -632,27 +632,30 @@ fn run_variant(
     Ok((result, dense))
 }
 
-/// The reference value of manipulator `slot` at cycle frame `k`: the clip's, or exaggerated —
-/// its deviation from the cycle mean scaled by [`EXAGGERATION`] (translation per axis, rotation
-/// in the log map about the cycle's mean rotation).
+/// The reference values of manipulator `slot` over the cycle: the clip's, or exaggerated —
+/// each deviation from the cycle mean scaled by [`EXAGGERATION`] (translation per axis,
+/// rotation in the log map about the cycle's mean rotation).
 fn reference(
     clip: &[Vec<ManipulatorValue>],
     cycle: &[usize],
-    k: usize,
     slot: usize,
     exaggerated: bool,
-) -> ManipulatorValue {
-    let value = clip[cycle[k]][slot];
-    if !exaggerated {
-        return value;
-    }
+) -> Vec<ManipulatorValue> {
     let values: Vec<ManipulatorValue> = cycle.iter().map(|&f| clip[f][slot]).collect();
+    if !exaggerated {
+        return values;
+    }
     let mean_t = values.iter().map(|v| v.translation).sum::<DVec3>() / values.len() as f64;
     let rotations: Vec<DQuat> = values.iter().map(|v| v.rotation).collect();
     let mean_r = crate::rotation::chordal_mean(&rotations).rotation;
-    let log = esk_rig::quat_log(mean_r.inverse() * value.rotation);
-    ManipulatorValue {
-        translation: mean_t + (value.translation - mean_t) * EXAGGERATION,
-        rotation: mean_r * esk_rig::quat_exp(log * EXAGGERATION),
-    }
+    values
+        .iter()
+        .map(|value| {
+            let log = esk_rig::quat_log(mean_r.inverse() * value.rotation);
+            ManipulatorValue {
+                translation: mean_t + (value.translation - mean_t) * EXAGGERATION,
+                rotation: mean_r * esk_rig::quat_exp(log * EXAGGERATION),
+            }
+        })
+        .collect()
 }

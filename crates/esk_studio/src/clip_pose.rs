@@ -10,6 +10,7 @@ use esk_rig::local_to_model;
 use glam::DAffine3;
 
 use crate::app::Studio;
+use crate::view::rigid;
 
 /// Clip frames are sampled at this rate from glTF files (BVH files carry their own).
 const GLTF_SAMPLE_FPS: f64 = 30.0;
@@ -29,11 +30,6 @@ pub fn read_clip(path: &Path) -> Result<Motion, String> {
         }
         _ => Err(format!("{}: a clip is a .bvh, .glb or .gltf file", path.display())),
     }
-}
-
-fn rigid(m: &DAffine3) -> DAffine3 {
-    let (_, rotation, translation) = m.to_scale_rotation_translation();
-    DAffine3::from_rotation_translation(rotation, translation)
 }
 
 impl Studio {

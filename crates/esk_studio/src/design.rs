@@ -13,7 +13,7 @@ use esk_rig::{EulerOrder, JointId, Transform};
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::app::{Grab, Studio};
-use crate::view;
+use crate::view::{self, rigid};
 
 /// Design-panel inputs that are not part of the document yet.
 #[derive(Debug, Default)]
@@ -38,11 +38,6 @@ pub struct DesignState {
 /// Names of limb chains' first joints, for the IK presets (ASF, Mixamo, cgspeed, ours).
 const LIMB_STARTS: [&str; 8] =
     ["upperarm", "upper_arm", "humerus", "thigh", "femur", "upleg", "shoulder", "hip"];
-
-fn rigid(m: &DAffine3) -> DAffine3 {
-    let (_, rotation, translation) = m.to_scale_rotation_translation();
-    DAffine3::from_rotation_translation(rotation, translation)
-}
 
 impl Studio {
     /// Types the name of the next individual set (the panel's text field).
