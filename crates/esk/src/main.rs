@@ -53,9 +53,10 @@ enum Command {
     Setup(setup_cmd::SetupArgs),
     /// Fold takes journaled before a crash into a project and save it.
     Recover(project_cmd::RecoverArgs),
-    /// The interactive editor: a project file, or the crawling-iguana demo.
+    /// The interactive editor: perform layers, design sets in pose mode, key curves, export.
     Studio {
-        /// The project to open (`.esk.json`); without one, the crawling-iguana demo.
+        /// A project (`.esk.json`), or a character (`.glb`, `.gltf`, `.bvh`: a new project saved
+        /// beside it as `<name>.esk.json`); without one, the crawling-iguana demo.
         file: Option<std::path::PathBuf>,
     },
 }

@@ -331,6 +331,10 @@ impl Studio {
         }
         if self.playing || self.grab.is_some() || self.export.running() {
             ui.ctx().request_repaint();
+        } else if self.unsaved() {
+            // Wake up for the autosave even when nobody touches the window.
+            let wait = std::time::Duration::from_secs_f64(self.autosave.interval_s.max(0.1));
+            ui.ctx().request_repaint_after(wait);
         }
     }
 
@@ -957,5 +961,12 @@ fn rect_size(rect: egui::Rect) -> DVec2 {
 impl eframe::App for Studio {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         Studio::ui(self, ui);
+    }
+
+    /// Closing with unsaved edits leaves them in the autosave, offered back on the next open.
+    fn on_exit(&mut self) {
+        if self.unsaved() && self.path.is_some() {
+            let _ = self.autosave.write(self.session.project());
+        }
     }
 }

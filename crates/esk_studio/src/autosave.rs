@@ -45,7 +45,7 @@ impl Autosave {
 
     /// Writes the project if it has been unsaved for the interval; says so when it did.
     pub fn tick(&mut self, now: f64, unsaved: bool, project: &Project) -> Option<String> {
-        let path = self.path.as_ref()?;
+        self.path.as_ref()?;
         if !unsaved || self.offer.is_some() {
             self.since = None;
             return None;
@@ -55,11 +55,19 @@ impl Autosave {
             return None;
         }
         self.since = Some(now);
-        let json = esk_io::project::to_json(project);
-        Some(match esk_io::project::write_atomically(path, json.as_bytes()) {
-            Ok(()) => format!("Autosaved to {}", path.display()),
-            Err(e) => format!("Autosave failed, save soon: {}: {e}", path.display()),
+        Some(match self.write(project) {
+            Ok(path) => format!("Autosaved to {}", path.display()),
+            Err(e) => format!("Autosave failed, save soon: {e}"),
         })
+    }
+
+    /// Writes the autosave now (atomically); `None` when the project has no file.
+    pub fn write(&self, project: &Project) -> Result<&Path, String> {
+        let path = self.path.as_deref().ok_or("no project file to autosave beside")?;
+        let json = esk_io::project::to_json(project);
+        esk_io::project::write_atomically(path, json.as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(path)
     }
 
     /// The project was saved: the autosave is stale.

@@ -6,8 +6,8 @@ use std::collections::BTreeSet;
 
 use egui::{Color32, Pos2, Rect, RichText, Stroke};
 use esk_core::{
-    Camera, Command, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Marker, SetId,
-    SetKind, Setup,
+    Camera, ChannelMask, Command, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue,
+    Marker, Pole, SetId, SetKind, Setup,
 };
 use esk_rig::{EulerOrder, JointId, Transform};
 use glam::{DAffine3, DQuat, DVec3};
@@ -30,6 +30,11 @@ pub struct DesignState {
     pub ik_end: Option<usize>,
     /// Manipulator to add to the selected set.
     pub add_to_set: Option<ManipulatorId>,
+    /// Channels a new joint manipulator drives: translation, rotation (`None` = the default:
+    /// rotation, translation too for a root).
+    pub joint_mask: Option<(bool, bool)>,
+    /// A locator to aim the knee or elbow of a new IK handle at.
+    pub ik_pole: Option<ManipulatorId>,
     /// A clip to take a pose from, and its frame.
     pub clip_path: String,
     pub clip_frame: usize,
@@ -113,8 +118,21 @@ impl Studio {
         ui.horizontal_wrapped(|ui| {
             joint_combo(ui, "joint", &mut self.design.joint);
             if let Some(joint) = self.design.joint.map(|j| JointId(j as u32)) {
-                if ui.button("Add joint").clicked() {
-                    self.execute(Command::ManipulatorAdd(Manipulator::joint(&skeleton, joint)));
+                let default = Manipulator::joint(&skeleton, joint);
+                let (mut t, mut r) = self
+                    .design
+                    .joint_mask
+                    .unwrap_or((default.mask.any_translation(), default.mask.any_rotation()));
+                let changed =
+                    ui.checkbox(&mut t, "T").changed() | ui.checkbox(&mut r, "R").changed();
+                if changed {
+                    self.design.joint_mask = Some((t, r));
+                }
+                if ui.add_enabled(t || r, egui::Button::new("Add joint")).clicked() {
+                    let t_bits = if t { ChannelMask::T.0 } else { 0 };
+                    let r_bits = if r { ChannelMask::R.0 } else { 0 };
+                    let mask = ChannelMask(t_bits | r_bits);
+                    self.execute(Command::ManipulatorAdd(Manipulator { mask, ..default }));
                 }
                 if ui.button("Add locator").clicked() {
                     let name = format!("{}_locator", skeleton.name(joint));
@@ -124,7 +142,7 @@ impl Studio {
                             parent: Some(joint),
                             rest: Transform::IDENTITY,
                         },
-                        mask: esk_core::ChannelMask::T,
+                        mask: ChannelMask::T,
                     }));
                 }
             }
@@ -133,14 +151,38 @@ impl Studio {
             ui.label("IK");
             joint_combo(ui, "ik start", &mut self.design.ik_start);
             joint_combo(ui, "ik end", &mut self.design.ik_end);
+            let locators: Vec<(ManipulatorId, String)> = setup
+                .manipulators()
+                .filter(|(_, m)| matches!(m.kind, ManipulatorKind::Locator { .. }))
+                .map(|(id, m)| (id, m.name.clone()))
+                .collect();
+            let pole_name = self
+                .design
+                .ik_pole
+                .and_then(|p| locators.iter().find(|(id, _)| *id == p))
+                .map_or("rest pole".to_owned(), |(_, n)| format!("pole {n}"));
+            egui::ComboBox::from_id_salt("ik pole").selected_text(pole_name).show_ui(ui, |ui| {
+                ui.selectable_value(&mut self.design.ik_pole, None, "rest pole");
+                for (id, name) in &locators {
+                    ui.selectable_value(
+                        &mut self.design.ik_pole,
+                        Some(*id),
+                        format!("pole {name}"),
+                    );
+                }
+            });
             if let (Some(start), Some(end)) = (self.design.ik_start, self.design.ik_end)
                 && ui.button("Add IK handle").clicked()
             {
                 let (start, end) = (JointId(start as u32), JointId(end as u32));
                 let name = format!("{}_ik", skeleton.name(end));
-                self.execute(Command::ManipulatorAdd(Manipulator::ik(
-                    &skeleton, &name, start, end,
-                )));
+                let mut handle = Manipulator::ik(&skeleton, &name, start, end);
+                if let (ManipulatorKind::Ik(ik), Some(pole)) =
+                    (&mut handle.kind, self.design.ik_pole)
+                {
+                    ik.pole = Pole::Locator(pole);
+                }
+                self.execute(Command::ManipulatorAdd(handle));
             }
         });
         if ui
