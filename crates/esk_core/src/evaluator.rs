@@ -150,6 +150,14 @@ pub struct EvalBuffers {
     warm: Vec<DVec3>,
 }
 
+impl EvalBuffers {
+    /// Forgets the IK warm start: the next evaluation solves FABRIK chains from the current
+    /// pose turned toward their targets, as the first evaluation does.
+    pub fn forget_warm_start(&mut self) {
+        self.warm.fill(DVec3::NAN);
+    }
+}
+
 impl Evaluator {
     /// Compiles every set (one factorisation each) and the rig solve.
     pub fn new(character: &Character, setup: &Setup) -> Result<Self, CompileError> {

@@ -217,3 +217,28 @@ fn tail_follows_its_curls_with_warm_started_fabrik() {
     // Ten passes a frame lag a fast sweep (12 mm a frame here) by about 1 % of the tail.
     assert!(worst < 0.02, "worst tip error {worst:e} of the tail's length");
 }
+
+/// A scrub gives the pose that jumping straight to the frame gives, whatever was shown before,
+/// and stays close to what playing through shows (the tail's FABRIK warm-starts only from the
+/// frame before).
+#[test]
+fn scrubbing_shows_the_same_pose_whatever_came_before() {
+    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let tip = character.skeleton.find("tail7").expect("tail tip").index();
+    let session = || esk_core::Session::new(project.clone(), character.clone()).expect("session");
+    let mut direct = session();
+    let jumped = direct.evaluate_at(300.0).model_from_joint[tip].translation;
+    let mut scrubbed = session();
+    for frame in [10.0, 250.0, 420.0, 100.0] {
+        scrubbed.evaluate_at(frame);
+    }
+    let after_scrub = scrubbed.evaluate_at(300.0).model_from_joint[tip].translation;
+    assert!(after_scrub.distance(jumped) < 1e-12, "{}", after_scrub.distance(jumped));
+    let mut played = session();
+    for frame in 0..=300 {
+        played.evaluate_at(f64::from(frame));
+    }
+    let through = played.buffers().model_from_joint[tip].translation;
+    // Measured: within 9 mm over the whole crawl (0.12 m when a scrub warm-started).
+    assert!(through.distance(jumped) < 0.02, "{}", through.distance(jumped));
+}
