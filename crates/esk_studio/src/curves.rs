@@ -15,6 +15,8 @@ pub struct CurvesState {
     cache: Option<Sampled>,
     /// A key being dragged: layer, key index, axis, and where it is now (frame, value).
     drag: Option<(LayerId, usize, usize, PlotPoint)>,
+    /// Where each key's dot was drawn last frame: layer, key index, axis, screen point.
+    key_dots: Vec<(LayerId, usize, usize, egui::Pos2)>,
 }
 
 #[derive(Debug)]
@@ -33,6 +35,16 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 type Reader = Box<dyn Fn(&esk_core::EvalBuffers) -> f64>;
 
 impl Studio {
+    /// Where key `index` of `layer` was drawn on `axis`'s curve in the curves panel last
+    /// frame (points), for scripted drags.
+    pub fn key_screen(&self, layer: LayerId, index: usize, axis: usize) -> Option<egui::Pos2> {
+        self.curves_state
+            .key_dots
+            .iter()
+            .find(|(l, i, a, _)| *l == layer && *i == index && *a == axis)
+            .map(|d| d.3)
+    }
+
     /// Samples the selected controller and its set's outputs at every frame.
     fn sample_curves(&mut self, set: SetId) -> Sampled {
         let setup = self.session.project().setup.clone();
@@ -230,6 +242,16 @@ impl Studio {
                     plot.pointer_coordinate()
                 });
             let (pointer, transform) = (response.inner, response.transform);
+            let dots = &mut self.curves_state.key_dots;
+            dots.clear();
+            for (layer, keys) in &keys {
+                for (i, k) in keys.iter().enumerate() {
+                    for axis in 0..3 {
+                        let point = PlotPoint::new(k.frame, k.position[axis]);
+                        dots.push((*layer, i, axis, transform.position_from_point(&point)));
+                    }
+                }
+            }
             let r = &response.response;
             if r.drag_started()
                 && let Some(press) = r.interact_pointer_pos()

@@ -250,6 +250,19 @@ fn keys_added_in_the_curves_panel_make_a_keyed_layer() {
     let at = session.buffers().controllers[session.evaluator().slot(set).expect("slot")];
     assert!(at.distance(placed[1]) < 1e-9, "at the key: {}", at.distance(placed[1]));
     assert_eq!(harness.state().mode(), Mode::Perform);
+    // Dragging key 2's y dot up in the curves panel moves the key (one undoable edit).
+    let layer = harness.state().session().project().performance.layers_of(set).next();
+    let layer = layer.expect("the keyed layer").0;
+    let dot = harness.state().key_screen(layer, 1, 1).expect("key 2 drawn");
+    drag(&mut harness, dot, dot + egui::vec2(0.0, -30.0), 6);
+    let performance = &harness.state().session().project().performance;
+    let LayerSource::Keys(curve) = &performance.layer(layer).expect("layer").source else {
+        panic!("keys")
+    };
+    assert!(curve.keys[1].position.y > placed[1].y + 1e-4, "{}", harness.state().status());
+    assert!((curve.keys[1].frame - 40.0).abs() < 1.0 + 1e-9, "kept near its frame");
+    let last = harness.state().session().history().undo_labels().last().map(str::to_owned);
+    assert_eq!(last.as_deref(), Some("Move key"));
 }
 
 #[test]
