@@ -103,7 +103,10 @@ pub fn export(
     };
     let clip_name = project_path.file_stem().and_then(|s| s.to_str()).unwrap_or("take");
     let clip_name = clip_name.trim_end_matches(".esk");
-    let exported = encode(session, baked, &options.export_options(), format, clip_name)?;
+    let project_dir = project_path.parent().filter(|d| !d.as_os_str().is_empty());
+    let project_dir = project_dir.unwrap_or(Path::new("."));
+    let exported =
+        encode(session, baked, &options.export_options(), format, clip_name, Some(project_dir))?;
     for warning in &exported.warnings {
         eprintln!("warning: {warning}");
     }

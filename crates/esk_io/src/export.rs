@@ -67,15 +67,20 @@ pub struct Exported {
 pub enum ExportError {
     #[error("no built-in creature {0:?}")]
     UnknownCreature(String),
+    #[error(transparent)]
+    Character(#[from] crate::GltfError),
 }
 
-/// Encodes a bake of `session`'s performance.
+/// Encodes a bake of `session`'s performance. A glTF character file is found relative to
+/// `project_dir` and carried whole (meshes, skins, materials dropped as on any rewrite); without
+/// a directory, or for a BVH character, the `.glb` holds the skeleton and the clip.
 pub fn encode(
     session: &Session,
     baked: &Bake,
     options: &ExportOptions,
     format: Format,
     clip_name: &str,
+    project_dir: Option<&Path>,
 ) -> Result<Exported, ExportError> {
     let character = session.character();
     let skeleton = &character.skeleton;
@@ -110,9 +115,12 @@ pub fn encode(
     };
     let (bytes, warnings) = match format {
         Format::Glb => {
-            let mut scene = scene_of(session)?;
-            let clip =
-                GltfClip::from_motion_keys(&motion, clip_name, JointId::index, reduced.as_deref());
+            let (mut scene, node_of_joint) = scene_of(session, project_dir)?;
+            let node_of = |j: JointId| node_of_joint.get(j.index()).copied().unwrap_or(j.index());
+            let mut clip =
+                GltfClip::from_motion_keys(&motion, clip_name, node_of, reduced.as_deref());
+            // A node carrying a skinned mesh ignores its own transform (glTF 5.29.3).
+            clip.channels.retain(|c| scene.nodes.get(c.node).is_none_or(|n| n.skin.is_none()));
             scene.clips = vec![clip];
             write_scene_glb(&scene)
         }
@@ -172,25 +180,52 @@ pub fn creature_scene(creature: Creature, character: &Character, mesh: &Creature
     )
 }
 
-/// The character as a glTF scene to carry the clip: a built-in creature with its skinned
-/// body, or the project's character file as a skeleton.
-fn scene_of(session: &Session) -> Result<GltfScene, ExportError> {
+/// The character as a glTF scene to carry the clip, with each joint's node index: a built-in
+/// creature with its skinned body, the project's glTF file as it is (its nodes are the
+/// skeleton's joints, matched by name), or the skeleton alone.
+fn scene_of(
+    session: &Session,
+    project_dir: Option<&Path>,
+) -> Result<(GltfScene, Vec<usize>), ExportError> {
     let character = session.character();
+    let skeleton = &character.skeleton;
+    let in_order: Vec<usize> = (0..skeleton.len()).collect();
     match &session.project().character {
         CharacterSource::Builtin { builtin, .. } => {
             let creature = Creature::from_name(builtin)
                 .ok_or_else(|| ExportError::UnknownCreature(builtin.clone()))?;
-            Ok(creature_scene(creature, character, &creature.mesh()))
+            Ok((creature_scene(creature, character, &creature.mesh()), in_order))
         }
-        CharacterSource::File { .. } => Ok(GltfScene {
-            file: character.name.clone(),
-            generator: None,
-            version: "2.0".into(),
-            extensions_used: Vec::new(),
-            nodes: crate::GltfNode::from_skeleton(&character.skeleton),
-            skins: Vec::new(),
-            meshes: Vec::new(),
-            clips: Vec::new(),
-        }),
+        CharacterSource::File { file, .. } => {
+            let path = project_dir.map(|d| d.join(file));
+            let gltf = path.as_ref().filter(|p| {
+                matches!(
+                    p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+                    Some("glb" | "gltf")
+                )
+            });
+            if let Some(path) = gltf {
+                let scene = GltfScene::read(path)?;
+                let names = scene.unique_names();
+                let nodes: Option<Vec<usize>> = skeleton
+                    .joints()
+                    .map(|j| names.iter().position(|n| n == skeleton.name(j)))
+                    .collect();
+                if let Some(nodes) = nodes {
+                    return Ok((scene, nodes));
+                }
+            }
+            let scene = GltfScene {
+                file: character.name.clone(),
+                generator: None,
+                version: "2.0".into(),
+                extensions_used: Vec::new(),
+                nodes: crate::GltfNode::from_skeleton(skeleton),
+                skins: Vec::new(),
+                meshes: Vec::new(),
+                clips: Vec::new(),
+            };
+            Ok((scene, in_order))
+        }
     }
 }

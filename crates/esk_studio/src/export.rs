@@ -60,7 +60,7 @@ impl ExportDialog {
     }
 
     /// Starts baking and writing on a worker with its own session on a copy of the document.
-    fn start(&mut self, project: Project, character: Character) {
+    fn start(&mut self, project: Project, character: Character, project_dir: Option<PathBuf>) {
         let out = PathBuf::from(self.path.trim());
         let Some(format) = Format::of(&out) else {
             self.last = Some(Err(format!("{}: export writes .glb or .bvh", out.display())));
@@ -77,7 +77,8 @@ impl ExportDialog {
             let baked =
                 bake(&mut session, frames, sample, |n| progress.store(n, Ordering::Relaxed));
             let exported =
-                encode(&session, &baked, &options, format, &clip).map_err(|e| e.to_string())?;
+                encode(&session, &baked, &options, format, &clip, project_dir.as_deref())
+                    .map_err(|e| e.to_string())?;
             esk_io::project::write_atomically(&out, &exported.bytes)
                 .map_err(|e| format!("{}: {e}", out.display()))?;
             let mut summary = format!("Exported {} to {}", exported.summary, out.display());
@@ -173,7 +174,13 @@ impl Studio {
         if start {
             let project = self.session.project().clone();
             let character = self.session.character().clone();
-            self.export.start(project, character);
+            let dir = self.path.as_ref().map(|p| {
+                p.parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .unwrap_or(Path::new("."))
+                    .to_owned()
+            });
+            self.export.start(project, character, dir);
         }
     }
 }

@@ -134,3 +134,43 @@ fn plot_draws_controller_inputs_above_the_generated_curves() {
         esk().arg("plot").arg(&project).arg("--out").arg(dir.join("x.svg")).output().unwrap();
     assert!(!refused.status.success());
 }
+
+#[test]
+fn a_gltf_character_bakes_with_its_meshes_and_skins() {
+    let Some(data) = testdata::data_dir("gltf character bake") else { return };
+    let dir = scratch("gltf-character");
+    let project = dir.join("robot.esk.json");
+    let character = data.join("gltf/RobotExpressive.glb");
+    ok(esk().arg("new").arg("--character").arg(&character).arg(&project));
+    let glb = dir.join("robot.glb");
+    ok(esk().arg("bake").arg(&project).arg("--out").arg(&glb));
+    // No errors, and no warning the file did not already have (RobotExpressive's skinned mesh
+    // nodes sit under other nodes, which the validator warns about).
+    let report = |file: &Path| -> Option<serde_json::Value> {
+        let text = testdata::validate_gltf("gltf character bake", file)?;
+        Some(serde_json::from_str(&text).expect("json"))
+    };
+    if let (Some(baked), Some(original)) = (report(&glb), report(&character)) {
+        assert_eq!(baked["errors"].as_u64(), Some(0), "{baked}");
+        let warnings = |r: &serde_json::Value| -> Vec<String> {
+            let messages = r["messages"].as_array().cloned().unwrap_or_default();
+            let mut w: Vec<String> = messages
+                .iter()
+                .filter_map(|m| m.as_str())
+                .filter(|m| m.starts_with("W:"))
+                .map(|m| m.split(':').nth(1).unwrap_or_default().to_owned())
+                .collect();
+            w.sort();
+            w
+        };
+        assert_eq!(warnings(&baked), warnings(&original), "{baked}");
+    }
+    let original = esk_io::GltfScene::read(&character).expect("original");
+    let baked = esk_io::GltfScene::read(&glb).expect("baked");
+    assert_eq!(baked.meshes.len(), original.meshes.len(), "every mesh carried");
+    assert_eq!(baked.skins.len(), original.skins.len(), "every skin carried");
+    assert_eq!(baked.clips.len(), 1, "the baked clip replaces the file's clips");
+    let names: Vec<&str> = baked.nodes.iter().map(|n| n.name.as_str()).collect();
+    let original_names: Vec<&str> = original.nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(names, original_names, "the node tree is the file's");
+}

@@ -182,9 +182,15 @@ fn a_pose_comes_from_a_frame_of_an_imported_clip() {
     let mut session = esk_core::Session::new(project, character).expect("session");
     let baked = esk_core::bake::bake(&mut session, 700, 1, |_| {});
     let options = esk_io::export::ExportOptions::default();
-    let bvh =
-        esk_io::export::encode(&session, &baked, &options, esk_io::export::Format::Bvh, "crawl")
-            .expect("encode");
+    let bvh = esk_io::export::encode(
+        &session,
+        &baked,
+        &options,
+        esk_io::export::Format::Bvh,
+        "crawl",
+        None,
+    )
+    .expect("encode");
     std::fs::write(&clip, &bvh.bytes).expect("write");
     let head_joint = session.character().skeleton.find("head").expect("head joint");
     let expected = baked.dense_joints()[100][head_joint.index()].rotation;
