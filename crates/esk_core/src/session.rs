@@ -213,6 +213,14 @@ impl Session {
         &self.buffers
     }
 
+    /// Evaluates scene frame `frame` into caller-owned buffers (from [`Evaluator::buffers`] and
+    /// [`Evaluator::rest_input`]), leaving the session's own state alone: ghosts, previews.
+    pub fn evaluate_into(&self, frame: f64, input: &mut [DVec3], buffers: &mut EvalBuffers) {
+        buffers.forget_warm_start();
+        self.playback.input_at(frame, input);
+        self.evaluator.evaluate(input, buffers);
+    }
+
     /// The evaluated state of the last [`Session::evaluate_at`].
     pub fn buffers(&self) -> &EvalBuffers {
         &self.buffers

@@ -90,6 +90,9 @@ pub struct Studio {
     pub(crate) bottom: BottomPanel,
     pub(crate) export: ExportDialog,
     pub(crate) open_dialog: crate::open::OpenDialog,
+    /// Onion skin: how many earlier poses to draw (0 = off), and their evaluated states.
+    ghosts: usize,
+    ghost_poses: Vec<esk_core::EvalBuffers>,
     /// A layer being re-recorded: removed when the new take lands.
     rerecord: Option<esk_core::LayerId>,
     pub(crate) curves_state: crate::curves::CurvesState,
@@ -139,6 +142,8 @@ impl Studio {
             export,
             curves_state: Default::default(),
             open_dialog: Default::default(),
+            ghosts: 0,
+            ghost_poses: Vec::new(),
             rerecord: None,
             autosave,
         }
@@ -182,6 +187,25 @@ impl Studio {
     /// The viewport's rectangle in points, as of the last frame drawn.
     pub fn viewport_rect(&self) -> egui::Rect {
         self.viewport
+    }
+
+    /// The onion-skin poses drawn in the last frame (model-space joint matrices), nearest first.
+    pub fn ghost_poses(&self) -> impl Iterator<Item = &[glam::DAffine3]> {
+        self.ghost_poses.iter().map(|b| b.model_from_joint.as_slice())
+    }
+
+    /// Evaluates the onion-skin poses behind the playhead into their own buffers.
+    fn update_ghosts(&mut self) {
+        let evaluator = self.session.evaluator();
+        self.ghost_poses.resize_with(self.ghosts, || evaluator.buffers());
+        let mut input = evaluator.rest_input();
+        for (k, buffers) in self.ghost_poses.iter_mut().enumerate() {
+            if buffers.model_from_joint.len() != evaluator.skeleton().len() {
+                *buffers = evaluator.buffers();
+            }
+            let frame = (self.frame - 4.0 * (k + 1) as f64).max(0.0);
+            self.session.evaluate_into(frame, &mut input, buffers);
+        }
     }
 
     /// Whether the skinned body is drawn through wgpu.
@@ -451,6 +475,14 @@ impl Studio {
                 }
                 ui.add(egui::Slider::new(&mut self.speed, 0.25..=1.0).text("Speed"));
                 self.loop_range(ui);
+                let mut ghosts = self.ghosts > 0;
+                if ui
+                    .checkbox(&mut ghosts, "Ghosts")
+                    .on_hover_text("The pose 4, 8 and 12 frames back")
+                    .changed()
+                {
+                    self.ghosts = if ghosts { 3 } else { 0 };
+                }
                 let top = self.selected.is_some_and(|s| self.session.project().setup.is_top(s));
                 let label = if self.armed { "Armed: drag the controller" } else { "Record" };
                 if ui
@@ -721,6 +753,7 @@ impl Studio {
             }
             self.evaluate();
             self.update_outside();
+            self.update_ghosts();
             let centre = self
                 .session
                 .buffers()
@@ -729,7 +762,21 @@ impl Studio {
                 .map_or(DVec3::ZERO, |m| m.translation);
             let painter = ui.painter_at(rect);
             view::paint_ground(&painter, rect, &camera, centre);
+
             self.paint_body(&painter, rect, &camera, ui.ctx().pixels_per_point());
+            for (k, ghost) in self.ghost_poses.iter().enumerate() {
+                let alpha = (160 / (k + 2)) as u8;
+                let colour = Color32::from_rgba_unmultiplied(150, 190, 255, alpha);
+                let skeleton = self.session.evaluator().skeleton();
+                view::paint_bones(
+                    &painter,
+                    rect,
+                    &camera,
+                    skeleton,
+                    &ghost.model_from_joint,
+                    colour,
+                );
+            }
             view::paint_overlay(
                 &painter,
                 rect,

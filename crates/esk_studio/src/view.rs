@@ -179,6 +179,25 @@ pub fn paint_ground(painter: &egui::Painter, rect: Rect, camera: &Camera, centre
     }
 }
 
+/// Draws a skeleton's bones in one colour (the onion skin's ghosts).
+pub fn paint_bones(
+    painter: &egui::Painter,
+    rect: Rect,
+    camera: &Camera,
+    skeleton: &esk_rig::Skeleton,
+    model: &[DAffine3],
+    colour: Color32,
+) {
+    let stroke = Stroke::new(2.0, colour);
+    for joint in skeleton.joints() {
+        let Some(parent) = skeleton.parent(joint) else { continue };
+        let (a, b) = (model[parent.index()].translation, model[joint.index()].translation);
+        if let (Some(a), Some(b)) = (to_screen(camera, rect, a), to_screen(camera, rect, b)) {
+            painter.line_segment([a, b], stroke);
+        }
+    }
+}
+
 /// The viewport's background colour.
 pub const BACKGROUND: Color32 = Color32::from_rgb(38, 40, 44);
 

@@ -156,3 +156,22 @@ fn a_take_recorded_on_a_project_is_journaled_then_saved() {
     let reopened = esk_io::project::open(&path).expect("reopen");
     assert_eq!(reopened.project.performance.layers().count(), 6, "the demo's five and the take");
 }
+
+#[test]
+fn ghosts_show_the_poses_behind_the_playhead() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Ghosts").click();
+    harness.get_by_label("Play").click();
+    harness.run_steps(40);
+    let studio = harness.state();
+    let now: Vec<glam::DVec3> =
+        studio.session().buffers().model_from_joint.iter().map(|m| m.translation).collect();
+    let ghosts: Vec<Vec<glam::DVec3>> =
+        studio.ghost_poses().map(|g| g.iter().map(|m| m.translation).collect()).collect();
+    assert_eq!(ghosts.len(), 3);
+    for ghost in &ghosts {
+        let apart = ghost.iter().zip(&now).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+        assert!(apart > 1e-3, "a ghost 4+ frames back differs from now: {apart}");
+    }
+}
