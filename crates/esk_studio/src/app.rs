@@ -423,7 +423,7 @@ impl Studio {
     fn frame_all(&mut self, aspect: f64) {
         let buffers = self.session.buffers();
         let mut points: Vec<DVec3> = match &self.body {
-            Some(body) => body.positions.iter().step_by(7).map(|p| p.as_dvec3()).collect(),
+            Some(body) => body.positions.iter().map(|p| p.as_dvec3()).collect(),
             None => Vec::new(),
         };
         points.extend(buffers.model_from_joint.iter().map(|m| m.translation));

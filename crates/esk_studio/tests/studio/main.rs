@@ -2,6 +2,10 @@
 //! screen positions of controllers, handles and markers, on a simulated clock. The render
 //! tests run the real wgpu viewport on a software adapter (llvmpipe).
 
+#[path = "../../../../support/testdata.rs"]
+#[allow(dead_code)] // the studio tests use its data lookup, not its validator
+mod testdata;
+
 mod design;
 mod finish;
 mod perform;

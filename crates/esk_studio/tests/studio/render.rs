@@ -65,3 +65,17 @@ fn the_viewport_renders_the_skinned_body_and_a_drag_changes_it() {
     harness.run_steps(3);
     save_shot(&mut harness, "curves");
 }
+
+#[test]
+fn a_gltf_character_opens_with_its_skinned_and_rigid_meshes() {
+    let Some(data) = crate::testdata::data_dir("studio gltf character") else { return };
+    let path = data.join("gltf/RobotExpressive.glb");
+    let mut harness = rendering(studio_for(Some(&path)).expect("opens the character"));
+    harness.run_steps(3);
+    assert!(harness.state().renders_body(), "the robot's meshes are drawn");
+    let colour = harness.state().body_colour().expect("a body");
+    let pixels = viewport_pixels(&mut harness);
+    let body = pixels.iter().filter(|p| is_body(**p, colour)).count();
+    assert!(body * 20 >= pixels.len(), "{body} of {} pixels are the robot", pixels.len());
+    assert!(!harness.state().unsaved(), "opening a character is not an edit");
+}
