@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use crate::character::Character;
 use crate::keys::{ControllerKey, KeyCurve, KeyError, keys_from_path};
-use crate::manipulator::{Manipulator, ManipulatorId, ManipulatorValue};
+use crate::manipulator::{ChannelMask, Manipulator, ManipulatorId, ManipulatorValue};
 use crate::performance::{
     FRAME_RATES, FrameRange, Layer, LayerError, LayerId, LayerMode, LayerSource, Smoothing,
     Timeline,
@@ -20,6 +20,11 @@ use crate::setup::{Marker, MarkerAdded, MarkerOutputs, SetId, SetOptions, SetupE
 pub enum Command {
     ManipulatorAdd(Manipulator),
     ManipulatorRemove(ManipulatorId),
+    /// Changes the channels a manipulator exposes (translation, rotation).
+    ManipulatorMask {
+        manipulator: ManipulatorId,
+        mask: ChannelMask,
+    },
     SetAddIndividual {
         name: String,
         manipulators: Vec<ManipulatorId>,
@@ -245,6 +250,7 @@ impl Command {
         let name = match self {
             Command::ManipulatorAdd(m) => return format!("Add manipulator {}", m.name),
             Command::ManipulatorRemove(_) => "Remove manipulator",
+            Command::ManipulatorMask { .. } => "Change channels",
             Command::SetAddIndividual { name, .. } => return format!("Create set {name}"),
             Command::SetAddSynchronizing { name, .. } => {
                 return format!("Create synchronizing set {name}");
@@ -310,6 +316,10 @@ impl Command {
                 let before = Snapshot::take(project, &[], &[id], &[]);
                 project.setup.manipulator_remove(id)?;
                 (Command::Restore(Box::new(before)), SETUP)
+            }
+            Command::ManipulatorMask { manipulator, mask } => {
+                let old = project.setup.manipulator_set_mask(manipulator, mask)?;
+                (Command::ManipulatorMask { manipulator, mask: old }, SETUP)
             }
             Command::SetAddIndividual { name, manipulators, controller } => {
                 let before = Snapshot::take(project, &[], &[], &[]);

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::character::Character;
 use crate::manipulator::{
-    IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
+    ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
 };
 use crate::rotation::RotationMode;
 
@@ -117,6 +117,8 @@ pub enum SetupError {
     AlreadyDriven(String, String),
     #[error("a set needs at least one manipulator or child")]
     EmptySet,
+    #[error("manipulator {0:?} would drive no channel")]
+    EmptyMask(String),
     #[error("set {0:?} cannot synchronize itself")]
     SelfReference(String),
     /// DESIGN §4: the evaluation graph (tree ∪ frame edges) must be acyclic.
@@ -233,6 +235,21 @@ impl Setup {
             ));
         }
         Ok(self.manipulators.remove(&id).expect("checked above"))
+    }
+
+    /// Changes which channels a manipulator exposes to its set (markers keep every channel's
+    /// value, so nothing is lost); returns the old mask.
+    pub fn manipulator_set_mask(
+        &mut self,
+        id: ManipulatorId,
+        mask: ChannelMask,
+    ) -> Result<ChannelMask, SetupError> {
+        let manipulator =
+            self.manipulators.get_mut(&id).ok_or(SetupError::UnknownManipulator(id))?;
+        if mask == ChannelMask::NONE {
+            return Err(SetupError::EmptyMask(manipulator.name.clone()));
+        }
+        Ok(std::mem::replace(&mut manipulator.mask, mask))
     }
 
     /// The individual set that drives `manipulator`, if any.

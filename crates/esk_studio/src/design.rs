@@ -414,9 +414,30 @@ impl Studio {
         let mut value = self.session.buffers().values[slot];
         let held = self.posing.values.contains_key(&id);
         let mut changed = false;
+        let mut mask_change = None;
         ui.horizontal_wrapped(|ui| {
             let name = RichText::new(&manipulator.name);
             ui.label(if held { name.color(Color32::from_rgb(240, 200, 80)) } else { name });
+            // Which channels the set drives: toggling one group keeps the other as it is.
+            let mask = manipulator.mask;
+            let (mut t, mut r) = (mask.any_translation(), mask.any_rotation());
+            let toggled_t =
+                ui.checkbox(&mut t, "T").on_hover_text("The set drives translation").changed();
+            let toggled_r =
+                ui.checkbox(&mut r, "R").on_hover_text("The set drives rotation").changed();
+            if toggled_t || toggled_r {
+                let group = |on: bool, bits: u8, current: u8| {
+                    if on { current | bits } else { current & !bits }
+                };
+                let mut bits = mask.0;
+                if toggled_t {
+                    bits = group(t, ChannelMask::T.0, bits);
+                }
+                if toggled_r {
+                    bits = group(r, ChannelMask::R.0, bits);
+                }
+                mask_change = Some(ChannelMask(bits));
+            }
             if manipulator.mask.any_translation() {
                 for (axis, v) in ["x", "y", "z"].iter().zip(value.translation.as_mut()) {
                     changed |= ui
@@ -452,6 +473,9 @@ impl Studio {
         }
         if changed {
             self.posing.values.insert(id, value);
+        }
+        if let Some(mask) = mask_change {
+            self.execute(Command::ManipulatorMask { manipulator: id, mask });
         }
     }
 

@@ -264,3 +264,23 @@ fn set_membership_edits_back_fill_markers_and_undo_exactly() {
     assert_eq!(bytes(&project), before, "undo restores both sets byte for byte");
     assert_eq!(project.setup.set(mouth).unwrap().markers.len(), markers);
 }
+
+#[test]
+fn a_manipulators_channels_change_and_undo_exactly() {
+    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let start = serde_json::to_string(&project).expect("json");
+    let mut session = esk_core::Session::new(project, character).expect("session");
+    let head = session.project().setup.manipulator_by_name("head").expect("head");
+    let before = session.project().setup.manipulator(head).expect("head").mask;
+    session
+        .execute(Command::ManipulatorMask { manipulator: head, mask: ChannelMask::ALL })
+        .expect("mask change compiles");
+    assert_eq!(session.project().setup.manipulator(head).expect("head").mask, ChannelMask::ALL);
+    session.evaluate_at(10.0);
+    let refused =
+        session.execute(Command::ManipulatorMask { manipulator: head, mask: ChannelMask::NONE });
+    assert!(refused.is_err(), "a manipulator must drive a channel");
+    session.undo().expect("undo");
+    assert_eq!(session.project().setup.manipulator(head).expect("head").mask, before);
+    assert_eq!(serde_json::to_string(session.project()).expect("json"), start);
+}
