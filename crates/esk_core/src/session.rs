@@ -178,24 +178,22 @@ impl Session {
     ) -> &EvalBuffers {
         self.prepare(frame);
         self.playback.input_at(frame, &mut self.input);
-        let held: Vec<(usize, DVec3)> = held_controllers
-            .iter()
-            .filter_map(|(set, position)| Some((self.evaluator.slot(*set)?, *position)))
-            .collect();
         let mut driven = false;
-        for &(slot, position) in &held {
-            if self.evaluator.is_top(slot) {
-                self.input[slot] = position;
-            } else {
-                driven = true;
+        for &(set, position) in held_controllers {
+            match self.evaluator.slot(set) {
+                Some(slot) if self.evaluator.is_top(slot) => self.input[slot] = position,
+                Some(_) => driven = true,
+                None => {}
             }
         }
         self.evaluator.evaluate(&self.input, &mut self.buffers);
         if driven {
             // A driven controller is its parent's output plus its input; the parent does not
             // depend on the child, so one more pass with the difference holds it exactly.
-            for &(slot, position) in &held {
-                if !self.evaluator.is_top(slot) {
+            for &(set, position) in held_controllers {
+                if let Some(slot) = self.evaluator.slot(set)
+                    && !self.evaluator.is_top(slot)
+                {
                     let from_parent = self.buffers.controllers[slot] - self.input[slot];
                     self.input[slot] = position - from_parent;
                 }

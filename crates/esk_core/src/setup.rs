@@ -669,10 +669,11 @@ impl Setup {
         Some(MarkerRegion { min: min - DVec3::splat(margin), max: max + DVec3::splat(margin) })
     }
 
-    /// Each marker's share of the blend at `x` (set frame): the set's cardinal functions, the
-    /// output each marker would give if its pose were 1 and every other marker's 0. They sum
-    /// to 1 with a constant or affine tail. `None` without markers or for a singular layout.
-    pub fn marker_weights(&self, id: SetId, x: DVec3) -> Option<Vec<f64>> {
+    /// The set's cardinal functions: evaluated at a controller position (set frame), each
+    /// marker's share of the blend — the output it would give if its pose were 1 and every
+    /// other marker's 0. They sum to 1 with a constant or affine tail. `None` without markers
+    /// or for a singular layout.
+    pub fn marker_weights(&self, id: SetId) -> Option<esk_rbf::Rbf> {
         let set = self.set(id).ok()?;
         let centres: Vec<DVec3> = set.markers.iter().map(|m| m.position).collect();
         if centres.is_empty() {
@@ -680,7 +681,7 @@ impl Setup {
         }
         let identity = esk_rbf::faer::Mat::<f64>::identity(centres.len(), centres.len());
         let (rbf, _) = esk_rbf::try_fit(&centres, identity.as_ref(), &set.options.fit).ok()?;
-        Some(rbf.eval(x))
+        Some(rbf)
     }
 }
 

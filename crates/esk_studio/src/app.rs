@@ -93,6 +93,7 @@ pub struct Studio {
     /// Onion skin: how many earlier poses to draw (0 = off), and their evaluated states.
     ghosts: usize,
     ghost_poses: Vec<esk_core::EvalBuffers>,
+    ghost_input: Vec<DVec3>,
     /// A layer being re-recorded: removed when the new take lands.
     rerecord: Option<esk_core::LayerId>,
     pub(crate) curves_state: crate::curves::CurvesState,
@@ -144,6 +145,7 @@ impl Studio {
             open_dialog: Default::default(),
             ghosts: 0,
             ghost_poses: Vec::new(),
+            ghost_input: Vec::new(),
             rerecord: None,
             autosave,
         }
@@ -197,14 +199,21 @@ impl Studio {
     /// Evaluates the onion-skin poses behind the playhead into their own buffers.
     fn update_ghosts(&mut self) {
         let evaluator = self.session.evaluator();
+        self.ghost_poses.truncate(self.ghosts);
+        if self.ghosts == 0 {
+            return;
+        }
+        // Buffers and input sized for this evaluator (a setup edit recompiles it).
+        let sized = |b: &esk_core::EvalBuffers| {
+            b.controllers.len() == evaluator.set_ids().len()
+                && b.model_from_joint.len() == evaluator.skeleton().len()
+        };
+        self.ghost_poses.retain(sized);
         self.ghost_poses.resize_with(self.ghosts, || evaluator.buffers());
-        let mut input = evaluator.rest_input();
+        self.ghost_input.resize(evaluator.set_ids().len(), DVec3::ZERO);
         for (k, buffers) in self.ghost_poses.iter_mut().enumerate() {
-            if buffers.model_from_joint.len() != evaluator.skeleton().len() {
-                *buffers = evaluator.buffers();
-            }
             let frame = (self.frame - 4.0 * (k + 1) as f64).max(0.0);
-            self.session.evaluate_into(frame, &mut input, buffers);
+            self.session.evaluate_into(frame, &mut self.ghost_input, buffers);
         }
     }
 

@@ -6,11 +6,10 @@ use std::path::Path;
 
 use esk_core::{ManipulatorKind, ManipulatorValue, SetKind};
 use esk_io::{Bvh, BvhImportOptions, GltfScene, Motion};
-use esk_rig::local_to_model;
+use esk_rig::{local_to_model, rigid};
 use glam::DAffine3;
 
 use crate::app::Studio;
-use crate::view::rigid;
 
 /// Clip frames are sampled at this rate from glTF files (BVH files carry their own).
 const GLTF_SAMPLE_FPS: f64 = 30.0;

@@ -24,9 +24,9 @@ struct Sampled {
     revision: u64,
     set: SetId,
     /// Controller input per axis: (frame, value) samples.
-    input: [Vec<[f64; 2]>; 3],
+    input: [Vec<PlotPoint>; 3],
     /// Generated curves: name and samples (degrees for rotations, scene units otherwise).
-    outputs: Vec<(String, Vec<[f64; 2]>)>,
+    outputs: Vec<(String, Vec<PlotPoint>)>,
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -47,16 +47,16 @@ impl Studio {
 
     /// Samples the selected controller and its set's outputs at every frame.
     fn sample_curves(&mut self, set: SetId) -> Sampled {
-        let setup = self.session.project().setup.clone();
         let frames = self.frames() as usize;
-        let evaluator = self.session.evaluator().clone();
+        let setup = &self.session.project().setup;
+        let evaluator = self.session.evaluator();
         let slot = evaluator.slot(set);
-        let kind = setup.set(set).map(|s| s.kind.clone()).ok();
-        let mut input: [Vec<[f64; 2]>; 3] = Default::default();
-        let mut outputs: Vec<(String, Vec<[f64; 2]>)> = Vec::new();
-        // One named curve per animated channel of the set's outputs.
+        let mut input: [Vec<PlotPoint>; 3] = Default::default();
+        let mut outputs: Vec<(String, Vec<PlotPoint>)> = Vec::new();
+        // One named curve per animated channel of the set's outputs (readers hold slots only,
+        // so the session is free to evaluate below).
         let mut channels: Vec<(String, Reader)> = Vec::new();
-        match &kind {
+        match setup.set(set).map(|s| &s.kind).ok() {
             Some(SetKind::Individual { manipulators }) => {
                 for id in manipulators {
                     let (Ok(m), Some(ms)) =
@@ -107,18 +107,18 @@ impl Studio {
             let t = frame as f64;
             if let Some(slot) = slot {
                 for (axis, samples) in input.iter_mut().enumerate() {
-                    samples.push([t, buffers.controllers[slot][axis]]);
+                    samples.push(PlotPoint::new(t, buffers.controllers[slot][axis]));
                 }
             }
             for ((_, read), (_, samples)) in channels.iter().zip(&mut outputs) {
-                samples.push([t, read(buffers)]);
+                samples.push(PlotPoint::new(t, read(buffers)));
             }
         }
         // Constant channels say nothing on a plot.
         outputs.retain(|(_, s)| {
-            let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p[1]), hi.max(p[1]))
-            });
+            let (lo, hi) = s
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
             hi - lo > 1e-9
         });
         Sampled { revision: self.session.revision(), set, input, outputs }
@@ -218,7 +218,7 @@ impl Studio {
                     for (axis, samples) in sampled.input.iter().enumerate() {
                         plot.line(Line::new(
                             format!("input {}", AXES[axis]),
-                            PlotPoints::from(samples.clone()),
+                            PlotPoints::Borrowed(samples),
                         ));
                     }
                     for (layer, keys) in &keys {
@@ -296,7 +296,7 @@ impl Studio {
                 .x_axis_label("frame")
                 .show(ui, |plot| {
                     for (name, samples) in &sampled.outputs {
-                        plot.line(Line::new(name.clone(), PlotPoints::from(samples.clone())));
+                        plot.line(Line::new(name.clone(), PlotPoints::Borrowed(samples)));
                     }
                     plot.vline(VLine::new("playhead", playhead));
                 });

@@ -9,11 +9,11 @@ use esk_core::{
     Camera, ChannelMask, Command, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue,
     Marker, Pole, SetId, SetKind, Setup,
 };
-use esk_rig::{EulerOrder, JointId, Transform};
+use esk_rig::{EulerOrder, JointId, Transform, rigid, rotation_of};
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::app::{Grab, Studio};
-use crate::view::{self, rigid};
+use crate::view;
 
 /// Design-panel inputs that are not part of the document yet.
 #[derive(Debug, Default)]
@@ -35,6 +35,8 @@ pub struct DesignState {
     pub joint_mask: Option<(bool, bool)>,
     /// A locator to aim the knee or elbow of a new IK handle at.
     pub ik_pole: Option<ManipulatorId>,
+    /// The selected set's cardinal functions and the revision and set they were fitted for.
+    pub weights: Option<(u64, SetId, esk_rbf::Rbf)>,
     /// A clip to take a pose from, and its frame.
     pub clip_path: String,
     pub clip_frame: usize,
@@ -519,7 +521,13 @@ impl Studio {
         ui.label(format!("{} markers", set.markers.len()));
         let controller =
             self.session.evaluator().slot(id).map(|slot| self.session.buffers().controllers[slot]);
-        let weights = controller.and_then(|x| setup.marker_weights(id, x)).unwrap_or_default();
+        // The cardinal functions change only with the document: fitted once per revision.
+        let revision = self.session.revision();
+        if self.design.weights.as_ref().is_none_or(|(r, s, _)| (*r, *s) != (revision, id)) {
+            self.design.weights = setup.marker_weights(id).map(|fit| (revision, id, fit));
+        }
+        let fit = self.design.weights.as_ref().map(|(_, _, fit)| fit);
+        let weights = controller.zip(fit).map(|(x, fit)| fit.eval(x)).unwrap_or_default();
         for (index, marker) in set.markers.iter().enumerate() {
             ui.horizontal_wrapped(|ui| {
                 let n = index + 1;
@@ -724,7 +732,7 @@ impl Studio {
                         return None;
                     }
                     let turn = DQuat::from_rotation_arc(from, to);
-                    let parent_rotation = rigid(&parent).to_scale_rotation_translation().1;
+                    let parent_rotation = rotation_of(&parent);
                     value.rotation =
                         (parent_rotation.inverse() * turn * parent_rotation * base.rotation)
                             .normalize();

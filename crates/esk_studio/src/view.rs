@@ -110,12 +110,6 @@ impl OrbitCamera {
     }
 }
 
-/// `m` without its scale: the rigid frame a set or an IK handle lives in.
-pub fn rigid(m: &DAffine3) -> DAffine3 {
-    let (_, rotation, translation) = m.to_scale_rotation_translation();
-    DAffine3::from_rotation_translation(rotation, translation)
-}
-
 /// The colour of set `index` (controllers and markers share it).
 pub fn set_colour(index: usize) -> Color32 {
     const COLOURS: [Color32; 8] = [

@@ -208,3 +208,22 @@ fn the_marker_region_covers_the_markers_and_flags_extrapolation() {
     let mouth = setup.set_by_controller("Mouth").expect("mouth");
     assert!(setup.marker_region(mouth).is_some());
 }
+
+#[test]
+fn marker_weights_are_one_at_their_own_marker_and_sum_to_one() {
+    let (_, setup) = iguana_setup();
+    let tail = setup.set_by_name("Tail").expect("tail set");
+    let markers: Vec<DVec3> =
+        setup.set(tail).expect("set").markers.iter().map(|m| m.position).collect();
+    let fit = setup.marker_weights(tail).expect("cardinal functions");
+    for (i, at) in markers.iter().enumerate() {
+        let w = fit.eval(*at);
+        for (j, wj) in w.iter().enumerate() {
+            let expected = if i == j { 1.0 } else { 0.0 };
+            assert!((wj - expected).abs() < 1e-9, "marker {i}: weight {j} = {wj}");
+        }
+    }
+    let between = 0.5 * (markers[0] + markers[1]) + DVec3::splat(0.01);
+    let sum: f64 = fit.eval(between).iter().sum();
+    assert!((sum - 1.0).abs() < 1e-9, "weights sum to {sum} between markers");
+}
