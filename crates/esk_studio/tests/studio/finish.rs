@@ -276,19 +276,15 @@ fn open_switches_documents_and_asks_before_dropping_edits() {
     assert_eq!(harness.state().session().character().name, "fish");
     assert!(harness.state().session().project().setup.sets().next().is_none(), "blank");
     // An edit, then a demo: the window asks first.
-    harness.get_by_label("Design").click();
-    harness.run_steps(2);
-    harness.get_by_label("IK presets").click();
+    harness.get_by_label("Loop").click();
     harness.run_steps(1);
-    let edited = harness.state().unsaved();
+    assert!(harness.state().unsaved(), "the loop range is an edit");
     harness.get_by_label("Open...").click();
     harness.run_steps(2);
     harness.get_by_label("Demo running-man").click();
     harness.run_steps(2);
-    if edited {
-        assert_eq!(harness.state().session().character().name, "fish", "not dropped unasked");
-        harness.get_by_label("Discard edits and open").click();
-        harness.run_steps(2);
-    }
+    assert_eq!(harness.state().session().character().name, "fish", "not dropped unasked");
+    harness.get_by_label("Discard edits and open").click();
+    harness.run_steps(2);
     assert_eq!(harness.state().session().project().performance.timeline.frames, 25);
 }
