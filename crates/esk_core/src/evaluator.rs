@@ -4,7 +4,7 @@
 use esk_rbf::{FitError, FitReport, Rbf, try_fit};
 use esk_rig::{
     EulerOrder, FabrikOptions, IkGoal, IkReport, JointId, Skeleton, Transform,
-    local_to_model_range, rigid, solve_fabrik, solve_two_bone,
+    local_to_model_range, rigid, rotation_of, solve_fabrik, solve_two_bone,
 };
 use glam::{DAffine3, DQuat, DVec3};
 
@@ -91,6 +91,18 @@ enum CompiledPole {
     None,
 }
 
+/// Where an IK solve gets a joint's model rotation.
+#[derive(Debug, Clone, Copy)]
+enum RotationSource {
+    /// The model root's parent space.
+    Identity,
+    /// Decomposed once per evaluation, before the solves, into `EvalBuffers::rotations`:
+    /// joints outside every IK subtree, which no solve moves.
+    Shared(usize),
+    /// Decomposed when needed: a chain solved earlier may have moved the joint.
+    Fresh(JointId),
+}
+
 #[derive(Debug, Clone)]
 struct CompiledIk {
     slot: usize,
@@ -98,9 +110,14 @@ struct CompiledIk {
     /// Chain joints' rest positions in the chain parent's frame: the solvers' starting pose.
     rest_in_parent: Vec<DVec3>,
     space: Option<JointId>,
+    space_rotation: RotationSource,
+    parent_rotation: RotationSource,
     pole: CompiledPole,
     softness: f64,
     warm: std::ops::Range<usize>,
+    /// Joints below the chain's first joint that are not in the chain, as ranges: composed
+    /// after the solve.
+    followers: Vec<std::ops::Range<usize>>,
 }
 
 /// Why a setup could not be compiled.
@@ -129,6 +146,8 @@ pub struct Evaluator {
     ik: Vec<CompiledIk>,
     /// Joint ranges composed before IK (everything outside IK subtrees).
     fk_before_ik: Vec<std::ops::Range<usize>>,
+    /// Joints whose model rotations the solves share ([`RotationSource::Shared`]).
+    shared_rotation_joints: Vec<JointId>,
     max_channels: usize,
     warm_len: usize,
 }
@@ -148,6 +167,7 @@ pub struct EvalBuffers {
     pub ik: Vec<IkReport>,
     channels: Vec<f64>,
     warm: Vec<DVec3>,
+    rotations: Vec<DQuat>,
 }
 
 impl EvalBuffers {
@@ -187,6 +207,7 @@ impl Evaluator {
             joints: Vec::new(),
             ik: Vec::new(),
             fk_before_ik: Vec::new(),
+            shared_rotation_joints: Vec::new(),
             max_channels: 0,
             warm_len: 0,
             set_ids: set_ids.clone(),
@@ -263,9 +284,12 @@ impl Evaluator {
                         chain,
                         rest_in_parent,
                         space: ik.space,
+                        space_rotation: RotationSource::Identity,
+                        parent_rotation: RotationSource::Identity,
                         pole,
                         softness: ik.softness,
                         warm,
+                        followers: Vec::new(),
                     };
                     self.ik.push(compiled);
                 }
@@ -280,16 +304,29 @@ impl Evaluator {
         for ik in &self.ik {
             skeleton.subtree(ik.chain[0]).for_each(|j| in_ik[j] = true);
         }
-        let mut start = None;
-        for j in 0..=skeleton.len() {
-            match (start, in_ik.get(j).copied().unwrap_or(true)) {
-                (None, false) => start = Some(j),
-                (Some(s), true) => {
-                    self.fk_before_ik.push(s..j);
-                    start = None;
-                }
-                _ => {}
+        self.fk_before_ik = runs(skeleton.len(), |j| !in_ik[j]);
+        let shared = &mut self.shared_rotation_joints;
+        let mut source = |joint: Option<JointId>| match joint {
+            None => RotationSource::Identity,
+            Some(j) if in_ik[j.index()] => RotationSource::Fresh(j),
+            Some(j) => {
+                RotationSource::Shared(shared.iter().position(|s| *s == j).unwrap_or_else(|| {
+                    shared.push(j);
+                    shared.len() - 1
+                }))
             }
+        };
+        for ik in &mut self.ik {
+            ik.space_rotation = source(ik.space);
+            ik.parent_rotation = source(skeleton.parent(ik.chain[0]));
+            let subtree = skeleton.subtree(ik.chain[0]);
+            let offset = subtree.start;
+            let mut follows = vec![true; subtree.len()];
+            ik.chain.iter().for_each(|c| follows[c.index() - offset] = false);
+            ik.followers = runs(follows.len(), |j| follows[j])
+                .into_iter()
+                .map(|r| r.start + offset..r.end + offset)
+                .collect();
         }
     }
 
@@ -303,6 +340,7 @@ impl Evaluator {
             ik: vec![IkReport { reached: true, error: 0.0, iterations: 0 }; self.ik.len()],
             channels: vec![0.0; self.max_channels],
             warm: vec![DVec3::NAN; self.warm_len],
+            rotations: vec![DQuat::IDENTITY; self.shared_rotation_joints.len()],
         }
     }
 
@@ -385,20 +423,22 @@ impl Evaluator {
                 &mut buffers.model_from_joint,
             );
         }
-        // Handles usually share one space joint (the root): decompose it once.
-        let mut space_cache: Option<(Option<JointId>, DAffine3, DQuat)> = None;
+        for (rotation, joint) in buffers.rotations.iter_mut().zip(&self.shared_rotation_joints) {
+            *rotation = rotation_of(&buffers.model_from_joint[joint.index()]);
+        }
         for (i, ik) in self.ik.iter().enumerate() {
             let value = buffers.values[ik.slot];
             let model = &buffers.model_from_joint;
-            let (space, space_rotation) = match space_cache {
-                Some((joint, space, rotation)) if joint == ik.space => (space, rotation),
-                _ => {
-                    let space = ik.space.map_or(DAffine3::IDENTITY, |s| rigid(&model[s.index()]));
-                    let rotation = DQuat::from_mat3(&space.matrix3);
-                    space_cache = Some((ik.space, space, rotation));
-                    (space, rotation)
-                }
+            let rotation = |source: RotationSource| match source {
+                RotationSource::Identity => DQuat::IDENTITY,
+                RotationSource::Shared(r) => buffers.rotations[r],
+                RotationSource::Fresh(j) => rotation_of(&model[j.index()]),
             };
+            let space_rotation = rotation(ik.space_rotation);
+            let space = DAffine3::from_rotation_translation(
+                space_rotation,
+                ik.space.map_or(DVec3::ZERO, |s| model[s.index()].translation),
+            );
             let pole = match ik.pole {
                 CompiledPole::InSpace(p) => Some(space.transform_point3(p)),
                 CompiledPole::Locator { slot, parent } => {
@@ -406,6 +446,13 @@ impl Evaluator {
                     Some(frame.transform_point3(buffers.values[slot].translation))
                 }
                 CompiledPole::None => None,
+            };
+            let goal = IkGoal {
+                target: space.transform_point3(value.translation),
+                end_rotation: Some(space_rotation * value.rotation),
+                pole,
+                softness: ik.softness,
+                parent_rotation: Some(rotation(ik.parent_rotation)),
             };
             // The chain starts from its rest pose under its (already composed) parent; the
             // solvers read only these translations of the chain joints.
@@ -415,12 +462,6 @@ impl Evaluator {
             for (j, rest) in ik.chain.iter().zip(&ik.rest_in_parent) {
                 buffers.model_from_joint[j.index()].translation = parent.transform_point3(*rest);
             }
-            let goal = IkGoal {
-                target: space.transform_point3(value.translation),
-                end_rotation: Some(space_rotation * value.rotation),
-                pole,
-                softness: ik.softness,
-            };
             buffers.ik[i] = if let [a, b, c] = ik.chain[..] {
                 solve_two_bone(
                     skeleton,
@@ -443,15 +484,13 @@ impl Evaluator {
                 )
             };
             // The solver updated the chain; the rest of the subtree below its first joint follows.
-            for j in skeleton.subtree(ik.chain[0]) {
-                if !ik.chain.iter().any(|c| c.index() == j) {
-                    local_to_model_range(
-                        skeleton,
-                        &buffers.locals,
-                        j..j + 1,
-                        &mut buffers.model_from_joint,
-                    );
-                }
+            for range in &ik.followers {
+                local_to_model_range(
+                    skeleton,
+                    &buffers.locals,
+                    range.clone(),
+                    &mut buffers.model_from_joint,
+                );
             }
         }
     }
@@ -529,6 +568,23 @@ impl Evaluator {
             ),
         })
     }
+}
+
+/// The maximal runs of `0..len` where `keep` holds.
+fn runs(len: usize, keep: impl Fn(usize) -> bool) -> Vec<std::ops::Range<usize>> {
+    let mut runs = Vec::new();
+    let mut start = None;
+    for j in 0..=len {
+        match (start, j < len && keep(j)) {
+            (None, true) => start = Some(j),
+            (Some(s), false) => {
+                runs.push(s..j);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    runs
 }
 
 #[inline]

@@ -54,7 +54,8 @@ pub fn to_log(reference: DQuat, rotation: DQuat) -> DVec3 {
 /// The rotation of log-map channels `v` about `reference`; `v` is not clamped, so
 /// extrapolation keeps turning.
 pub fn from_log(reference: DQuat, v: DVec3) -> DQuat {
-    (reference * quat_exp(v)).normalize()
+    // Both factors are unit, so the product is unit to rounding: no normalisation needed.
+    reference * quat_exp(v)
 }
 
 /// `angle + 2πk` closest to `near` (radians).

@@ -20,12 +20,15 @@ pub struct IkGoal {
     /// Soft reach in [0, 1): the last fraction of the reach over which the chain eases into full
     /// extension instead of snapping straight. 0 = hard reach.
     pub softness: f64,
+    /// The rotation of the chain parent's model transform ([`crate::rotation_of`]), when the
+    /// caller already has it (several chains often hang from one joint); `None` decomposes it.
+    pub parent_rotation: Option<DQuat>,
 }
 
 impl IkGoal {
     /// A goal with only a target: no pole, no end orientation, hard reach.
     pub fn at(target: DVec3) -> Self {
-        Self { target, end_rotation: None, pole: None, softness: 0.0 }
+        Self { target, end_rotation: None, pole: None, softness: 0.0, parent_rotation: None }
     }
 }
 
@@ -93,7 +96,14 @@ pub fn solve_two_bone(
     let sin_upper = (one_minus_cos * one_plus_cos).sqrt().min(1.0);
     let knee = a + upper * (cos_upper * aim + sin_upper * bend);
     let end = a + reach * aim;
-    let end_parent = aim_chain(skeleton, &chain, &[a, knee, end], locals, model_from_joint);
+    let end_parent = aim_chain(
+        skeleton,
+        &chain,
+        &[a, knee, end],
+        goal.parent_rotation,
+        locals,
+        model_from_joint,
+    );
     let reach = Reach { length: upper + lower, tolerance: TWO_BONE_TOLERANCE, iterations: 0 };
     finish(chain[2], end_parent, goal, reach, locals, model_from_joint)
 }
@@ -133,24 +143,28 @@ pub fn solve_fabrik(
     if points.iter().all(|p| p.is_finite()) {
         points.iter_mut().for_each(|p| *p = root_space.transform_point3(*p));
     } else {
-        // A cold start turns the whole chain about its root toward the target first:
-        // FABRIK crawls when it has to fold a chain back through its root.
         (0..n).for_each(|i| points[i] = position(i, model_from_joint));
-        if let (Some(from), Some(to)) =
-            ((points[n - 1] - root).try_normalize(), (goal.target - root).try_normalize())
-        {
-            let turn = rotation_arc(from, to);
-            points.iter_mut().for_each(|p| *p = root + turn * (*p - root));
-        }
+    }
+    // Turn the starting pose about its root so its end points at the target: a swinging
+    // target then needs only the change of shape solved, and a cold start need not fold the
+    // chain back through its root, where FABRIK crawls.
+    let to_target = goal.target - root;
+    let end = points[n - 1] - root;
+    let length_product = (end.length_squared() * to_target.length_squared()).sqrt();
+    if let Some(arc) = arc_unnormalized(end, to_target, length_product) {
+        let turn = arc.normalize();
+        points.iter_mut().for_each(|p| *p = root + turn * (*p - root));
     }
     points[0] = root;
     let mut iterations = 0;
-    if root.distance(goal.target) >= total {
+    let distance = to_target.length();
+    if distance >= total {
         let aim = (goal.target - root).try_normalize().unwrap_or(DVec3::X);
         for i in 0..n - 1 {
             points[i + 1] = points[i] + length(i) * aim;
         }
     } else {
+        bend_if_straight(points, &cached[..(n - 1).min(MAX_CACHED_BONES)], total, distance, goal);
         let tolerance = options.tolerance * total;
         for _ in 0..options.max_iterations {
             if points[n - 1].distance(goal.target) <= tolerance {
@@ -167,11 +181,48 @@ pub fn solve_fabrik(
             }
         }
     }
-    let end_parent = aim_chain(skeleton, chain, points, locals, model_from_joint);
+    let end_parent =
+        aim_chain(skeleton, chain, points, goal.parent_rotation, locals, model_from_joint);
     let space_from_model = root_space.inverse();
     points.iter_mut().for_each(|p| *p = space_from_model.transform_point3(*p));
     let reach = Reach { length: total, tolerance: options.tolerance, iterations };
     finish(chain[n - 1], end_parent, goal, reach, locals, model_from_joint)
+}
+
+/// FABRIK cannot bend a straight chain whose target lies on its line (every pass keeps the
+/// points collinear), as when a target comes back in from beyond reach. Such a chain starts
+/// instead from a shallow arc of its length over the root–target chord, bent toward the pole
+/// (or any side).
+fn bend_if_straight(
+    points: &mut [DVec3],
+    bone_lengths: &[f64],
+    total: f64,
+    distance: f64,
+    goal: &IkGoal,
+) {
+    let n = points.len();
+    let root = points[0];
+    let Some(axis) = (goal.target - root).try_normalize() else {
+        return;
+    };
+    let off_line = |p: DVec3| {
+        let v = p - root;
+        (v - axis * v.dot(axis)).length_squared()
+    };
+    let straight_tolerance = (1e-6 * total).powi(2);
+    if points[1..n - 1].iter().any(|p| off_line(*p) > straight_tolerance) {
+        return;
+    }
+    let hint = goal.pole.map_or(axis.any_orthonormal_vector(), |pole| pole - root);
+    let side = perpendicular_part(hint, axis).unwrap_or_else(|| axis.any_orthonormal_vector());
+    // A circular arc of length L over a chord d has sagitta ≈ √(3L(L − d)/8).
+    let sagitta = (3.0 * total * (total - distance) / 8.0).sqrt();
+    let mut along = 0.0;
+    for (bone, point) in points[1..n - 1].iter_mut().enumerate() {
+        along += bone_lengths.get(bone).copied().unwrap_or(total / (n - 1) as f64);
+        let s = along / total;
+        *point = root + axis * (s * distance) + side * (sagitta * (std::f64::consts::PI * s).sin());
+    }
 }
 
 /// Bones whose lengths FABRIK keeps on the stack.
@@ -207,15 +258,24 @@ fn perpendicular_part(v: DVec3, unit_axis: DVec3) -> Option<DVec3> {
     (perpendicular.length() > 1e-9 * v.length().max(1e-300)).then(|| perpendicular.normalize())
 }
 
-/// The shortest rotation taking unit `from` to unit `to`. Unlike glam's, tiny arcs are kept
-/// (not snapped to identity), so solves stay equivariant to 1e-15 under rigid motion.
-fn rotation_arc(from: DVec3, to: DVec3) -> DQuat {
+/// The shortest rotation taking the direction of `from` to that of `to`, as a quaternion of
+/// length `2·|from|·|to|·cos(θ/2)` (normalise before use); `length_product` is `|from|·|to|`.
+/// Unlike glam's `from_rotation_arc`, tiny arcs are kept (not snapped to identity), so solves
+/// stay equivariant to 1e-15 under rigid motion.
+/// `None` when either vector is zero or not finite. One square root fewer than normalising
+/// both vectors first, and the caller folds the normalisation into its own.
+#[inline]
+fn arc_unnormalized(from: DVec3, to: DVec3, length_product: f64) -> Option<DQuat> {
+    if !(length_product > 0.0 && length_product.is_finite()) {
+        return None;
+    }
     let dot = from.dot(to);
-    if dot < -1.0 + 1e-12 {
-        return DQuat::from_axis_angle(from.any_orthonormal_vector(), std::f64::consts::PI);
+    if dot < (-1.0 + 1e-12) * length_product {
+        let axis = from.any_orthonormal_vector();
+        return Some(DQuat::from_xyzw(axis.x, axis.y, axis.z, 0.0));
     }
     let c = from.cross(to);
-    DQuat::from_xyzw(c.x, c.y, c.z, 1.0 + dot).normalize()
+    Some(DQuat::from_xyzw(c.x, c.y, c.z, length_product + dot))
 }
 
 fn parent_model(skeleton: &Skeleton, joint: JointId, model_from_joint: &[DAffine3]) -> DAffine3 {
@@ -230,11 +290,12 @@ fn aim_chain(
     skeleton: &Skeleton,
     chain: &[JointId],
     points: &[DVec3],
+    parent_rotation: Option<DQuat>,
     locals: &mut [Transform],
     model_from_joint: &mut [DAffine3],
 ) -> (DAffine3, DQuat) {
     let mut parent = parent_model(skeleton, chain[0], model_from_joint);
-    let mut parent_rotation = rotation_of(&parent);
+    let mut parent_rotation = parent_rotation.unwrap_or_else(|| rotation_of(&parent));
     for (i, pair) in chain.windows(2).enumerate() {
         let (joint, child) = (pair[0].index(), pair[1].index());
         let local = locals[joint];
@@ -243,11 +304,12 @@ fn aim_chain(
         let child_offset =
             parent.matrix3 * (local.rotation * (local.scale * locals[child].translation));
         let mut rotation = parent_rotation * local.rotation;
-        if let (Some(from), Some(to)) =
-            (child_offset.try_normalize(), (points[i + 1] - origin).try_normalize())
-        {
-            rotation = (rotation_arc(from, to) * rotation).normalize();
-            locals[joint].rotation = (parent_rotation.conjugate() * rotation).normalize();
+        let to = points[i + 1] - origin;
+        let length_product = (child_offset.length_squared() * to.length_squared()).sqrt();
+        if let Some(arc) = arc_unnormalized(child_offset, to, length_product) {
+            // Unit quaternions' products stay unit to rounding: one normalisation suffices.
+            rotation = (arc * rotation).normalize();
+            locals[joint].rotation = parent_rotation.conjugate() * rotation;
         }
         let joint_model = parent * locals[joint].to_affine();
         model_from_joint[joint] = joint_model;

@@ -138,7 +138,9 @@ pub fn quat_exp(v: DVec3) -> DQuat {
     if angle < 1e-12 {
         return DQuat::from_xyzw(0.5 * v.x, 0.5 * v.y, 0.5 * v.z, 1.0).normalize();
     }
-    DQuat::from_axis_angle(v / angle, angle)
+    let (sine, cosine) = (0.5 * angle).sin_cos();
+    let scale = sine / angle;
+    DQuat::from_xyzw(v.x * scale, v.y * scale, v.z * scale, cosine)
 }
 
 /// Geodesic angle between two rotations, radians in [0, π].
