@@ -1,5 +1,6 @@
 //! Evaluation of the iguana setup (top controllers in → model-space joint matrices out), for
 //! one character and for a crowd of 10,000 at 1 and 2 threads. Run with `benches/run.sh`.
+//! Inputs are the scripted crawl, computed before timing.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -10,11 +11,16 @@ use esk_core::{EvalBuffers, Evaluator};
 use glam::DVec3;
 
 const CROWD: usize = 10_000;
+/// Frames of scripted input computed before timing (24 s at 30 fps): the benches time the
+/// evaluation alone, not the script that stands in for a performer.
+const INPUT_FRAMES: usize = 720;
 
 struct Crowd {
     evaluator: Evaluator,
-    script: IguanaScript,
-    members: Vec<(Vec<DVec3>, EvalBuffers)>,
+    /// `INPUT_FRAMES` inputs of `sets` positions each, frame after frame.
+    inputs: Vec<DVec3>,
+    sets: usize,
+    members: Vec<EvalBuffers>,
 }
 
 impl Crowd {
@@ -22,29 +28,44 @@ impl Crowd {
         let (character, setup) = iguana_setup();
         let evaluator = Evaluator::new(&character, &setup).expect("compile");
         let script = IguanaScript::new(&setup, &evaluator).expect("script");
-        let members = (0..size)
+        let mut input = evaluator.rest_input();
+        let sets = input.len();
+        let mut inputs = Vec::with_capacity(INPUT_FRAMES * sets);
+        for frame in 0..INPUT_FRAMES {
+            script.input_at(frame as f64 / 30.0, &mut input);
+            inputs.extend_from_slice(&input);
+        }
+        let mut crowd = Self { evaluator, inputs, sets, members: Vec::new() };
+        crowd.members = (0..size)
             .map(|i| {
-                let mut input = evaluator.rest_input();
-                script.input_at(i as f64 * 0.037, &mut input);
-                let mut buffers = evaluator.buffers();
-                evaluator.evaluate(&input, &mut buffers);
-                (input, buffers)
+                let mut buffers = crowd.evaluator.buffers();
+                crowd.evaluator.evaluate(crowd.input(Self::phase(i)), &mut buffers);
+                buffers
             })
             .collect();
-        Self { evaluator, script, members }
+        crowd
     }
 
-    /// One frame for every member, split over `threads` scoped threads.
-    fn frame(&mut self, time_s: f64, threads: usize) {
+    /// Members walk the same crawl at different phases.
+    fn phase(member: usize) -> usize {
+        member * 7
+    }
+
+    fn input(&self, frame: usize) -> &[DVec3] {
+        let start = (frame % INPUT_FRAMES) * self.sets;
+        &self.inputs[start..start + self.sets]
+    }
+
+    /// Frame `frame` for every member, split over `threads` scoped threads.
+    fn frame(&mut self, frame: usize, threads: usize) {
         let chunk = self.members.len().div_ceil(threads);
-        let (evaluator, script) = (&self.evaluator, &self.script);
+        let (evaluator, inputs, sets) = (&self.evaluator, &self.inputs, self.sets);
         std::thread::scope(|scope| {
             for (t, part) in self.members.chunks_mut(chunk).enumerate() {
                 scope.spawn(move || {
-                    for (i, (input, buffers)) in part.iter_mut().enumerate() {
-                        let phase = (t * chunk + i) as f64 * 0.037;
-                        script.input_at(time_s + phase, input);
-                        evaluator.evaluate(input, buffers);
+                    for (i, buffers) in part.iter_mut().enumerate() {
+                        let f = (frame + Self::phase(t * chunk + i)) % INPUT_FRAMES;
+                        evaluator.evaluate(&inputs[f * sets..(f + 1) * sets], buffers);
                     }
                 });
             }
@@ -54,16 +75,16 @@ impl Crowd {
 
 fn single(c: &mut Criterion) {
     let mut crowd = Crowd::new(1);
-    let mut time_s = 0.0;
+    let mut frame = 0;
     let mut group = c.benchmark_group("iguana");
     group.throughput(Throughput::Elements(1));
     group.bench_function("evaluate_one", |b| {
         b.iter(|| {
-            time_s += 1.0 / 30.0;
-            let (input, buffers) = &mut crowd.members[0];
-            crowd.script.input_at(time_s, input);
-            crowd.evaluator.evaluate(black_box(input), buffers);
-            black_box(&buffers.model_from_joint);
+            frame += 1;
+            let start = (frame % INPUT_FRAMES) * crowd.sets;
+            let input = &crowd.inputs[start..start + crowd.sets];
+            crowd.evaluator.evaluate(black_box(input), &mut crowd.members[0]);
+            black_box(&crowd.members[0].model_from_joint);
         })
     });
     group.finish();
@@ -75,14 +96,14 @@ fn crowd(c: &mut Criterion) {
     group.sample_size(20).measurement_time(Duration::from_secs(8));
     group.throughput(Throughput::Elements(CROWD as u64));
     for threads in [1, 2] {
-        let mut time_s = 0.0;
+        let mut frame = 0;
         group.bench_with_input(
             BenchmarkId::new("frame_10000", threads),
             &threads,
             |b, &threads| {
                 b.iter(|| {
-                    time_s += 1.0 / 30.0;
-                    crowd.frame(time_s, threads);
+                    frame += 1;
+                    crowd.frame(frame, threads);
                 })
             },
         );
