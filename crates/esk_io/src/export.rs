@@ -72,7 +72,7 @@ pub enum ExportError {
 }
 
 /// Encodes a bake of `session`'s performance. A glTF character file is found relative to
-/// `project_dir` and carried whole (meshes, skins, materials dropped as on any rewrite); without
+/// `project_dir` and carried whole (meshes, skins, materials and textures kept as on any rewrite); without
 /// a directory, or for a BVH character, the `.glb` holds the skeleton and the clip.
 pub fn encode(
     session: &Session,
@@ -168,8 +168,9 @@ fn parent_world_rotations(
 }
 
 /// A built-in creature as a glTF scene: its skeleton and its skinned body in the rest pose.
+/// Its body carries one material in the creature's colour.
 pub fn creature_scene(creature: Creature, character: &Character, mesh: &CreatureMesh) -> GltfScene {
-    GltfScene::from_skinned_mesh(
+    let mut scene = GltfScene::from_skinned_mesh(
         creature.name(),
         &character.skeleton,
         &character.rest_model,
@@ -177,7 +178,21 @@ pub fn creature_scene(creature: Creature, character: &Character, mesh: &Creature
         &mesh.normals,
         &mesh.triangles,
         &mesh.influences,
-    )
+    );
+    // glTF colour factors are linear; the creature's colour is sRGB.
+    let linear = |c: u8| {
+        let c = f64::from(c) / 255.0;
+        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    };
+    let [r, g, b] = creature.colour().map(linear);
+    scene.look.materials.push(serde_json::json!({
+        "name": format!("{}_skin", creature.name()),
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [r, g, b, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.75,
+        },
+    }));
+    scene.meshes.iter_mut().flat_map(|m| &mut m.primitives).for_each(|p| p.material = Some(0));
+    scene
 }
 
 /// The character as a glTF scene to carry the clip, with each joint's node index: a built-in
@@ -224,6 +239,7 @@ fn scene_of(
                 skins: Vec::new(),
                 meshes: Vec::new(),
                 clips: Vec::new(),
+                look: crate::GltfLook::default(),
             };
             Ok((scene, in_order))
         }

@@ -60,26 +60,85 @@ pub struct GltfSkin {
 }
 
 /// One drawable piece of a mesh.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct GltfPrimitive {
     /// Bind-pose positions, mesh space.
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
+    /// `TANGENT` (xyz, w = handedness), when present.
+    pub tangents: Vec<[f32; 4]>,
+    /// `TEXCOORD_0`, `TEXCOORD_1`, … as floats.
+    pub texcoords: Vec<Vec<[f32; 2]>>,
+    /// `COLOR_0` as linear RGBA floats, when present.
+    pub colors: Option<Vec<[f32; 4]>>,
     /// Triangle indices; `None` in the file means sequential.
     pub indices: Option<Vec<u32>>,
-    /// Skin influences (JOINTS_0/WEIGHTS_0) with weights renormalised to sum to 1.
+    /// Skin influences with weights renormalised to sum to 1: every `JOINTS_n`/`WEIGHTS_n`
+    /// set merged, the four largest kept per vertex.
     pub influences: Option<Vec<Influences>>,
     /// Smallest and largest weight sum as stored, before renormalising.
     pub raw_weight_sums: Option<(f32, f32)>,
+    /// Vertices with more than four influences, and the largest share of a vertex's weight
+    /// that keeping four dropped (before renormalising the rest).
+    pub influences_dropped: Option<(usize, f32)>,
+    /// Index into [`GltfScene::look`]'s materials.
+    pub material: Option<usize>,
+    /// The topology as a glTF mode when not triangles (0 points, 1 lines, 5 strips, …).
+    pub mode: Option<u32>,
     pub attributes: Vec<String>,
-    pub morph_targets: usize,
+    pub morph_targets: Vec<GltfMorphTarget>,
+}
+
+/// One morph target of a primitive: per-vertex displacements (empty when not given).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GltfMorphTarget {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub tangents: Vec<Vec3>,
 }
 
 /// A mesh: a name and its primitives.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct GltfMesh {
     pub name: Option<String>,
     pub primitives: Vec<GltfPrimitive>,
+    /// Default morph-target weights.
+    pub weights: Option<Vec<f32>>,
+    /// The mesh's `extras` as written (exporters keep morph-target names there).
+    pub extras: Option<serde_json::Value>,
+}
+
+/// How the scene looks, carried through a rewrite unchanged: materials, textures and samplers
+/// as the file wrote them (JSON, extensions included), images with their bytes.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GltfLook {
+    pub materials: Vec<serde_json::Value>,
+    pub textures: Vec<serde_json::Value>,
+    pub samplers: Vec<serde_json::Value>,
+    pub images: Vec<GltfImage>,
+    /// Extensions named inside the above (for `extensionsUsed`), and those of them the file
+    /// required.
+    pub extensions_used: Vec<String>,
+    pub extensions_required: Vec<String>,
+}
+
+/// An image's encoded bytes (PNG, JPEG, …), or where it was meant to be when the file
+/// referred to an image that was not there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfImage {
+    pub name: Option<String>,
+    pub mime_type: Option<String>,
+    pub source: ImageSource,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ImageSource {
+    Bytes(Vec<u8>),
+    /// An external file that could not be read at import: kept as a reference.
+    Missing {
+        uri: String,
+        reason: String,
+    },
 }
 
 /// What a channel animates.
@@ -134,6 +193,7 @@ pub struct GltfScene {
     pub skins: Vec<GltfSkin>,
     pub meshes: Vec<GltfMesh>,
     pub clips: Vec<GltfClip>,
+    pub look: GltfLook,
 }
 
 impl GltfScene {
@@ -181,6 +241,7 @@ impl GltfScene {
             skins: Vec::new(),
             meshes: Vec::new(),
             clips: Vec::new(),
+            look: GltfLook::default(),
         };
         let data = |buffer: gltf::Buffer| buffers.get(buffer.index()).map(Vec::as_slice);
         for skin in document.skins() {
@@ -201,10 +262,17 @@ impl GltfScene {
                 skeleton: skin.skeleton().map(|n| n.index()),
             });
         }
+        let raw = raw_json(bytes);
         for mesh in document.meshes() {
             let primitives = mesh.primitives().map(|p| primitive(&p, data)).collect();
-            scene.meshes.push(GltfMesh { name: mesh.name().map(str::to_owned), primitives });
+            scene.meshes.push(GltfMesh {
+                name: mesh.name().map(str::to_owned),
+                primitives,
+                weights: mesh.weights().map(<[f32]>::to_vec),
+                extras: raw.as_ref().and_then(|r| r["meshes"][mesh.index()].get("extras")).cloned(),
+            });
         }
+        scene.look = look(&gltf, raw.as_ref(), &buffers, path);
         for animation in document.animations() {
             let mut channels = Vec::new();
             for c in animation.channels() {
@@ -294,40 +362,260 @@ where
     let positions: Vec<Vec3> =
         reader.read_positions().map(|r| r.map(Vec3::from).collect()).unwrap_or_default();
     let normals = reader.read_normals().map(|r| r.map(Vec3::from).collect()).unwrap_or_default();
+    let tangents = reader.read_tangents().map(Iterator::collect).unwrap_or_default();
+    let texcoords = (0..)
+        .map_while(|set| reader.read_tex_coords(set).map(|t| t.into_f32().collect()))
+        .collect();
+    let colors = reader.read_colors(0).map(|c| c.into_rgba_f32().collect());
     let indices = reader.read_indices().map(|r| r.into_u32().collect());
-    let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|r| r.into_u16().collect());
-    let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|r| r.into_f32().collect());
-    let (influences, raw_weight_sums) = match (joints, weights) {
-        (Some(joints), Some(weights)) => {
-            let sums: Vec<f32> = weights.iter().map(|w| w.iter().sum()).collect();
-            let range = sums
-                .iter()
-                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), s| (lo.min(*s), hi.max(*s)));
-            let influences = joints
-                .iter()
-                .zip(&weights)
-                .map(|(j, w)| {
-                    let sum: f32 = w.iter().sum();
-                    // Most real files do not sum to 1: renormalise, or bind fully to the first joint.
-                    let weights = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0, 0.0, 0.0, 0.0] };
-                    Influences { joints: *j, weights }
-                })
-                .collect();
-            (Some(influences), Some(range))
-        }
-        _ => (None, None),
-    };
+    let sets: Vec<InfluenceSet> = (0..)
+        .map_while(|set| {
+            let joints = reader.read_joints(set)?.into_u16().collect();
+            let weights = reader.read_weights(set)?.into_f32().collect();
+            Some((joints, weights))
+        })
+        .collect();
+    let merged = merge_influences(&sets);
+    let morph_targets = reader
+        .read_morph_targets()
+        .map(|(positions, normals, tangents)| GltfMorphTarget {
+            positions: positions.map(|r| r.map(Vec3::from).collect()).unwrap_or_default(),
+            normals: normals.map(|r| r.map(Vec3::from).collect()).unwrap_or_default(),
+            tangents: tangents.map(|r| r.map(Vec3::from).collect()).unwrap_or_default(),
+        })
+        .collect();
     let mut attributes: Vec<String> =
         p.attributes().map(|(semantic, _)| semantic.to_string()).collect();
     attributes.sort();
     GltfPrimitive {
         positions,
         normals,
+        tangents,
+        texcoords,
+        colors,
         indices,
-        influences,
-        raw_weight_sums,
+        influences: merged.as_ref().map(|m| m.influences.clone()),
+        raw_weight_sums: merged.as_ref().map(|m| m.raw_sums),
+        influences_dropped: merged.and_then(|m| m.dropped),
+        material: p.material().index(),
+        mode: Some(p.mode().as_gl_enum())
+            .filter(|m| *m != gltf::mesh::Mode::Triangles.as_gl_enum()),
         attributes,
-        morph_targets: p.morph_targets().count(),
+        morph_targets,
+    }
+}
+
+/// One `JOINTS_n`/`WEIGHTS_n` pair, per vertex.
+type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
+
+struct MergedInfluences {
+    influences: Vec<Influences>,
+    raw_sums: (f32, f32),
+    dropped: Option<(usize, f32)>,
+}
+
+/// Every `JOINTS_n`/`WEIGHTS_n` set merged per vertex (a joint named twice counts once, with
+/// the summed weight), the four largest kept and renormalised to sum to 1.
+fn merge_influences(sets: &[InfluenceSet]) -> Option<MergedInfluences> {
+    let vertices = sets.iter().map(|(j, w)| j.len().min(w.len())).min()?;
+    let mut raw_sums = (f32::INFINITY, f32::NEG_INFINITY);
+    let (mut dropped_vertices, mut dropped_share) = (0, 0.0f32);
+    let mut pairs: Vec<(u16, f32)> = Vec::with_capacity(4 * sets.len());
+    let influences = (0..vertices)
+        .map(|v| {
+            pairs.clear();
+            for (joints, weights) in sets {
+                for (joint, weight) in joints[v].iter().zip(weights[v]) {
+                    match pairs.iter_mut().find(|(j, _)| j == joint) {
+                        Some((_, w)) => *w += weight,
+                        None => pairs.push((*joint, weight)),
+                    }
+                }
+            }
+            let sum: f32 = pairs.iter().map(|(_, w)| w).sum();
+            raw_sums = (raw_sums.0.min(sum), raw_sums.1.max(sum));
+            // Largest first; equal weights keep their file order.
+            pairs.sort_by(|a, b| b.1.total_cmp(&a.1));
+            let dropped: f32 = pairs.iter().skip(4).map(|(_, w)| w.max(0.0)).sum();
+            if dropped > 0.0 {
+                dropped_vertices += 1;
+                dropped_share = dropped_share.max(dropped / sum);
+            }
+            let mut out = Influences { joints: [0; 4], weights: [0.0; 4] };
+            for (slot, (joint, weight)) in pairs.iter().take(4).enumerate() {
+                out.joints[slot] = *joint;
+                out.weights[slot] = *weight;
+            }
+            // Most real files do not sum to 1: renormalise, or bind fully to the first joint.
+            let kept: f32 = out.weights.iter().sum();
+            out.weights =
+                if kept > 0.0 { out.weights.map(|w| w / kept) } else { [1.0, 0.0, 0.0, 0.0] };
+            out
+        })
+        .collect();
+    let dropped = (dropped_vertices > 0).then_some((dropped_vertices, dropped_share));
+    Some(MergedInfluences { influences, raw_sums, dropped })
+}
+
+/// The JSON text of a `.glb` (its JSON chunk) or `.gltf`, parsed as plain JSON: what the
+/// look is copied from, extensions and extras included.
+fn raw_json(bytes: &[u8]) -> Option<serde_json::Value> {
+    let json = if bytes.starts_with(b"glTF") {
+        let length = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
+        bytes.get(20..20usize.checked_add(length)?)?
+    } else {
+        bytes
+    };
+    serde_json::from_slice(json).ok()
+}
+
+/// Materials, textures, samplers and images, as the file has them.
+fn look(
+    gltf: &gltf::Gltf,
+    raw: Option<&serde_json::Value>,
+    buffers: &[Vec<u8>],
+    path: &Path,
+) -> GltfLook {
+    let Some(raw) = raw else { return GltfLook::default() };
+    let array = |key: &str| raw.get(key).and_then(|v| v.as_array()).cloned().unwrap_or_default();
+    // From the raw JSON, not gltf's `Image::source`, which unwraps a missing `mimeType`.
+    let images = array("images")
+        .iter()
+        .enumerate()
+        .map(|(i, image)| {
+            let name = image.get("name").and_then(|n| n.as_str()).map(str::to_owned);
+            let declared = image.get("mimeType").and_then(|m| m.as_str()).map(str::to_owned);
+            let source = match (
+                image.get("bufferView").and_then(serde_json::Value::as_u64),
+                image.get("uri").and_then(|u| u.as_str()),
+            ) {
+                (Some(v), _) => gltf
+                    .document
+                    .views()
+                    .nth(v as usize)
+                    .and_then(|view| {
+                        buffers
+                            .get(view.buffer().index())?
+                            .get(view.offset()..view.offset() + view.length())
+                    })
+                    .map_or_else(
+                        || ImageSource::Missing {
+                            uri: String::new(),
+                            reason: format!("images[{i}].bufferView {v} is not in the file"),
+                        },
+                        |bytes| ImageSource::Bytes(bytes.to_vec()),
+                    ),
+                (None, Some(uri)) => image_from_uri(uri, path),
+                (None, None) => ImageSource::Missing {
+                    uri: String::new(),
+                    reason: format!("images[{i}] has no data"),
+                },
+            };
+            let mime_type = declared
+                .or_else(|| image.get("uri").and_then(|u| u.as_str()).and_then(mime_of))
+                .or_else(|| match &source {
+                    ImageSource::Bytes(bytes) => sniff_mime(bytes),
+                    ImageSource::Missing { .. } => None,
+                });
+            GltfImage { name, mime_type, source }
+        })
+        .collect();
+    let mut look = GltfLook {
+        materials: array("materials"),
+        textures: array("textures"),
+        samplers: array("samplers"),
+        images,
+        ..GltfLook::default()
+    };
+    let mut named = std::collections::BTreeSet::new();
+    for value in look
+        .materials
+        .iter()
+        .chain(&look.textures)
+        .chain(&look.samplers)
+        .chain(array("images").iter())
+    {
+        extension_names(value, &mut named);
+    }
+    look.extensions_used = named.into_iter().collect();
+    look.extensions_required = gltf
+        .document
+        .extensions_required()
+        .filter(|e| look.extensions_used.iter().any(|u| u == e))
+        .map(str::to_owned)
+        .collect();
+    look
+}
+
+fn image_from_uri(uri: &str, path: &Path) -> ImageSource {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        return match rest.split_once(";base64,") {
+            Some((_, encoded)) => match base64::engine::general_purpose::STANDARD.decode(encoded) {
+                Ok(bytes) => ImageSource::Bytes(bytes),
+                Err(e) => ImageSource::Missing {
+                    uri: "data:…".into(),
+                    reason: format!("bad base64: {e}"),
+                },
+            },
+            None => ImageSource::Missing {
+                uri: "data:…".into(),
+                reason: "not a base64 data URI".into(),
+            },
+        };
+    }
+    let file = path.parent().unwrap_or(Path::new(".")).join(uri);
+    match std::fs::read(&file) {
+        Ok(bytes) => ImageSource::Bytes(bytes),
+        Err(e) => {
+            ImageSource::Missing { uri: uri.to_owned(), reason: format!("{}: {e}", file.display()) }
+        }
+    }
+}
+
+fn mime_of(uri: &str) -> Option<String> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        return rest.split_once(';').map(|(mime, _)| mime.to_owned());
+    }
+    let extension = Path::new(uri).extension()?.to_str()?.to_ascii_lowercase();
+    Some(
+        match extension.as_str() {
+            "png" => "image/png",
+            "jpg" | "jpeg" => "image/jpeg",
+            "webp" => "image/webp",
+            "ktx2" => "image/ktx2",
+            _ => return None,
+        }
+        .to_owned(),
+    )
+}
+
+/// The image type from its first bytes (a `bufferView` image must say it).
+fn sniff_mime(bytes: &[u8]) -> Option<String> {
+    let mime = if bytes.starts_with(b"\x89PNG") {
+        "image/png"
+    } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        "image/jpeg"
+    } else if bytes.len() >= 12 && &bytes[0..4] == b"RIFF" && &bytes[8..12] == b"WEBP" {
+        "image/webp"
+    } else {
+        return None;
+    };
+    Some(mime.to_owned())
+}
+
+/// Every key of every `extensions` object inside `value`.
+fn extension_names(value: &serde_json::Value, names: &mut std::collections::BTreeSet<String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (key, child) in map {
+                if let Some(extensions) = child.as_object().filter(|_| key == "extensions") {
+                    names.extend(extensions.keys().cloned());
+                }
+                extension_names(child, names);
+            }
+        }
+        serde_json::Value::Array(items) => items.iter().for_each(|v| extension_names(v, names)),
+        _ => {}
     }
 }
 
@@ -489,9 +777,29 @@ fn check_semantics(document: &gltf::Document, path: &Path) -> Result<(), GltfErr
                     gltf::Semantic::Positions | gltf::Semantic::Normals => (&[D::Vec3], &[T::F32]),
                     gltf::Semantic::Joints(_) => (&[D::Vec4], &[T::U8, T::U16]),
                     gltf::Semantic::Weights(_) => (&[D::Vec4], &[T::F32, T::U8, T::U16]),
+                    gltf::Semantic::Tangents => (&[D::Vec4], &[T::F32]),
+                    gltf::Semantic::TexCoords(_) => (&[D::Vec2], &[T::F32, T::U8, T::U16]),
+                    gltf::Semantic::Colors(_) => (&[D::Vec3, D::Vec4], &[T::F32, T::U8, T::U16]),
                     _ => continue,
                 };
                 check(accessor, dimensions, types, format!("{at}.attributes.{semantic:?}"))?;
+            }
+            for (t, target) in primitive.morph_targets().enumerate() {
+                let attributes = [
+                    ("POSITION", target.positions()),
+                    ("NORMAL", target.normals()),
+                    ("TANGENT", target.tangents()),
+                ];
+                for (name, accessor) in attributes {
+                    if let Some(accessor) = accessor {
+                        check(
+                            accessor,
+                            &[D::Vec3],
+                            &[T::F32],
+                            format!("{at}.targets[{t}].{name}"),
+                        )?;
+                    }
+                }
             }
             if let Some(indices) = primitive.indices() {
                 check(indices, &[D::Scalar], &[T::U8, T::U16, T::U32], format!("{at}.indices"))?;
@@ -635,7 +943,7 @@ impl GltfScene {
                     .map(|p| {
                         let mut v = json!({
                             "vertices": p.positions.len(), "indices": p.indices.as_ref().map(Vec::len),
-                            "attributes": p.attributes, "morph_targets": p.morph_targets,
+                            "attributes": p.attributes, "morph_targets": p.morph_targets.len(),
                         });
                         if let (Some((lo, hi)), Some(influences)) = (p.raw_weight_sums, &p.influences) {
                             v["weight_sum_min_max"] = json!([round(f64::from(lo), 4), round(f64::from(hi), 4)]);
@@ -815,7 +1123,7 @@ impl GltfScene {
                 "POSITION".into(),
                 "WEIGHTS_0".into(),
             ],
-            morph_targets: 0,
+            ..GltfPrimitive::default()
         };
         let skin = GltfSkin {
             name: Some(name.to_owned()),
@@ -833,8 +1141,10 @@ impl GltfScene {
             meshes: vec![GltfMesh {
                 name: Some(format!("{name}_body")),
                 primitives: vec![primitive],
+                ..GltfMesh::default()
             }],
             clips: Vec::new(),
+            look: GltfLook::default(),
         }
     }
 }

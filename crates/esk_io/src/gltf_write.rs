@@ -102,6 +102,7 @@ pub fn write_glb(motion: &Motion, clip_name: &str) -> Vec<u8> {
         skins: Vec::new(),
         meshes: Vec::new(),
         clips,
+        look: crate::GltfLook::default(),
     };
     write_scene_glb(&scene).0
 }
@@ -131,9 +132,10 @@ fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
 }
 
 /// A whole imported scene written back as `.glb`: every node (names and rest TRS kept), skinned
-/// and rigid meshes (positions, normals, indices, renormalised weights), skins with their
-/// inverse bind matrices, and every clip's translation, rotation and scale channels. Returns
-/// the bytes and what could not be kept (materials, textures, morph targets).
+/// and rigid meshes (positions, normals, tangents, texture coordinates, colours, indices,
+/// renormalised weights, morph targets), materials with their textures and images embedded,
+/// skins with their inverse bind matrices, and every clip's channels. Returns the bytes and
+/// what could not be kept as it was.
 pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
     let mut blob = Blob::default();
     let mut warnings = Vec::new();
@@ -167,10 +169,16 @@ pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
         .iter()
         .map(|mesh| {
             let primitives: Vec<Value> =
-                mesh.primitives.iter().map(|p| primitive(&mut blob, p, &mut warnings)).collect();
+                mesh.primitives.iter().map(|p| primitive(&mut blob, p)).collect();
             let mut value = json!({ "primitives": primitives });
             if let Some(name) = &mesh.name {
                 value["name"] = json!(name);
+            }
+            if let Some(weights) = &mesh.weights {
+                value["weights"] = json!(weights);
+            }
+            if let Some(extras) = &mesh.extras {
+                value["extras"] = extras.clone();
             }
             value
         })
@@ -202,13 +210,8 @@ pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
                 crate::Path3::Translation => ("translation", "VEC3", 3),
                 crate::Path3::Rotation => ("rotation", "VEC4", 4),
                 crate::Path3::Scale => ("scale", "VEC3", 3),
-                crate::Path3::Weights => {
-                    warnings.push(
-                        "morph-target weight channels dropped (morph targets are not kept)"
-                            .to_owned(),
-                    );
-                    continue;
-                }
+                // One scalar per morph target per key (per tangent/value/tangent when cubic).
+                crate::Path3::Weights => ("weights", "SCALAR", 1),
             };
             let input = blob.accessor(&c.times, 1, "SCALAR");
             let output = blob.accessor(&c.values, width, kind);
@@ -237,9 +240,40 @@ pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
         "scenes": [{ "nodes": roots }],
         "nodes": nodes,
     });
-    for (key, value) in [("meshes", meshes), ("skins", skins), ("animations", animations)] {
+    let look = &scene.look;
+    let images: Vec<Value> = look
+        .images
+        .iter()
+        .enumerate()
+        .map(|(i, image)| write_image(&mut blob, i, image, &mut warnings))
+        .collect();
+    for (key, value) in [
+        ("meshes", meshes),
+        ("skins", skins),
+        ("animations", animations),
+        ("materials", look.materials.clone()),
+        ("textures", look.textures.clone()),
+        ("samplers", look.samplers.clone()),
+        ("images", images),
+    ] {
         if !value.is_empty() {
             document[key] = json!(value);
+        }
+    }
+    if !look.extensions_used.is_empty() {
+        document["extensionsUsed"] = json!(look.extensions_used);
+    }
+    if !look.extensions_required.is_empty() {
+        document["extensionsRequired"] = json!(look.extensions_required);
+    }
+    for (m, mesh) in scene.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some((vertices, share)) = primitive.influences_dropped {
+                warnings.push(format!(
+                    "meshes[{m}].primitives[{p}]: {vertices} vertices had more than 4 skin influences; the 4 largest kept and renormalised (at most {:.1} % of a vertex's weight dropped)",
+                    100.0 * share
+                ));
+            }
         }
     }
     if !blob.bytes.is_empty() {
@@ -252,13 +286,26 @@ pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
     (glb(&serde_json::to_vec(&document).expect("a JSON value serialises"), &blob.bytes), warnings)
 }
 
-fn primitive(blob: &mut Blob, p: &crate::GltfPrimitive, warnings: &mut Vec<String>) -> Value {
-    let positions: Vec<f32> = p.positions.iter().flat_map(|v| v.to_array()).collect();
-    let mut attributes = json!({ "POSITION": blob.vertex_accessor(&positions, 3, "VEC3") });
-    if p.normals.len() == p.positions.len() && !p.normals.is_empty() {
-        let normals: Vec<f32> =
-            p.normals.iter().flat_map(|n| n.normalize_or_zero().to_array()).collect();
-        attributes["NORMAL"] = json!(blob.vertex_accessor(&normals, 3, "VEC3"));
+fn primitive(blob: &mut Blob, p: &crate::GltfPrimitive) -> Value {
+    let flat3 = |v: &[glam::Vec3]| -> Vec<f32> { v.iter().flat_map(|v| v.to_array()).collect() };
+    let mut attributes =
+        json!({ "POSITION": blob.vertex_accessor(&flat3(&p.positions), 3, "VEC3") });
+    let per_vertex = |n: usize| n == p.positions.len() && n > 0;
+    if per_vertex(p.normals.len()) {
+        let normals: Vec<glam::Vec3> = p.normals.iter().map(|n| n.normalize_or_zero()).collect();
+        attributes["NORMAL"] = json!(blob.vertex_accessor(&flat3(&normals), 3, "VEC3"));
+    }
+    if per_vertex(p.tangents.len()) {
+        let tangents: Vec<f32> = p.tangents.iter().flatten().copied().collect();
+        attributes["TANGENT"] = json!(blob.vertex_accessor(&tangents, 4, "VEC4"));
+    }
+    for (set, texcoords) in p.texcoords.iter().enumerate().filter(|(_, t)| per_vertex(t.len())) {
+        let values: Vec<f32> = texcoords.iter().flatten().copied().collect();
+        attributes[format!("TEXCOORD_{set}")] = json!(blob.vertex_accessor(&values, 2, "VEC2"));
+    }
+    if let Some(colors) = p.colors.as_ref().filter(|c| per_vertex(c.len())) {
+        let values: Vec<f32> = colors.iter().flatten().copied().collect();
+        attributes["COLOR_0"] = json!(blob.vertex_accessor(&values, 4, "VEC4"));
     }
     if let Some(influences) = &p.influences {
         let joints: Vec<[u16; 4]> = influences.iter().map(|i| i.joints).collect();
@@ -267,15 +314,58 @@ fn primitive(blob: &mut Blob, p: &crate::GltfPrimitive, warnings: &mut Vec<Strin
         attributes["JOINTS_0"] = json!(blob.joints(&joints));
         attributes["WEIGHTS_0"] = json!(blob.vertex_accessor(&weights, 4, "VEC4"));
     }
-    if p.morph_targets > 0 {
-        warnings.push("morph targets dropped".to_owned());
-    }
-    if p.attributes.iter().any(|a| a.starts_with("TEXCOORD") || a.starts_with("COLOR")) {
-        warnings.push("texture coordinates, colours and materials dropped".to_owned());
-    }
     let mut value = json!({ "attributes": attributes });
     if let Some(indices) = &p.indices {
         value["indices"] = json!(blob.indices(indices));
+    }
+    if let Some(material) = p.material {
+        value["material"] = json!(material);
+    }
+    if let Some(mode) = p.mode {
+        value["mode"] = json!(mode);
+    }
+    if !p.morph_targets.is_empty() {
+        let targets: Vec<Value> = p
+            .morph_targets
+            .iter()
+            .map(|t| {
+                let mut target = json!({});
+                for (name, values) in
+                    [("POSITION", &t.positions), ("NORMAL", &t.normals), ("TANGENT", &t.tangents)]
+                {
+                    if per_vertex(values.len()) {
+                        target[name] = json!(blob.vertex_accessor(&flat3(values), 3, "VEC3"));
+                    }
+                }
+                target
+            })
+            .collect();
+        value["targets"] = json!(targets);
+    }
+    value
+}
+
+/// An image embedded as a buffer view, or its original reference when the file had none.
+fn write_image(
+    blob: &mut Blob,
+    index: usize,
+    image: &crate::GltfImage,
+    warnings: &mut Vec<String>,
+) -> Value {
+    let mut value = match &image.source {
+        crate::ImageSource::Bytes(bytes) => json!({ "bufferView": blob.view(bytes, None) }),
+        crate::ImageSource::Missing { uri, reason } => {
+            warnings.push(format!(
+                "images[{index}] was not found at import ({reason}): its reference is kept"
+            ));
+            json!({ "uri": uri })
+        }
+    };
+    if let Some(mime_type) = &image.mime_type {
+        value["mimeType"] = json!(mime_type);
+    }
+    if let Some(name) = &image.name {
+        value["name"] = json!(name);
     }
     value
 }

@@ -18,8 +18,8 @@ pub use bvh::{
     BvhWriteOptions, UpAxis, write_bvh,
 };
 pub use gltf_read::{
-    GltfChannel, GltfClip, GltfError, GltfMesh, GltfNode, GltfPrimitive, GltfScene, GltfSkin,
-    GltfSummary, Interpolation, Path3,
+    GltfChannel, GltfClip, GltfError, GltfImage, GltfLook, GltfMesh, GltfMorphTarget, GltfNode,
+    GltfPrimitive, GltfScene, GltfSkin, GltfSummary, ImageSource, Interpolation, Path3,
 };
 pub use gltf_write::{write_glb, write_scene_glb};
 pub use motion::{Motion, MotionError};

@@ -33,12 +33,7 @@ impl Body {
     /// The generated body of a built-in creature (its joints are the skeleton's, in order).
     pub fn builtin(creature: Creature, rest_model: &[DAffine3]) -> Self {
         let mesh = creature.mesh();
-        let colour = match creature {
-            Creature::Iguana => [112, 168, 78],
-            Creature::Fish => [222, 150, 64],
-            Creature::Mouse => [176, 160, 150],
-            Creature::Humanoid => [200, 160, 130],
-        };
+        let colour = creature.colour();
         Self::new(
             (0..rest_model.len()).collect(),
             rest_model.iter().map(DAffine3::inverse).collect(),
@@ -81,7 +76,8 @@ impl Body {
                     body.inverse_bind.push(DAffine3::IDENTITY);
                 }
             }
-            for primitive in &mesh.primitives {
+            // Points, lines and strips are not drawn (the body is a triangle list).
+            for primitive in mesh.primitives.iter().filter(|p| p.mode.is_none()) {
                 let base = body.bind_positions.len() as u32;
                 let count = primitive.positions.len();
                 body.bind_positions.extend(&primitive.positions);

@@ -39,6 +39,16 @@ impl Creature {
     pub const ALL: [Self; 4] = [Self::Humanoid, Self::Iguana, Self::Fish, Self::Mouse];
 
     /// The name used on the command line and in projects.
+    /// The body's colour, sRGB bytes (the studio draws it, exports carry it as a material).
+    pub fn colour(self) -> [u8; 3] {
+        match self {
+            Self::Iguana => [112, 168, 78],
+            Self::Fish => [222, 150, 64],
+            Self::Mouse => [176, 160, 150],
+            Self::Humanoid => [200, 160, 130],
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Self::Humanoid => "humanoid",

@@ -357,12 +357,10 @@ fn whole_scenes_round_trip_validator_clean_with_renormalised_weights() {
                 }
             }
         }
-        // Every key value survives exactly (f32 in, f32 out), against the original accessors.
+        // Every key value survives exactly (f32 in, f32 out), morph weights too.
         for (clip, original_clip) in back.clips.iter().zip(&original.clips) {
-            let kept: Vec<&GltfChannel> =
-                original_clip.channels.iter().filter(|c| c.path != Path3::Weights).collect();
-            assert_eq!(clip.channels.len(), kept.len());
-            for (c, o) in clip.channels.iter().zip(kept) {
+            assert_eq!(clip.channels.len(), original_clip.channels.len());
+            for (c, o) in clip.channels.iter().zip(&original_clip.channels) {
                 assert_eq!((c.node, c.path, &c.times), (o.node, o.path, &o.times));
                 for k in 0..c.times.len() {
                     assert_eq!(c.key(k), o.key(k), "{file}: key {k}");
@@ -370,4 +368,192 @@ fn whole_scenes_round_trip_validator_clean_with_renormalised_weights() {
             }
         }
     }
+}
+
+/// A `.glb`'s JSON chunk and BIN chunk, read by hand (not by esk's reader).
+fn glb_chunks(bytes: &[u8]) -> (Value, &[u8]) {
+    let json_length = u32::from_le_bytes(bytes[12..16].try_into().expect("4 bytes")) as usize;
+    let json = serde_json::from_slice(&bytes[20..20 + json_length]).expect("JSON chunk");
+    let bin_start = 20 + json_length + 8;
+    (json, bytes.get(bin_start..).unwrap_or_default())
+}
+
+/// The bytes of `images[i]` (a buffer view in the BIN chunk).
+fn image_bytes<'a>(json: &Value, bin: &'a [u8], i: usize) -> &'a [u8] {
+    let view =
+        &json["bufferViews"][json["images"][i]["bufferView"].as_u64().expect("view") as usize];
+    let offset = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    &bin[offset..offset + view["byteLength"].as_u64().expect("length") as usize]
+}
+
+/// A primitive's morph-target positions and first texture coordinates.
+type PrimitiveData = (Vec<Vec<[f32; 3]>>, Option<Vec<[f32; 2]>>);
+
+/// Morph-target positions and the first texture coordinates of every primitive, through the
+/// gltf crate's own reader.
+fn targets_and_texcoords(bytes: &[u8]) -> Vec<PrimitiveData> {
+    let gltf = gltf::Gltf::from_slice(bytes).expect("parses");
+    let blob = gltf.blob.clone().expect("BIN");
+    let data = |_: gltf::Buffer| Some(blob.as_slice());
+    gltf.meshes()
+        .flat_map(|m| m.primitives().collect::<Vec<_>>())
+        .map(|p| {
+            let reader = p.reader(data);
+            let targets = reader
+                .read_morph_targets()
+                .map(|(positions, _, _)| positions.map(Iterator::collect).unwrap_or_default())
+                .collect();
+            let texcoords = reader.read_tex_coords(0).map(|t| t.into_f32().collect());
+            (targets, texcoords)
+        })
+        .collect()
+}
+
+#[test]
+fn materials_textures_and_morph_targets_survive_a_rewrite() {
+    use esk_io::write_scene_glb;
+    let Some((dir, _)) = data("gltf look round trip") else { return };
+    let mut images = 0;
+    let mut targets = 0;
+    for file in FILES.iter().filter(|f| f.ends_with(".glb")) {
+        let original_bytes = std::fs::read(dir.join(file)).expect(file);
+        let scene = GltfScene::read(&dir.join(file)).expect(file);
+        let (bytes, warnings) = write_scene_glb(&scene);
+        assert!(
+            !warnings.iter().any(|w| w.contains("dropped")),
+            "{file}: nothing is dropped any more: {warnings:?}"
+        );
+        let (before, before_bin) = glb_chunks(&original_bytes);
+        let (after, after_bin) = glb_chunks(&bytes);
+        for key in ["materials", "textures", "samplers"] {
+            assert_eq!(after[key], before[key], "{file}: {key}");
+        }
+        let image_count = before["images"].as_array().map_or(0, Vec::len);
+        for i in 0..image_count {
+            assert_eq!(after["images"][i]["mimeType"], before["images"][i]["mimeType"], "{file}");
+            assert!(
+                image_bytes(&after, after_bin, i) == image_bytes(&before, before_bin, i),
+                "{file}: images[{i}] bytes"
+            );
+        }
+        images += image_count;
+        for (m, mesh) in before["meshes"].as_array().expect("meshes").iter().enumerate() {
+            let numbers = |v: &Value| -> Option<Vec<f64>> {
+                v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect())
+            };
+            assert_eq!(
+                numbers(&after["meshes"][m]["weights"]),
+                numbers(&mesh["weights"]),
+                "{file}: mesh {m} weights"
+            );
+            assert_eq!(after["meshes"][m]["extras"], mesh["extras"], "{file}: mesh {m} extras");
+            for (p, primitive) in
+                mesh["primitives"].as_array().expect("primitives").iter().enumerate()
+            {
+                let written = &after["meshes"][m]["primitives"][p];
+                assert_eq!(written["material"], primitive["material"], "{file}: {m}/{p} material");
+            }
+        }
+        let (a, b) = (targets_and_texcoords(&original_bytes), targets_and_texcoords(&bytes));
+        assert_eq!(a.len(), b.len());
+        for (before, after) in a.iter().zip(&b) {
+            assert!(before == after, "{file}: morph targets and TEXCOORD_0 equal");
+            targets += before.0.len();
+        }
+    }
+    // CesiumMan's JPEG and the Fox's PNG; RobotExpressive's three face expressions on each of
+    // its head's three primitives.
+    assert_eq!((images, targets), (2, 9));
+}
+
+/// A hand-written triangle skinned with eight influences per vertex in two sets.
+fn two_influence_sets() -> Vec<u8> {
+    use base64::Engine as _;
+    let mut bin: Vec<u8> = Vec::new();
+    let positions: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    positions.iter().flatten().for_each(|v| bin.extend(v.to_le_bytes()));
+    // Vertex 0: eight influences, joint 1 named in both sets. Vertices 1 and 2: one joint.
+    let joints: [[[u16; 4]; 3]; 2] =
+        [[[0, 1, 2, 3], [1, 0, 0, 0], [2, 0, 0, 0]], [[4, 5, 1, 0], [0, 0, 0, 0], [0, 0, 0, 0]]];
+    let weights: [[[f32; 4]; 3]; 2] = [
+        [[0.3, 0.2, 0.1, 0.05], [1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]],
+        [[0.25, 0.04, 0.06, 0.0], [0.0; 4], [0.0; 4]],
+    ];
+    for set in 0..2 {
+        joints[set].iter().flatten().for_each(|j| bin.extend(j.to_le_bytes()));
+        weights[set].iter().flatten().for_each(|w| bin.extend(w.to_le_bytes()));
+    }
+    let inverse_bind: Vec<f32> =
+        (0..6).flat_map(|_| glam::Mat4::IDENTITY.to_cols_array()).collect();
+    inverse_bind.iter().for_each(|v| bin.extend(v.to_le_bytes()));
+    let view = |offset: usize, length: usize| serde_json::json!({ "buffer": 0, "byteOffset": offset, "byteLength": length });
+    let nodes: Vec<Value> = (0..6)
+        .map(|i| {
+            let mut node =
+                serde_json::json!({ "name": format!("j{i}"), "translation": [0.0, 0.1, 0.0] });
+            if i < 5 {
+                node["children"] = serde_json::json!([i + 1]);
+            }
+            node
+        })
+        .chain([serde_json::json!({ "name": "skinned", "mesh": 0, "skin": 0 })])
+        .collect();
+    let json = serde_json::json!({
+        "asset": { "version": "2.0" },
+        "scene": 0,
+        "scenes": [{ "nodes": [0, 6] }],
+        "nodes": nodes,
+        "skins": [{ "joints": [0, 1, 2, 3, 4, 5], "inverseBindMatrices": 5 }],
+        "meshes": [{ "primitives": [{ "attributes": {
+            "POSITION": 0, "JOINTS_0": 1, "WEIGHTS_0": 2, "JOINTS_1": 3, "WEIGHTS_1": 4,
+        } }] }],
+        "buffers": [{
+            "byteLength": bin.len(),
+            "uri": format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin)),
+        }],
+        "bufferViews": [view(0, 36), view(36, 24), view(60, 48), view(108, 24), view(132, 48), view(180, 384)],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0] },
+            { "bufferView": 1, "componentType": 5123, "count": 3, "type": "VEC4" },
+            { "bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC4" },
+            { "bufferView": 3, "componentType": 5123, "count": 3, "type": "VEC4" },
+            { "bufferView": 4, "componentType": 5126, "count": 3, "type": "VEC4" },
+            { "bufferView": 5, "componentType": 5126, "count": 6, "type": "MAT4" },
+        ],
+    });
+    serde_json::to_vec(&json).expect("JSON")
+}
+
+#[test]
+fn a_second_influence_set_is_merged_into_the_four_largest() {
+    let path = PathBuf::from("eight-influences.gltf");
+    let scene = GltfScene::parse(&two_influence_sets(), &path).expect("reads");
+    let primitive = &scene.meshes[0].primitives[0];
+    let influences = primitive.influences.as_ref().expect("skinned");
+    // By hand: joint 0 0.3, joint 1 0.2 + 0.06 = 0.26, joint 4 0.25, joint 2 0.1 kept (0.91);
+    // joint 3 0.05 and joint 5 0.04 dropped, 9 % of the vertex's weight.
+    assert_eq!(influences[0].joints, [0, 1, 4, 2]);
+    let expected = [0.3 / 0.91, 0.26 / 0.91, 0.25 / 0.91, 0.1 / 0.91];
+    for (w, e) in influences[0].weights.iter().zip(expected) {
+        assert!((w - e).abs() < 1e-6, "{:?} vs {expected:?}", influences[0].weights);
+    }
+    assert_eq!((influences[1].joints[0], influences[1].weights[0]), (1, 1.0));
+    assert_eq!((influences[2].joints[0], influences[2].weights[0]), (2, 1.0));
+    let (vertices, share) = primitive.influences_dropped.expect("one vertex lost influences");
+    assert_eq!(vertices, 1);
+    assert!((share - 0.09).abs() < 1e-6, "{share}");
+    let (bytes, warnings) = esk_io::write_scene_glb(&scene);
+    assert!(
+        warnings.iter().any(
+            |w| w.contains("1 vertices had more than 4 skin influences") && w.contains("9.0 %")
+        ),
+        "{warnings:?}"
+    );
+    let out = std::env::temp_dir().join(format!("esk-eight-influences-{}.glb", std::process::id()));
+    std::fs::write(&out, &bytes).expect("write");
+    if let Some(report) = testdata::validate_gltf("a_second_influence_set", &out) {
+        let report: Value = serde_json::from_str(&report).expect("validator json");
+        assert_eq!(report["errors"], 0, "{report}");
+    }
+    std::fs::remove_file(&out).ok();
 }
