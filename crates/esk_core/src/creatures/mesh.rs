@@ -21,6 +21,10 @@ pub struct Blob {
     pub flatness: f64,
     /// The model-space axis along which the part is flattened.
     pub flat_axis: DVec3,
+    /// Parts of one group (a run of nearly straight bones: a spine, a tail, a limb segment)
+    /// join as a union, without the bulge that adding their fields makes at every joint;
+    /// groups blend into each other by adding.
+    pub group: usize,
 }
 
 /// A generated surface in the bind (rest) pose, model space.
@@ -39,7 +43,7 @@ const REACH: f64 = 1.6;
 impl Blob {
     /// A round part between two points.
     pub fn capsule(joint: JointId, start: DVec3, end: DVec3, radius: (f64, f64)) -> Self {
-        Self { joint, start, end, radius, flatness: 1.0, flat_axis: DVec3::X }
+        Self { joint, start, end, radius, flatness: 1.0, flat_axis: DVec3::X, group: 0 }
     }
 
     /// Distance from `p` to the part's axis, in units of the local radius, and the position
@@ -55,13 +59,12 @@ impl Blob {
         let radius = self.radius.0 + (self.radius.1 - self.radius.0) * t;
         (offset.length() / radius.max(1e-9), t)
     }
+}
 
-    /// The metaball field `(1 − (d/R)²)³`, 0 beyond `R = REACH × radius`.
-    fn field(&self, p: DVec3) -> f64 {
-        let (d, _) = self.normalised_distance(p);
-        let x = d / REACH;
-        if x >= 1.0 { 0.0 } else { (1.0 - x * x).powi(3) }
-    }
+/// The metaball field `(1 − (d/R)²)³` of a normalised distance, 0 beyond `R = REACH`.
+fn falloff(d: f64) -> f64 {
+    let x = d / REACH;
+    if x >= 1.0 { 0.0 } else { (1.0 - x * x).powi(3) }
 }
 
 /// The iso-level that puts a lone part's surface at exactly its radius.
@@ -70,13 +73,29 @@ fn iso_level() -> f64 {
     (1.0 - x * x).powi(3)
 }
 
+/// The summed field of the groups, each group's field that of its nearest part. `blobs` must
+/// be sorted by group.
 fn field(blobs: &[Blob], p: DVec3) -> f64 {
-    blobs.iter().map(|b| b.field(p)).sum()
+    let mut total = 0.0;
+    let mut group = None;
+    let mut nearest = f64::INFINITY;
+    for blob in blobs {
+        if group != Some(blob.group) {
+            total += falloff(nearest);
+            group = Some(blob.group);
+            nearest = f64::INFINITY;
+        }
+        nearest = nearest.min(blob.normalised_distance(p).0);
+    }
+    total + falloff(nearest)
 }
 
 /// Polygonises the blended parts with marching tetrahedra, refining the grid until the surface
 /// has between `min_vertices` and `max_vertices` vertices, then skins it to the parts' joints.
 pub fn generate(blobs: &[Blob], min_vertices: usize, max_vertices: usize) -> CreatureMesh {
+    let mut sorted = blobs.to_vec();
+    sorted.sort_by_key(|b| b.group);
+    let blobs = sorted.as_slice();
     let (lo, hi) = blobs.iter().fold(
         (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
         |(lo, hi), b| {
@@ -277,7 +296,8 @@ fn influences(blobs: &[Blob], p: DVec3) -> Influences {
 }
 
 /// Parts along every bone of `skeleton` (joint → child), radii from `radius(joint)`, plus a tip
-/// part for each `(joint, tip offset in model space, tip radius)`.
+/// part for each `(joint, tip offset in model space, tip radius)`. A part continues the group
+/// of the bone into its joint when it is that joint's straightest continuation (within 50°).
 pub fn blobs_along_bones(
     skeleton: &Skeleton,
     rest_model: &[DAffine3],
@@ -285,17 +305,57 @@ pub fn blobs_along_bones(
     tips: &[(&str, DVec3, f64)],
 ) -> Vec<Blob> {
     let position = |j: JointId| rest_model[j.index()].translation;
+    // Per joint: the group and direction of the bone ending there.
+    let mut incoming: Vec<Option<(usize, DVec3)>> = vec![None; skeleton.len()];
+    let mut groups = 0;
     let mut blobs = Vec::new();
+    let mut add = |joint: JointId,
+                   end: DVec3,
+                   r: (f64, f64),
+                   siblings: &[DVec3],
+                   into: Option<(usize, DVec3)>| {
+        let direction = (end - position(joint)).normalize_or_zero();
+        let continues = into.is_some_and(|(_, into)| {
+            let straightest =
+                siblings.iter().map(|d| d.dot(into)).fold(f64::NEG_INFINITY, f64::max);
+            into.dot(direction) > 50f64.to_radians().cos()
+                && into.dot(direction) >= straightest - 1e-12
+        });
+        let group = match into {
+            Some((group, _)) if continues => group,
+            _ => {
+                groups += 1;
+                groups
+            }
+        };
+        let mut blob = Blob::capsule(joint, position(joint), end, r);
+        blob.group = group;
+        blobs.push(blob);
+        (group, direction)
+    };
+    let tip_offsets = |joint: JointId| -> Vec<DVec3> {
+        tips.iter()
+            .filter(|(name, ..)| skeleton.find(name) == Some(joint))
+            .map(|(_, o, _)| *o)
+            .collect()
+    };
     for joint in skeleton.joints() {
+        let directions: Vec<DVec3> = skeleton
+            .children(joint)
+            .map(|c| position(c) - position(joint))
+            .chain(tip_offsets(joint))
+            .map(DVec3::normalize_or_zero)
+            .collect();
         for child in skeleton.children(joint) {
             let r = (radius(skeleton.name(joint)), radius(skeleton.name(child)));
-            blobs.push(Blob::capsule(joint, position(joint), position(child), r));
+            let into = incoming[joint.index()];
+            incoming[child.index()] = Some(add(joint, position(child), r, &directions, into));
         }
-    }
-    for (name, offset, tip_radius) in tips {
-        if let Some(joint) = skeleton.find(name) {
-            let start = position(joint);
-            blobs.push(Blob::capsule(joint, start, start + *offset, (radius(name), *tip_radius)));
+        for (name, offset, tip_radius) in
+            tips.iter().filter(|(name, ..)| skeleton.find(name) == Some(joint))
+        {
+            let into = incoming[joint.index()];
+            add(joint, position(joint) + *offset, (radius(name), *tip_radius), &directions, into);
         }
     }
     blobs
