@@ -608,6 +608,18 @@ impl History {
         Ok(touched)
     }
 
+    /// Makes the last two edits one, called `label`: a single undo reverts both (the later
+    /// first). `false`, and nothing changed, when there are fewer than two.
+    pub fn join_last(&mut self, label: &str) -> bool {
+        if self.undo.len() < 2 {
+            return false;
+        }
+        let (_, later) = self.undo.pop().expect("two edits");
+        let (_, earlier) = self.undo.pop().expect("two edits");
+        self.undo.push((label.to_owned(), Command::Batch(vec![later, earlier])));
+        true
+    }
+
     /// Undoes the last edit; `None` when there is nothing to undo.
     pub fn undo(
         &mut self,

@@ -100,6 +100,11 @@ impl Session {
         Ok(())
     }
 
+    /// Makes the last two edits one undo step called `label` (see [`History::join_last`]).
+    pub fn join_last_edits(&mut self, label: &str) -> bool {
+        self.history.join_last(label)
+    }
+
     /// Undoes the last edit; returns its label.
     pub fn undo(&mut self) -> Result<Option<String>, SessionError> {
         let step = self.history.undo(&mut self.project, &self.character)?;

@@ -1002,7 +1002,13 @@ impl Studio {
                 if let Some(old) = self.rerecord.take()
                     && !layers.is_empty()
                 {
-                    self.execute(Command::LayerRemove(old));
+                    let name =
+                        self.session.project().performance.layer(old).map(|l| l.name.clone());
+                    if self.execute(Command::LayerRemove(old)) {
+                        // One undo brings the old layer back and takes the new take away.
+                        let label = format!("Re-record {}", name.unwrap_or_default());
+                        self.session.join_last_edits(&label);
+                    }
                 }
             }
             Err(e) => self.status = format!("Recording: {e}"),

@@ -284,3 +284,26 @@ fn a_manipulators_channels_change_and_undo_exactly() {
     assert_eq!(session.project().setup.manipulator(head).expect("head").mask, before);
     assert_eq!(serde_json::to_string(session.project()).expect("json"), start);
 }
+
+#[test]
+fn two_edits_joined_undo_and_redo_as_one() {
+    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let start = serde_json::to_string(&project).expect("json");
+    let mut session = esk_core::Session::new(project, character).expect("session");
+    let (old, layer) = session.project().performance.layers().next().expect("a layer");
+    let controller = layer.controller;
+    // A re-record: the new take lands, then the layer it replaces goes.
+    session.execute(Command::LayerAdd(path_layer(controller, 40))).expect("take");
+    session.execute(Command::LayerRemove(old)).expect("remove");
+    let after = serde_json::to_string(session.project()).expect("json");
+    let undo_steps = session.history().undo_labels().count();
+    assert!(session.join_last_edits("Re-record gait"));
+    assert_eq!(session.history().undo_labels().count(), undo_steps - 1);
+    assert_eq!(session.undo().expect("undo").as_deref(), Some("Re-record gait"));
+    assert_eq!(serde_json::to_string(session.project()).expect("json"), start);
+    assert_eq!(session.redo().expect("redo").as_deref(), Some("Re-record gait"));
+    assert_eq!(serde_json::to_string(session.project()).expect("json"), after);
+    // Nothing to join with: refused, history unchanged.
+    let mut fresh = History::new();
+    assert!(!fresh.join_last("nothing"));
+}

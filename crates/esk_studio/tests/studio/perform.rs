@@ -175,3 +175,42 @@ fn ghosts_show_the_poses_behind_the_playhead() {
         assert!(apart > 1e-3, "a ghost 4+ frames back differs from now: {apart}");
     }
 }
+
+/// Re-recording a layer replaces it in one undoable step.
+#[test]
+fn re_recording_a_layer_replaces_it_and_undoes_in_one_step() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Crawling").click();
+    harness.run_steps(1);
+    let crawling =
+        harness.state().session().project().setup.set_by_controller("Crawling").expect("set");
+    let start_json = esk_io::project::to_json(harness.state().session().project());
+    let (old, old_layer) =
+        harness.state().session().project().performance.layers_of(crawling).next().expect("gait");
+    let name = old_layer.name.clone();
+    harness.get_by_label(&format!("Re-record {name}")).click();
+    harness.run_steps(1);
+    let start = harness.state_mut().controller_screen(crawling).expect("on screen");
+    harness.hover_at(start);
+    harness.step();
+    harness.drag_at(start);
+    harness.step();
+    for k in 1..=20 {
+        harness.hover_at(start + egui::vec2(2.0 * k as f32, 0.0));
+        harness.step();
+    }
+    harness.drop_at(start + egui::vec2(40.0, 0.0));
+    harness.run_steps(2);
+    let performance = &harness.state().session().project().performance;
+    assert!(performance.layer(old).is_err(), "the old layer is gone");
+    assert_eq!(performance.layers_of(crawling).count(), 1, "one new take in its place");
+    assert_eq!(
+        harness.state().session().history().undo_labels().last(),
+        Some(format!("Re-record {name}").as_str())
+    );
+    harness.get_by_label("Undo").click();
+    harness.run_steps(2);
+    let back = esk_io::project::to_json(harness.state().session().project());
+    assert!(back == start_json, "one undo restores the document exactly");
+}
