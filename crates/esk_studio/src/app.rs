@@ -543,7 +543,7 @@ impl Studio {
     fn outliner(&mut self, ui: &mut egui::Ui) {
         egui::Panel::left("outliner").resizable(true).default_size(240.0).show(ui, |ui| {
             ui.heading("Controllers");
-            let setup = self.session.project().setup.clone();
+            let setup = &self.session.project().setup;
             let ids: Vec<SetId> = setup.sets().map(|(id, _)| id).collect();
             let roots: Vec<SetId> = ids.iter().copied().filter(|id| setup.is_top(*id)).collect();
             let mut stack: Vec<(SetId, usize)> =
