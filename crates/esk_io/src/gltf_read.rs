@@ -122,6 +122,19 @@ pub struct GltfLook {
     pub extensions_required: Vec<String>,
 }
 
+impl GltfLook {
+    /// A material's base colour factor (linear RGBA; white when unset) and whether it has a
+    /// base colour texture; `None` for a material the file does not have.
+    pub fn base_colour(&self, material: usize) -> Option<([f64; 4], bool)> {
+        let pbr = &self.materials.get(material)?["pbrMetallicRoughness"];
+        let factor = pbr["baseColorFactor"].as_array();
+        let channel = |i: usize| {
+            factor.and_then(|f| f.get(i)).and_then(serde_json::Value::as_f64).unwrap_or(1.0)
+        };
+        Some(([channel(0), channel(1), channel(2), channel(3)], !pbr["baseColorTexture"].is_null()))
+    }
+}
+
 /// An image's encoded bytes (PNG, JPEG, …), or where it was meant to be when the file
 /// referred to an image that was not there.
 #[derive(Debug, Clone, PartialEq)]

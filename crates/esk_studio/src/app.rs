@@ -84,7 +84,7 @@ pub struct Studio {
     /// Whether egui's wgpu renderer carries our pipelines (else the skeleton is drawn alone).
     pub(crate) gpu: bool,
     show_skeleton: bool,
-    vertices: Arc<Vec<[f32; 6]>>,
+    vertices: Arc<Vec<crate::gpu::Vertex>>,
     indices: Arc<Vec<u32>>,
     pub(crate) design: crate::design::DesignState,
     pub(crate) bottom: BottomPanel,
@@ -222,9 +222,9 @@ impl Studio {
         self.gpu && self.body.is_some()
     }
 
-    /// The body's display colour, if it has one.
-    pub fn body_colour(&self) -> Option<[u8; 3]> {
-        self.body.as_ref().map(|b| b.colour)
+    /// The body's display colours (sRGB, one per material), if it has a body.
+    pub fn body_colours(&self) -> Option<Vec<[u8; 3]>> {
+        self.body.as_ref().map(Body::palette)
     }
 
     /// Controllers outside the region their markers cover, as of the last frame drawn.
@@ -852,7 +852,6 @@ impl Studio {
                 vertices: Arc::clone(&self.vertices),
                 indices: Arc::clone(&self.indices),
                 clip_from_world: crate::gpu::clip_from_world(camera),
-                colour: body.colour,
                 size_px,
             },
         ));

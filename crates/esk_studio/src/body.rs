@@ -21,8 +21,8 @@ pub struct Body {
     influences: Vec<Influences>,
     /// Triangle list, three indices per triangle.
     pub indices: Vec<u32>,
-    /// Display colour (sRGB bytes).
-    pub colour: [u8; 3],
+    /// Display colour per vertex (sRGB bytes): the creature's, or its primitive's material.
+    pub colours: Vec<[u8; 3]>,
     skin_from_bind: Vec<Affine3A>,
     /// The deformed surface after [`Body::pose`], model space.
     pub positions: Vec<Vec3>,
@@ -33,7 +33,7 @@ impl Body {
     /// The generated body of a built-in creature (its joints are the skeleton's, in order).
     pub fn builtin(creature: Creature, rest_model: &[DAffine3]) -> Self {
         let mesh = creature.mesh();
-        let colour = creature.colour();
+        let colours = vec![creature.colour(); mesh.positions.len()];
         Self::new(
             (0..rest_model.len()).collect(),
             rest_model.iter().map(DAffine3::inverse).collect(),
@@ -41,7 +41,7 @@ impl Body {
             mesh.normals.iter().map(|n| n.as_vec3()).collect(),
             mesh.influences,
             mesh.triangles.into_iter().flatten().collect(),
-            colour,
+            colours,
         )
     }
 
@@ -57,7 +57,7 @@ impl Body {
             Vec::new(),
             Vec::new(),
             Vec::new(),
-            [190, 172, 150],
+            Vec::new(),
         );
         for (node_index, node) in scene.nodes.iter().enumerate() {
             let Some(mesh) = node.mesh.and_then(|m| scene.meshes.get(m)) else { continue };
@@ -81,6 +81,8 @@ impl Body {
                 let base = body.bind_positions.len() as u32;
                 let count = primitive.positions.len();
                 body.bind_positions.extend(&primitive.positions);
+                let colour = primitive.material.map_or(UNTEXTURED, |m| material_colour(scene, m));
+                body.colours.extend(std::iter::repeat_n(colour, count));
                 if primitive.normals.len() == count {
                     body.bind_normals.extend(&primitive.normals);
                 } else {
@@ -146,7 +148,7 @@ impl Body {
         bind_normals: Vec<Vec3>,
         influences: Vec<Influences>,
         indices: Vec<u32>,
-        colour: [u8; 3],
+        colours: Vec<[u8; 3]>,
     ) -> Self {
         Self {
             skin_joints,
@@ -155,7 +157,7 @@ impl Body {
             bind_normals,
             influences,
             indices,
-            colour,
+            colours,
             skin_from_bind: Vec::new(),
             positions: Vec::new(),
             normals: Vec::new(),
@@ -193,10 +195,42 @@ impl Body {
     }
 
     /// Interleaved position + normal per vertex, as the GPU takes it.
-    pub fn write_vertices(&self, out: &mut Vec<[f32; 6]>) {
+    pub fn write_vertices(&self, out: &mut Vec<crate::gpu::Vertex>) {
         out.clear();
-        out.extend(
-            self.positions.iter().zip(&self.normals).map(|(p, n)| [p.x, p.y, p.z, n.x, n.y, n.z]),
-        );
+        out.extend(self.positions.iter().zip(&self.normals).zip(&self.colours).map(
+            |((p, n), c)| {
+                let [r, g, b] = c.map(|c| f32::from(c) / 255.0);
+                [p.x, p.y, p.z, n.x, n.y, n.z, r, g, b]
+            },
+        ));
     }
+
+    /// The distinct display colours, in vertex order.
+    pub fn palette(&self) -> Vec<[u8; 3]> {
+        let mut palette: Vec<[u8; 3]> = Vec::new();
+        for colour in &self.colours {
+            if !palette.contains(colour) {
+                palette.push(*colour);
+            }
+        }
+        palette
+    }
+}
+
+/// The colour of a primitive without a material.
+const UNTEXTURED: [u8; 3] = [190, 172, 150];
+
+/// A material's base colour (linear) as sRGB bytes. Textures are not drawn: a textured material
+/// without a colour factor shows light grey rather than white.
+fn material_colour(scene: &GltfScene, material: usize) -> [u8; 3] {
+    let linear = match scene.look.base_colour(material) {
+        Some(([1.0, 1.0, 1.0, _], true)) => [0.6; 3],
+        Some(([r, g, b, _], _)) => [r, g, b],
+        None => return UNTEXTURED,
+    };
+    linear.map(|c| {
+        let c = c.clamp(0.0, 1.0);
+        let srgb = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+        (srgb * 255.0).round() as u8
+    })
 }

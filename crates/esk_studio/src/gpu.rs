@@ -15,20 +15,25 @@ const SHADER: &str = r"
 struct Uniforms {
     clip_from_world: mat4x4<f32>,
     light_dir: vec4<f32>,
-    colour: vec4<f32>,
 };
 @group(0) @binding(0) var<uniform> u: Uniforms;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) normal: vec3<f32>,
+    @location(1) colour: vec3<f32>,
 };
 
 @vertex
-fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> VsOut {
+fn vs_main(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) colour: vec3<f32>,
+) -> VsOut {
     var out: VsOut;
     out.clip = u.clip_from_world * vec4<f32>(position, 1.0);
     out.normal = normal;
+    out.colour = colour;
     return out;
 }
 
@@ -37,7 +42,7 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let n = normalize(in.normal);
     let key = max(dot(n, u.light_dir.xyz), 0.0);
     let sky = 0.5 + 0.5 * n.y;
-    return vec4<f32>(u.colour.rgb * (0.22 + 0.62 * key + 0.22 * sky), 1.0);
+    return vec4<f32>(in.colour * (0.22 + 0.62 * key + 0.22 * sky), 1.0);
 }
 
 @group(0) @binding(0) var offscreen: texture_2d<f32>;
@@ -126,7 +131,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
         bind_group_layouts: &[Some(&uniform_layout)],
         immediate_size: 0,
     });
-    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
     let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("esk mesh"),
         layout: Some(&mesh_layout),
@@ -135,7 +140,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
             entry_point: Some("vs_main"),
             compilation_options: Default::default(),
             buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: 24,
+                array_stride: size_of::<Vertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
                 attributes: &attributes,
             })],
@@ -196,7 +201,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
     });
     let uniform_buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("esk uniforms"),
-        size: size_of::<[f32; 24]>() as u64,
+        size: size_of::<[f32; 20]>() as u64,
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
@@ -225,12 +230,14 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
 }
 
 /// One frame of the viewport: the deformed body, the camera and the target size.
+/// Position, normal and display colour (sRGB, 0–1) of one vertex.
+pub type Vertex = [f32; 9];
+
 pub struct SceneCallback {
-    pub vertices: Arc<Vec<[f32; 6]>>,
+    pub vertices: Arc<Vec<Vertex>>,
     /// Shared across frames: uploaded again only when the `Arc` changes.
     pub indices: Arc<Vec<u32>>,
     pub clip_from_world: Mat4,
-    pub colour: [u8; 3],
     pub size_px: [u32; 2],
 }
 
@@ -345,11 +352,9 @@ impl egui_wgpu::CallbackTrait for SceneCallback {
             scene.target = Some((colour, depth, bind_group, [width, height]));
         }
         let light = Vec3::new(0.4, 0.8, 0.45).normalize();
-        let [r, g, b] = self.colour.map(|c| f32::from(c) / 255.0);
-        let mut uniforms = [0.0f32; 24];
+        let mut uniforms = [0.0f32; 20];
         uniforms[..16].copy_from_slice(&self.clip_from_world.to_cols_array());
         uniforms[16..20].copy_from_slice(&[light.x, light.y, light.z, 0.0]);
-        uniforms[20..24].copy_from_slice(&[r, g, b, 1.0]);
         queue.write_buffer(&scene.uniform_buffer, 0, bytemuck::cast_slice(&uniforms));
         let vertex_bytes: &[u8] = bytemuck::cast_slice(self.vertices.as_slice());
         let index_bytes: &[u8] = bytemuck::cast_slice(self.indices.as_slice());

@@ -23,10 +23,15 @@ fn viewport_pixels(harness: &mut egui_kittest::Harness<'_, esk_studio::Studio>) 
 }
 
 /// Whether a pixel is a lit or shaded tone of `colour` (same hue ratios, any brightness).
-fn is_body(pixel: [u8; 3], colour: [u8; 3]) -> bool {
+fn is_tone_of(pixel: [u8; 3], colour: [u8; 3]) -> bool {
     let [r, g, b] = pixel.map(f32::from);
-    let [cr, cg, cb] = colour.map(f32::from);
+    let [cr, cg, cb] = colour.map(|c| f32::from(c.max(1)));
     g > 20.0 && (r / g - cr / cg).abs() < 0.08 && (b / g - cb / cg).abs() < 0.08
+}
+
+/// Whether a pixel is a tone of any of the body's colours.
+fn is_body(pixel: [u8; 3], colours: &[[u8; 3]]) -> bool {
+    colours.iter().any(|c| is_tone_of(pixel, *c))
 }
 
 #[test]
@@ -34,9 +39,10 @@ fn the_viewport_renders_the_skinned_body_and_a_drag_changes_it() {
     let mut harness = rendering(studio_for(None).expect("demo"));
     harness.run_steps(3);
     assert!(harness.state().renders_body(), "the wgpu viewport is installed");
-    let colour = harness.state().body_colour().expect("a body");
+    let colours = harness.state().body_colours().expect("a body");
+    assert_eq!(colours, [esk_core::creatures::Creature::Iguana.colour()], "the creature's colour");
     let before = viewport_pixels(&mut harness);
-    let body = before.iter().filter(|p| is_body(**p, colour)).count();
+    let body = before.iter().filter(|p| is_body(**p, &colours)).count();
     save_shot(&mut harness, "perform");
     assert!(body * 20 >= before.len(), "{body} of {} viewport pixels are the body", before.len());
 
@@ -73,9 +79,17 @@ fn a_gltf_character_opens_with_its_skinned_and_rigid_meshes() {
     let mut harness = rendering(studio_for(Some(&path)).expect("opens the character"));
     harness.run_steps(3);
     assert!(harness.state().renders_body(), "the robot's meshes are drawn");
-    let colour = harness.state().body_colour().expect("a body");
+    let colours = harness.state().body_colours().expect("a body");
     let pixels = viewport_pixels(&mut harness);
-    let body = pixels.iter().filter(|p| is_body(**p, colour)).count();
+    let body = pixels.iter().filter(|p| is_body(**p, &colours)).count();
     assert!(body * 20 >= pixels.len(), "{body} of {} pixels are the robot", pixels.len());
+    // Its materials show: the orange body and the grey limbs each cover part of the view.
+    assert!(colours.len() >= 2, "one colour per material: {colours:?}");
+    let shown = colours
+        .iter()
+        .filter(|c| pixels.iter().filter(|p| is_tone_of(**p, **c)).count() * 200 >= pixels.len())
+        .count();
+    assert!(shown >= 2, "{shown} of the colours {colours:?} cover 0.5 % of the view each");
+    save_shot(&mut harness, "robot");
     assert!(!harness.state().unsaved(), "opening a character is not an edit");
 }
