@@ -4,10 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use esk_io::{
-    Asf, Bvh, BvhImportOptions, BvhWriteOptions, GltfScene, Motion, UpAxis, write_glb,
-    write_scene_glb,
-};
+use esk_io::{BvhWriteOptions, GltfScene, Motion, MotionReadOptions, write_glb, write_scene_glb};
 use esk_rig::EulerOrder;
 
 use crate::inspect::Up;
@@ -94,10 +91,10 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let options = MotionOptions {
-        frame_time: args.frame_time,
+    let options = MotionReadOptions {
+        frame_time_s: args.frame_time,
         scale: args.scale,
-        up: args.up,
+        up: args.up.axis(),
         clip: args.clip.clone(),
         skin: args.skin,
         fps: args.fps,
@@ -132,104 +129,15 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
     Ok(())
 }
 
-/// The clip's key rate: 1 / the median key spacing, 30 if it has none.
-fn key_rate(scene: &GltfScene, clip: usize) -> f64 {
-    let mut steps: Vec<f32> = scene
-        .clips
-        .get(clip)
-        .into_iter()
-        .flat_map(|c| c.channels.iter())
-        .flat_map(|c| c.times.windows(2).map(|w| w[1] - w[0]))
-        .filter(|d| *d > 0.0)
-        .collect();
-    steps.sort_by(f32::total_cmp);
-    steps.get(steps.len() / 2).map_or(30.0, |d| (1.0 / f64::from(*d)).round().max(1.0))
-}
-
-/// The only `.asf` file in the folder of `amc`.
-pub fn sibling_asf(amc: &Path) -> Result<PathBuf> {
-    let dir = amc.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("listing {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| extension(p) == "asf")
-        .collect();
-    match found.len() {
-        1 => Ok(found.remove(0)),
-        0 => bail!("{}: no .asf skeleton beside it; pass --asf", amc.display()),
-        _ => bail!("{}: several .asf files beside it; pass --asf", amc.display()),
-    }
-}
-
 /// Writes to a temporary file beside `path`, syncs it, then renames it over `path`.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     esk_io::project::write_atomically(path, bytes)
         .with_context(|| format!("writing {}", path.display()))
 }
 
-/// How to read motion from a file (the options `convert` and `imitate` share).
-#[derive(Debug, Clone, Default)]
-pub struct MotionOptions {
-    pub frame_time: Option<f64>,
-    pub scale: Option<f64>,
-    pub up: Up,
-    pub clip: Option<String>,
-    pub skin: Option<usize>,
-    pub fps: Option<f64>,
-    pub asf: Option<PathBuf>,
-}
-
-/// Reads a BVH, glTF clip or ASF/AMC take as a [`Motion`].
-pub fn read_motion(input: &Path, options: &MotionOptions) -> Result<Motion> {
-    let motion = match extension(input).as_str() {
-        "bvh" => {
-            let up = if options.up == Up::Z { UpAxis::Z } else { UpAxis::Y };
-            let options =
-                BvhImportOptions { frame_time_s: options.frame_time, scale: options.scale, up };
-            Motion::from_bvh(&Bvh::read(input, &options)?)
-        }
-        "glb" | "gltf" => {
-            let scene = GltfScene::read(input)?;
-            let clip = match &options.clip {
-                None => 0,
-                Some(name) => match name.parse::<usize>() {
-                    Ok(index) => index,
-                    Err(_) => scene
-                        .clips
-                        .iter()
-                        .position(|c| c.name.as_deref() == Some(name))
-                        .with_context(|| format!("{}: no clip called {name:?}", input.display()))?,
-                },
-            };
-            let fps = options.fps.unwrap_or_else(|| key_rate(&scene, clip));
-            let (mut motion, warnings) = Motion::from_gltf(&scene, clip, options.skin, fps)
-                .with_context(|| input.display().to_string())?;
-            warnings.iter().for_each(|w| eprintln!("warning: {w}"));
-            if let Some(scale) = options.scale {
-                motion.scale(scale);
-            }
-            motion
-        }
-        "amc" => {
-            let fps = options.fps.unwrap_or(120.0);
-            if !(fps.is_finite() && fps > 0.0) {
-                bail!("--fps must be positive, got {fps}");
-            }
-            let asf_path = match &options.asf {
-                Some(path) => path.clone(),
-                None => sibling_asf(input)?,
-            };
-            let asf = Asf::read(&asf_path)?;
-            let amc = asf.read_amc(input)?;
-            let mut motion = Motion::from_asf_amc(&asf, &amc, 1.0 / fps);
-            if let Some(scale) = options.scale {
-                motion.scale(scale);
-            }
-            motion
-        }
-        other => {
-            bail!("{}: cannot read .{other} files yet (BVH and ASF/AMC)", input.display())
-        }
-    };
+/// Reads a BVH, glTF clip or ASF/AMC take as a [`Motion`], printing what was simplified.
+pub fn read_motion(input: &Path, options: &MotionReadOptions) -> Result<Motion> {
+    let (motion, warnings) = Motion::read(input, options)?;
+    warnings.iter().for_each(|w| eprintln!("warning: {w}"));
     Ok(motion)
 }

@@ -8,8 +8,8 @@ use clap::Args;
 use esk_core::Character;
 use esk_core::imitate::{Imitation, imitate, map_roles};
 
-use crate::convert::{MotionOptions, read_motion, write_atomically};
-use crate::inspect::{Up, print};
+use crate::convert::{read_motion, write_atomically};
+use crate::inspect::print;
 use crate::plot::{Panel, Series, write_png};
 
 #[derive(Debug, Args)]
@@ -50,10 +50,10 @@ fn parse_map(text: &str) -> Result<(String, String), String> {
 }
 
 pub fn run(args: &ImitateArgs) -> Result<()> {
-    let options = MotionOptions {
-        frame_time: args.frame_time,
+    let options = esk_io::MotionReadOptions {
+        frame_time_s: args.frame_time,
         scale: None,
-        up: Up::Y,
+        up: esk_io::UpAxis::Y,
         clip: args.clip_name.clone(),
         skin: args.skin,
         fps: args.fps,

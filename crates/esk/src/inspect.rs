@@ -34,6 +34,15 @@ pub enum Up {
     Z,
 }
 
+impl Up {
+    pub fn axis(self) -> UpAxis {
+        match self {
+            Self::Y => UpAxis::Y,
+            Self::Z => UpAxis::Z,
+        }
+    }
+}
+
 pub fn run(args: &InspectArgs) -> Result<()> {
     let extension =
         args.file.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
@@ -85,7 +94,8 @@ fn inspect_asf(args: &InspectArgs) -> Result<()> {
     let is_amc = args.file.extension().is_some_and(|e| e.eq_ignore_ascii_case("amc"));
     let asf_path = match (&args.asf, is_amc) {
         (Some(path), _) => path.clone(),
-        (None, true) => crate::convert::sibling_asf(&args.file)?,
+        (None, true) => esk_io::sibling_asf(&args.file)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?,
         (None, false) => args.file.clone(),
     };
     let asf = Asf::read(&asf_path)?;
@@ -120,10 +130,7 @@ fn inspect_asf(args: &InspectArgs) -> Result<()> {
 }
 
 fn inspect_bvh(args: &InspectArgs) -> Result<()> {
-    let up = match args.up {
-        Up::Y => UpAxis::Y,
-        Up::Z => UpAxis::Z,
-    };
+    let up = args.up.axis();
     let options = BvhImportOptions { frame_time_s: args.frame_time, scale: args.scale, up };
     let bvh = Bvh::read(&args.file, &options)?;
     let summary = bvh.summary();

@@ -22,4 +22,4 @@ pub use gltf_read::{
     GltfPrimitive, GltfScene, GltfSkin, GltfSummary, ImageSource, Interpolation, Path3,
 };
 pub use gltf_write::{write_glb, write_scene_glb};
-pub use motion::{Motion, MotionError};
+pub use motion::{Motion, MotionError, MotionReadError, MotionReadOptions, sibling_asf};

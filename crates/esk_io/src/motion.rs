@@ -1,10 +1,47 @@
 //! A sampled clip on a skeleton: what every importer produces and every exporter consumes.
 
+use std::path::{Path, PathBuf};
+
 use esk_rig::{JointId, Skeleton, Transform};
 use glam::{DAffine3, DQuat, DVec3};
 
-use crate::asf::{Amc, Asf};
-use crate::bvh::{Bvh, BvhWriteOptions, write_bvh};
+use crate::asf::{Amc, Asf, AsfFileError};
+use crate::bvh::{Bvh, BvhFileError, BvhImportOptions, BvhWriteOptions, UpAxis, write_bvh};
+use crate::{GltfError, GltfScene};
+
+/// How to read motion from a file (what `esk convert`, `esk imitate` and the studio share).
+#[derive(Debug, Clone, Default)]
+pub struct MotionReadOptions {
+    /// BVH: seconds per frame, overriding the header (which can be wrong).
+    pub frame_time_s: Option<f64>,
+    /// Every translation times this.
+    pub scale: Option<f64>,
+    /// BVH: the file's up axis.
+    pub up: UpAxis,
+    /// glTF: the clip, by name or index; default the first.
+    pub clip: Option<String>,
+    /// glTF: the skin whose joints become the skeleton.
+    pub skin: Option<usize>,
+    /// glTF: the sampling rate (default the clip's key rate); AMC: the capture rate (default 120).
+    pub fps: Option<f64>,
+    /// AMC: the skeleton (default the only `.asf` beside the motion).
+    pub asf: Option<PathBuf>,
+}
+
+/// Why a motion file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum MotionReadError {
+    #[error(transparent)]
+    Bvh(#[from] BvhFileError),
+    #[error(transparent)]
+    Gltf(#[from] GltfError),
+    #[error(transparent)]
+    Asf(#[from] AsfFileError),
+    #[error("{path}: {source}")]
+    Motion { path: PathBuf, source: MotionError },
+    #[error("{path}: {message}")]
+    Other { path: PathBuf, message: String },
+}
 
 /// Frames of joint local transforms at a fixed rate.
 #[derive(Debug, Clone)]
@@ -104,12 +141,68 @@ pub enum MotionError {
 }
 
 impl Motion {
+    /// Reads a BVH, glTF clip or ASF/AMC take, with what was simplified on the way.
+    pub fn read(
+        path: &Path,
+        options: &MotionReadOptions,
+    ) -> Result<(Self, Vec<String>), MotionReadError> {
+        let other = |message: String| MotionReadError::Other { path: path.to_owned(), message };
+        let extension =
+            path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let (mut motion, warnings) = match extension.as_str() {
+            "bvh" => {
+                let import = BvhImportOptions {
+                    frame_time_s: options.frame_time_s,
+                    scale: options.scale,
+                    up: options.up,
+                };
+                // The importer scales (and ignores a scale that is not positive).
+                return Ok((Self::from_bvh(&Bvh::read(path, &import)?), Vec::new()));
+            }
+            "glb" | "gltf" => {
+                let scene = GltfScene::read(path)?;
+                let clip = match &options.clip {
+                    None => 0,
+                    Some(name) => match name.parse::<usize>() {
+                        Ok(index) => index,
+                        Err(_) => scene
+                            .clips
+                            .iter()
+                            .position(|c| c.name.as_deref() == Some(name))
+                            .ok_or_else(|| other(format!("no clip called {name:?}")))?,
+                    },
+                };
+                let fps = options.fps.unwrap_or_else(|| key_rate(&scene, clip));
+                Self::from_gltf(&scene, clip, options.skin, fps)
+                    .map_err(|source| MotionReadError::Motion { path: path.to_owned(), source })?
+            }
+            "amc" => {
+                let fps = options.fps.unwrap_or(120.0);
+                if !(fps.is_finite() && fps > 0.0) {
+                    return Err(other(format!("the frame rate must be positive, got {fps}")));
+                }
+                let asf_path = match &options.asf {
+                    Some(asf) => asf.clone(),
+                    None => sibling_asf(path).map_err(other)?,
+                };
+                let asf = Asf::read(&asf_path)?;
+                let amc = asf.read_amc(path)?;
+                (Self::from_asf_amc(&asf, &amc, 1.0 / fps), Vec::new())
+            }
+            _ => return Err(other("motion is read from .bvh, .glb, .gltf or .amc files".into())),
+        };
+        if let Some(scale) = options.scale {
+            motion.scale(scale);
+        }
+        Ok((motion, warnings))
+    }
+
     /// Samples clip `clip` of a glTF scene at `fps` into a single-rooted skeleton: the nodes
     /// from the lowest common ancestor of skin `skin`'s joints (every node when the file has no
     /// skin) down to each joint. Non-joint ancestors above it (matrices, scale) are baked into
     /// the root; a non-uniform scale there is approximated by its mean and reported.
     pub fn from_gltf(
-        scene: &crate::GltfScene,
+        scene: &GltfScene,
         clip: usize,
         skin: Option<usize>,
         fps: f64,
@@ -235,4 +328,33 @@ fn bake(local: Transform, top: bool, scale: f64, above: &DAffine3) -> Transform 
         local.rotation = (rotation * local.rotation).normalize();
     }
     local
+}
+
+/// A clip's key rate: 1 / the median key spacing, 30 if it has none.
+fn key_rate(scene: &GltfScene, clip: usize) -> f64 {
+    let mut steps: Vec<f32> = scene
+        .clips
+        .get(clip)
+        .into_iter()
+        .flat_map(|c| c.channels.iter())
+        .flat_map(|c| c.times.windows(2).map(|w| w[1] - w[0]))
+        .filter(|d| *d > 0.0)
+        .collect();
+    steps.sort_by(f32::total_cmp);
+    steps.get(steps.len() / 2).map_or(30.0, |d| (1.0 / f64::from(*d)).round().max(1.0))
+}
+
+/// The only `.asf` file in the folder of `amc`.
+pub fn sibling_asf(amc: &Path) -> Result<PathBuf, String> {
+    let dir = amc.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("listing {}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("asf")))
+        .collect();
+    match found.len() {
+        1 => Ok(found.remove(0)),
+        0 => Err("no .asf skeleton beside it; pass --asf".into()),
+        _ => Err("several .asf files beside it; pass --asf".into()),
+    }
 }

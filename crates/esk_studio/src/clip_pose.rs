@@ -1,35 +1,16 @@
 //! Pose mode from a frame of an imported clip: each manipulator of the selected set takes the
 //! clip's value for the joint of the same name (a joint's local rotation, and translation when
-//! its mask has it; an IK handle's end joint in its space joint's frame).
+//! its mask has it; an IK handle's end joint in its space joint's frame). The clip is a .bvh,
+//! .glb/.gltf (first clip) or .amc (with the .asf beside it).
 
 use std::path::Path;
 
 use esk_core::{ManipulatorKind, ManipulatorValue, SetKind};
-use esk_io::{Bvh, BvhImportOptions, GltfScene, Motion};
+use esk_io::{Motion, MotionReadOptions};
 use esk_rig::{local_to_model, rigid};
 use glam::DAffine3;
 
 use crate::app::Studio;
-
-/// Clip frames are sampled at this rate from glTF files (BVH files carry their own).
-const GLTF_SAMPLE_FPS: f64 = 30.0;
-
-/// Reads a BVH or the first clip of a glTF file as motion.
-pub fn read_clip(path: &Path) -> Result<Motion, String> {
-    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    match extension.as_deref() {
-        Some("bvh") => Bvh::read(path, &BvhImportOptions::default())
-            .map(|bvh| Motion::from_bvh(&bvh))
-            .map_err(|e| e.to_string()),
-        Some("glb" | "gltf") => {
-            let scene = GltfScene::read(path).map_err(|e| e.to_string())?;
-            Motion::from_gltf(&scene, 0, None, GLTF_SAMPLE_FPS)
-                .map(|(motion, _)| motion)
-                .map_err(|e| format!("{}: {e}", path.display()))
-        }
-        _ => Err(format!("{}: a clip is a .bvh, .glb or .gltf file", path.display())),
-    }
-}
 
 impl Studio {
     /// Types the clip path and frame of the "Pose from clip" row.
@@ -47,7 +28,9 @@ impl Studio {
         let SetKind::Individual { manipulators } = &set.kind else {
             return Err("a synchronizing set is posed by its children's controllers".into());
         };
-        let motion = read_clip(path)?;
+        // Read as `esk convert` reads it: BVH, the first glTF clip at its key rate, or AMC.
+        let (motion, _) =
+            Motion::read(path, &MotionReadOptions::default()).map_err(|e| e.to_string())?;
         if frame >= motion.frames() {
             return Err(format!("{}: frame {frame} of {} frames", path.display(), motion.frames()));
         }
@@ -102,7 +85,9 @@ impl Studio {
             ui.add(egui::DragValue::new(&mut self.design.clip_frame).prefix("frame "));
             if ui
                 .button("Pose from clip")
-                .on_hover_text("Hold the set's manipulators at this frame of a .bvh or .glb clip")
+                .on_hover_text(
+                    "Hold the set's manipulators at this frame of a .bvh, .glb or .amc clip",
+                )
                 .clicked()
             {
                 let path = std::path::PathBuf::from(self.design.clip_path.trim());

@@ -20,7 +20,6 @@ use std::path::{Path, PathBuf};
 pub use app::{Mode, Studio};
 pub use autosave::{AUTOSAVE_INTERVAL_S, autosave_path};
 pub use body::Body;
-pub use clip_pose::read_clip;
 use esk_core::creatures::{Creature, Demo, GENERATOR_VERSION};
 use esk_core::{CharacterSource, Performance, Project, Session, Setup, Timeline};
 pub use gpu::clip_from_world;
