@@ -71,22 +71,26 @@ impl Studio {
     }
 
     fn rig_controls(&mut self, ui: &mut egui::Ui) {
-        let setup = self.session.project().setup.clone();
-        let skeleton = self.session.character().skeleton.clone();
+        // Drawn over borrowed setup and skeleton; edits run after drawing.
+        let mut commands = Vec::new();
+        let (mut create_set, mut presets) = (false, false);
+        let setup = &self.session.project().setup;
+        let skeleton = &self.session.character().skeleton;
+        let design = &mut self.design;
         ui.label("Manipulators (pick to make a set):");
         for (id, manipulator) in setup.manipulators() {
             let owner = setup.set_of_manipulator(id).and_then(|s| setup.set(s).ok());
             ui.horizontal_wrapped(|ui| {
-                let mut picked = self.design.picked.contains(&id);
+                let mut picked = design.picked.contains(&id);
                 let free = owner.is_none();
                 if ui
                     .add_enabled(free, egui::Checkbox::new(&mut picked, &manipulator.name))
                     .changed()
                 {
                     if picked {
-                        self.design.picked.insert(id);
+                        design.picked.insert(id);
                     } else {
-                        self.design.picked.remove(&id);
+                        design.picked.remove(&id);
                     }
                 }
                 let kind = match manipulator.kind {
@@ -100,11 +104,10 @@ impl Studio {
         }
         ui.horizontal_wrapped(|ui| {
             ui.label("Set name");
-            ui.add(egui::TextEdit::singleline(&mut self.design.set_name).desired_width(160.0));
+            ui.add(egui::TextEdit::singleline(&mut design.set_name).desired_width(160.0));
         });
-        if ui.add_enabled(!self.design.picked.is_empty(), egui::Button::new("Create set")).clicked()
-        {
-            self.create_individual_set();
+        if ui.add_enabled(!design.picked.is_empty(), egui::Button::new("Create set")).clicked() {
+            create_set = true;
         }
         ui.separator();
         let joint_name = |j: Option<usize>| {
@@ -118,27 +121,26 @@ impl Studio {
             });
         };
         ui.horizontal_wrapped(|ui| {
-            joint_combo(ui, "joint", &mut self.design.joint);
-            if let Some(joint) = self.design.joint.map(|j| JointId(j as u32)) {
-                let default = Manipulator::joint(&skeleton, joint);
-                let (mut t, mut r) = self
-                    .design
+            joint_combo(ui, "joint", &mut design.joint);
+            if let Some(joint) = design.joint.map(|j| JointId(j as u32)) {
+                let default = Manipulator::joint(skeleton, joint);
+                let (mut t, mut r) = design
                     .joint_mask
                     .unwrap_or((default.mask.any_translation(), default.mask.any_rotation()));
                 let changed =
                     ui.checkbox(&mut t, "T").changed() | ui.checkbox(&mut r, "R").changed();
                 if changed {
-                    self.design.joint_mask = Some((t, r));
+                    design.joint_mask = Some((t, r));
                 }
                 if ui.add_enabled(t || r, egui::Button::new("Add joint")).clicked() {
                     let t_bits = if t { ChannelMask::T.0 } else { 0 };
                     let r_bits = if r { ChannelMask::R.0 } else { 0 };
                     let mask = ChannelMask(t_bits | r_bits);
-                    self.execute(Command::ManipulatorAdd(Manipulator { mask, ..default }));
+                    commands.push(Command::ManipulatorAdd(Manipulator { mask, ..default }));
                 }
                 if ui.button("Add locator").clicked() {
                     let name = format!("{}_locator", skeleton.name(joint));
-                    self.execute(Command::ManipulatorAdd(Manipulator {
+                    commands.push(Command::ManipulatorAdd(Manipulator {
                         name,
                         kind: ManipulatorKind::Locator {
                             parent: Some(joint),
@@ -151,40 +153,33 @@ impl Studio {
         });
         ui.horizontal_wrapped(|ui| {
             ui.label("IK");
-            joint_combo(ui, "ik start", &mut self.design.ik_start);
-            joint_combo(ui, "ik end", &mut self.design.ik_end);
+            joint_combo(ui, "ik start", &mut design.ik_start);
+            joint_combo(ui, "ik end", &mut design.ik_end);
             let locators: Vec<(ManipulatorId, String)> = setup
                 .manipulators()
                 .filter(|(_, m)| matches!(m.kind, ManipulatorKind::Locator { .. }))
                 .map(|(id, m)| (id, m.name.clone()))
                 .collect();
-            let pole_name = self
-                .design
+            let pole_name = design
                 .ik_pole
                 .and_then(|p| locators.iter().find(|(id, _)| *id == p))
                 .map_or("rest pole".to_owned(), |(_, n)| format!("pole {n}"));
             egui::ComboBox::from_id_salt("ik pole").selected_text(pole_name).show_ui(ui, |ui| {
-                ui.selectable_value(&mut self.design.ik_pole, None, "rest pole");
+                ui.selectable_value(&mut design.ik_pole, None, "rest pole");
                 for (id, name) in &locators {
-                    ui.selectable_value(
-                        &mut self.design.ik_pole,
-                        Some(*id),
-                        format!("pole {name}"),
-                    );
+                    ui.selectable_value(&mut design.ik_pole, Some(*id), format!("pole {name}"));
                 }
             });
-            if let (Some(start), Some(end)) = (self.design.ik_start, self.design.ik_end)
+            if let (Some(start), Some(end)) = (design.ik_start, design.ik_end)
                 && ui.button("Add IK handle").clicked()
             {
                 let (start, end) = (JointId(start as u32), JointId(end as u32));
                 let name = format!("{}_ik", skeleton.name(end));
-                let mut handle = Manipulator::ik(&skeleton, &name, start, end);
-                if let (ManipulatorKind::Ik(ik), Some(pole)) =
-                    (&mut handle.kind, self.design.ik_pole)
-                {
+                let mut handle = Manipulator::ik(skeleton, &name, start, end);
+                if let (ManipulatorKind::Ik(ik), Some(pole)) = (&mut handle.kind, design.ik_pole) {
                     ik.pole = Pole::Locator(pole);
                 }
-                self.execute(Command::ManipulatorAdd(handle));
+                commands.push(Command::ManipulatorAdd(handle));
             }
         });
         if ui
@@ -192,6 +187,15 @@ impl Studio {
             .on_hover_text("An IK handle for every limb: upper arm or thigh to hand or foot")
             .clicked()
         {
+            presets = true;
+        }
+        for command in commands {
+            self.execute(command);
+        }
+        if create_set {
+            self.create_individual_set();
+        }
+        if presets {
             self.add_limb_presets();
         }
     }
