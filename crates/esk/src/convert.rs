@@ -82,12 +82,14 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         warnings.iter().for_each(|w| eprintln!("warning: {w}"));
         write_atomically(&args.output, &bytes)?;
         eprintln!(
-            "wrote {}: {} nodes, {} meshes, {} skins, {} clips (weights renormalised)",
+            "wrote {}: {} nodes, {} meshes, {} skins, {} clips, {} materials, {} images (weights renormalised)",
             args.output.display(),
             scene.nodes.len(),
             scene.meshes.len(),
             scene.skins.len(),
-            scene.clips.len()
+            scene.clips.len(),
+            scene.look.materials.len(),
+            scene.look.images.len()
         );
         return Ok(());
     }
