@@ -477,7 +477,7 @@ fn raw_json(bytes: &[u8]) -> Option<serde_json::Value> {
         let length = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
         bytes.get(20..20usize.checked_add(length)?)?
     } else {
-        bytes
+        bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes)
     };
     serde_json::from_slice(json).ok()
 }

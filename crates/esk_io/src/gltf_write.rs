@@ -168,8 +168,11 @@ pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
         .meshes
         .iter()
         .map(|mesh| {
-            let primitives: Vec<Value> =
-                mesh.primitives.iter().map(|p| primitive(&mut blob, p)).collect();
+            let primitives: Vec<Value> = mesh
+                .primitives
+                .iter()
+                .map(|p| primitive(&mut blob, p, scene.look.materials.len()))
+                .collect();
             let mut value = json!({ "primitives": primitives });
             if let Some(name) = &mesh.name {
                 value["name"] = json!(name);
@@ -286,7 +289,8 @@ pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
     (glb(&serde_json::to_vec(&document).expect("a JSON value serialises"), &blob.bytes), warnings)
 }
 
-fn primitive(blob: &mut Blob, p: &crate::GltfPrimitive) -> Value {
+/// `materials` is how many the scene has: a primitive never points past them.
+fn primitive(blob: &mut Blob, p: &crate::GltfPrimitive, materials: usize) -> Value {
     let flat3 = |v: &[glam::Vec3]| -> Vec<f32> { v.iter().flat_map(|v| v.to_array()).collect() };
     let mut attributes =
         json!({ "POSITION": blob.vertex_accessor(&flat3(&p.positions), 3, "VEC3") });
@@ -318,7 +322,7 @@ fn primitive(blob: &mut Blob, p: &crate::GltfPrimitive) -> Value {
     if let Some(indices) = &p.indices {
         value["indices"] = json!(blob.indices(indices));
     }
-    if let Some(material) = p.material {
+    if let Some(material) = p.material.filter(|m| *m < materials) {
         value["material"] = json!(material);
     }
     if let Some(mode) = p.mode {

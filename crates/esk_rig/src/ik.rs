@@ -258,12 +258,11 @@ fn perpendicular_part(v: DVec3, unit_axis: DVec3) -> Option<DVec3> {
     (perpendicular.length() > 1e-9 * v.length().max(1e-300)).then(|| perpendicular.normalize())
 }
 
-/// The shortest rotation taking the direction of `from` to that of `to`, as a quaternion of
-/// length `2·|from|·|to|·cos(θ/2)` (normalise before use); `length_product` is `|from|·|to|`.
-/// Unlike glam's `from_rotation_arc`, tiny arcs are kept (not snapped to identity), so solves
-/// stay equivariant to 1e-15 under rigid motion.
-/// `None` when either vector is zero or not finite. One square root fewer than normalising
-/// both vectors first, and the caller folds the normalisation into its own.
+/// The shortest rotation taking the direction of `from` to that of `to`, unnormalised (its
+/// length is `2·|from|·|to|·cos(θ/2)`; callers fold the normalisation into their own), given
+/// `length_product = |from|·|to|`: one square root instead of normalising both vectors. `None`
+/// when either vector is zero or not finite. Unlike glam's `from_rotation_arc`, tiny arcs are
+/// kept (not snapped to identity), so solves stay equivariant to 1e-15 under rigid motion.
 #[inline]
 fn arc_unnormalized(from: DVec3, to: DVec3, length_product: f64) -> Option<DQuat> {
     if !(length_product > 0.0 && length_product.is_finite()) {

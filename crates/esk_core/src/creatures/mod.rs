@@ -38,7 +38,6 @@ impl Creature {
     /// Every built-in creature.
     pub const ALL: [Self; 4] = [Self::Humanoid, Self::Iguana, Self::Fish, Self::Mouse];
 
-    /// The name used on the command line and in projects.
     /// The body's colour, sRGB bytes (the studio draws it, exports carry it as a material).
     pub fn colour(self) -> [u8; 3] {
         match self {
@@ -49,6 +48,7 @@ impl Creature {
         }
     }
 
+    /// The name used on the command line and in projects.
     pub fn name(self) -> &'static str {
         match self {
             Self::Humanoid => "humanoid",
