@@ -82,6 +82,16 @@ fn inspect_gltf(args: &InspectArgs) -> Result<()> {
         }
         out.push_str(&format!("{}{}  {}\n", "  ".repeat(depth + 1), node.name, marks.join(", ")));
     }
+    if !summary.materials.is_empty() {
+        let names: Vec<&str> =
+            summary.materials.iter().map(|m| m["name"].as_str().unwrap_or("(unnamed)")).collect();
+        out.push_str(&format!(
+            "materials: {} ({} images, {} textures)\n",
+            names.join(", "),
+            summary.images,
+            scene.look.textures.len()
+        ));
+    }
     for clip in &scene.clips {
         let end = clip.channels.iter().flat_map(|c| c.times.last()).fold(0.0f32, |a, b| a.max(*b));
         let name = clip.name.as_deref().unwrap_or("(unnamed)");

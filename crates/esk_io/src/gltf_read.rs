@@ -915,6 +915,9 @@ pub struct GltfSummary {
     pub skins: Vec<serde_json::Value>,
     pub meshes: Vec<serde_json::Value>,
     pub animations: Vec<serde_json::Value>,
+    /// Name, base colour factor and whether it is textured, per material.
+    pub materials: Vec<serde_json::Value>,
+    pub images: usize,
 }
 
 fn round(value: f64, places: i32) -> f64 {
@@ -957,6 +960,7 @@ impl GltfScene {
                         let mut v = json!({
                             "vertices": p.positions.len(), "indices": p.indices.as_ref().map(Vec::len),
                             "attributes": p.attributes, "morph_targets": p.morph_targets.len(),
+                            "material": p.material,
                         });
                         if let (Some((lo, hi)), Some(influences)) = (p.raw_weight_sums, &p.influences) {
                             v["weight_sum_min_max"] = json!([round(f64::from(lo), 4), round(f64::from(hi), 4)]);
@@ -979,6 +983,17 @@ impl GltfScene {
             skins,
             meshes,
             animations,
+            materials: (0..self.look.materials.len())
+                .map(|m| {
+                    let (colour, textured) = self.look.base_colour(m).unwrap_or(([1.0; 4], false));
+                    json!({
+                        "name": self.look.materials[m].get("name"),
+                        "base_colour": colour.map(|c| round(c, 4)),
+                        "textured": textured,
+                    })
+                })
+                .collect(),
+            images: self.look.images.len(),
         }
     }
 }

@@ -429,6 +429,9 @@ fn materials_textures_and_morph_targets_survive_a_rewrite() {
             assert_eq!(after[key], before[key], "{file}: {key}");
         }
         let image_count = before["images"].as_array().map_or(0, Vec::len);
+        let summary = scene.summary();
+        assert_eq!(summary.materials.len(), before["materials"].as_array().map_or(0, Vec::len));
+        assert_eq!(summary.images, image_count, "{file}: inspect counts the images");
         for i in 0..image_count {
             assert_eq!(after["images"][i]["mimeType"], before["images"][i]["mimeType"], "{file}");
             assert!(
