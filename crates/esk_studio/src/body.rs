@@ -59,6 +59,7 @@ impl Body {
             Vec::new(),
             Vec::new(),
         );
+        let mut look = crate::look::VertexColours::new(scene);
         for (node_index, node) in scene.nodes.iter().enumerate() {
             let Some(mesh) = node.mesh.and_then(|m| scene.meshes.get(m)) else { continue };
             // Skin slots for this node: the skin's joints, or the node itself for a rigid mesh.
@@ -81,8 +82,7 @@ impl Body {
                 let base = body.bind_positions.len() as u32;
                 let count = primitive.positions.len();
                 body.bind_positions.extend(&primitive.positions);
-                let colour = primitive.material.map_or(UNTEXTURED, |m| material_colour(scene, m));
-                body.colours.extend(std::iter::repeat_n(colour, count));
+                body.colours.extend(look.of(primitive));
                 if primitive.normals.len() == count {
                     body.bind_normals.extend(&primitive.normals);
                 } else {
@@ -215,22 +215,4 @@ impl Body {
         }
         palette
     }
-}
-
-/// The colour of a primitive without a material.
-const UNTEXTURED: [u8; 3] = [190, 172, 150];
-
-/// A material's base colour (linear) as sRGB bytes. Textures are not drawn: a textured material
-/// without a colour factor shows light grey rather than white.
-fn material_colour(scene: &GltfScene, material: usize) -> [u8; 3] {
-    let linear = match scene.look.base_colour(material) {
-        Some(([1.0, 1.0, 1.0, _], true)) => [0.6; 3],
-        Some(([r, g, b, _], _)) => [r, g, b],
-        None => return UNTEXTURED,
-    };
-    linear.map(|c| {
-        let c = c.clamp(0.0, 1.0);
-        let srgb = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
-        (srgb * 255.0).round() as u8
-    })
 }

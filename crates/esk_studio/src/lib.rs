@@ -12,6 +12,7 @@ mod curves;
 mod design;
 mod export;
 mod gpu;
+mod look;
 mod open;
 pub mod view;
 

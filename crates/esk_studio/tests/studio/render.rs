@@ -93,3 +93,19 @@ fn a_gltf_character_opens_with_its_skinned_and_rigid_meshes() {
     save_shot(&mut harness, "robot");
     assert!(!harness.state().unsaved(), "opening a character is not an edit");
 }
+
+/// A textured character shows its texture: colours sampled per vertex, not one flat grey.
+#[test]
+fn a_textured_character_shows_its_texture_colours() {
+    let Some(data) = crate::testdata::data_dir("studio textured character") else { return };
+    let path = data.join("gltf/CesiumMan.glb");
+    let mut harness = rendering(studio_for(Some(&path)).expect("opens the character"));
+    harness.run_steps(3);
+    let colours = harness.state().body_colours().expect("a body");
+    // CesiumMan's one material is white with a JPEG texture: every vertex takes its texel.
+    assert!(colours.len() > 50, "{} distinct vertex colours", colours.len());
+    let pixels = viewport_pixels(&mut harness);
+    let lit = pixels.iter().filter(|p| is_body(**p, &colours)).count();
+    assert!(lit * 50 >= pixels.len(), "{lit} of {} pixels show the body", pixels.len());
+    save_shot(&mut harness, "cesium");
+}
