@@ -96,6 +96,8 @@ pub struct Studio {
     ghost_input: Vec<DVec3>,
     /// A layer being re-recorded: removed when the new take lands.
     rerecord: Option<esk_core::LayerId>,
+    /// The setup as of a session revision, shared by panels that read it while they edit.
+    setup_snapshot: Option<(u64, std::rc::Rc<esk_core::Setup>)>,
     pub(crate) curves_state: crate::curves::CurvesState,
     pub(crate) autosave: crate::autosave::Autosave,
 }
@@ -147,6 +149,7 @@ impl Studio {
             ghost_poses: Vec::new(),
             ghost_input: Vec::new(),
             rerecord: None,
+            setup_snapshot: None,
             autosave,
         }
     }
@@ -312,6 +315,25 @@ impl Studio {
                 advanced
             };
         }
+    }
+
+    /// The setup at the current revision, copied only when an edit, undo or redo changed it:
+    /// panels that draw from it while issuing commands hold this instead of a fresh clone.
+    pub(crate) fn setup_snapshot(&mut self) -> std::rc::Rc<esk_core::Setup> {
+        let revision = self.session.revision();
+        match &self.setup_snapshot {
+            Some((at, setup)) if *at == revision => std::rc::Rc::clone(setup),
+            _ => {
+                let setup = std::rc::Rc::new(self.session.project().setup.clone());
+                self.setup_snapshot = Some((revision, std::rc::Rc::clone(&setup)));
+                setup
+            }
+        }
+    }
+
+    /// Forgets the setup snapshot: the session was replaced (its revisions start again).
+    pub(crate) fn forget_setup_snapshot(&mut self) {
+        self.setup_snapshot = None;
     }
 
     pub(crate) fn execute(&mut self, command: Command) -> bool {

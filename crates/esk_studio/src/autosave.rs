@@ -98,6 +98,7 @@ impl Studio {
         let character = self.session.character().clone();
         project.validate(&character).map_err(|e| format!("{}: {e}", path.display()))?;
         self.session = Session::new(project, character).map_err(|e| e.to_string())?;
+        self.forget_setup_snapshot();
         self.mark_unsaved();
         Ok(())
     }

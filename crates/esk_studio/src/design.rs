@@ -346,7 +346,7 @@ impl Studio {
             ui.label("Select or create a set to pose it.");
             return;
         };
-        let setup = self.session.project().setup.clone();
+        let setup = self.setup_snapshot();
         let Ok(set) = setup.set(id) else { return };
         ui.horizontal_wrapped(|ui| {
             ui.heading(format!("Set {}", set.name));
