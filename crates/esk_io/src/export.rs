@@ -180,11 +180,7 @@ pub fn creature_scene(creature: Creature, character: &Character, mesh: &Creature
         &mesh.influences,
     );
     // glTF colour factors are linear; the creature's colour is sRGB.
-    let linear = |c: u8| {
-        let c = f64::from(c) / 255.0;
-        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-    };
-    let [r, g, b] = creature.colour().map(linear);
+    let [r, g, b] = creature.colour().map(crate::srgb_to_linear);
     scene.look.materials.push(serde_json::json!({
         "name": format!("{}_skin", creature.name()),
         "pbrMetallicRoughness": {

@@ -135,6 +135,19 @@ impl GltfLook {
     }
 }
 
+/// An sRGB byte as the linear value glTF colour factors hold.
+pub fn srgb_to_linear(c: u8) -> f64 {
+    let c = f64::from(c) / 255.0;
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+/// A linear colour value (clamped to 0–1) as an sRGB byte.
+pub fn linear_to_srgb(c: f64) -> u8 {
+    let c = c.clamp(0.0, 1.0);
+    let srgb = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (srgb * 255.0).round() as u8
+}
+
 /// An image's encoded bytes (PNG, JPEG, …), or where it was meant to be when the file
 /// referred to an image that was not there.
 #[derive(Debug, Clone, PartialEq)]
@@ -492,7 +505,8 @@ fn look(
     let Some(raw) = raw else { return GltfLook::default() };
     let array = |key: &str| raw.get(key).and_then(|v| v.as_array()).cloned().unwrap_or_default();
     // From the raw JSON, not gltf's `Image::source`, which unwraps a missing `mimeType`.
-    let images = array("images")
+    let raw_images = array("images");
+    let images = raw_images
         .iter()
         .enumerate()
         .map(|(i, image)| {
@@ -541,12 +555,8 @@ fn look(
         ..GltfLook::default()
     };
     let mut named = std::collections::BTreeSet::new();
-    for value in look
-        .materials
-        .iter()
-        .chain(&look.textures)
-        .chain(&look.samplers)
-        .chain(array("images").iter())
+    for value in
+        look.materials.iter().chain(&look.textures).chain(&look.samplers).chain(&raw_images)
     {
         extension_names(value, &mut named);
     }

@@ -20,6 +20,7 @@ pub use bvh::{
 pub use gltf_read::{
     GltfChannel, GltfClip, GltfError, GltfImage, GltfLook, GltfMesh, GltfMorphTarget, GltfNode,
     GltfPrimitive, GltfScene, GltfSkin, GltfSummary, ImageSource, Interpolation, Path3,
+    linear_to_srgb, srgb_to_linear,
 };
 pub use gltf_write::{write_glb, write_scene_glb};
 pub use motion::{Motion, MotionError, MotionReadError, MotionReadOptions, sibling_asf};

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use esk_io::{GltfPrimitive, GltfScene, ImageSource};
+use esk_io::{GltfPrimitive, GltfScene, ImageSource, linear_to_srgb, srgb_to_linear};
 
 /// The colour of a primitive without a material, or with a texture that cannot be read.
 pub const UNTEXTURED: [u8; 3] = [190, 172, 150];
@@ -77,16 +77,9 @@ fn mul(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 fn from_srgb(c: [u8; 3]) -> [f64; 3] {
-    c.map(|c| {
-        let c = f64::from(c) / 255.0;
-        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-    })
+    c.map(srgb_to_linear)
 }
 
 fn to_srgb(linear: [f64; 3]) -> [u8; 3] {
-    linear.map(|c| {
-        let c = c.clamp(0.0, 1.0);
-        let srgb = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
-        (srgb * 255.0).round() as u8
-    })
+    linear.map(linear_to_srgb)
 }

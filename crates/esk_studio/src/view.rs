@@ -158,7 +158,7 @@ pub fn paint_ground(painter: &egui::Painter, rect: Rect, camera: &Camera, centre
     painter.rect_filled(rect, 0.0, BACKGROUND);
     let size = (camera.eye - camera.target).length() * 0.6;
     let step = 10f64.powf((size / 5.0).log10().round());
-    let grid = Stroke::new(1.0, Color32::from_gray(62));
+    let grid = Stroke::new(1.0, GRID);
     let (x0, z0) = ((centre.x / step).round() * step, (centre.z / step).round() * step);
     for k in -10..=10 {
         let o = k as f64 * step;
@@ -194,6 +194,9 @@ pub fn paint_bones(
 
 /// The viewport's background colour.
 pub const BACKGROUND: Color32 = Color32::from_rgb(38, 40, 44);
+
+/// The ground grid's line colour.
+pub const GRID: Color32 = Color32::from_gray(62);
 
 /// Draws the skeleton (when `skeleton` is set) and the controllers over the body.
 pub fn paint_overlay(

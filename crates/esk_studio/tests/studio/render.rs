@@ -22,11 +22,20 @@ fn viewport_pixels(harness: &mut egui_kittest::Harness<'_, esk_studio::Studio>) 
         .collect()
 }
 
-/// Whether a pixel is a lit or shaded tone of `colour` (same hue ratios, any brightness).
+/// Whether a pixel is a lit or shaded tone of `colour` (same hue ratios) brighter than anything
+/// the ground draws, so the grey background and grid never pass for a grey body.
 fn is_tone_of(pixel: [u8; 3], colour: [u8; 3]) -> bool {
+    let ground = [esk_studio::view::BACKGROUND, esk_studio::view::GRID]
+        .iter()
+        .flat_map(|c| [c.r(), c.g(), c.b()])
+        .max()
+        .unwrap_or(0);
     let [r, g, b] = pixel.map(f32::from);
     let [cr, cg, cb] = colour.map(|c| f32::from(c.max(1)));
-    g > 20.0 && (r / g - cr / cg).abs() < 0.08 && (b / g - cb / cg).abs() < 0.08
+    pixel.iter().any(|c| *c > ground)
+        && g > 20.0
+        && (r / g - cr / cg).abs() < 0.08
+        && (b / g - cb / cg).abs() < 0.08
 }
 
 /// Whether a pixel is a tone of any of the body's colours.
@@ -104,8 +113,12 @@ fn a_textured_character_shows_its_texture_colours() {
     let colours = harness.state().body_colours().expect("a body");
     // CesiumMan's one material is white with a JPEG texture: every vertex takes its texel.
     assert!(colours.len() > 50, "{} distinct vertex colours", colours.len());
+    // The texture's logo shows: saturated blue (its sky) and green (its land), colours neither
+    // the grey ground nor an untextured body has. Measured 2.7 % and 0.27 % of the view.
     let pixels = viewport_pixels(&mut harness);
-    let lit = pixels.iter().filter(|p| is_body(**p, &colours)).count();
-    assert!(lit * 50 >= pixels.len(), "{lit} of {} pixels show the body", pixels.len());
+    let blue = pixels.iter().filter(|[r, g, b]| *b > r.saturating_add(40) && b > g).count();
+    let green = pixels.iter().filter(|[r, g, b]| *g > r.saturating_add(30) && g > b).count();
+    assert!(blue * 100 >= pixels.len(), "{blue} of {} pixels blue", pixels.len());
+    assert!(green * 1000 >= pixels.len(), "{green} of {} pixels green", pixels.len());
     save_shot(&mut harness, "cesium");
 }
