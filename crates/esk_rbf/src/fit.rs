@@ -203,19 +203,17 @@ impl Rbf {
         let out = &mut out[..c];
         out.fill(0.0);
         let xk = (x - self.origin) * self.inv_kernel_scale;
-        for (j, (centre, width)) in self.centres.iter().zip(&self.widths).enumerate() {
-            let phi = self.kernel.eval_squared(xk.distance_squared(*centre), *width);
-            axpy(out, phi, &self.coefficients[j * c..(j + 1) * c]);
+        let mut rows = self.coefficients.chunks_exact(c);
+        for ((centre, width), row) in self.centres.iter().zip(&self.widths).zip(&mut rows) {
+            axpy(out, self.kernel.eval_squared(xk.distance_squared(*centre), *width), row);
         }
-        let mut row = self.centres.len();
         if self.has_constant {
-            axpy(out, 1.0, &self.coefficients[row * c..(row + 1) * c]);
-            row += 1;
+            let row = rows.next().expect("a constant row");
+            out.iter_mut().zip(row).for_each(|(o, r)| *o += r);
         }
         let offset = x - self.origin;
-        for axis in &self.tail_axes {
-            axpy(out, axis.dot(offset), &self.coefficients[row * c..(row + 1) * c]);
-            row += 1;
+        for (axis, row) in self.tail_axes.iter().zip(rows) {
+            axpy(out, axis.dot(offset), row);
         }
     }
 

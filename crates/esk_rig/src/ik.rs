@@ -1,7 +1,7 @@
 //! Inverse kinematics: analytic two-bone with a pole vector and soft reach, FABRIK for longer
 //! chains. Both write joint local rotations and refresh the chain's model transforms.
 
-use glam::{DAffine3, DQuat, DVec3};
+use glam::{DAffine3, DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::math::{Transform, rotation_of};
@@ -282,9 +282,11 @@ fn parent_model(skeleton: &Skeleton, joint: JointId, model_from_joint: &[DAffine
 }
 
 /// Rotates each chain joint (parent first) so its child lands on the next of `points`, and
-/// returns the end joint's parent transform and rotation. Model rotations are tracked as
-/// quaternions down the chain (exact for uniform scale), so only the chain's parent is
-/// decomposed.
+/// returns the end joint's parent transform and model rotation. Each turn is found in the
+/// joint's parent frame, where the local rotation it changes lives: the point to reach is
+/// mapped there by the parent's transposed linear part, which for a conformal parent (rotation
+/// × uniform scale) points where its inverse does. Model rotations are tracked as quaternions
+/// down the chain (exact for uniform scale), so only the chain's parent is decomposed.
 fn aim_chain(
     skeleton: &Skeleton,
     chain: &[JointId],
@@ -297,25 +299,30 @@ fn aim_chain(
     let mut parent_rotation = parent_rotation.unwrap_or_else(|| rotation_of(&parent));
     for (i, pair) in chain.windows(2).enumerate() {
         let (joint, child) = (pair[0].index(), pair[1].index());
-        let local = locals[joint];
+        let child_translation = locals[child].translation;
+        let local = &mut locals[joint];
         let origin = parent.transform_point3(local.translation);
-        // The child's offset in model space, without composing the joint's matrix twice.
-        let child_offset =
-            parent.matrix3 * (local.rotation * (local.scale * locals[child].translation));
-        let mut rotation = parent_rotation * local.rotation;
-        let to = points[i + 1] - origin;
-        let length_product = (child_offset.length_squared() * to.length_squared()).sqrt();
-        if let Some(arc) = arc_unnormalized(child_offset, to, length_product) {
+        let from = local.rotation * (local.scale * child_translation);
+        let to = transpose_mul(&parent.matrix3, points[i + 1] - origin);
+        let length_product = (from.length_squared() * to.length_squared()).sqrt();
+        if let Some(arc) = arc_unnormalized(from, to, length_product) {
             // Unit quaternions' products stay unit to rounding: one normalisation suffices.
-            rotation = (arc * rotation).normalize();
-            locals[joint].rotation = parent_rotation.conjugate() * rotation;
+            local.rotation = (arc * local.rotation).normalize();
         }
-        let joint_model = parent * locals[joint].to_affine();
+        // The joint's origin is already known: compose the linear parts only.
+        let joint_model =
+            DAffine3 { matrix3: parent.matrix3 * local.to_affine().matrix3, translation: origin };
         model_from_joint[joint] = joint_model;
         parent = joint_model;
-        parent_rotation = rotation;
+        parent_rotation *= local.rotation;
     }
     (parent, parent_rotation)
+}
+
+/// `mᵀ · v`, without building the transpose.
+#[inline]
+fn transpose_mul(m: &DMat3, v: DVec3) -> DVec3 {
+    DVec3::new(m.x_axis.dot(v), m.y_axis.dot(v), m.z_axis.dot(v))
 }
 
 /// What a solver hands to [`finish`] for its report.
