@@ -9,7 +9,7 @@ use crate::setup::{Setup, SetupError};
 
 /// The evaluation semantics a project was made with. Bump it whenever the same project would
 /// evaluate differently; loading an older one warns that output may move.
-pub const SOLVER_VERSION: u32 = 1;
+pub const SOLVER_VERSION: u32 = 2;
 
 /// Where the character comes from.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

@@ -165,9 +165,11 @@ pub fn solve_fabrik(
         }
     } else {
         bend_if_straight(points, &cached[..(n - 1).min(MAX_CACHED_BONES)], total, distance, goal);
+        // A reshaped start has its end on the target but bones off length: pass at least once.
+        let reshaped = reshape_to_chord(points, total, goal.target);
         let tolerance = options.tolerance * total;
         for _ in 0..options.max_iterations {
-            if points[n - 1].distance(goal.target) <= tolerance {
+            if (iterations > 0 || !reshaped) && points[n - 1].distance(goal.target) <= tolerance {
                 break;
             }
             iterations += 1;
@@ -223,6 +225,35 @@ fn bend_if_straight(
         let s = along / total;
         *point = root + axis * (s * distance) + side * (sagitta * (std::f64::consts::PI * s).sin());
     }
+}
+
+/// Near full extension FABRIK converges slowly (on the crawl's tail, targets at 0.98 of reach
+/// used all 10 passes from the previous frame's solution), because the chord of a bent chain
+/// changes with the square of its bend. A start (already turned toward the target) whose end
+/// is between half and nearly all of the reach is therefore stretched along the root–target
+/// axis onto the new chord and its bend scaled by √((L − d_new) / (L − d_start)), the
+/// shallow-bend law, clamped to 1.25× either way so a nearly straight start is not blown up.
+/// Returns whether it reshaped.
+fn reshape_to_chord(points: &mut [DVec3], total: f64, target: DVec3) -> bool {
+    let n = points.len();
+    let root = points[0];
+    let to_target = target - root;
+    let distance = to_target.length();
+    let axis = to_target / distance;
+    let along = (points[n - 1] - root).dot(axis);
+    if !(along > 0.5 * total && along < (1.0 - 1e-3) * total && distance.is_finite()) {
+        return false;
+    }
+    const MAX_BEND_CHANGE: f64 = 1.25;
+    let stretch = distance / along;
+    let bend =
+        ((total - distance) / (total - along)).sqrt().clamp(1.0 / MAX_BEND_CHANGE, MAX_BEND_CHANGE);
+    for point in points.iter_mut() {
+        let offset = *point - root;
+        let axial = offset.dot(axis);
+        *point = root + axis * (axial * stretch) + (offset - axis * axial) * bend;
+    }
+    true
 }
 
 /// Bones whose lengths FABRIK keeps on the stack.

@@ -1,5 +1,7 @@
-//! Snapshots of every demo's baked channels at fixed precision: a change that silently moves
-//! an old project's output fails here (DESIGN §7: the solver must not drift between versions).
+//! Snapshots of every demo's baked channels and joint positions at fixed precision: a change
+//! that silently moves an old project's output fails here (DESIGN §7: the solver must not drift
+//! between versions). The joint positions catch what the channels cannot: IK solutions (a
+//! FABRIK chain has many poses that reach one target).
 //! After an intended change, review with `cargo insta review` and bump `SOLVER_VERSION`.
 
 use std::fmt::Write as _;
@@ -7,22 +9,35 @@ use std::fmt::Write as _;
 use esk_core::Session;
 use esk_core::bake::bake;
 use esk_core::creatures::Demo;
+use esk_rig::{JointId, local_to_model};
+use glam::DAffine3;
 
-/// Every manipulator channel every `step` frames, 4 decimals (0.1 mm, 0.0001°).
+/// Every manipulator channel and every joint's model-space position every `step` frames,
+/// 4 decimals (0.1 mm, 0.0001°).
 fn channels(demo: Demo, step: usize) -> String {
     let (character, project) = demo.build();
     let frames = project.performance.timeline.frames as usize;
     let mut session = Session::new(project, character).expect("demo compiles");
     let baked = bake(&mut session, frames, 1, |_| {});
+    // `+ 0.0` turns −0.0 into 0.0 so the sign of a zero never shows as a change.
+    let fixed = |x: f64| format!("{:.4}", (x * 1e4).round() / 1e4 + 0.0);
     let mut text = format!("solver {} · {} frames\n", esk_core::SOLVER_VERSION, frames);
     for curves in &baked.channels {
         let _ = writeln!(text, "{}", curves.name);
         for (k, frame) in baked.sampled.iter().enumerate().step_by(step) {
             let v = curves.values[k];
-            // `+ 0.0` turns −0.0 into 0.0 so the sign of a zero never shows as a change.
-            let row: Vec<String> =
-                v.iter().map(|x| format!("{:.4}", (x * 1e4).round() / 1e4 + 0.0)).collect();
+            let row: Vec<String> = v.iter().map(|x| fixed(*x)).collect();
             let _ = writeln!(text, "  {frame:>4} {}", row.join(" "));
+        }
+    }
+    let skeleton = session.character().skeleton.clone();
+    let mut model = vec![DAffine3::IDENTITY; skeleton.len()];
+    for (k, frame) in baked.sampled.iter().enumerate().step_by(step) {
+        local_to_model(&skeleton, &baked.joints[k], &mut model);
+        let _ = writeln!(text, "joints at {frame}");
+        for (j, m) in model.iter().enumerate() {
+            let p: Vec<String> = m.translation.to_array().iter().map(|x| fixed(*x)).collect();
+            let _ = writeln!(text, "  {:<10} {}", skeleton.name(JointId(j as u32)), p.join(" "));
         }
     }
     text
