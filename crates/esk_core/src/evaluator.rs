@@ -4,7 +4,7 @@
 use esk_rbf::{FitError, FitReport, Rbf, try_fit};
 use esk_rig::{
     EulerOrder, FabrikOptions, IkGoal, IkReport, JointId, Skeleton, Transform,
-    local_to_model_range, rigid, rotation_of, solve_fabrik, solve_two_bone,
+    local_to_model_range, rigid, rotation_of, solve_chain, solve_two_bone,
 };
 use glam::{DAffine3, DQuat, DVec3};
 
@@ -114,7 +114,8 @@ struct CompiledIk {
     parent_rotation: RotationSource,
     pole: CompiledPole,
     softness: f64,
-    warm: std::ops::Range<usize>,
+    /// This chain's slice of [`EvalBuffers::ik_points`].
+    points: std::ops::Range<usize>,
     /// Joints below the chain's first joint that are not in the chain, as ranges: composed
     /// after the solve.
     followers: Vec<std::ops::Range<usize>>,
@@ -149,7 +150,7 @@ pub struct Evaluator {
     /// Joints whose model rotations the solves share ([`RotationSource::Shared`]).
     shared_rotation_joints: Vec<JointId>,
     max_channels: usize,
-    warm_len: usize,
+    ik_points_len: usize,
 }
 
 /// Per-character working state of an evaluation; allocated once, reused every frame.
@@ -166,16 +167,9 @@ pub struct EvalBuffers {
     /// One report per IK handle, in [`Evaluator::ik_handles`] order.
     pub ik: Vec<IkReport>,
     channels: Vec<f64>,
-    warm: Vec<DVec3>,
+    /// Working space of the long-chain solves, one point per chain joint.
+    ik_points: Vec<DVec3>,
     rotations: Vec<DQuat>,
-}
-
-impl EvalBuffers {
-    /// Forgets the IK warm start: the next evaluation solves FABRIK chains from the current
-    /// pose turned toward their targets, as the first evaluation does.
-    pub fn forget_warm_start(&mut self) {
-        self.warm.fill(DVec3::NAN);
-    }
 }
 
 impl Evaluator {
@@ -209,7 +203,7 @@ impl Evaluator {
             fk_before_ik: Vec::new(),
             shared_rotation_joints: Vec::new(),
             max_channels: 0,
-            warm_len: 0,
+            ik_points_len: 0,
             set_ids: set_ids.clone(),
             manipulator_ids: manipulator_ids.clone(),
         };
@@ -266,8 +260,8 @@ impl Evaluator {
                         }
                         Pole::None => CompiledPole::None,
                     };
-                    let warm = self.warm_len..self.warm_len + chain.len();
-                    self.warm_len += chain.len();
+                    let points = self.ik_points_len..self.ik_points_len + chain.len();
+                    self.ik_points_len += chain.len();
                     let parent = skeleton.parent(chain[0]);
                     let parent_rest =
                         parent.map_or(DAffine3::IDENTITY, |p| character.rest_model[p.index()]);
@@ -288,7 +282,7 @@ impl Evaluator {
                         parent_rotation: RotationSource::Identity,
                         pole,
                         softness: ik.softness,
-                        warm,
+                        points,
                         followers: Vec::new(),
                     };
                     self.ik.push(compiled);
@@ -339,7 +333,7 @@ impl Evaluator {
             model_from_joint: vec![DAffine3::IDENTITY; self.skeleton.len()],
             ik: vec![IkReport { reached: true, error: 0.0, iterations: 0 }; self.ik.len()],
             channels: vec![0.0; self.max_channels],
-            warm: vec![DVec3::NAN; self.warm_len],
+            ik_points: vec![DVec3::ZERO; self.ik_points_len],
             rotations: vec![DQuat::IDENTITY; self.shared_rotation_joints.len()],
         }
     }
@@ -471,14 +465,14 @@ impl Evaluator {
                     &mut buffers.model_from_joint,
                 )
             } else {
-                let warm = &mut buffers.warm[ik.warm.clone()];
+                let points = &mut buffers.ik_points[ik.points.clone()];
                 let options = FabrikOptions::default();
-                solve_fabrik(
+                solve_chain(
                     skeleton,
                     &ik.chain,
                     &goal,
                     &options,
-                    warm,
+                    points,
                     &mut buffers.locals,
                     &mut buffers.model_from_joint,
                 )

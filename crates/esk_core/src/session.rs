@@ -39,8 +39,6 @@ pub struct Session {
     input: Vec<DVec3>,
     /// Bumped by every edit, undo and redo: compare with a saved revision for "unsaved".
     revision: u64,
-    /// The frame evaluated last: IK warm-starts only from the frame before.
-    last_frame: Option<f64>,
 }
 
 impl Session {
@@ -57,7 +55,6 @@ impl Session {
             playback,
             history: History::new(),
             recorder: Recorder::new(),
-            last_frame: None,
             revision: 0,
         })
     }
@@ -139,20 +136,8 @@ impl Session {
         Ok(())
     }
 
-    /// FABRIK warm-starts from the last solution only when `frame` follows it (playback, a
-    /// bake, a drag): a warm start from a distant frame lands on another of a long chain's
-    /// solutions (0.12 m off at the iguana's tail tip after a scrub), a cold start within 9 mm
-    /// of what playing through gives.
-    fn prepare(&mut self, frame: f64) {
-        if self.last_frame.is_none_or(|last| (frame - last).abs() > 1.0 + 1e-9) {
-            self.buffers.forget_warm_start();
-        }
-        self.last_frame = Some(frame);
-    }
-
     /// Evaluates the performance at scene frame `frame`.
     pub fn evaluate_at(&mut self, frame: f64) -> &EvalBuffers {
-        self.prepare(frame);
         self.playback.input_at(frame, &mut self.input);
         self.evaluator.evaluate(&self.input, &mut self.buffers);
         &self.buffers
@@ -161,7 +146,6 @@ impl Session {
     /// Evaluates at scene frame `frame` with some controllers held at `overrides` (set frame;
     /// absolute for top controllers, an offset for driven ones): a live drag or pose mode.
     pub fn evaluate_with(&mut self, frame: f64, overrides: &[(SetId, DVec3)]) -> &EvalBuffers {
-        self.prepare(frame);
         self.playback.input_at(frame, &mut self.input);
         for (set, position) in overrides {
             if let Some(slot) = self.evaluator.slot(*set) {
@@ -181,7 +165,6 @@ impl Session {
         held_controllers: &[(SetId, DVec3)],
         held_values: &[(ManipulatorId, ManipulatorValue)],
     ) -> &EvalBuffers {
-        self.prepare(frame);
         self.playback.input_at(frame, &mut self.input);
         let mut driven = false;
         for &(set, position) in held_controllers {
@@ -219,7 +202,6 @@ impl Session {
     /// Evaluates scene frame `frame` into caller-owned buffers (from [`Evaluator::buffers`] and
     /// [`Evaluator::rest_input`]), leaving the session's own state alone: ghosts, previews.
     pub fn evaluate_into(&self, frame: f64, input: &mut [DVec3], buffers: &mut EvalBuffers) {
-        buffers.forget_warm_start();
         self.playback.input_at(frame, input);
         self.evaluator.evaluate(input, buffers);
     }

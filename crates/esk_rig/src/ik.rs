@@ -1,7 +1,7 @@
 //! Inverse kinematics: analytic two-bone with a pole vector and soft reach, FABRIK for longer
 //! chains. Both write joint local rotations and refresh the chain's model transforms.
 
-use glam::{DAffine3, DMat3, DQuat, DVec3};
+use glam::{DAffine3, DMat3, DQuat, DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::math::{Transform, rotation_of};
@@ -108,22 +108,22 @@ pub fn solve_two_bone(
     finish(chain[2], end_parent, goal, reach, locals, model_from_joint)
 }
 
-/// Solves a chain of any length with FABRIK (≤ `options.max_iterations` passes), allocating
-/// nothing. Inputs and outputs as for [`solve_two_bone`].
-///
-/// `warm_start` holds the previous solution's joint positions in the space of the chain root's
-/// parent (one per chain joint; any NaN means "start from the current pose") and receives this
-/// solution, so consecutive frames converge in fewer passes and stay continuous.
-pub fn solve_fabrik(
+/// Solves a chain of any length, allocating nothing; inputs and outputs as for
+/// [`solve_two_bone`]. A target inside the current pose's reach is met by curling the pose
+/// ([`curl`]: exact, smooth, a function of the target); one beyond it (or too close to the
+/// root for a curl) by FABRIK from the current pose (≤ `options.max_iterations` passes).
+/// `points` is working space, one per chain joint; it receives the solved joint positions,
+/// model space.
+pub fn solve_chain(
     skeleton: &Skeleton,
     chain: &[JointId],
     goal: &IkGoal,
     options: &FabrikOptions,
-    warm_start: &mut [DVec3],
+    points: &mut [DVec3],
     locals: &mut [Transform],
     model_from_joint: &mut [DAffine3],
 ) -> IkReport {
-    assert_eq!(warm_start.len(), chain.len(), "warm start length");
+    assert_eq!(points.len(), chain.len(), "one point per chain joint");
     let n = chain.len();
     let position = |i: usize, model: &[DAffine3]| model[chain[i].index()].translation;
     // Bone lengths on the stack for chains up to MAX_CACHED_BONES, recomputed beyond.
@@ -136,36 +136,27 @@ pub fn solve_fabrik(
         None => position(i, model_from_joint).distance(position(i + 1, model_from_joint)),
     };
     let total: f64 = (0..n - 1).map(length).sum();
-    let root_space = parent_model(skeleton, chain[0], model_from_joint);
-    // The warm start buffer is the working buffer, in model space until the end.
-    let points = warm_start;
     let root = position(0, model_from_joint);
-    if points.iter().all(|p| p.is_finite()) {
-        points.iter_mut().for_each(|p| *p = root_space.transform_point3(*p));
-    } else {
-        (0..n).for_each(|i| points[i] = position(i, model_from_joint));
-    }
-    // Turn the starting pose about its root so its end points at the target: a swinging
-    // target then needs only the change of shape solved, and a cold start need not fold the
-    // chain back through its root, where FABRIK crawls.
     let to_target = goal.target - root;
-    let end = points[n - 1] - root;
-    let length_product = (end.length_squared() * to_target.length_squared()).sqrt();
-    if let Some(arc) = arc_unnormalized(end, to_target, length_product) {
-        let turn = arc.normalize();
-        points.iter_mut().for_each(|p| *p = root + turn * (*p - root));
-    }
-    points[0] = root;
     let mut iterations = 0;
-    let distance = to_target.length();
-    if distance >= total {
-        let aim = (goal.target - root).try_normalize().unwrap_or(DVec3::X);
+    if to_target.length() >= total {
+        let aim = to_target.try_normalize().unwrap_or(DVec3::X);
+        points[0] = root;
         for i in 0..n - 1 {
             points[i + 1] = points[i] + length(i) * aim;
         }
-    } else {
-        bend_if_straight(points, &cached[..(n - 1).min(MAX_CACHED_BONES)], total, distance, goal);
-        // A reshaped start has its end on the target but bones off length: pass at least once.
+    } else if !curl(points, |i| position(i, model_from_joint), total, goal) {
+        // FABRIK from the current pose, turned about its root so its end points at the target
+        // (it need not fold the chain back through its root, where FABRIK crawls).
+        (0..n).for_each(|i| points[i] = position(i, model_from_joint));
+        let end = points[n - 1] - root;
+        let length_product = (end.length_squared() * to_target.length_squared()).sqrt();
+        if let Some(arc) = arc_unnormalized(end, to_target, length_product) {
+            let turn = arc.normalize();
+            points.iter_mut().for_each(|p| *p = root + turn * (*p - root));
+        }
+        points[0] = root;
+        // A reshaped start has its end on the target but its bones off length: one pass at least.
         let reshaped = reshape_to_chord(points, total, goal.target);
         let tolerance = options.tolerance * total;
         for _ in 0..options.max_iterations {
@@ -185,46 +176,130 @@ pub fn solve_fabrik(
     }
     let end_parent =
         aim_chain(skeleton, chain, points, goal.parent_rotation, locals, model_from_joint);
-    let space_from_model = root_space.inverse();
-    points.iter_mut().for_each(|p| *p = space_from_model.transform_point3(*p));
     let reach = Reach { length: total, tolerance: options.tolerance, iterations };
     finish(chain[n - 1], end_parent, goal, reach, locals, model_from_joint)
 }
 
-/// FABRIK cannot bend a straight chain whose target lies on its line (every pass keeps the
-/// points collinear), as when a target comes back in from beyond reach. Such a chain starts
-/// instead from a shallow arc of its length over the root–target chord, bent toward the pole
-/// (or any side).
-fn bend_if_straight(
-    points: &mut [DVec3],
-    bone_lengths: &[f64],
-    total: f64,
-    distance: f64,
-    goal: &IkGoal,
-) {
+/// Reaches a target no farther than the current pose's end by curling the current pose: every
+/// bone turns by the same extra angle θ per joint about one axis fixed in the pose (so the
+/// chain bends further toward the pole, else the way it already bends, else some fixed way),
+/// then the whole chain turns about its root onto the target, θ solving |chord(θ)| = d by
+/// safeguarded Newton. The result depends on the target and the current (rest) pose alone,
+/// keeps the pose's own shape (θ = 0 at its own reach), and is smooth along the chain. FABRIK
+/// from a nearly straight start, by contrast, buckles a chain it compresses into a zigzag (on
+/// the crawl's tail: bends of 20–60° alternating in direction at every joint) and depends on
+/// where it starts. Writes `points` and returns true, or false when the target is farther than
+/// the current end or too close to reach by less than a full turn of curl.
+fn curl(points: &mut [DVec3], current: impl Fn(usize) -> DVec3, total: f64, goal: &IkGoal) -> bool {
     let n = points.len();
-    let root = points[0];
-    let Some(axis) = (goal.target - root).try_normalize() else {
-        return;
+    let root = current(0);
+    let to_target = goal.target - root;
+    let distance = to_target.length();
+    let chord = current(n - 1) - root;
+    let Some(along) = chord.try_normalize() else {
+        return false;
     };
-    let off_line = |p: DVec3| {
-        let v = p - root;
-        (v - axis * v.dot(axis)).length_squared()
+    if distance > chord.length() {
+        return false;
+    }
+    let interior = (1..n - 1).map(|k| current(k) - root).sum::<DVec3>();
+    let side = goal
+        .pole
+        .and_then(|pole| perpendicular_part(pole - root, along))
+        .or_else(|| perpendicular_part(interior, along))
+        .unwrap_or_else(|| along.any_orthonormal_vector());
+    // Turning about `axis` by φ multiplies a bone's part in the (along, across) plane by e^{iφ}.
+    let axis = side.cross(along);
+    let across = axis.cross(along);
+    let bones = n - 1;
+    // Each bone's part along the axis (unchanged by the curl) and in the plane.
+    if bones > MAX_CACHED_BONES {
+        return false;
+    }
+    let (mut normal, mut planar) = ([0.0; MAX_CACHED_BONES], [DVec2::ZERO; MAX_CACHED_BONES]);
+    for k in 0..bones {
+        let v = current(k + 1) - current(k);
+        normal[k] = v.dot(axis);
+        planar[k] = DVec2::new(v.dot(along), v.dot(across));
+    }
+    let planar = &planar[..bones];
+    let out_of_plane: f64 = normal[..bones].iter().sum();
+    // f(θ) = |chord(θ)|² − d² and its slope.
+    let residual = |theta: f64| {
+        let (sine, cosine) = theta.sin_cos();
+        let step = DVec2::new(cosine, sine);
+        let (mut turn, mut sum, mut slope) = (DVec2::X, DVec2::ZERO, DVec2::ZERO);
+        for (k, part) in planar.iter().enumerate() {
+            let turned = complex_mul(turn, *part);
+            sum += turned;
+            slope += k as f64 * DVec2::new(-turned.y, turned.x);
+            turn = complex_mul(turn, step);
+        }
+        let f = out_of_plane * out_of_plane + sum.length_squared() - distance * distance;
+        (f, 2.0 * sum.dot(slope))
     };
-    let straight_tolerance = (1e-6 * total).powi(2);
-    if points[1..n - 1].iter().any(|p| off_line(*p) > straight_tolerance) {
-        return;
+    let tolerance = 2.0 * distance.max(1e-300) * 1e-12 * total;
+    let (mut low, mut high) = (0.0, std::f64::consts::TAU / bones as f64);
+    if residual(high).0 > 0.0 {
+        return false;
     }
-    let hint = goal.pole.map_or(axis.any_orthonormal_vector(), |pole| pole - root);
-    let side = perpendicular_part(hint, axis).unwrap_or_else(|| axis.any_orthonormal_vector());
-    // A circular arc of length L over a chord d has sagitta ≈ √(3L(L − d)/8).
-    let sagitta = (3.0 * total * (total - distance) / 8.0).sqrt();
-    let mut along = 0.0;
-    for (bone, point) in points[1..n - 1].iter_mut().enumerate() {
-        along += bone_lengths.get(bone).copied().unwrap_or(total / (n - 1) as f64);
-        let s = along / total;
-        *point = root + axis * (s * distance) + side * (sagitta * (std::f64::consts::PI * s).sin());
+    // First guess: the root of f's second-order expansion at θ = 0, where e^{ikθ} = 1.
+    let (mut sum, mut first, mut second) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
+    for (k, part) in planar.iter().enumerate() {
+        let k = k as f64;
+        sum += *part;
+        first += k * DVec2::new(-part.y, part.x);
+        second -= k * k * *part;
     }
+    let f0 = out_of_plane * out_of_plane + sum.length_squared() - distance * distance;
+    let slope0 = 2.0 * sum.dot(first);
+    let curvature0 = 2.0 * (first.length_squared() + sum.dot(second));
+    let discriminant = slope0 * slope0 - 2.0 * curvature0 * f0;
+    let guess = if curvature0 < 0.0 && discriminant >= 0.0 {
+        (-slope0 - discriminant.sqrt()) / curvature0
+    } else {
+        -f0 / slope0.min(-1e-300)
+    };
+    let mut theta = if guess.is_finite() { guess.clamp(0.0, 0.5 * high) } else { 0.0 };
+    let mut solved = false;
+    for _ in 0..100 {
+        let (f, slope) = residual(theta);
+        if f.abs() <= tolerance {
+            solved = true;
+            break;
+        }
+        if f > 0.0 {
+            low = theta
+        } else {
+            high = theta
+        }
+        let newton = theta - f / slope;
+        theta = if newton > low && newton < high { newton } else { 0.5 * (low + high) };
+    }
+    if !solved {
+        return false;
+    }
+    let (sine, cosine) = theta.sin_cos();
+    let step = DVec2::new(cosine, sine);
+    let mut turn = DVec2::X;
+    points[0] = root;
+    for (k, part) in planar.iter().enumerate() {
+        let turned = complex_mul(turn, *part);
+        points[k + 1] = points[k] + normal[k] * axis + turned.x * along + turned.y * across;
+        turn = complex_mul(turn, step);
+    }
+    let end = points[n - 1] - root;
+    let length_product = (end.length_squared() * to_target.length_squared()).sqrt();
+    if let Some(arc) = arc_unnormalized(end, to_target, length_product) {
+        let onto_target = arc.normalize();
+        points.iter_mut().for_each(|p| *p = root + onto_target * (*p - root));
+    }
+    true
+}
+
+#[inline]
+fn complex_mul(a: DVec2, b: DVec2) -> DVec2 {
+    DVec2::new(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x)
 }
 
 /// Near full extension FABRIK converges slowly (on the crawl's tail, targets at 0.98 of reach

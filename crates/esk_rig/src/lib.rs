@@ -8,7 +8,7 @@ mod skeleton;
 mod skin;
 
 pub use fk::{local_to_model, local_to_model_range};
-pub use ik::{FabrikOptions, IkGoal, IkReport, solve_fabrik, solve_two_bone};
+pub use ik::{FabrikOptions, IkGoal, IkReport, solve_chain, solve_two_bone};
 pub use math::{
     EulerOrder, Transform, hemisphere_aligned, make_hemisphere_continuous, polar_rotation,
     quat_exp, quat_log, rigid, rotation_angle_between, rotation_of, singular_value_bounds,

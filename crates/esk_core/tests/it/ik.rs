@@ -177,11 +177,11 @@ fn unreachable_targets_straighten_legs_and_tail_toward_them() {
 }
 
 #[test]
-fn tail_follows_its_curls_with_warm_started_fabrik() {
+fn tail_follows_its_curls() {
     let (character, setup) = esk_core::creatures::iguana_setup();
     let evaluator = Evaluator::new(&character, &setup).expect("compile");
     let rig = Rig { character, setup };
-    let (chain, _) = chain(&rig, "tail_ik");
+    let (chain, space) = chain(&rig, "tail_ik");
     let handle_slot = slot(&evaluator, &rig, "tail_ik");
     let report_index = evaluator.ik_handles().position(|s| s == handle_slot).expect("handle");
     let tail = rig.setup.set_by_name("Tail").expect("Tail");
@@ -191,16 +191,28 @@ fn tail_follows_its_curls_with_warm_started_fabrik() {
     let mut buffers = crate::at_rest(&evaluator);
     let lengths = bone_lengths(&buffers, &chain);
     let total: f64 = lengths.iter().sum();
+    let at = |j: JointId| buffers.model_from_joint[j.index()].translation;
+    // The curl reaches as far as the rest pose's tip (FABRIK beyond).
+    let rest_reach = at(chain[chain.len() - 1]).distance(at(chain[0])) / total;
     let mut input = evaluator.rest_input();
-    let mut worst = 0.0f64;
-    // Sweep the controller from the neutral marker to each curl, hold 12 frames, sweep back:
-    // warm starts carry the solution from frame to frame.
+    let (mut worst_inside, mut worst_near_full) = (0.0f64, 0.0f64);
+    // Sweep the controller from the neutral marker to each curl, hold 12 frames, sweep back.
     let mut frame = |input: &mut Vec<DVec3>, target: DVec3, step: usize| {
         input[tail_slot] = markers[0].lerp(target, step as f64 / 24.0);
         evaluator.evaluate(input, &mut buffers);
         let report = buffers.ik[report_index];
         assert!(report.iterations <= 10);
-        worst = worst.max(report.error / total);
+        let model = &buffers.model_from_joint;
+        let handle = buffers.values[handle_slot].translation;
+        let goal = space.map_or(handle, |s| rigid(&model[s.index()]).transform_point3(handle));
+        let tip = model[chain[chain.len() - 1].index()].translation;
+        let reach = goal.distance(model[chain[0].index()].translation) / total;
+        let error = tip.distance(goal) / total;
+        if reach < rest_reach {
+            worst_inside = worst_inside.max(error);
+        } else if reach < 1.0 {
+            worst_near_full = worst_near_full.max(error);
+        }
         for (a, b) in lengths.iter().zip(bone_lengths(&buffers, &chain)) {
             assert!((a - b).abs() < 1e-6 * a, "tail bone length {a} became {b}");
         }
@@ -214,13 +226,14 @@ fn tail_follows_its_curls_with_warm_started_fabrik() {
         assert!(settled.reached, "{target}: {settled:?}");
         (0..=24).rev().for_each(|step| _ = frame(&mut input, *target, step));
     }
-    // Ten passes a frame lag a fast sweep (12 mm a frame here) by about 1 % of the tail.
-    assert!(worst < 0.02, "worst tip error {worst:e} of the tail's length");
+    // Inside the rest pose's reach the curl is exact; beyond it (0.2 % short of straight),
+    // FABRIK's ten passes near full extension leave up to 1.5e-4 of the length (measured).
+    assert!(worst_inside < 1e-9, "worst tip error {worst_inside:e} of the tail's length");
+    assert!(worst_near_full < 2e-4, "near full reach {worst_near_full:e} of the tail's length");
 }
 
-/// A scrub gives the pose that jumping straight to the frame gives, whatever was shown before,
-/// and stays close to what playing through shows (the tail's FABRIK warm-starts only from the
-/// frame before).
+/// A long chain's pose is a function of its target, not of what was shown before: a scrub,
+/// a jump and playing through give the same tail.
 #[test]
 fn scrubbing_shows_the_same_pose_whatever_came_before() {
     let (character, project) = esk_core::creatures::Demo::Iguana.build();
@@ -239,6 +252,42 @@ fn scrubbing_shows_the_same_pose_whatever_came_before() {
         played.evaluate_at(f64::from(frame));
     }
     let through = played.buffers().model_from_joint[tip].translation;
-    // Measured: within 9 mm over the whole crawl (0.12 m when a scrub warm-started).
-    assert!(through.distance(jumped) < 0.02, "{}", through.distance(jumped));
+    // Before the curl solve, FABRIK warm-started from the frame before: 9 mm apart here.
+    assert!(through.distance(jumped) < 1e-12, "{}", through.distance(jumped));
+}
+
+/// FABRIK compressing a nearly straight chain buckles it into a zigzag (before the arc start:
+/// bends of 20–60° alternating in direction at every tail joint, 2,800 opposite pairs over the
+/// crawl's 700 frames). The tail must bend one way along its length: consecutive bends (both over 2°)
+/// never turn about opposite axes, and no joint bends much more than the others.
+#[test]
+fn the_crawling_tail_bends_smoothly_without_zigzag() {
+    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let tail: Vec<usize> = (1..=7)
+        .map(|i| character.skeleton.find(&format!("tail{i}")).expect("tail joint").index())
+        .collect();
+    let frames = project.performance.timeline.frames;
+    let mut session = esk_core::Session::new(project, character).expect("session");
+    let mut zigzags = 0;
+    let mut worst_spread = 0.0f64;
+    for frame in 0..frames {
+        let model = &session.evaluate_at(f64::from(frame)).model_from_joint;
+        let bones: Vec<DVec3> = tail
+            .windows(2)
+            .map(|w| (model[w[1]].translation - model[w[0]].translation).normalize())
+            .collect();
+        let bends: Vec<DVec3> = bones.windows(2).map(|b| b[0].cross(b[1])).collect();
+        let angles: Vec<f64> = bends.iter().map(|b| b.length().asin().to_degrees()).collect();
+        for (pair, angle) in bends.windows(2).zip(angles.windows(2)) {
+            if angle[0] > 2.0 && angle[1] > 2.0 && pair[0].dot(pair[1]) < 0.0 {
+                zigzags += 1;
+            }
+        }
+        let (low, high) =
+            angles.iter().fold((f64::MAX, 0.0f64), |(l, h), a| (l.min(*a), h.max(*a)));
+        worst_spread = worst_spread.max(high - low);
+    }
+    assert_eq!(zigzags, 0, "opposite consecutive tail bends over {frames} frames");
+    // Measured: 1.3° at most between the tail's most and least bent joints.
+    assert!(worst_spread < 5.0, "tail bends spread over {worst_spread:.1}°");
 }

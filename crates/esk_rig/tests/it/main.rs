@@ -2,7 +2,7 @@
 //! and tail are tested in esk_core, which owns them).
 
 use esk_rig::{
-    FabrikOptions, IkGoal, Skeleton, SkeletonBuilder, Transform, local_to_model, solve_fabrik,
+    FabrikOptions, IkGoal, Skeleton, SkeletonBuilder, Transform, local_to_model, solve_chain,
     solve_two_bone,
 };
 use glam::{DAffine3, DQuat, DVec3};
@@ -93,9 +93,9 @@ proptest! {
         let dir = DVec3::from(direction).try_normalize().unwrap_or(DVec3::X);
         let target = model[1].translation + dir * fraction * total;
         let before = lengths_of(&model, &(1..=lengths.len() + 1).collect::<Vec<_>>());
-        let mut warm = vec![DVec3::NAN; ids.len()];
+        let mut points = vec![DVec3::ZERO; ids.len()];
         let options = FabrikOptions { max_iterations: 200, ..FabrikOptions::default() };
-        let report = solve_fabrik(&s, &ids, &IkGoal::at(target), &options, &mut warm, &mut locals, &mut model);
+        let report = solve_chain(&s, &ids, &IkGoal::at(target), &options, &mut points, &mut locals, &mut model);
         prop_assert!(report.reached, "{report:?}");
         let after = lengths_of(&model, &(1..=lengths.len() + 1).collect::<Vec<_>>());
         for (a, b) in before.iter().zip(&after) {

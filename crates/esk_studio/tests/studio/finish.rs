@@ -84,7 +84,7 @@ fn export_writes_a_glb_whose_joints_match_the_performance() {
     let names: Vec<String> = names.collect();
     let fps = f64::from(harness.state().session().project().performance.timeline.fps);
     // The expectation from an independent session on the same document, played through every
-    // frame as a bake does (the tail's FABRIK is warm-started from the frame before).
+    // frame as a bake does.
     let mut session = Session::new(harness.state().session().project().clone(), character.clone())
         .expect("session");
     let mut worst = 0.0f64;
