@@ -189,7 +189,8 @@ pub fn solve_chain(
 /// from a nearly straight start, by contrast, buckles a chain it compresses into a zigzag (on
 /// the crawl's tail: bends of 20–60° alternating in direction at every joint) and depends on
 /// where it starts. Writes `points` and returns true, or false when the target is farther than
-/// the current end or too close to reach by less than a full turn of curl.
+/// the current end, too close to reach by less than a full turn of curl, or the chain has more
+/// than `MAX_CACHED_BONES` bones.
 fn curl(points: &mut [DVec3], current: impl Fn(usize) -> DVec3, total: f64, goal: &IkGoal) -> bool {
     let n = points.len();
     let root = current(0);
@@ -302,13 +303,13 @@ fn complex_mul(a: DVec2, b: DVec2) -> DVec2 {
     DVec2::new(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x)
 }
 
-/// Near full extension FABRIK converges slowly (on the crawl's tail, targets at 0.98 of reach
-/// used all 10 passes from the previous frame's solution), because the chord of a bent chain
-/// changes with the square of its bend. A start (already turned toward the target) whose end
-/// is between half and nearly all of the reach is therefore stretched along the root–target
-/// axis onto the new chord and its bend scaled by √((L − d_new) / (L − d_start)), the
-/// shallow-bend law, clamped to 1.25× either way so a nearly straight start is not blown up.
-/// Returns whether it reshaped.
+/// Near full extension FABRIK converges slowly, because the chord of a bent chain changes with
+/// the square of its bend. A start (already turned toward the target) whose end is between half
+/// and nearly all of the reach is therefore stretched along the root–target axis onto the new
+/// chord and its bend scaled by √((L − d_new) / (L − d_start)), the shallow-bend law, clamped
+/// to 1.25× either way so a nearly straight start is not blown up. Stretching the iguana's tail
+/// past its rest reach, ten passes leave 1.5e-4 of its length instead of 7.9e-4. Returns
+/// whether it reshaped.
 fn reshape_to_chord(points: &mut [DVec3], total: f64, target: DVec3) -> bool {
     let n = points.len();
     let root = points[0];

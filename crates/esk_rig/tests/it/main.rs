@@ -77,7 +77,7 @@ proptest! {
     }
 
     #[test]
-    fn fabrik_reaches_reachable_targets_and_keeps_lengths(
+    fn long_chains_reach_reachable_targets_and_keep_lengths(
         lengths in proptest::collection::vec(0.2f64..1.0, 3..7),
         direction in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
         fraction in 0.5f64..0.95,
@@ -87,8 +87,8 @@ proptest! {
         let ids: Vec<_> = (1..=lengths.len() + 1).map(|i| esk_rig::JointId(i as u32)).collect();
         let total: f64 = lengths.iter().sum();
         let longest = lengths.iter().copied().fold(0.0, f64::max);
-        // FABRIK crawls where the chain must fold back into a zig-zag (targets close to the
-        // root): this property covers the outer half of the reachable shell.
+        // Past the rest pose's reach FABRIK solves; it crawls where a chain must fold back
+        // into a zig-zag (targets close to the root): this covers the outer half of the shell.
         prop_assume!(fraction * total > (2.0 * longest - total).max(0.0) + 0.1 * total);
         let dir = DVec3::from(direction).try_normalize().unwrap_or(DVec3::X);
         let target = model[1].translation + dir * fraction * total;
@@ -101,6 +101,83 @@ proptest! {
         for (a, b) in before.iter().zip(&after) {
             prop_assert!((a - b).abs() < 1e-6 * a);
         }
+    }
+}
+
+proptest! {
+    /// Inside the rest pose's reach a long chain curls: exactly onto the target, bones kept,
+    /// bending one way all along (the rest bends 0.2 rad per joint about x, so every bend stays
+    /// about one axis, no zigzag), and the same pose whatever the joints held before.
+    #[test]
+    fn long_chains_curl_onto_targets_inside_their_reach(
+        lengths in proptest::collection::vec(0.2f64..1.0, 3..7),
+        direction in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+        fraction in 0.02f64..1.0,
+    ) {
+        let s = chain(&lengths);
+        let joints: Vec<usize> = (1..=lengths.len() + 1).collect();
+        let ids: Vec<_> = joints.iter().map(|&i| esk_rig::JointId(i as u32)).collect();
+        let (rest_locals, rest_model) = pose(&s);
+        let total: f64 = lengths.iter().sum();
+        let root = rest_model[1].translation;
+        let reach = rest_model[joints[joints.len() - 1]].translation.distance(root);
+        let dir = DVec3::from(direction).try_normalize().unwrap_or(DVec3::X);
+        let target = root + dir * fraction * reach;
+        let options = FabrikOptions::default();
+        let mut points = vec![DVec3::ZERO; ids.len()];
+        let solve = |locals: &mut Vec<Transform>, model: &mut Vec<DAffine3>, points: &mut Vec<DVec3>| {
+            solve_chain(&s, &ids, &IkGoal::at(target), &options, points, locals, model)
+        };
+        let (mut locals, mut model) = (rest_locals.clone(), rest_model.clone());
+        let report = solve(&mut locals, &mut model, &mut points);
+        let curled = model[joints[joints.len() - 1]].translation.distance(target) / total;
+        // A full turn of curl is the limit: bones too unequal to close a circle may not get
+        // that close to the root (then FABRIK tries).
+        prop_assume!(report.iterations == 0);
+        prop_assert!(curled < 1e-9, "{curled:e} of the length off, {report:?}");
+        for (a, b) in lengths_of(&rest_model, &joints).iter().zip(lengths_of(&model, &joints)) {
+            prop_assert!((a - b).abs() < 1e-9 * a);
+        }
+        let bones: Vec<DVec3> = joints
+            .windows(2)
+            .map(|w| (model[w[1]].translation - model[w[0]].translation).normalize())
+            .collect();
+        let bends: Vec<DVec3> = bones.windows(2).map(|b| b[0].cross(b[1])).collect();
+        for pair in bends.windows(2) {
+            prop_assert!(pair[0].normalize().dot(pair[1].normalize()) > 1.0 - 1e-9, "bends {pair:?}");
+        }
+        // Solving again from the rest pose with garbage in the working points gives the same
+        // pose: nothing carries over from an earlier solve.
+        let (mut again_locals, mut again_model) = (rest_locals, rest_model);
+        points.fill(DVec3::splat(9.0));
+        solve(&mut again_locals, &mut again_model, &mut points);
+        for j in &joints {
+            prop_assert!(again_model[*j].translation.distance(model[*j].translation) < 1e-12 * total);
+        }
+    }
+}
+
+#[test]
+fn a_long_chain_at_its_rest_target_keeps_its_rest_pose() {
+    let s = chain(&[0.5, 0.7, 0.4, 0.6]);
+    let (mut locals, mut model) = pose(&s);
+    let rest = model.clone();
+    let ids: Vec<_> = (1..=5).map(esk_rig::JointId).collect();
+    let mut points = vec![DVec3::ZERO; ids.len()];
+    let goal = IkGoal::at(rest[5].translation);
+    let report = solve_chain(
+        &s,
+        &ids,
+        &goal,
+        &FabrikOptions::default(),
+        &mut points,
+        &mut locals,
+        &mut model,
+    );
+    assert!(report.reached && report.iterations == 0, "{report:?}");
+    for (j, (a, b)) in model.iter().zip(&rest).enumerate() {
+        assert!(a.translation.distance(b.translation) < 1e-12, "joint {j}");
+        assert!(a.matrix3.abs_diff_eq(b.matrix3, 1e-12), "joint {j}");
     }
 }
 
