@@ -241,9 +241,9 @@ fn curl(points: &mut [DVec3], current: impl Fn(usize) -> DVec3, total: f64, goal
     };
     let tolerance = 2.0 * distance.max(1e-300) * 1e-12 * total;
     let (mut low, mut high) = (0.0, std::f64::consts::TAU / bones as f64);
-    if residual(high).0 > 0.0 {
-        return false;
-    }
+    // Whether a full turn of curl brings the end inside the target's distance, asked only when
+    // Newton strays (it seldom does from the guess below).
+    let mut bracketed = None;
     // First guess: the root of f's second-order expansion at θ = 0, where e^{ikθ} = 1.
     let (mut sum, mut first, mut second) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
     for (k, part) in planar.iter().enumerate() {
@@ -275,7 +275,13 @@ fn curl(points: &mut [DVec3], current: impl Fn(usize) -> DVec3, total: f64, goal
             high = theta
         }
         let newton = theta - f / slope;
-        theta = if newton > low && newton < high { newton } else { 0.5 * (low + high) };
+        theta = if newton > low && newton < high {
+            newton
+        } else if *bracketed.get_or_insert_with(|| residual(high).0 <= 0.0) {
+            0.5 * (low + high)
+        } else {
+            break;
+        };
     }
     if !solved {
         return false;
