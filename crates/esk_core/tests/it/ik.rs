@@ -291,3 +291,26 @@ fn the_crawling_tail_bends_smoothly_without_zigzag() {
     // Measured: 1.3° at most between the tail's most and least bent joints.
     assert!(worst_spread < 5.0, "tail bends spread over {worst_spread:.1}°");
 }
+
+/// Non-finite controller input (a corrupt take, a broken device) yields a non-finite pose, not
+/// a panic, and poisons nothing: the next finite frame solves as in a fresh evaluator.
+#[test]
+fn a_non_finite_frame_leaves_no_trace() {
+    let (character, setup) = esk_core::creatures::iguana_setup();
+    let evaluator = Evaluator::new(&character, &setup).expect("compile");
+    let tail = evaluator.slot(setup.set_by_name("Tail").expect("Tail")).expect("slot");
+    let mut input = evaluator.rest_input();
+    input[tail] += DVec3::new(0.05, 0.03, 0.02);
+    let mut fresh = evaluator.buffers();
+    evaluator.evaluate(&input, &mut fresh);
+    let mut used = evaluator.buffers();
+    for bad in [DVec3::NAN, DVec3::INFINITY, DVec3::new(1e300, -1e300, 0.0)] {
+        let mut broken = input.clone();
+        broken.iter_mut().for_each(|x| *x = bad);
+        evaluator.evaluate(&broken, &mut used);
+        evaluator.evaluate(&input, &mut used);
+        for (a, b) in used.model_from_joint.iter().zip(&fresh.model_from_joint) {
+            assert!(crate::affine_error(a, b) < 1e-12, "after {bad}: {a:?} vs {b:?}");
+        }
+    }
+}
