@@ -1,6 +1,7 @@
 //! Evaluation of the iguana setup (top controllers in → model-space joint matrices out), for
 //! one character and for a crowd of 10,000 at 1 and 2 threads. Run with `benches/run.sh`.
-//! Inputs are the scripted crawl, computed before timing.
+//! Inputs are the scripted crawl, computed before timing. Each crowd member keeps its model
+//! matrices; the working buffers are one per thread (an evaluation keeps no state).
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -8,7 +9,7 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput};
 use esk_core::creatures::{IguanaScript, iguana_setup};
 use esk_core::{EvalBuffers, Evaluator};
-use glam::DVec3;
+use glam::{DAffine3, DVec3};
 
 const CROWD: usize = 10_000;
 /// Frames of scripted input computed before timing (24 s at 30 fps): the benches time the
@@ -20,7 +21,10 @@ struct Crowd {
     /// `INPUT_FRAMES` inputs of `sets` positions each, frame after frame.
     inputs: Vec<DVec3>,
     sets: usize,
-    members: Vec<EvalBuffers>,
+    /// What each member keeps: its model-space joint matrices. An evaluation carries nothing
+    /// over from the frame before, so the working buffers are one per thread.
+    poses: Vec<Vec<DAffine3>>,
+    scratch: Vec<EvalBuffers>,
 }
 
 impl Crowd {
@@ -35,14 +39,10 @@ impl Crowd {
             script.input_at(frame as f64 / 30.0, &mut input);
             inputs.extend_from_slice(&input);
         }
-        let mut crowd = Self { evaluator, inputs, sets, members: Vec::new() };
-        crowd.members = (0..size)
-            .map(|i| {
-                let mut buffers = crowd.evaluator.buffers();
-                crowd.evaluator.evaluate(crowd.input(Self::phase(i)), &mut buffers);
-                buffers
-            })
-            .collect();
+        let scratch = vec![evaluator.buffers(); 2];
+        let poses = vec![scratch[0].model_from_joint.clone(); size];
+        let mut crowd = Self { evaluator, inputs, sets, poses, scratch };
+        crowd.frame(0, 1);
         crowd
     }
 
@@ -51,21 +51,18 @@ impl Crowd {
         member * 7
     }
 
-    fn input(&self, frame: usize) -> &[DVec3] {
-        let start = (frame % INPUT_FRAMES) * self.sets;
-        &self.inputs[start..start + self.sets]
-    }
-
     /// Frame `frame` for every member, split over `threads` scoped threads.
     fn frame(&mut self, frame: usize, threads: usize) {
-        let chunk = self.members.len().div_ceil(threads);
+        let chunk = self.poses.len().div_ceil(threads);
         let (evaluator, inputs, sets) = (&self.evaluator, &self.inputs, self.sets);
         std::thread::scope(|scope| {
-            for (t, part) in self.members.chunks_mut(chunk).enumerate() {
+            let parts = self.poses.chunks_mut(chunk).zip(&mut self.scratch);
+            for (t, (part, buffers)) in parts.enumerate() {
                 scope.spawn(move || {
-                    for (i, buffers) in part.iter_mut().enumerate() {
+                    for (i, pose) in part.iter_mut().enumerate() {
                         let f = (frame + Self::phase(t * chunk + i)) % INPUT_FRAMES;
                         evaluator.evaluate(&inputs[f * sets..(f + 1) * sets], buffers);
+                        pose.copy_from_slice(&buffers.model_from_joint);
                     }
                 });
             }
@@ -83,8 +80,8 @@ fn single(c: &mut Criterion) {
             frame += 1;
             let start = (frame % INPUT_FRAMES) * crowd.sets;
             let input = &crowd.inputs[start..start + crowd.sets];
-            crowd.evaluator.evaluate(black_box(input), &mut crowd.members[0]);
-            black_box(&crowd.members[0].model_from_joint);
+            crowd.evaluator.evaluate(black_box(input), &mut crowd.scratch[0]);
+            black_box(&crowd.scratch[0].model_from_joint);
         })
     });
     group.finish();

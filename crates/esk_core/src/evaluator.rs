@@ -153,7 +153,9 @@ pub struct Evaluator {
     ik_points_len: usize,
 }
 
-/// Per-character working state of an evaluation; allocated once, reused every frame.
+/// The working state and result of an evaluation; allocated once, reused every frame. It
+/// carries nothing from one evaluation to the next (the pose is a function of the input), so
+/// a crowd shares one per thread and copies out what each member keeps.
 #[derive(Debug, Clone)]
 pub struct EvalBuffers {
     /// Every set's controller position after the cascade, in its set's frame.
