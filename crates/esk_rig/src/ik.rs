@@ -1,5 +1,6 @@
-//! Inverse kinematics: analytic two-bone with a pole vector and soft reach, FABRIK for longer
-//! chains. Both write joint local rotations and refresh the chain's model transforms.
+//! Inverse kinematics: analytic two-bone with a pole vector and soft reach; longer chains by a
+//! one-angle curl of their current pose, FABRIK beyond its reach. Both write joint local
+//! rotations and refresh the chain's model transforms.
 
 use glam::{DAffine3, DMat3, DQuat, DVec2, DVec3};
 use serde::{Deserialize, Serialize};
@@ -110,8 +111,9 @@ pub fn solve_two_bone(
 
 /// Solves a chain of any length, allocating nothing; inputs and outputs as for
 /// [`solve_two_bone`]. A target inside the current pose's reach is met by curling the pose
-/// ([`curl`]: exact, smooth, a function of the target); one beyond it (or too close to the
-/// root for a curl) by FABRIK from the current pose (≤ `options.max_iterations` passes).
+/// (every joint turned by one extra angle about an axis fixed in the pose: exact, smooth, a
+/// function of the target); one beyond it (or too close to the root for a curl) by FABRIK
+/// from the current pose (≤ `options.max_iterations` passes).
 /// `points` is working space, one per chain joint; it receives the solved joint positions,
 /// model space.
 pub fn solve_chain(
