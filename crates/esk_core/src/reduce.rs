@@ -211,6 +211,24 @@ impl Track for TranslationTrack<'_> {
         self.values.len()
     }
 
+    fn segment_error(&self, a: usize, b: usize, tolerance: f64) -> f64 {
+        // Squared distances compared, one square root for the worst.
+        let limit = tolerance * tolerance;
+        let (va, vb) = (self.values[a], self.values[b]);
+        let step = 1.0 / (b - a) as f64;
+        let mut worst: f64 = 0.0;
+        for f in (a + 1)..b {
+            let delta = va.lerp(vb, (f - a) as f64 * step) - self.values[f];
+            let delta = self.parent_rotation.map_or(delta, |rotations| rotations[f] * delta);
+            let e = delta.length_squared();
+            if e > limit || e.is_nan() {
+                return f64::INFINITY;
+            }
+            worst = worst.max(e);
+        }
+        worst.sqrt()
+    }
+
     fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
         let s = (frame - a) as f64 / (b - a) as f64;
         let delta = self.values[a].lerp(self.values[b], s) - self.values[frame];
@@ -236,7 +254,15 @@ impl Track for RotationTrack<'_> {
     }
 
     fn segment_error(&self, a: usize, b: usize, tolerance: f64) -> f64 {
-        // Slerp set up once: q(s) = (sin((1−s)θ) qa + sin(sθ) qb) / sin θ.
+        // Errors are compared as sin²(θ/2) of the relative rotation (its vector part squared),
+        // monotone in the angle θ ∈ [0, π], so no frame needs trigonometry: the slerp weights
+        // sin((1 − s)Θ) and sin(sΘ) at equal steps of s come from the Chebyshev recurrence
+        // sin((k + 1)φ) = 2·cos φ·sin(kφ) − sin((k − 1)φ), and the worst is converted once.
+        let half_limit = match self.visual_reach {
+            Some(reach) => tolerance / (2.0 * reach),
+            None => (0.5 * tolerance.to_radians()).min(std::f64::consts::FRAC_PI_2).sin(),
+        };
+        let limit = if half_limit >= 1.0 { f64::INFINITY } else { half_limit * half_limit };
         let (qa, mut qb) = (self.values[a], self.values[b]);
         let mut dot = qa.dot(qb);
         if dot < 0.0 {
@@ -245,25 +271,32 @@ impl Track for RotationTrack<'_> {
         }
         let theta = dot.min(1.0).acos();
         let sin_theta = theta.sin();
+        let steps = (b - a) as f64;
+        let (sin_step, cos_step) = (theta / steps).sin_cos();
+        // sin(kφ) and sin((m − k)φ) for k = 0, 1, with φ = Θ/m.
+        let (mut rising, mut rising_before) = (sin_step, 0.0);
+        let (mut falling, mut falling_before) = ((theta - theta / steps).sin(), sin_theta);
         let mut worst: f64 = 0.0;
         for f in (a + 1)..b {
-            let s = (f - a) as f64 / (b - a) as f64;
             let q = if sin_theta < 1e-9 {
-                qa.lerp(qb, s).normalize()
+                qa.lerp(qb, (f - a) as f64 / steps).normalize()
             } else {
-                (qa * ((1.0 - s) * theta).sin() + qb * (s * theta).sin()) / sin_theta
+                (qa * falling + qb * rising) / sin_theta
             };
-            let angle = rotation_angle_between(q, self.values[f]);
-            let e = match self.visual_reach {
-                Some(reach) => 2.0 * reach * (0.5 * angle).sin(),
-                None => angle.to_degrees(),
-            };
-            if e > tolerance || e.is_nan() {
+            let relative = q.conjugate() * self.values[f];
+            let e = relative.x * relative.x + relative.y * relative.y + relative.z * relative.z;
+            if e > limit || e.is_nan() {
                 return f64::INFINITY;
             }
             worst = worst.max(e);
+            (rising, rising_before) = (2.0 * cos_step * rising - rising_before, rising);
+            (falling, falling_before) = (2.0 * cos_step * falling - falling_before, falling);
         }
-        worst
+        let half_angle = worst.sqrt().min(1.0);
+        match self.visual_reach {
+            Some(reach) => 2.0 * reach * half_angle,
+            None => (2.0 * half_angle.asin()).to_degrees(),
+        }
     }
 
     fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
