@@ -218,3 +218,46 @@ fn soft_reach_eases_in_without_a_snap() {
         previous = reach;
     }
 }
+
+/// With a pole, a curled chain bulges toward it even when the target has swung far from the
+/// rest direction (the bend plane is set after turning toward the target; without that turn
+/// the first case bulged away from its pole).
+#[test]
+fn a_curled_chain_bends_toward_its_pole() {
+    let s = chain(&[0.5, 0.5, 0.5, 0.5, 0.5]);
+    let ids: Vec<_> = (1..=6).map(esk_rig::JointId).collect();
+    let (_, rest) = pose(&s);
+    let root = rest[1].translation;
+    let reach = rest[6].translation.distance(root);
+    for (direction, pole) in [
+        (DVec3::X, DVec3::Z),
+        (DVec3::X, -DVec3::Z),
+        (DVec3::new(0.0, 0.6, 0.8), DVec3::X),
+        (DVec3::NEG_Y, DVec3::new(-1.0, 0.0, 1.0)),
+    ] {
+        let (mut locals, mut model) = pose(&s);
+        let target = root + direction * 0.6 * reach;
+        let goal = IkGoal { pole: Some(root + pole), ..IkGoal::at(target) };
+        let mut points = vec![DVec3::ZERO; ids.len()];
+        let report = solve_chain(
+            &s,
+            &ids,
+            &goal,
+            &FabrikOptions::default(),
+            &mut points,
+            &mut locals,
+            &mut model,
+        );
+        assert!(report.reached && report.iterations == 0, "{report:?}");
+        let side = (pole - direction * pole.dot(direction)).normalize();
+        for (j, joint) in model.iter().enumerate().take(6).skip(2) {
+            let offset = joint.translation - root;
+            let off_line = offset - direction * offset.dot(direction);
+            assert!(off_line.dot(side) > 0.0, "joint {j} bulges away from the pole {pole}");
+            // The rest pose's own bends (0.2 rad a joint about x) tilt the chain out of the
+            // target–pole plane: measured 23° at most (cosine 0.918).
+            let in_plane = off_line.normalize().dot(side);
+            assert!(in_plane > 0.9, "joint {j} {in_plane} off the target–pole plane");
+        }
+    }
+}
