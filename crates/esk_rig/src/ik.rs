@@ -185,23 +185,21 @@ pub fn solve_chain(
 /// Reaches a target no farther than the current pose's end by curling the current pose: every
 /// bone turns by the same extra angle θ per joint about one axis fixed in the pose (so the
 /// chain bends further toward the pole, else the way it already bends, else some fixed way),
-/// then the whole chain turns about its root onto the target (with a pole, the pose is turned
-/// toward the target first, so the final bend lies in the target–pole plane), θ solving |chord(θ)| = d by
-/// safeguarded Newton. The result depends on the target and the current (rest) pose alone,
-/// keeps the pose's own shape (θ = 0 at its own reach), and is smooth along the chain. FABRIK
-/// from a nearly straight start, by contrast, buckles a chain it compresses into a zigzag (on
-/// the crawl's tail: bends of 20–60° alternating in direction at every joint) and depends on
-/// where it starts. Writes `points` and returns true, or false when the target is farther than
-/// the current end, too close to reach by less than a full turn of curl, or the chain has more
-/// than `MAX_CACHED_BONES` bones.
+/// θ solving |chord(θ)| = d by safeguarded Newton, then the whole chain turns about its root
+/// onto the target. With a pole the pose is turned toward the target first, so the final bend
+/// lies in the target–pole plane. The result depends on the target and the current (rest)
+/// pose alone, keeps the pose's own shape (θ = 0 at its own reach), and is smooth along the
+/// chain. FABRIK from a nearly straight start, by contrast, buckles a chain it compresses into
+/// a zigzag (on the crawl's tail: bends of 20–60° alternating in direction at every joint) and
+/// depends on where it starts. Writes `points` and returns true, or false when the target is
+/// farther than the current end, too close to reach by less than a full turn of curl, or the
+/// chain has more than `MAX_CACHED_BONES` bones.
 fn curl(points: &mut [DVec3], current: impl Fn(usize) -> DVec3, total: f64, goal: &IkGoal) -> bool {
     let n = points.len();
     let root = current(0);
     let to_target = goal.target - root;
     let distance = to_target.length();
     let current_chord = current(n - 1) - root;
-    // With a pole the pose is first turned onto the target's direction, so the bend plane
-    // holds the target and the pole and the chain ends up bulging toward the pole.
     let pre_turn = goal
         .pole
         .and_then(|_| {
