@@ -53,6 +53,7 @@ impl Crowd {
 
     /// Frame `frame` for every member, split over `threads` scoped threads.
     fn frame(&mut self, frame: usize, threads: usize) {
+        assert!(threads <= self.scratch.len(), "working buffers for {threads} threads");
         let chunk = self.poses.len().div_ceil(threads);
         let (evaluator, inputs, sets) = (&self.evaluator, &self.inputs, self.sets);
         std::thread::scope(|scope| {

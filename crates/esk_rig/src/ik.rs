@@ -37,11 +37,11 @@ impl IkGoal {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IkReport {
     /// Whether the end joint is on the target (within the solver's tolerance of the chain
-    /// length: 1e-6 analytic, [`FabrikOptions::tolerance`] for FABRIK).
+    /// length: 1e-6 analytic, [`FabrikOptions::tolerance`] for longer chains).
     pub reached: bool,
     /// Distance from the end joint to the target, model units.
     pub error: f64,
-    /// FABRIK iterations used (0 for the analytic solver).
+    /// FABRIK passes used (0 for the two-bone solver and for a chain that curled).
     pub iterations: usize,
 }
 

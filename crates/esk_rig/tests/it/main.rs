@@ -2,8 +2,8 @@
 //! and tail are tested in esk_core, which owns them).
 
 use esk_rig::{
-    FabrikOptions, IkGoal, Skeleton, SkeletonBuilder, Transform, local_to_model, solve_chain,
-    solve_two_bone,
+    FabrikOptions, IkGoal, IkReport, Skeleton, SkeletonBuilder, Transform, local_to_model,
+    solve_chain, solve_two_bone,
 };
 use glam::{DAffine3, DQuat, DVec3};
 use proptest::prelude::*;
@@ -35,6 +35,19 @@ fn pose(s: &Skeleton) -> (Vec<Transform>, Vec<DAffine3>) {
     let mut model = vec![DAffine3::IDENTITY; s.len()];
     local_to_model(s, &locals, &mut model);
     (locals, model)
+}
+
+/// Solves `ids` of `s` toward `goal` from the rest pose with default options.
+fn solve_from_rest(
+    s: &Skeleton,
+    ids: &[esk_rig::JointId],
+    goal: &IkGoal,
+) -> (IkReport, Vec<DAffine3>) {
+    let (mut locals, mut model) = pose(s);
+    let mut points = vec![DVec3::ZERO; ids.len()];
+    let options = FabrikOptions::default();
+    let report = solve_chain(s, ids, goal, &options, &mut points, &mut locals, &mut model);
+    (report, model)
 }
 
 fn lengths_of(model: &[DAffine3], chain: &[usize]) -> Vec<f64> {
@@ -160,20 +173,9 @@ proptest! {
 #[test]
 fn a_long_chain_at_its_rest_target_keeps_its_rest_pose() {
     let s = chain(&[0.5, 0.7, 0.4, 0.6]);
-    let (mut locals, mut model) = pose(&s);
-    let rest = model.clone();
+    let (_, rest) = pose(&s);
     let ids: Vec<_> = (1..=5).map(esk_rig::JointId).collect();
-    let mut points = vec![DVec3::ZERO; ids.len()];
-    let goal = IkGoal::at(rest[5].translation);
-    let report = solve_chain(
-        &s,
-        &ids,
-        &goal,
-        &FabrikOptions::default(),
-        &mut points,
-        &mut locals,
-        &mut model,
-    );
+    let (report, model) = solve_from_rest(&s, &ids, &IkGoal::at(rest[5].translation));
     assert!(report.reached && report.iterations == 0, "{report:?}");
     for (j, (a, b)) in model.iter().zip(&rest).enumerate() {
         assert!(a.translation.distance(b.translation) < 1e-12, "joint {j}");
@@ -235,19 +237,9 @@ fn a_curled_chain_bends_toward_its_pole() {
         (DVec3::new(0.0, 0.6, 0.8), DVec3::X),
         (DVec3::NEG_Y, DVec3::new(-1.0, 0.0, 1.0)),
     ] {
-        let (mut locals, mut model) = pose(&s);
         let target = root + direction * 0.6 * reach;
         let goal = IkGoal { pole: Some(root + pole), ..IkGoal::at(target) };
-        let mut points = vec![DVec3::ZERO; ids.len()];
-        let report = solve_chain(
-            &s,
-            &ids,
-            &goal,
-            &FabrikOptions::default(),
-            &mut points,
-            &mut locals,
-            &mut model,
-        );
+        let (report, model) = solve_from_rest(&s, &ids, &goal);
         assert!(report.reached && report.iterations == 0, "{report:?}");
         let side = (pole - direction * pole.dot(direction)).normalize();
         for (j, joint) in model.iter().enumerate().take(6).skip(2) {
