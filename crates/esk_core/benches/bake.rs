@@ -35,8 +35,7 @@ fn single(c: &mut Criterion) {
         let tolerance = JointTolerance::Value { translation: 1e-3 * extent, rotation_deg: 0.5 };
         b.iter(|| black_box(reduce_joints(&joints, tolerance, None)));
     });
-    let parents: Vec<Vec<glam::DQuat>> =
-        joints.iter().map(|f| vec![glam::DQuat::IDENTITY; f.len()]).collect();
+    let parents: Vec<Vec<f64>> = joints.iter().map(|f| vec![1.0; f.len()]).collect();
     group.bench_function("reduce_joints_visual", |b| {
         let tolerance = JointTolerance::Visual { displacement: 0.002, reach: 0.1 * extent };
         b.iter(|| black_box(reduce_joints(&joints, tolerance, Some(&parents))));

@@ -202,8 +202,9 @@ pub enum JointTolerance {
 #[derive(Debug)]
 pub struct TranslationTrack<'a> {
     pub values: &'a [DVec3],
-    /// For the visual measure: the parent's world rotation per frame (identity for value).
-    pub parent_rotation: Option<&'a [DQuat]>,
+    /// For the visual measure: the parent's world scale per frame, by which a local
+    /// translation error shows in the world (its rotation keeps lengths); `None` for value.
+    pub parent_scale: Option<&'a [f64]>,
 }
 
 impl Track for TranslationTrack<'_> {
@@ -219,8 +220,8 @@ impl Track for TranslationTrack<'_> {
         let mut worst: f64 = 0.0;
         for f in (a + 1)..b {
             let delta = va.lerp(vb, (f - a) as f64 * step) - self.values[f];
-            let delta = self.parent_rotation.map_or(delta, |rotations| rotations[f] * delta);
-            let e = delta.length_squared();
+            let e =
+                delta.length_squared() * self.parent_scale.map_or(1.0, |scale| scale[f].powi(2));
             if e > limit || e.is_nan() {
                 return f64::INFINITY;
             }
@@ -232,10 +233,7 @@ impl Track for TranslationTrack<'_> {
     fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
         let s = (frame - a) as f64 / (b - a) as f64;
         let delta = self.values[a].lerp(self.values[b], s) - self.values[frame];
-        match self.parent_rotation {
-            Some(rotations) => (rotations[frame] * delta).length(),
-            None => delta.length(),
-        }
+        delta.length() * self.parent_scale.map_or(1.0, |scale| scale[frame])
     }
 }
 
@@ -318,12 +316,12 @@ pub struct ReducedJoint {
 }
 
 /// Reduces every joint's translation and rotation track of dense locals `frames[f][joint]`
-/// (rotations made hemisphere-continuous first). `parent_world_rotation[f][joint]` is needed
-/// for the visual measure.
+/// (rotations made hemisphere-continuous first). `parent_world_scale[f][joint]` (the largest
+/// scale of the parent's world transform) is needed for the visual measure.
 pub fn reduce_joints(
     frames: &[Vec<Transform>],
     tolerance: JointTolerance,
-    parent_world_rotation: Option<&[Vec<DQuat>]>,
+    parent_world_scale: Option<&[Vec<f64>]>,
 ) -> Vec<ReducedJoint> {
     let joints = frames.first().map_or(0, Vec::len);
     (0..joints)
@@ -335,12 +333,12 @@ pub fn reduce_joints(
                     rotations[k] = -rotations[k];
                 }
             }
-            let parents: Option<Vec<DQuat>> =
-                parent_world_rotation.map(|p| p.iter().map(|f| f[j]).collect());
+            let parent_scale: Option<Vec<f64>> =
+                parent_world_scale.map(|p| p.iter().map(|f| f[j]).collect());
             match tolerance {
                 JointTolerance::Value { translation, rotation_deg } => ReducedJoint {
                     translation: reduce(
-                        &TranslationTrack { values: &translations, parent_rotation: None },
+                        &TranslationTrack { values: &translations, parent_scale: None },
                         translation,
                     ),
                     rotation: reduce(
@@ -352,7 +350,7 @@ pub fn reduce_joints(
                     translation: reduce(
                         &TranslationTrack {
                             values: &translations,
-                            parent_rotation: parents.as_deref(),
+                            parent_scale: parent_scale.as_deref(),
                         },
                         displacement,
                     ),

@@ -10,7 +10,7 @@ use esk_core::creatures::mesh::CreatureMesh;
 use esk_core::reduce::{JointTolerance, Reduced, ReducedJoint, reduce_joints};
 use esk_core::{Character, CharacterSource, Session};
 use esk_rig::{JointId, local_to_model};
-use glam::{DAffine3, DQuat};
+use glam::DAffine3;
 
 use crate::{BvhWriteOptions, GltfClip, GltfScene, Motion, write_scene_glb};
 
@@ -101,8 +101,8 @@ pub fn encode(
                 rotation_deg: options.rotation_tol_deg,
             },
         };
-        let parents = parent_world_rotations(character, &dense);
-        Some(reduce_joints(&dense, tolerance, Some(&parents)))
+        let scales = parent_world_scales(character, &dense);
+        Some(reduce_joints(&dense, tolerance, Some(&scales)))
     } else if baked.sample_interval > 1 {
         let keys = Reduced { keys: baked.sampled.clone(), max_error: 0.0 };
         Some(
@@ -143,11 +143,8 @@ pub fn encode(
     Ok(Exported { bytes, warnings, summary })
 }
 
-/// Every joint's parent world rotation per dense frame (identity for roots).
-fn parent_world_rotations(
-    character: &Character,
-    dense: &[Vec<esk_rig::Transform>],
-) -> Vec<Vec<DQuat>> {
+/// Every joint's parent world scale per dense frame (its largest axis; 1 for roots).
+fn parent_world_scales(character: &Character, dense: &[Vec<esk_rig::Transform>]) -> Vec<Vec<f64>> {
     let skeleton = &character.skeleton;
     let mut model = vec![DAffine3::IDENTITY; skeleton.len()];
     dense
@@ -157,9 +154,9 @@ fn parent_world_rotations(
             skeleton
                 .joints()
                 .map(|j| {
-                    skeleton.parent(j).map_or(DQuat::IDENTITY, |p| {
-                        let (_, rotation, _) = model[p.index()].to_scale_rotation_translation();
-                        rotation
+                    skeleton.parent(j).map_or(1.0, |p| {
+                        let m = model[p.index()].matrix3;
+                        m.x_axis.length().max(m.y_axis.length()).max(m.z_axis.length())
                     })
                 })
                 .collect()

@@ -256,10 +256,10 @@ fn scrubbing_shows_the_same_pose_whatever_came_before() {
     assert!(through.distance(jumped) < 1e-12, "{}", through.distance(jumped));
 }
 
-/// FABRIK compressing a nearly straight chain buckles it into a zigzag (before the arc start:
-/// bends of 20–60° alternating in direction at every tail joint, 2,800 opposite pairs over the
-/// crawl's 700 frames). The tail must bend one way along its length: consecutive bends (both over 2°)
-/// never turn about opposite axes, and no joint bends much more than the others.
+/// FABRIK compressing a nearly straight chain buckles it into a zigzag (before the curl: bends
+/// of 20–60° alternating in direction at every tail joint, 2,800 opposite pairs over the
+/// crawl's 700 frames). The tail must bend one way along its length: consecutive bends (both
+/// over 2°) never turn about opposite axes, and no joint bends much more than the others.
 #[test]
 fn the_crawling_tail_bends_smoothly_without_zigzag() {
     let (character, project) = esk_core::creatures::Demo::Iguana.build();
@@ -292,8 +292,8 @@ fn the_crawling_tail_bends_smoothly_without_zigzag() {
     assert!(worst_spread < 5.0, "tail bends spread over {worst_spread:.1}°");
 }
 
-/// Non-finite controller input (a corrupt take, a broken device) yields a non-finite pose, not
-/// a panic, and poisons nothing: the next finite frame solves as in a fresh evaluator.
+/// Non-finite or absurd controller input (a corrupt take, a broken device) does not panic and
+/// poisons nothing: the next finite frame solves as in a fresh evaluator.
 #[test]
 fn a_non_finite_frame_leaves_no_trace() {
     let (character, setup) = esk_core::creatures::iguana_setup();

@@ -100,3 +100,29 @@ fn joint_rotations_reduce_by_geodesic_angle_across_the_hemisphere() {
     assert_eq!(reduced[0].translation.keys, vec![0, 59]);
     assert_eq!(reduced[0].rotation.keys, vec![0, 30, 59]);
 }
+
+/// The visual measure weighs a joint's translation error by its parent's world scale: under a
+/// parent shrunk to a tenth the same local wobble is a tenth as visible, so fewer keys hold the
+/// same world tolerance, and every frame stays within it in the world.
+#[test]
+fn visual_translation_error_is_measured_at_the_parent_world_scale() {
+    let frames: Vec<Vec<Transform>> = (0..120)
+        .map(|f| {
+            let x = (f as f64 * 0.15).sin() * 0.05;
+            vec![Transform { translation: DVec3::new(x, 0.0, 0.0), ..Transform::IDENTITY }]
+        })
+        .collect();
+    let tolerance = JointTolerance::Visual { displacement: 0.002, reach: 0.1 };
+    let x: Vec<f64> = frames.iter().map(|f| f[0].translation.x).collect();
+    let mut kept = Vec::new();
+    for scale in [1.0, 0.1] {
+        let scales = vec![vec![scale]; frames.len()];
+        let keys = reduce_joints(&frames, tolerance, Some(&scales))[0].translation.keys.clone();
+        for (f, (got, want)) in reconstruct(&x, &keys).iter().zip(&x).enumerate() {
+            let world = (got - want).abs() * scale;
+            assert!(world <= 0.002 + 1e-12, "scale {scale}, frame {f}: {world}");
+        }
+        kept.push(keys.len());
+    }
+    assert!(kept[1] < kept[0], "keys at scale 1 and 0.1: {kept:?}");
+}
