@@ -27,7 +27,9 @@ pub mod stats;
 
 pub use camera::Camera;
 pub use character::Character;
-pub use evaluator::{CompileError, EvalBuffers, Evaluator, SetReport};
+pub use evaluator::{
+    CompileError, EvalBuffers, Evaluator, LANES, LaneBuffers, LaneValue, SetReport,
+};
 pub use history::{Command, CommandError, History};
 pub use manipulator::{
     ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,

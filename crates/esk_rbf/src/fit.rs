@@ -217,6 +217,33 @@ impl Rbf {
         }
     }
 
+    /// [`Self::eval_into`] at `N` points at once, lane `i` of every output channel for
+    /// `x[i]`: the same arithmetic in the same order, so each lane equals `eval_into` at its
+    /// point bit for bit, with the work laid out for SIMD (one kernel per centre for all lanes).
+    ///
+    /// # Panics
+    /// If `out` is shorter than the channel count.
+    pub fn eval_lanes_into<const N: usize>(&self, x: [DVec3; N], out: &mut [[f64; N]]) {
+        let c = self.channels;
+        let out = &mut out[..c];
+        out.fill([0.0; N]);
+        let xk = x.map(|x| (x - self.origin) * self.inv_kernel_scale);
+        let mut rows = self.coefficients.chunks_exact(c);
+        for ((centre, width), row) in self.centres.iter().zip(&self.widths).zip(&mut rows) {
+            let r_squared = xk.map(|xk| xk.distance_squared(*centre));
+            let phi = self.kernel.eval_squared_lanes(r_squared, *width);
+            axpy_lanes(out, phi, row);
+        }
+        if self.has_constant {
+            let row = rows.next().expect("a constant row");
+            out.iter_mut().zip(row).for_each(|(o, r)| o.iter_mut().for_each(|o| *o += r));
+        }
+        let offset = x.map(|x| x - self.origin);
+        for (axis, row) in self.tail_axes.iter().zip(rows) {
+            axpy_lanes(out, offset.map(|o| axis.dot(o)), row);
+        }
+    }
+
     /// Values at many points at once, as one matrix product (what a bake wants):
     /// `out[(i, c)]` is channel `c` at `points[i]`. `scratch` is a caller-owned kernel matrix,
     /// resized on first use; `out` must be `points.len() × channels`.
@@ -329,6 +356,14 @@ impl Rbf {
 fn axpy(out: &mut [f64], a: f64, x: &[f64]) {
     for (o, xi) in out.iter_mut().zip(x) {
         *o += a * xi;
+    }
+}
+
+fn axpy_lanes<const N: usize>(out: &mut [[f64; N]], a: [f64; N], x: &[f64]) {
+    for (o, xi) in out.iter_mut().zip(x) {
+        for (o, a) in o.iter_mut().zip(a) {
+            *o += a * xi;
+        }
     }
 }
 

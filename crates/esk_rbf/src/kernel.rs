@@ -68,6 +68,17 @@ impl Kernel {
         }
     }
 
+    /// [`Self::eval_squared`] lane by lane, the kernel chosen once for all lanes.
+    #[inline]
+    pub fn eval_squared_lanes<const N: usize>(self, r_squared: [f64; N], d: f64) -> [f64; N] {
+        let d_squared = d * d;
+        match self {
+            Self::Multiquadric => r_squared.map(|r| -(r + d_squared).sqrt()),
+            Self::InverseMultiquadric => r_squared.map(|r| 1.0 / (r + d_squared).sqrt()),
+            _ => r_squared.map(|r| self.eval_squared(r, d)),
+        }
+    }
+
     /// The exponent `p` with `φ(r/s; d/s) = φ(r; d) / s^p` up to terms the tail absorbs, or
     /// `None` when scaling the argument would change the interpolant: thin-plate picks up an
     /// `r²` term that only an affine tail's side conditions cancel.

@@ -62,7 +62,7 @@ impl Default for FabrikOptions {
 }
 
 /// The analytic solver's reach tolerance, relative to the chain length.
-const TWO_BONE_TOLERANCE: f64 = 1e-6;
+pub(crate) const TWO_BONE_TOLERANCE: f64 = 1e-6;
 
 /// Solves a hip–knee–ankle chain analytically. `model_from_joint` must be current for the
 /// chain's parent and its ancestors; of the chain joints only the translations are read (their
@@ -148,33 +148,8 @@ pub fn solve_chain(
             points[i + 1] = points[i] + length(i) * aim;
         }
     } else if !curl(points, |i| position(i, model_from_joint), total, goal) {
-        // FABRIK from the current pose, turned about its root so its end points at the target
-        // (it need not fold the chain back through its root, where FABRIK crawls).
         (0..n).for_each(|i| points[i] = position(i, model_from_joint));
-        let end = points[n - 1] - root;
-        let length_product = (end.length_squared() * to_target.length_squared()).sqrt();
-        if let Some(arc) = arc_unnormalized(end, to_target, length_product) {
-            let turn = arc.normalize();
-            points.iter_mut().for_each(|p| *p = root + turn * (*p - root));
-        }
-        points[0] = root;
-        // A reshaped start has its end on the target but its bones off length: one pass at least.
-        let reshaped = reshape_to_chord(points, total, goal.target);
-        let tolerance = options.tolerance * total;
-        for _ in 0..options.max_iterations {
-            if (iterations > 0 || !reshaped) && points[n - 1].distance(goal.target) <= tolerance {
-                break;
-            }
-            iterations += 1;
-            points[n - 1] = goal.target;
-            for i in (0..n - 1).rev() {
-                points[i] = place(points[i + 1], points[i], length(i));
-            }
-            points[0] = root;
-            for i in 0..n - 1 {
-                points[i + 1] = place(points[i], points[i + 1], length(i));
-            }
-        }
+        iterations = fabrik(points, length, total, goal.target, options);
     }
     let end_parent =
         aim_chain(skeleton, chain, points, goal.parent_rotation, locals, model_from_joint);
@@ -317,6 +292,47 @@ fn curl(points: &mut [DVec3], current: impl Fn(usize) -> DVec3, total: f64, goal
     true
 }
 
+/// FABRIK from the current pose `points` (model space, root first), turned about its root so
+/// its end points at the target (it need not fold the chain back through its root, where
+/// FABRIK crawls). Returns the passes made.
+pub(crate) fn fabrik(
+    points: &mut [DVec3],
+    length: impl Fn(usize) -> f64,
+    total: f64,
+    target: DVec3,
+    options: &FabrikOptions,
+) -> usize {
+    let n = points.len();
+    let root = points[0];
+    let to_target = target - root;
+    let end = points[n - 1] - root;
+    let length_product = (end.length_squared() * to_target.length_squared()).sqrt();
+    if let Some(arc) = arc_unnormalized(end, to_target, length_product) {
+        let turn = arc.normalize();
+        points.iter_mut().for_each(|p| *p = root + turn * (*p - root));
+    }
+    points[0] = root;
+    // A reshaped start has its end on the target but its bones off length: one pass at least.
+    let reshaped = reshape_to_chord(points, total, target);
+    let tolerance = options.tolerance * total;
+    let mut iterations = 0;
+    for _ in 0..options.max_iterations {
+        if (iterations > 0 || !reshaped) && points[n - 1].distance(target) <= tolerance {
+            break;
+        }
+        iterations += 1;
+        points[n - 1] = target;
+        for i in (0..n - 1).rev() {
+            points[i] = place(points[i + 1], points[i], length(i));
+        }
+        points[0] = root;
+        for i in 0..n - 1 {
+            points[i + 1] = place(points[i], points[i + 1], length(i));
+        }
+    }
+    iterations
+}
+
 #[inline]
 fn complex_mul(a: DVec2, b: DVec2) -> DVec2 {
     DVec2::new(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x)
@@ -352,7 +368,7 @@ fn reshape_to_chord(points: &mut [DVec3], total: f64, target: DVec3) -> bool {
 }
 
 /// Bones whose lengths FABRIK keeps on the stack.
-const MAX_CACHED_BONES: usize = 32;
+pub(crate) const MAX_CACHED_BONES: usize = 32;
 
 /// The point `length` from `anchor` toward `toward` (or along x if they coincide).
 #[inline]
@@ -367,7 +383,7 @@ fn place(anchor: DVec3, toward: DVec3, length: f64) -> DVec3 {
 }
 
 /// Distance the chain reaches toward a target `distance` away.
-fn soft_reach(distance: f64, min_reach: f64, max_reach: f64, softness: f64) -> f64 {
+pub(crate) fn soft_reach(distance: f64, min_reach: f64, max_reach: f64, softness: f64) -> f64 {
     let softness = softness.clamp(0.0, 0.99);
     let soft_start = max_reach * (1.0 - softness);
     let reach = if softness > 0.0 && distance > soft_start {

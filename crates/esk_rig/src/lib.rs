@@ -3,6 +3,7 @@
 
 mod fk;
 mod ik;
+pub mod lanes;
 mod math;
 mod skeleton;
 mod skin;

@@ -7,6 +7,7 @@ mod hierarchy;
 mod history;
 mod iguana;
 mod ik;
+mod lanes;
 mod layers;
 mod meshes;
 mod recorder;

@@ -15,6 +15,9 @@ use crate::rotation::{
 };
 use crate::setup::{Frame, MarkerOutputs, SetId, SetKind, Setup, SetupError, SpatialSet};
 
+mod lanes;
+pub use lanes::{LANES, LaneBuffers, LaneValue};
+
 /// Where one output scalar comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Channel {
@@ -151,6 +154,8 @@ pub struct Evaluator {
     shared_rotation_joints: Vec<JointId>,
     max_channels: usize,
     ik_points_len: usize,
+    /// Whether [`Self::evaluate_lanes`] can run its lanes together (else lane by lane).
+    lanes_rig: bool,
 }
 
 /// The working state and result of an evaluation; allocated once, reused every frame. It
@@ -206,6 +211,7 @@ impl Evaluator {
             shared_rotation_joints: Vec::new(),
             max_channels: 0,
             ik_points_len: 0,
+            lanes_rig: true,
             set_ids: set_ids.clone(),
             manipulator_ids: manipulator_ids.clone(),
         };
@@ -292,6 +298,8 @@ impl Evaluator {
                 ManipulatorKind::Locator { .. } => {}
             }
         }
+        self.lanes_rig =
+            self.ik.iter().all(|ik| ik.chain.len() <= esk_rig::lanes::MAX_CHAIN_BONES + 1);
         // Parents' chains first, so a chain hanging below another sees its solved pose.
         self.ik.sort_by_key(|ik| ik.chain[0]);
         // Forward kinematics before IK covers only joints outside every IK subtree; the
@@ -594,24 +602,37 @@ fn read3(axes: &[Channel; 3], channels: &[f64], base: DVec3) -> DVec3 {
 
 #[inline]
 fn read_rotation(rotation: &RotationOutput, channels: &[f64], base: DQuat) -> DQuat {
+    read_rotation_with(rotation, |c, base| c.read(channels, base), base)
+}
+
+/// [`read_rotation`] with each channel read by `read(channel, base)`.
+#[inline]
+fn read_rotation_with(
+    rotation: &RotationOutput,
+    read: impl Fn(Channel, f64) -> f64,
+    base: DQuat,
+) -> DQuat {
+    let read3 = |axes: &[Channel; 3], base: DVec3| {
+        DVec3::new(read(axes[0], base.x), read(axes[1], base.y), read(axes[2], base.z))
+    };
     match rotation {
         RotationOutput::Free => base,
         RotationOutput::Log { reference, channels: axes } => {
-            from_log(*reference, read3(axes, channels, DVec3::ZERO))
+            from_log(*reference, read3(axes, DVec3::ZERO))
         }
         RotationOutput::Quaternion { channels: c } => {
             let q = DQuat::from_xyzw(
-                c[0].read(channels, base.x),
-                c[1].read(channels, base.y),
-                c[2].read(channels, base.z),
-                c[3].read(channels, base.w),
+                read(c[0], base.x),
+                read(c[1], base.y),
+                read(c[2], base.z),
+                read(c[3], base.w),
             );
             let length = q.length();
             if length > 1e-12 && length.is_finite() { q / length } else { base }
         }
         RotationOutput::Euler { order, channels: axes } => {
             let base_angles = order.from_quat(base);
-            order.to_quat(read3(axes, channels, base_angles))
+            order.to_quat(read3(axes, base_angles))
         }
     }
 }
