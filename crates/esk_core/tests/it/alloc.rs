@@ -71,3 +71,25 @@ fn evaluating_the_iguana_allocates_nothing_after_warm_up() {
     }
     assert_eq!(allocations() - before, 0, "allocations during 200 evaluations");
 }
+
+#[test]
+fn evaluating_four_iguanas_over_lanes_allocates_nothing_after_warm_up() {
+    let (character, setup) = iguana_setup();
+    let evaluator = Evaluator::new(&character, &setup).expect("compile");
+    let mut buffers = evaluator.lane_buffers();
+    let mut inputs = [(); esk_core::LANES].map(|_| evaluator.rest_input());
+    evaluator.evaluate_lanes(crate::lane_views(&inputs), &mut buffers);
+    let before = allocations();
+    for frame in 0..200 {
+        for (lane, input) in inputs.iter_mut().enumerate() {
+            let t = (frame + 7 * lane) as f64 * 0.05;
+            for (slot, x) in input.iter_mut().enumerate() {
+                if evaluator.is_top(slot) {
+                    *x += DVec3::new(t.sin(), t.cos(), (2.0 * t).sin()) * 0.01;
+                }
+            }
+        }
+        evaluator.evaluate_lanes(crate::lane_views(&inputs), &mut buffers);
+    }
+    assert_eq!(allocations() - before, 0, "allocations during 200 lane evaluations");
+}

@@ -36,3 +36,10 @@ pub fn at_rest(evaluator: &Evaluator) -> EvalBuffers {
     evaluator.evaluate(&evaluator.rest_input(), &mut buffers);
     buffers
 }
+
+/// The lanes' inputs as [`Evaluator::evaluate_lanes`] takes them.
+pub fn lane_views(
+    inputs: &[Vec<glam::DVec3>; esk_core::LANES],
+) -> [&[glam::DVec3]; esk_core::LANES] {
+    std::array::from_fn(|i| inputs[i].as_slice())
+}
