@@ -21,14 +21,14 @@ fn iguana() -> Session {
 }
 
 fn single(c: &mut Criterion) {
-    let mut session = iguana();
+    let session = iguana();
     let mut group = c.benchmark_group("iguana_bake");
     group.sample_size(30);
     group.throughput(Throughput::Elements(FRAMES as u64));
     group.bench_function("bake_700_frames", |b| {
-        b.iter(|| black_box(bake(&mut session, FRAMES, 1, |_| {})));
+        b.iter(|| black_box(bake(&session, FRAMES, 1, |_| {})));
     });
-    let dense = bake(&mut session, FRAMES, 1, |_| {});
+    let dense = bake(&session, FRAMES, 1, |_| {});
     let joints = dense.dense_joints();
     let extent = session.character().rest_extent();
     group.bench_function("reduce_joints_value", |b| {

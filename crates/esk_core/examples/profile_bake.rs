@@ -15,11 +15,11 @@ const FRAMES: usize = 700;
 fn main() {
     let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(200);
     let (character, project) = Demo::Iguana.build();
-    let mut session = Session::new(project, character).expect("the demo compiles");
+    let session = Session::new(project, character).expect("the demo compiles");
     let start = Instant::now();
     let mut keys = 0;
     for _ in 0..rounds {
-        keys += std::hint::black_box(bake(&mut session, FRAMES, 1, |_| {})).joints.len();
+        keys += std::hint::black_box(bake(&session, FRAMES, 1, |_| {})).joints.len();
     }
     let per_bake = start.elapsed().as_secs_f64() / rounds as f64;
     println!(

@@ -7,6 +7,7 @@ use std::f64::consts::PI;
 use esk_rig::{EulerOrder, Transform};
 use glam::DVec3;
 
+use crate::evaluator::LANES;
 use crate::manipulator::ManipulatorKind;
 use crate::rotation::unwrap_near;
 use crate::session::Session;
@@ -50,7 +51,7 @@ pub fn sample_frames(frames: usize, interval: usize) -> Vec<usize> {
 /// Bakes `frames` frames of the session's performance every `interval` frames; `progress` is
 /// called with the number of frames done.
 pub fn bake(
-    session: &mut Session,
+    session: &Session,
     frames: usize,
     interval: usize,
     mut progress: impl FnMut(usize),
@@ -77,25 +78,36 @@ pub fn bake(
         })
         .collect();
     let mut joints = Vec::with_capacity(sampled.len());
-    for (done, &frame) in sampled.iter().enumerate() {
-        let buffers = session.evaluate_at(frame as f64);
-        joints.push(buffers.locals.clone());
-        for ((_, slot, order), curves) in manipulators.iter().zip(&mut channels) {
-            let value = buffers.values[*slot];
-            let mut angles = order.from_quat(value.rotation);
-            if let Some(previous) = curves.values.last() {
-                let near = DVec3::new(previous[3], previous[4], previous[5]) * (PI / 180.0);
-                angles = DVec3::new(
-                    unwrap_near(angles.x, near.x),
-                    unwrap_near(angles.y, near.y),
-                    unwrap_near(angles.z, near.z),
-                );
+    // Frames are independent (an evaluation keeps no state): LANES of them at a time.
+    let evaluator = session.evaluator();
+    let mut lanes = evaluator.lane_buffers();
+    let mut inputs = [(); LANES].map(|_| evaluator.rest_input());
+    let joint_count = evaluator.skeleton().len();
+    for (first, group) in (0..).step_by(LANES).zip(sampled.chunks(LANES)) {
+        // A short last group repeats its last frame in the spare lanes.
+        let frames = std::array::from_fn(|i| group[i.min(group.len() - 1)] as f64);
+        session.evaluate_lanes_into(frames, &mut inputs, &mut lanes);
+        for lane in 0..group.len() {
+            let mut locals = vec![Transform::IDENTITY; joint_count];
+            lanes.locals_into(lane, &mut locals);
+            joints.push(locals);
+            for ((_, slot, order), curves) in manipulators.iter().zip(&mut channels) {
+                let value = lanes.values[*slot].lane(lane);
+                let mut angles = order.from_quat(value.rotation);
+                if let Some(previous) = curves.values.last() {
+                    let near = DVec3::new(previous[3], previous[4], previous[5]) * (PI / 180.0);
+                    angles = DVec3::new(
+                        unwrap_near(angles.x, near.x),
+                        unwrap_near(angles.y, near.y),
+                        unwrap_near(angles.z, near.z),
+                    );
+                }
+                let t = value.translation;
+                let r = angles * (180.0 / PI);
+                curves.values.push([t.x, t.y, t.z, r.x, r.y, r.z]);
             }
-            let t = value.translation;
-            let r = angles * (180.0 / PI);
-            curves.values.push([t.x, t.y, t.z, r.x, r.y, r.z]);
+            progress(first + lane + 1);
         }
-        progress(done + 1);
     }
     Bake {
         fps: session.project().performance.timeline.fps,

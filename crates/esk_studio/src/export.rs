@@ -73,9 +73,8 @@ impl ExportDialog {
         let progress = Arc::clone(&done);
         let handle = std::thread::spawn(move || {
             let clip = out.file_stem().and_then(|s| s.to_str()).unwrap_or("take").to_owned();
-            let mut session = Session::new(project, character).map_err(|e| e.to_string())?;
-            let baked =
-                bake(&mut session, frames, sample, |n| progress.store(n, Ordering::Relaxed));
+            let session = Session::new(project, character).map_err(|e| e.to_string())?;
+            let baked = bake(&session, frames, sample, |n| progress.store(n, Ordering::Relaxed));
             let exported =
                 encode(&session, &baked, &options, format, &clip, project_dir.as_deref())
                     .map_err(|e| e.to_string())?;

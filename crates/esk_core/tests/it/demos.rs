@@ -14,8 +14,8 @@ use glam::DAffine3;
 fn world_poses(demo: Demo) -> (Session, Vec<Vec<DAffine3>>) {
     let (character, project) = demo.build();
     let frames = project.performance.timeline.frames as usize;
-    let mut session = Session::new(project, character).expect("demo compiles");
-    let baked = bake(&mut session, frames, 1, |_| {});
+    let session = Session::new(project, character).expect("demo compiles");
+    let baked = bake(&session, frames, 1, |_| {});
     let skeleton = &session.character().skeleton;
     let poses = baked
         .joints

@@ -250,8 +250,8 @@ fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
     use glam::{DAffine3, DVec3, Vec3};
 
     let (character, project) = Demo::Iguana.build();
-    let mut session = Session::new(project, character.clone()).expect("demo");
-    let baked = bake(&mut session, 700, 1, |_| {});
+    let session = Session::new(project, character.clone()).expect("demo");
+    let baked = bake(&session, 700, 1, |_| {});
     let mesh = Creature::Iguana.mesh();
     let joints: Vec<usize> = (0..character.skeleton.len()).collect();
     let inverse_bind: Vec<DAffine3> = character.rest_model.iter().map(|m| m.inverse()).collect();

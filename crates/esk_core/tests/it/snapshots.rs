@@ -17,8 +17,8 @@ use glam::DAffine3;
 fn channels(demo: Demo, step: usize) -> String {
     let (character, project) = demo.build();
     let frames = project.performance.timeline.frames as usize;
-    let mut session = Session::new(project, character).expect("demo compiles");
-    let baked = bake(&mut session, frames, 1, |_| {});
+    let session = Session::new(project, character).expect("demo compiles");
+    let baked = bake(&session, frames, 1, |_| {});
     // `+ 0.0` turns −0.0 into 0.0 so the sign of a zero never shows as a change.
     let fixed = |x: f64| format!("{:.4}", (x * 1e4).round() / 1e4 + 0.0);
     let mut text = format!("solver {} · {} frames\n", esk_core::SOLVER_VERSION, frames);

@@ -179,8 +179,8 @@ fn a_pose_comes_from_a_frame_of_an_imported_clip() {
     std::fs::create_dir_all(&dir).expect("dir");
     let clip = dir.join("crawl.bvh");
     let (character, project) = esk_core::creatures::Demo::Iguana.build();
-    let mut session = esk_core::Session::new(project, character).expect("session");
-    let baked = esk_core::bake::bake(&mut session, 700, 1, |_| {});
+    let session = esk_core::Session::new(project, character).expect("session");
+    let baked = esk_core::bake::bake(&session, 700, 1, |_| {});
     let options = esk_io::export::ExportOptions::default();
     let bvh = esk_io::export::encode(
         &session,
