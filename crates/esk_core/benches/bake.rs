@@ -1,5 +1,5 @@
 //! Baking and reducing the 700-frame crawling iguana (the demo project), and a crowd of 1,000
-//! iguanas baked at 1 and 2 threads. Run with `benches/run.sh`.
+//! iguanas baked at 1 and 2 threads (frames over lanes). Run with `benches/run.sh`.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -9,7 +9,7 @@ use esk_core::bake::bake;
 use esk_core::creatures::Demo;
 use esk_core::reduce::{JointTolerance, reduce_joints};
 use esk_core::stats::{KeyShape, reduce_channels};
-use esk_core::{Evaluator, Playback, Session};
+use esk_core::{Evaluator, LANES, Playback, Session};
 use esk_rig::Transform;
 
 const FRAMES: usize = 700;
@@ -46,7 +46,8 @@ fn single(c: &mut Criterion) {
     group.finish();
 }
 
-/// Every member bakes the same performance, offset in time, into its own joint tracks.
+/// Every member bakes the same performance, offset in time, into its own joint tracks, four
+/// frames at a time over lanes.
 fn crowd_bake(
     evaluator: &Evaluator,
     playback: &Playback,
@@ -57,16 +58,20 @@ fn crowd_bake(
     std::thread::scope(|scope| {
         for (t, part) in tracks.chunks_mut(chunk).enumerate() {
             scope.spawn(move || {
-                let mut input = evaluator.rest_input();
-                let mut buffers = evaluator.buffers();
-                let joints = buffers.locals.len();
+                let mut inputs = [(); LANES].map(|_| evaluator.rest_input());
+                let mut lanes = evaluator.lane_buffers();
+                let joints = evaluator.skeleton().len();
                 for (i, track) in part.iter_mut().enumerate() {
                     let offset = ((t * chunk + i) % 36) as f64;
-                    for frame in 0..FRAMES {
-                        playback.input_at(frame as f64 + offset, &mut input);
-                        evaluator.evaluate(&input, &mut buffers);
-                        track[frame * joints..(frame + 1) * joints]
-                            .copy_from_slice(&buffers.locals);
+                    for (g, frames) in track.chunks_mut(LANES * joints).enumerate() {
+                        for (lane, input) in inputs.iter_mut().enumerate() {
+                            playback.input_at((g * LANES + lane) as f64 + offset, input);
+                        }
+                        let views = std::array::from_fn(|i| inputs[i].as_slice());
+                        evaluator.evaluate_lanes(views, &mut lanes);
+                        for (lane, frame) in frames.chunks_mut(joints).enumerate() {
+                            lanes.locals_into(lane, frame);
+                        }
                     }
                 }
             });

@@ -1,5 +1,6 @@
-//! Evaluation of the iguana setup (top controllers in → model-space joint matrices out), for
-//! one character and for a crowd of 10,000 at 1 and 2 threads. Run with `benches/run.sh`.
+//! Evaluation of the iguana setup (top controllers in → model-space joint matrices out): one
+//! character at a time, four at a time over lanes, and a crowd of 10,000 at 1 and 2 threads
+//! (over lanes; on 2 threads one at a time too, the baseline). Run with `benches/run.sh`.
 //! Inputs are the scripted crawl, computed before timing. Each crowd member keeps its model
 //! matrices; the working buffers are one per thread (an evaluation keeps no state).
 
@@ -8,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
 use esk_core::creatures::{IguanaScript, iguana_setup};
-use esk_core::{EvalBuffers, Evaluator};
+use esk_core::{EvalBuffers, Evaluator, LANES, LaneBuffers};
 use glam::{DAffine3, DVec3};
 
 const CROWD: usize = 10_000;
@@ -25,6 +26,7 @@ struct Crowd {
     /// over from the frame before, so the working buffers are one per thread.
     poses: Vec<Vec<DAffine3>>,
     scratch: Vec<EvalBuffers>,
+    lanes: Vec<LaneBuffers>,
 }
 
 impl Crowd {
@@ -40,10 +42,16 @@ impl Crowd {
             inputs.extend_from_slice(&input);
         }
         let scratch = vec![evaluator.buffers(); 2];
+        let lanes = vec![evaluator.lane_buffers(); 2];
         let poses = vec![scratch[0].model_from_joint.clone(); size];
-        let mut crowd = Self { evaluator, inputs, sets, poses, scratch };
-        crowd.frame(0, 1);
+        let mut crowd = Self { evaluator, inputs, sets, poses, scratch, lanes };
+        crowd.frame(0, 1, Mode::Lanes);
         crowd
+    }
+
+    fn input(&self, frame: usize, member: usize) -> &[DVec3] {
+        let f = (frame + Self::phase(member)) % INPUT_FRAMES;
+        &self.inputs[f * self.sets..(f + 1) * self.sets]
     }
 
     /// Members walk the same crawl at different phases.
@@ -52,23 +60,46 @@ impl Crowd {
     }
 
     /// Frame `frame` for every member, split over `threads` scoped threads.
-    fn frame(&mut self, frame: usize, threads: usize) {
+    fn frame(&mut self, frame: usize, threads: usize, mode: Mode) {
         assert!(threads <= self.scratch.len(), "working buffers for {threads} threads");
-        let chunk = self.poses.len().div_ceil(threads);
-        let (evaluator, inputs, sets) = (&self.evaluator, &self.inputs, self.sets);
+        // Whole groups of lanes per thread.
+        let chunk = self.poses.len().div_ceil(threads).next_multiple_of(LANES);
+        let mut poses = std::mem::take(&mut self.poses);
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let mut lanes = std::mem::take(&mut self.lanes);
+        let crowd = &*self;
         std::thread::scope(|scope| {
-            let parts = self.poses.chunks_mut(chunk).zip(&mut self.scratch);
-            for (t, (part, buffers)) in parts.enumerate() {
-                scope.spawn(move || {
-                    for (i, pose) in part.iter_mut().enumerate() {
-                        let f = (frame + Self::phase(t * chunk + i)) % INPUT_FRAMES;
-                        evaluator.evaluate(&inputs[f * sets..(f + 1) * sets], buffers);
-                        pose.copy_from_slice(&buffers.model_from_joint);
+            let parts = poses.chunks_mut(chunk).zip(scratch.iter_mut().zip(&mut lanes));
+            for (t, (part, (buffers, lanes))) in parts.enumerate() {
+                let first = t * chunk;
+                scope.spawn(move || match mode {
+                    Mode::OneAtATime => {
+                        for (i, pose) in part.iter_mut().enumerate() {
+                            crowd.evaluator.evaluate(crowd.input(frame, first + i), buffers);
+                            pose.copy_from_slice(&buffers.model_from_joint);
+                        }
+                    }
+                    Mode::Lanes => {
+                        for (g, group) in part.chunks_mut(LANES).enumerate() {
+                            let member = |i: usize| first + g * LANES + i.min(group.len() - 1);
+                            let inputs = std::array::from_fn(|i| crowd.input(frame, member(i)));
+                            crowd.evaluator.evaluate_lanes(inputs, lanes);
+                            for (i, pose) in group.iter_mut().enumerate() {
+                                lanes.model_from_joint_into(i, pose);
+                            }
+                        }
                     }
                 });
             }
         });
+        (self.poses, self.scratch, self.lanes) = (poses, scratch, lanes);
     }
+}
+
+#[derive(Clone, Copy)]
+enum Mode {
+    OneAtATime,
+    Lanes,
 }
 
 fn single(c: &mut Criterion) {
@@ -85,6 +116,16 @@ fn single(c: &mut Criterion) {
             black_box(&crowd.scratch[0].model_from_joint);
         })
     });
+    group.throughput(Throughput::Elements(LANES as u64));
+    let mut lanes = crowd.evaluator.lane_buffers();
+    group.bench_function("evaluate_lanes", |b| {
+        b.iter(|| {
+            frame += LANES;
+            let inputs = std::array::from_fn(|i| crowd.input(frame + i, 0));
+            crowd.evaluator.evaluate_lanes(black_box(inputs), &mut lanes);
+            black_box(&lanes.model_from_joint);
+        })
+    });
     group.finish();
 }
 
@@ -93,15 +134,19 @@ fn crowd(c: &mut Criterion) {
     let mut group = c.benchmark_group("iguana_crowd");
     group.sample_size(20).measurement_time(Duration::from_secs(8));
     group.throughput(Throughput::Elements(CROWD as u64));
-    for threads in [1, 2] {
+    for (name, threads, mode) in [
+        ("lanes", 1, Mode::Lanes),
+        ("lanes", 2, Mode::Lanes),
+        ("one_at_a_time", 2, Mode::OneAtATime),
+    ] {
         let mut frame = 0;
         group.bench_with_input(
-            BenchmarkId::new("frame_10000", threads),
+            BenchmarkId::new(format!("frame_10000_{name}"), threads),
             &threads,
             |b, &threads| {
                 b.iter(|| {
                     frame += 1;
-                    crowd.frame(frame, threads);
+                    crowd.frame(frame, threads, mode);
                 })
             },
         );
@@ -120,32 +165,50 @@ fn main() {
 /// Prints the derived figures from criterion's own estimates of this run.
 fn report() {
     let Some(one) = estimate_ns("iguana/evaluate_one") else { return };
-    let t1 = estimate_ns("iguana_crowd/frame_10000/1");
-    let t2 = estimate_ns("iguana_crowd/frame_10000/2");
     println!("\n== esk_core evaluation summary ==");
     println!(
-        "one iguana, top controllers → model matrices: {:.3} µs per character-frame (budget 2 µs: {:.2}× of budget)",
+        "one iguana at a time, top controllers → model matrices: {:.3} µs per character-frame (budget 2 µs: {:.2}× of budget)",
         one / 1e3,
         one / 2e3
     );
+    if let Some(lanes) = estimate_ns("iguana/evaluate_lanes") {
+        let per = lanes / LANES as f64;
+        println!(
+            "{LANES} iguanas at a time over lanes, one core: {:.3} µs per character-frame (budget 2 µs: {:.2}× of budget; {:.2}× faster than one at a time)",
+            per / 1e3,
+            per / 2e3,
+            one / per
+        );
+    }
+    let t1 = estimate_ns("iguana_crowd/frame_10000_lanes/1");
+    let t2 = estimate_ns("iguana_crowd/frame_10000_lanes/2");
+    let t2_one = estimate_ns("iguana_crowd/frame_10000_one_at_a_time/2");
     if let (Some(t1), Some(t2)) = (t1, t2) {
         let per_second = |ns: f64| CROWD as f64 / (ns * 1e-9);
         println!(
-            "crowd of {CROWD}: {:.2} ms per frame on 1 thread ({:.0} characters/s)",
+            "crowd of {CROWD} over lanes: {:.2} ms per frame on 1 thread ({:.0} characters/s)",
             t1 / 1e6,
             per_second(t1)
         );
         println!(
-            "crowd of {CROWD}: {:.2} ms per frame on 2 threads ({:.0} characters/s; budget 16.7 ms: {:.2}× of budget)",
+            "crowd of {CROWD} over lanes: {:.2} ms per frame on 2 threads ({:.0} characters/s; budget 16.7 ms: {:.2}× of budget)",
             t2 / 1e6,
             per_second(t2),
             t2 / 16.7e6
         );
         println!(
-            "2-thread speed-up over 1 thread: {:.2}×; crowd member vs single character: {:.2}×",
+            "2-thread speed-up over 1 thread: {:.2}×; crowd member vs single character over lanes: {:.2}×",
             t1 / t2,
-            t1 / CROWD as f64 / one
+            t1 / CROWD as f64
+                / (estimate_ns("iguana/evaluate_lanes").unwrap_or(f64::NAN) / LANES as f64)
         );
+        if let Some(t2_one) = t2_one {
+            println!(
+                "crowd of {CROWD} one at a time on 2 threads (baseline): {:.2} ms per frame; lanes {:.2}× faster",
+                t2_one / 1e6,
+                t2_one / t2
+            );
+        }
     }
 }
 
