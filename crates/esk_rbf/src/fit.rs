@@ -223,6 +223,7 @@ impl Rbf {
     ///
     /// # Panics
     /// If `out` is shorter than the channel count.
+    #[inline(always)]
     pub fn eval_lanes_into<const N: usize>(&self, x: [DVec3; N], out: &mut [[f64; N]]) {
         let c = self.channels;
         let out = &mut out[..c];
@@ -359,6 +360,7 @@ fn axpy(out: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
+#[inline(always)]
 fn axpy_lanes<const N: usize>(out: &mut [[f64; N]], a: [f64; N], x: &[f64]) {
     for (o, xi) in out.iter_mut().zip(x) {
         for (o, a) in o.iter_mut().zip(a) {

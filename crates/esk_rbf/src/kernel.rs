@@ -69,7 +69,7 @@ impl Kernel {
     }
 
     /// [`Self::eval_squared`] lane by lane, the kernel chosen once for all lanes.
-    #[inline]
+    #[inline(always)]
     pub fn eval_squared_lanes<const N: usize>(self, r_squared: [f64; N], d: f64) -> [f64; N] {
         let d_squared = d * d;
         match self {

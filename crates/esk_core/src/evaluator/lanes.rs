@@ -177,6 +177,33 @@ impl Evaluator {
     /// # Panics
     /// As [`Self::evaluate`], for any input.
     pub fn evaluate_lanes(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX, checked on the line above.
+            #[allow(unsafe_code)]
+            return unsafe { self.evaluate_lanes_avx(inputs, buffers) };
+        }
+        self.evaluate_lanes_here(inputs, buffers);
+    }
+
+    /// [`Self::evaluate_lanes`] compiled for AVX: four lanes in one register. It adds no fused
+    /// multiply-add (Rust never contracts), so every lane still rounds as the scalar path.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn evaluate_lanes_avx(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
+        self.evaluate_lanes_here(inputs, buffers);
+    }
+
+    /// [`Self::evaluate_lanes`] as compiled for the baseline target, whatever the CPU offers:
+    /// for tests that check both entry points.
+    #[doc(hidden)]
+    pub fn evaluate_lanes_baseline(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
+        self.evaluate_lanes_here(inputs, buffers);
+    }
+
+    /// The body of [`Self::evaluate_lanes`], inlined into each target's entry point.
+    #[inline(always)]
+    fn evaluate_lanes_here(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
         if let Some(scalar) = buffers.scalar.take() {
             let mut scalar = scalar;
             for (i, input) in inputs.iter().enumerate() {
@@ -207,6 +234,7 @@ impl Evaluator {
         self.pose_from_values_lanes(buffers);
     }
 
+    #[inline(always)]
     fn apply_set_lanes(&self, slot: usize, x: LVec3, buffers: &mut LaneBuffers) {
         let set = &self.sets[slot];
         if !set.active {
@@ -234,6 +262,7 @@ impl Evaluator {
     }
 
     /// [`Self::pose_from_values`] over lanes.
+    #[inline(always)]
     fn pose_from_values_lanes(&self, buffers: &mut LaneBuffers) {
         let skeleton = &self.skeleton;
         let parents = skeleton.parents();

@@ -13,14 +13,38 @@ use esk_rig::{SkeletonBuilder, Transform};
 use glam::{DQuat, DVec3};
 
 /// Asserts that lane by lane the lanes' results equal scalar evaluations of the same inputs,
-/// bit for bit (NaN equal to NaN). Returns the FABRIK passes seen, per lane.
+/// bit for bit (NaN equal to NaN), through both entry points (the one the CPU picks, AVX here,
+/// and the baseline build). Returns the FABRIK passes seen over the lanes.
 fn assert_lanes_match(
     evaluator: &Evaluator,
     inputs: [&[DVec3]; LANES],
     lanes: &mut LaneBuffers,
     context: &str,
 ) -> usize {
-    evaluator.evaluate_lanes(inputs, lanes);
+    let mut passes = 0;
+    for (entry, baseline) in [("evaluate_lanes", false), ("evaluate_lanes_baseline", true)] {
+        if baseline {
+            evaluator.evaluate_lanes_baseline(inputs, lanes);
+        } else {
+            evaluator.evaluate_lanes(inputs, lanes);
+        }
+        passes = check_lanes(evaluator, inputs, lanes, &format!("{context} ({entry})"));
+    }
+    passes
+}
+
+/// A value's bits, every NaN the same: which NaN an operation returns depends on operand
+/// order, which the compiler may swap.
+fn bits_of(v: f64) -> u64 {
+    if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() }
+}
+
+fn check_lanes(
+    evaluator: &Evaluator,
+    inputs: [&[DVec3]; LANES],
+    lanes: &LaneBuffers,
+    context: &str,
+) -> usize {
     let mut passes = 0;
     for (i, input) in inputs.iter().enumerate() {
         let mut expected = evaluator.buffers();
@@ -29,19 +53,19 @@ fn assert_lanes_match(
         lanes.lane_into(i, &mut got);
         let bits = |b: &EvalBuffers| {
             let mut v: Vec<u64> = Vec::new();
-            b.controllers.iter().for_each(|c| v.extend(c.to_array().map(f64::to_bits)));
+            b.controllers.iter().for_each(|c| v.extend(c.to_array().map(bits_of)));
             for value in &b.values {
-                v.extend(value.translation.to_array().map(f64::to_bits));
-                v.extend(value.rotation.to_array().map(f64::to_bits));
+                v.extend(value.translation.to_array().map(bits_of));
+                v.extend(value.rotation.to_array().map(bits_of));
             }
             for l in &b.locals {
-                v.extend(l.translation.to_array().map(f64::to_bits));
-                v.extend(l.rotation.to_array().map(f64::to_bits));
-                v.extend(l.scale.to_array().map(f64::to_bits));
+                v.extend(l.translation.to_array().map(bits_of));
+                v.extend(l.rotation.to_array().map(bits_of));
+                v.extend(l.scale.to_array().map(bits_of));
             }
-            b.model_from_joint.iter().for_each(|m| v.extend(m.to_cols_array().map(f64::to_bits)));
+            b.model_from_joint.iter().for_each(|m| v.extend(m.to_cols_array().map(bits_of)));
             for r in &b.ik {
-                v.extend([u64::from(r.reached), r.error.to_bits(), r.iterations as u64]);
+                v.extend([u64::from(r.reached), bits_of(r.error), r.iterations as u64]);
             }
             v
         };

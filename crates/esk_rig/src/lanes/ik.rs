@@ -81,6 +81,7 @@ fn sin_cos(v: Lanes) -> (Lanes, Lanes) {
 }
 
 /// [`crate::solve_two_bone`] per lane.
+#[inline(always)]
 pub fn solve_two_bone_lanes(
     skeleton: &Skeleton,
     chain: [JointId; 3],
@@ -156,6 +157,7 @@ pub fn solve_two_bone_lanes(
 /// # Panics
 /// If the chain has a bone of zero length or more than 32 bones (the evaluator checks both
 /// before it evaluates lanes).
+#[inline(always)]
 pub fn solve_chain_lanes(
     skeleton: &Skeleton,
     chain: &[JointId],
@@ -252,6 +254,7 @@ impl LVec2 {
 }
 
 /// The scalar `curl` per lane; returns where it solved (other lanes' points are garbage).
+#[inline(always)]
 fn curl_lanes(points: &mut [LVec3], current: &[LVec3], total: Lanes, goal: &LIkGoal) -> Mask {
     let n = points.len();
     let root = current[0];
@@ -406,7 +409,7 @@ fn curl_lanes(points: &mut [LVec3], current: &[LVec3], total: Lanes, goal: &LIkG
 }
 
 /// Newton strayed in lane `i`: bisect if a full turn brackets the target, else give up.
-#[inline]
+#[inline(always)]
 fn step_or_stop(
     i: usize,
     bracketed: &[Option<bool>; super::LANES],
@@ -423,6 +426,7 @@ fn step_or_stop(
 }
 
 /// The scalar `aim_chain` per lane.
+#[inline(always)]
 fn aim_chain_lanes(
     skeleton: &Skeleton,
     chain: &[JointId],
@@ -464,6 +468,7 @@ fn aim_chain_lanes(
 
 /// The scalar `finish` per lane; `reach` holds each lane's chain length, the relative
 /// tolerance and each lane's FABRIK passes.
+#[inline(always)]
 fn finish_lanes(
     end: JointId,
     (parent, parent_rotation): (LAffine, LQuat),

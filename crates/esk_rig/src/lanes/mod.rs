@@ -534,6 +534,7 @@ impl LTransform {
 }
 
 /// [`crate::local_to_model_range`] over lanes.
+#[inline(always)]
 pub fn local_to_model_range_lanes(
     parents: &[Option<crate::JointId>],
     locals: &[LTransform],
