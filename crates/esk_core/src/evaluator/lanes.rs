@@ -172,7 +172,8 @@ impl Evaluator {
     }
 
     /// [`Self::evaluate`] for `LANES` inputs at once: lane `i` of every output equals what
-    /// `evaluate(inputs[i], …)` writes, bit for bit. Allocates nothing.
+    /// `evaluate(inputs[i], …)` writes, bit for bit (NaN payloads aside). Allocates nothing.
+    /// Rigs with a chain longer than the lanes' chain solver takes run lane by lane.
     ///
     /// # Panics
     /// As [`Self::evaluate`], for any input.

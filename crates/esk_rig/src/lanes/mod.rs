@@ -1,7 +1,8 @@
 //! The rig maths over [`LANES`] independent problems at once (struct of arrays: one `f64` per
 //! lane in each field), for evaluating several characters or frames in one pass. Every
 //! operation is the scalar glam formula written lane-wise in the same order, so a lane rounds
-//! as the scalar path does; the compiler maps the lane-wise loops onto SIMD registers.
+//! as the scalar path does (NaN payloads aside); the compiler maps the lane-wise loops onto
+//! SIMD registers (two lanes per SSE2 register, four per AVX register).
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
@@ -25,6 +26,8 @@ pub struct Lanes(pub [f64; LANES]);
 
 /// One `bool` per lane.
 pub type Mask = [bool; LANES];
+
+const _: () = assert!(LANES == 4, "lanewise! spells out four lanes");
 
 macro_rules! lanewise {
     ($a:expr, $b:expr, $op:tt) => {
@@ -71,7 +74,7 @@ impl Lanes {
         self.zip(other, f64::max)
     }
 
-    /// `self` where `mask`, else `other`.
+    /// `a` where `mask`, else `b`.
     #[inline(always)]
     pub fn select(mask: Mask, a: Self, b: Self) -> Self {
         Self(std::array::from_fn(|i| if mask[i] { a.0[i] } else { b.0[i] }))
