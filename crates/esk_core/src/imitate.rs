@@ -188,9 +188,8 @@ fn values_at(
                     ManipulatorValue { translation: local.translation, rotation: local.rotation }
                 }
                 ManipulatorKind::Ik(ik) => {
-                    let space = ik.space.map_or(DAffine3::IDENTITY, |s| model[s.index()]);
                     let end = model[ik.end.index()];
-                    let relative = esk_rig::rigid(&space).inverse() * esk_rig::rigid(&end);
+                    let relative = ik.space_frame(model).inverse() * esk_rig::rigid(&end);
                     let (_, rotation, translation) = relative.to_scale_rotation_translation();
                     ManipulatorValue { translation, rotation }
                 }

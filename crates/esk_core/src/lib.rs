@@ -33,6 +33,7 @@ pub use evaluator::{
 pub use history::{Command, CommandError, History};
 pub use manipulator::{
     ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
+    SpaceAxes,
 };
 pub use performance::{Layer, LayerId, LayerMode, LayerSource, Performance, Playback, Timeline};
 pub use project::{CharacterSource, Project, SOLVER_VERSION};

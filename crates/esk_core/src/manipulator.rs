@@ -56,6 +56,17 @@ pub enum Pole {
     None,
 }
 
+/// Which axes an IK handle's target and end orientation are measured along.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum SpaceAxes {
+    /// The space joint's: the target turns with it (a hand that stays on the hip).
+    #[default]
+    Joint,
+    /// Model space's: the target follows only the space joint's position, so a planted foot
+    /// stays put on the ground while the pelvis yaws and rolls above it.
+    Model,
+}
+
 /// An IK handle: a chain from `start` down to `end`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IkHandle {
@@ -70,6 +81,27 @@ pub struct IkHandle {
     pub pole: Pole,
     /// Soft reach in [0, 1), see [`esk_rig::IkGoal::softness`].
     pub softness: f64,
+    /// Whether the target turns with the space joint (projects before session 6 have no
+    /// field: they turn).
+    #[serde(default)]
+    pub axes: SpaceAxes,
+}
+
+impl IkHandle {
+    /// `model_from_space`: the rigid frame the target and end orientation are expressed in,
+    /// from a solved (or rest) pose's `model_from_joint`.
+    pub fn space_frame(&self, model_from_joint: &[DAffine3]) -> DAffine3 {
+        self.frame_of(self.space.map(|s| &model_from_joint[s.index()]))
+    }
+
+    /// The space frame given the space joint's `model_from_joint` (`None`: model space).
+    pub fn frame_of(&self, model_from_space_joint: Option<&DAffine3>) -> DAffine3 {
+        match (model_from_space_joint, self.axes) {
+            (None, _) => DAffine3::IDENTITY,
+            (Some(joint), SpaceAxes::Joint) => rigid(joint),
+            (Some(joint), SpaceAxes::Model) => DAffine3::from_translation(joint.translation),
+        }
+    }
 }
 
 /// What a manipulator moves.
@@ -133,6 +165,7 @@ impl Manipulator {
                 space: root,
                 pole: Pole::Rest,
                 softness: 0.0,
+                axes: SpaceAxes::Joint,
             }),
             mask: ChannelMask::ALL,
         }
@@ -164,9 +197,8 @@ impl Manipulator {
                 ManipulatorValue { translation: rest.translation, rotation: rest.rotation }
             }
             ManipulatorKind::Ik(ik) => {
-                let space = rigid(&ik.space.map_or(DAffine3::IDENTITY, |s| rest_model[s.index()]));
                 let end = rigid(&rest_model[ik.end.index()]);
-                let local = space.inverse() * end;
+                let local = ik.space_frame(rest_model).inverse() * end;
                 let (_, rotation, translation) = local.to_scale_rotation_translation();
                 ManipulatorValue { translation, rotation: rotation.normalize() }
             }

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::character::Character;
 use crate::manipulator::{
     ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
+    SpaceAxes,
 };
 use crate::rotation::RotationMode;
 
@@ -111,6 +112,8 @@ pub enum SetupError {
     BadChain { start: String, end: String },
     #[error("manipulator {0:?} is used by {1:?}; remove it there first")]
     ManipulatorInUse(String, String),
+    #[error("manipulator {0:?} is not an IK handle")]
+    NotIk(String),
     #[error("an IK pole must be a locator manipulator, and {0:?} is not")]
     NotALocator(String),
     #[error("set {0:?} is already driven by synchronizing set {1:?}")]
@@ -250,6 +253,21 @@ impl Setup {
             return Err(SetupError::EmptyMask(manipulator.name.clone()));
         }
         Ok(std::mem::replace(&mut manipulator.mask, mask))
+    }
+
+    /// Sets the axes an IK handle's target is measured along; returns the old ones. Marker
+    /// values stay as registered (they are read along the new axes).
+    pub fn ik_set_axes(
+        &mut self,
+        id: ManipulatorId,
+        axes: SpaceAxes,
+    ) -> Result<SpaceAxes, SetupError> {
+        let manipulator =
+            self.manipulators.get_mut(&id).ok_or(SetupError::UnknownManipulator(id))?;
+        match &mut manipulator.kind {
+            ManipulatorKind::Ik(ik) => Ok(std::mem::replace(&mut ik.axes, axes)),
+            _ => Err(SetupError::NotIk(manipulator.name.clone())),
+        }
     }
 
     /// The individual set that drives `manipulator`, if any.

@@ -54,10 +54,7 @@ impl Studio {
                     }
                 }),
                 ManipulatorKind::Ik(ik) => in_clip(ik.end).map(|end| {
-                    let space = ik
-                        .space
-                        .and_then(in_clip)
-                        .map_or(DAffine3::IDENTITY, |s| rigid(&model[s.index()]));
+                    let space = ik.frame_of(ik.space.and_then(in_clip).map(|s| &model[s.index()]));
                     let (_, rotation, translation) = (space.inverse() * rigid(&model[end.index()]))
                         .to_scale_rotation_translation();
                     value.translation = translation;

@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use egui::{Color32, Pos2, Rect, RichText, Stroke};
 use esk_core::{
     Camera, ChannelMask, Command, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue,
-    Marker, Pole, SetId, SetKind, Setup,
+    Marker, Pole, SetId, SetKind, Setup, SpaceAxes,
 };
 use esk_rig::{EulerOrder, JointId, Transform, rigid, rotation_of};
 use glam::{DAffine3, DQuat, DVec3};
@@ -35,6 +35,9 @@ pub struct DesignState {
     pub joint_mask: Option<(bool, bool)>,
     /// A locator to aim the knee or elbow of a new IK handle at.
     pub ik_pole: Option<ManipulatorId>,
+    /// A new IK handle's target along model axes (it follows the space joint's position, not
+    /// its turn: feet that stay planted while the hips turn).
+    pub ik_model_axes: bool,
     /// The selected set's cardinal functions and the revision and set they were fitted for.
     pub weights: Option<(u64, SetId, esk_rbf::Rbf)>,
     /// A clip to take a pose from, and its frame.
@@ -45,6 +48,9 @@ pub struct DesignState {
 /// Names of limb chains' first joints, for the IK presets (ASF, Mixamo, cgspeed, ours).
 const LIMB_STARTS: [&str; 8] =
     ["upperarm", "upper_arm", "humerus", "thigh", "femur", "upleg", "shoulder", "hip"];
+
+/// The legs among them, whose presets measure the foot target along model axes.
+const LEG_STARTS: [&str; 4] = ["thigh", "femur", "upleg", "hip"];
 
 impl Studio {
     /// Types the name of the next individual set (the panel's text field).
@@ -170,14 +176,23 @@ impl Studio {
                     ui.selectable_value(&mut design.ik_pole, Some(*id), format!("pole {name}"));
                 }
             });
+            ui.checkbox(&mut design.ik_model_axes, "planted").on_hover_text(
+                "Target along model axes: it follows the space joint's position but not its turn, \
+                 so a planted foot stays put while the hips turn",
+            );
             if let (Some(start), Some(end)) = (design.ik_start, design.ik_end)
                 && ui.button("Add IK handle").clicked()
             {
                 let (start, end) = (JointId(start as u32), JointId(end as u32));
                 let name = format!("{}_ik", skeleton.name(end));
                 let mut handle = Manipulator::ik(skeleton, &name, start, end);
-                if let (ManipulatorKind::Ik(ik), Some(pole)) = (&mut handle.kind, design.ik_pole) {
-                    ik.pole = Pole::Locator(pole);
+                if let ManipulatorKind::Ik(ik) = &mut handle.kind {
+                    if let Some(pole) = design.ik_pole {
+                        ik.pole = Pole::Locator(pole);
+                    }
+                    if design.ik_model_axes {
+                        ik.axes = SpaceAxes::Model;
+                    }
                 }
                 commands.push(Command::ManipulatorAdd(handle));
             }
@@ -217,8 +232,14 @@ impl Studio {
                 matches!(m.kind, ManipulatorKind::Ik(ik) if ik.start == start && ik.end == end)
             });
             if !covered && setup.manipulator_by_name(&handle).is_none() {
-                commands
-                    .push(Command::ManipulatorAdd(Manipulator::ik(&skeleton, &handle, start, end)));
+                let mut manipulator = Manipulator::ik(&skeleton, &handle, start, end);
+                if let ManipulatorKind::Ik(ik) = &mut manipulator.kind
+                    && LEG_STARTS.iter().any(|s| name.contains(s))
+                {
+                    // Feet stay planted while the hips turn.
+                    ik.axes = SpaceAxes::Model;
+                }
+                commands.push(Command::ManipulatorAdd(manipulator));
             }
         }
         if commands.is_empty() {
@@ -630,10 +651,7 @@ impl Studio {
                     pivot + along.normalize_or(DVec3::Y) * along.length().max(lever)
                 }
             }
-            ManipulatorKind::Ik(ik) => ik
-                .space
-                .map_or(DAffine3::IDENTITY, |s| rigid(&model[s.index()]))
-                .transform_point3(value.translation),
+            ManipulatorKind::Ik(ik) => ik.space_frame(model).transform_point3(value.translation),
             ManipulatorKind::Locator { parent, .. } => parent
                 .map_or(DAffine3::IDENTITY, |p| model[p.index()])
                 .transform_point3(value.translation),
@@ -713,7 +731,7 @@ impl Studio {
         let mut value = base;
         match manipulator.kind {
             ManipulatorKind::Ik(ik) => {
-                value.translation = parent_world(ik.space, true).inverse().transform_point3(world);
+                value.translation = ik.space_frame(model).inverse().transform_point3(world);
             }
             ManipulatorKind::Locator { parent, .. } => {
                 value.translation = parent_world(parent, false).inverse().transform_point3(world);

@@ -8,7 +8,9 @@ use glam::{DQuat, DVec3};
 
 use super::{Bones, Creature, ik_pair, joint, joints};
 use crate::character::Character;
-use crate::manipulator::{Manipulator, ManipulatorId, ManipulatorValue};
+use crate::manipulator::{
+    Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, SpaceAxes,
+};
 use crate::setup::{Marker, MarkerOutputs, SetId, Setup};
 
 /// Names of the four top controllers of the crawling setup, in the paper's order.
@@ -51,12 +53,20 @@ pub(super) fn skeleton() -> Skeleton {
 }
 
 /// The 13 manipulators of Table 3: pelvis and four spine joints, four leg IK handles, head,
-/// jaw, dewlap and a tail IK handle.
+/// jaw, dewlap and a tail IK handle. The leg targets are measured along model axes from the
+/// pelvis: they follow its position but not its turn, so a planted foot stays put while the
+/// pelvis yaws with the gait (in the pelvis's own axes the feet slid sideways 0.14 m/s).
 pub(super) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
     let mut m = joints(s, &["pelvis"]);
     m.extend(joints(s, &SPINE));
-    m.extend(ik_pair(s, "front_leg", "upperarm", "hand"));
-    m.extend(ik_pair(s, "rear_leg", "thigh", "foot"));
+    let mut legs = ik_pair(s, "front_leg", "upperarm", "hand");
+    legs.extend(ik_pair(s, "rear_leg", "thigh", "foot"));
+    for leg in &mut legs {
+        if let ManipulatorKind::Ik(ik) = &mut leg.kind {
+            ik.axes = SpaceAxes::Model;
+        }
+    }
+    m.extend(legs);
     m.extend(joints(s, &["head", "jaw", "dewlap"]));
     m.push(Manipulator::ik(s, "tail_ik", joint(s, "tail1"), joint(s, TAIL[6])));
     m

@@ -9,7 +9,9 @@ use esk_rig::{
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::character::Character;
-use crate::manipulator::{ChannelMask, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole};
+use crate::manipulator::{
+    ChannelMask, IkHandle, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole, SpaceAxes,
+};
 use crate::rotation::{
     BRANCH_CUT_MARGIN, RotationMode, chordal_mean, from_log, to_log, unwrapped_euler,
 };
@@ -113,6 +115,7 @@ struct CompiledIk {
     /// Chain joints' rest positions in the chain parent's frame: the solvers' starting pose.
     rest_in_parent: Vec<DVec3>,
     space: Option<JointId>,
+    axes: SpaceAxes,
     space_rotation: RotationSource,
     parent_rotation: RotationSource,
     pole: CompiledPole,
@@ -258,7 +261,7 @@ impl Evaluator {
                 ManipulatorKind::Ik(ik) => {
                     let chain = skeleton.chain(ik.start, ik.end).expect("validated chain");
                     let pole = match ik.pole {
-                        Pole::Rest => rest_pole(character, &chain, ik.space),
+                        Pole::Rest => rest_pole(character, &chain, &ik),
                         Pole::Locator(id) => {
                             let parent = match setup.manipulator(id).map(|m| m.kind) {
                                 Ok(ManipulatorKind::Locator { parent, .. }) => parent,
@@ -286,6 +289,7 @@ impl Evaluator {
                         chain,
                         rest_in_parent,
                         space: ik.space,
+                        axes: ik.axes,
                         space_rotation: RotationSource::Identity,
                         parent_rotation: RotationSource::Identity,
                         pole,
@@ -321,7 +325,10 @@ impl Evaluator {
             }
         };
         for ik in &mut self.ik {
-            ik.space_rotation = source(ik.space);
+            ik.space_rotation = match ik.axes {
+                SpaceAxes::Joint => source(ik.space),
+                SpaceAxes::Model => RotationSource::Identity,
+            };
             ik.parent_rotation = source(skeleton.parent(ik.chain[0]));
             let subtree = skeleton.subtree(ik.chain[0]);
             let offset = subtree.start;
@@ -784,8 +791,8 @@ fn compile_rotation(
     RotationOutput::Log { reference: reference.rotation, channels }
 }
 
-/// A pole in the space joint's frame, out from the rest pose's knee along its bend.
-fn rest_pole(character: &Character, chain: &[JointId], space: Option<JointId>) -> CompiledPole {
+/// A pole in the handle's space frame, out from the rest pose's knee along its bend.
+fn rest_pole(character: &Character, chain: &[JointId], ik: &IkHandle) -> CompiledPole {
     let [a, b, c] = match chain {
         [a, b, c] => [*a, *b, *c].map(|j| character.rest_model[j.index()].translation),
         _ => return CompiledPole::None,
@@ -797,6 +804,6 @@ fn rest_pole(character: &Character, chain: &[JointId], space: Option<JointId>) -
         return CompiledPole::None;
     };
     let pole_model = b + bend * length;
-    let space_model = space.map_or(DAffine3::IDENTITY, |s| rigid(&character.rest_model[s.index()]));
+    let space_model = ik.space_frame(&character.rest_model);
     CompiledPole::InSpace(space_model.inverse().transform_point3(pole_model))
 }

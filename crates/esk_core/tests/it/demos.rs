@@ -106,13 +106,12 @@ fn the_crawling_iguana_walks_a_diagonal_gait_forward() {
             })
             .collect();
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-        let mean_slide = mean(&slides);
+        let (mean_slide, mean_lateral) = (mean(&slides), mean(&lateral));
         eprintln!(
-            "{name}: planted {} frames, mean slide forward {mean_slide:.3} m/s, sideways {:.3} m/s",
+            "{name}: planted {} frames, mean slide forward {mean_slide:.2e} m/s, sideways {mean_lateral:.2e} m/s",
             slides.len(),
-            mean(&lateral)
         );
-        slide_speeds.push(mean_slide);
+        slide_speeds.push(mean_slide.max(mean_lateral));
         phases.push(phase_at(&heights, period).0);
     }
     let (fl, fr, rl, rr) = (phases[0], phases[1], phases[2], phases[3]);
@@ -150,11 +149,12 @@ fn the_crawling_iguana_walks_a_diagonal_gait_forward() {
     eprintln!("travelled {:.3} m, {speed:.3} m/s", end.z - start.z);
     assert!(speed > 0.1, "the iguana travels forward: {speed} m/s");
     assert!((end.x - start.x).abs() < 0.05, "straight ahead");
-    // Measured: 0.055 m/s forward (0.30 of the body's speed). The travel cancels the planted
-    // pair's mean backward motion; what remains is the pelvis yaw (±0.12 rad) turning the leg
-    // IK targets, which live in the pelvis frame, in opposite directions for the two feet.
+    // The travel cancels the planted pair's mean backward motion, and the leg targets follow
+    // the pelvis's position but not its yaw (±0.12 rad): in the pelvis's own axes the yaw
+    // turned the two planted feet in opposite directions, 0.055 m/s forward and 0.14 m/s
+    // sideways at the front (session 5).
     for slide in slide_speeds {
-        assert!(slide < 0.4 * speed, "planted feet slide {slide} m/s at body speed {speed}");
+        assert!(slide < 0.01 * speed, "planted feet slide {slide} m/s at body speed {speed}");
     }
 }
 

@@ -1,7 +1,9 @@
 //! Frames and the hierarchy (DESIGN §4) on the iguana setup.
 
 use esk_core::creatures::iguana_setup;
-use esk_core::{EvalBuffers, Evaluator, Frame, MarkerOutputs, SetId, SetKind, Setup};
+use esk_core::{
+    EvalBuffers, Evaluator, Frame, ManipulatorKind, MarkerOutputs, SetId, SetKind, Setup, SpaceAxes,
+};
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::{affine_error, value_error};
@@ -23,20 +25,35 @@ fn evaluate(evaluator: &Evaluator, input: &[DVec3]) -> EvalBuffers {
     buffers
 }
 
-#[test]
-fn moving_the_root_through_the_global_set_carries_everything_rigidly() {
+/// 5 m and 90° about two axes.
+fn five_metres_and_two_right_angles() -> DAffine3 {
+    DAffine3::from_translation(DVec3::new(5.0, 0.0, 0.0))
+        * DAffine3::from_quat(
+            DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)
+                * DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),
+        )
+}
+
+/// Applies `moved` to the pelvis pose of every global-set marker of the iguana setup, its leg
+/// handles' targets along `legs` axes, and checks that every other set's local channels stay,
+/// and their controllers and markers ride rigidly with the root in world. Returns the joints
+/// that did not move rigidly.
+fn move_the_root(legs: SpaceAxes, moved: DAffine3) -> Vec<String> {
     let (character, mut setup) = iguana_setup();
+    let legs_ik: Vec<_> = setup
+        .manipulators()
+        .filter(|(_, m)| matches!(m.kind, ManipulatorKind::Ik(_)) && m.name.contains("leg"))
+        .map(|(id, _)| id)
+        .collect();
+    assert_eq!(legs_ik.len(), 4);
+    for id in legs_ik {
+        setup.ik_set_axes(id, legs).expect("an IK handle");
+    }
     let mut evaluator = Evaluator::new(&character, &setup).expect("compile");
     let input = nudged_input(&evaluator);
     let before = evaluate(&evaluator, &input);
     let spine = setup.set_by_name("Spine").expect("global set");
     assert_eq!(setup.frame(&character.skeleton, spine).expect("frame"), Frame::World);
-    // 5 m and 90° about two axes, applied to the pelvis pose of every global-set marker.
-    let moved = DAffine3::from_translation(DVec3::new(5.0, 0.0, 0.0))
-        * DAffine3::from_quat(
-            DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)
-                * DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),
-        );
     let moved_rotation = DQuat::from_mat3(&moved.matrix3);
     for i in 0..setup.set(spine).expect("set").markers.len() {
         let MarkerOutputs::Pose(mut pose) =
@@ -60,13 +77,14 @@ fn moving_the_root_through_the_global_set_carries_everything_rigidly() {
             assert!(value_error(a, b) < 1e-9, "manipulator slot {slot} changed locally");
         }
     }
-    for (j, (a, b)) in before.model_from_joint.iter().zip(&after.model_from_joint).enumerate() {
-        assert!(
-            affine_error(&(moved * *a), b) < 1e-9,
-            "joint {j} did not move rigidly: {:e}",
-            affine_error(&(moved * *a), b)
-        );
-    }
+    let not_rigid = before
+        .model_from_joint
+        .iter()
+        .zip(&after.model_from_joint)
+        .enumerate()
+        .filter(|(_, (a, b))| affine_error(&(moved * **a), b) >= 1e-9)
+        .map(|(j, _)| character.skeleton.name(esk_rig::JointId(j as u32)).to_owned())
+        .collect();
     let mut carried = 0;
     for (slot, id) in evaluator.set_ids().iter().enumerate() {
         let world_before = evaluator.world_from_frame(slot, &before.model_from_joint);
@@ -90,6 +108,32 @@ fn moving_the_root_through_the_global_set_carries_everything_rigidly() {
         }
     }
     assert_eq!(carried, 6, "every set but the two world-frame ones rides on the root");
+    not_rigid
+}
+
+#[test]
+fn moving_the_root_through_the_global_set_carries_everything_rigidly() {
+    // Leg targets in the pelvis's own axes: every joint rides with the root.
+    let not_rigid = move_the_root(SpaceAxes::Joint, five_metres_and_two_right_angles());
+    assert!(not_rigid.is_empty(), "joints that did not move rigidly: {not_rigid:?}");
+}
+
+#[test]
+fn planted_legs_ride_with_the_root_position_and_keep_their_model_axes() {
+    // The built-in iguana's leg targets lie along model axes (planted feet): they follow the
+    // root's 5 m but not its turn, like IK feet under a rig's master control, not its hips.
+    let shift = DAffine3::from_translation(DVec3::new(5.0, 0.0, 0.0));
+    let not_rigid = move_the_root(SpaceAxes::Model, shift);
+    assert!(not_rigid.is_empty(), "joints that did not ride the 5 m: {not_rigid:?}");
+    let mut not_rigid = move_the_root(SpaceAxes::Model, five_metres_and_two_right_angles());
+    not_rigid.sort();
+    let mut legs: Vec<String> =
+        ["upperarm", "forearm", "hand", "finger", "thigh", "shin", "foot", "toe"]
+            .iter()
+            .flat_map(|j| ["l", "r"].map(|side| format!("{side}_{j}")))
+            .collect();
+    legs.sort();
+    assert_eq!(not_rigid, legs, "under the turn only the legs keep their model axes");
 }
 
 /// Checks that `set`, whose controller is at `position`, reproduces what is registered there

@@ -314,3 +314,48 @@ fn a_non_finite_frame_leaves_no_trace() {
         }
     }
 }
+
+/// Turns and moves the pelvis (the legs' space joint) from rest and returns where the left
+/// front foot ends up, model space, with the leg handle's target along `axes`.
+fn foot_after_pelvis_moves(axes: esk_core::SpaceAxes, turn: DQuat, shift: DVec3) -> (DVec3, DQuat) {
+    let mut rig = rig(false);
+    let id = rig.setup.manipulator_by_name("l_front_leg_ik").expect("leg");
+    let mut leg = rig.setup.manipulator(id).expect("leg").clone();
+    rig.setup.manipulator_remove(id).expect("removable");
+    if let ManipulatorKind::Ik(ik) = &mut leg.kind {
+        ik.axes = axes;
+    }
+    rig.setup.manipulator_add(&rig.character.skeleton, leg).expect("re-added");
+    let evaluator = Evaluator::new(&rig.character, &rig.setup).expect("compile");
+    let mut buffers = crate::at_rest(&evaluator);
+    let pelvis = &mut buffers.values[slot(&evaluator, &rig, "pelvis")];
+    pelvis.rotation = turn * pelvis.rotation;
+    pelvis.translation += shift;
+    evaluator.pose_from_values(&mut buffers);
+    let foot = rig.character.skeleton.find("l_hand").expect("front foot");
+    let model = buffers.model_from_joint[foot.index()];
+    (model.translation, esk_rig::rotation_of(&model))
+}
+
+#[test]
+fn a_planted_leg_target_follows_the_pelvis_position_but_not_its_turn() {
+    let rig = rig(false);
+    let foot = rig.character.skeleton.find("l_hand").expect("front foot");
+    let rest = rig.character.rest_model[foot.index()];
+    let (rest_position, rest_rotation) = (rest.translation, esk_rig::rotation_of(&rest));
+    let yaw = DQuat::from_rotation_y(0.12) * DQuat::from_rotation_z(0.05);
+    let shift = DVec3::new(0.01, -0.005, 0.03);
+    // Along model axes the foot stays put while the pelvis turns, and moves with its position.
+    let (position, rotation) =
+        foot_after_pelvis_moves(esk_core::SpaceAxes::Model, yaw, DVec3::ZERO);
+    assert!(position.distance(rest_position) < 1e-12, "moved {}", position.distance(rest_position));
+    assert!(rotation_angle_between(rotation, rest_rotation) < 1e-9);
+    let (position, _) = foot_after_pelvis_moves(esk_core::SpaceAxes::Model, yaw, shift);
+    assert!(position.distance(rest_position + shift) < 1e-12);
+    // Along the pelvis's own axes the same turn swings the foot (the sliding it prevents).
+    let (position, rotation) =
+        foot_after_pelvis_moves(esk_core::SpaceAxes::Joint, yaw, DVec3::ZERO);
+    let swing = position.distance(rest_position);
+    assert!(swing > 0.01, "the turn swings a pelvis-space target by {swing} m");
+    assert!(rotation_angle_between(rotation, rest_rotation) > 0.1);
+}

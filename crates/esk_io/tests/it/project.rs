@@ -242,3 +242,40 @@ fn the_journal_keeps_flushed_samples_skips_a_torn_tail_and_retires_on_save() {
     assert!(opened.recovered.is_empty());
     assert!(opened.warnings.iter().any(|w| w.contains("earlier save")), "{:?}", opened.warnings);
 }
+
+/// IK handles written before `axes` existed keep turning with their space joint; the built-in
+/// iguana's planted legs (model axes) save and reopen as such.
+#[test]
+fn ik_space_axes_default_for_old_files_and_round_trip() {
+    use esk_core::{ManipulatorKind, SpaceAxes};
+    let axes = |project: &Project| -> Vec<(String, SpaceAxes)> {
+        project
+            .setup
+            .manipulators()
+            .filter_map(|(_, m)| match m.kind {
+                ManipulatorKind::Ik(ik) => Some((m.name.clone(), ik.axes)),
+                _ => None,
+            })
+            .collect()
+    };
+    let text = std::fs::read_to_string(V1_FIXTURE).expect("fixture");
+    assert!(!text.contains("\"axes\""), "the fixture predates the field");
+    let old = project::open(Path::new(V1_FIXTURE)).expect("opens");
+    let old_axes = axes(&old.project);
+    assert_eq!(old_axes.len(), 5, "four legs and the tail");
+    assert!(old_axes.iter().all(|(_, a)| *a == SpaceAxes::Joint), "{old_axes:?}");
+
+    let dir = scratch("axes");
+    let path = dir.join("iguana.esk.json");
+    let fresh = iguana_project();
+    project::save(&path, &fresh).expect("save");
+    let reopened = project::open(&path).expect("reopen");
+    let planted: Vec<String> = axes(&reopened.project)
+        .into_iter()
+        .filter(|(_, a)| *a == SpaceAxes::Model)
+        .map(|(n, _)| n)
+        .collect();
+    assert_eq!(planted.len(), 4, "the four legs: {planted:?}");
+    assert!(planted.iter().all(|n| n.contains("leg")));
+    assert_eq!(reopened.project, fresh);
+}
