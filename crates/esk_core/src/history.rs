@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use crate::character::Character;
 use crate::keys::{ControllerKey, KeyCurve, KeyError, keys_from_path};
-use crate::manipulator::{ChannelMask, Manipulator, ManipulatorId, ManipulatorValue};
+use crate::manipulator::{ChannelMask, Manipulator, ManipulatorId, ManipulatorValue, SpaceAxes};
 use crate::performance::{
     FRAME_RATES, FrameRange, Layer, LayerError, LayerId, LayerMode, LayerSource, Smoothing,
     Timeline,
@@ -24,6 +24,11 @@ pub enum Command {
     ManipulatorMask {
         manipulator: ManipulatorId,
         mask: ChannelMask,
+    },
+    /// Changes the axes an IK handle's target is measured along (marker values stay).
+    IkAxes {
+        manipulator: ManipulatorId,
+        axes: SpaceAxes,
     },
     SetAddIndividual {
         name: String,
@@ -251,6 +256,7 @@ impl Command {
             Command::ManipulatorAdd(m) => return format!("Add manipulator {}", m.name),
             Command::ManipulatorRemove(_) => "Remove manipulator",
             Command::ManipulatorMask { .. } => "Change channels",
+            Command::IkAxes { .. } => "Change IK axes",
             Command::SetAddIndividual { name, .. } => return format!("Create set {name}"),
             Command::SetAddSynchronizing { name, .. } => {
                 return format!("Create synchronizing set {name}");
@@ -320,6 +326,10 @@ impl Command {
             Command::ManipulatorMask { manipulator, mask } => {
                 let old = project.setup.manipulator_set_mask(manipulator, mask)?;
                 (Command::ManipulatorMask { manipulator, mask: old }, SETUP)
+            }
+            Command::IkAxes { manipulator, axes } => {
+                let old = project.setup.ik_set_axes(manipulator, axes)?;
+                (Command::IkAxes { manipulator, axes: old }, SETUP)
             }
             Command::SetAddIndividual { name, manipulators, controller } => {
                 let before = Snapshot::take(project, &[], &[], &[]);

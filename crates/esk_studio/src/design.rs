@@ -176,7 +176,7 @@ impl Studio {
                     ui.selectable_value(&mut design.ik_pole, Some(*id), format!("pole {name}"));
                 }
             });
-            ui.checkbox(&mut design.ik_model_axes, "planted").on_hover_text(
+            ui.checkbox(&mut design.ik_model_axes, "planted target").on_hover_text(
                 "Target along model axes: it follows the space joint's position but not its turn, \
                  so a planted foot stays put while the hips turn",
             );
@@ -442,6 +442,7 @@ impl Studio {
         let held = self.posing.values.contains_key(&id);
         let mut changed = false;
         let mut mask_change = None;
+        let mut axes_change = None;
         ui.horizontal_wrapped(|ui| {
             let name = RichText::new(&manipulator.name);
             ui.label(if held { name.color(Color32::from_rgb(240, 200, 80)) } else { name });
@@ -464,6 +465,19 @@ impl Studio {
                     bits = group(r, ChannelMask::R.0, bits);
                 }
                 mask_change = Some(ChannelMask(bits));
+            }
+            if let ManipulatorKind::Ik(ik) = manipulator.kind {
+                let mut planted = ik.axes == SpaceAxes::Model;
+                if ui
+                    .checkbox(&mut planted, "planted")
+                    .on_hover_text(
+                        "Target along model axes: it follows the space joint's position, not its \
+                         turn. Markers keep their values, read along the new axes",
+                    )
+                    .changed()
+                {
+                    axes_change = Some(if planted { SpaceAxes::Model } else { SpaceAxes::Joint });
+                }
             }
             if manipulator.mask.any_translation() {
                 for (axis, v) in ["x", "y", "z"].iter().zip(value.translation.as_mut()) {
@@ -503,6 +517,9 @@ impl Studio {
         }
         if let Some(mask) = mask_change {
             self.execute(Command::ManipulatorMask { manipulator: id, mask });
+        }
+        if let Some(axes) = axes_change {
+            self.execute(Command::IkAxes { manipulator: id, axes });
         }
     }
 

@@ -307,3 +307,25 @@ fn two_edits_joined_undo_and_redo_as_one() {
     let mut fresh = History::new();
     assert!(!fresh.join_last("nothing"));
 }
+
+#[test]
+fn an_ik_handles_axes_change_and_undo_exactly() {
+    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let start = serde_json::to_string(&project).expect("json");
+    let mut session = esk_core::Session::new(project, character).expect("session");
+    let leg = session.project().setup.manipulator_by_name("l_rear_leg_ik").expect("leg");
+    let foot = session.character().skeleton.find("l_foot").expect("foot").index();
+    let planted = session.evaluate_at(30.0).model_from_joint[foot].translation;
+    session
+        .execute(Command::IkAxes { manipulator: leg, axes: esk_core::SpaceAxes::Joint })
+        .expect("an IK handle");
+    let turned = session.evaluate_at(30.0).model_from_joint[foot].translation;
+    assert!(planted.distance(turned) > 1e-4, "the foot moves with the pelvis's turn");
+    let head = session.project().setup.manipulator_by_name("head").expect("head");
+    let refused =
+        session.execute(Command::IkAxes { manipulator: head, axes: esk_core::SpaceAxes::Model });
+    assert!(refused.is_err(), "a joint manipulator has no IK axes");
+    session.undo().expect("undo");
+    assert_eq!(session.evaluate_at(30.0).model_from_joint[foot].translation, planted);
+    assert_eq!(serde_json::to_string(session.project()).expect("json"), start);
+}

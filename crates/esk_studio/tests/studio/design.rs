@@ -4,7 +4,7 @@
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use esk_core::creatures::Creature;
-use esk_core::{MarkerOutputs, SetId};
+use esk_core::{MarkerOutputs, SetId, SpaceAxes};
 use esk_studio::{Mode, Studio, studio_for_creature};
 use glam::{DQuat, DVec3};
 
@@ -209,4 +209,28 @@ fn a_pose_comes_from_a_frame_of_an_imported_clip() {
     let (_, rotation) = value_of(&harness, "head");
     // BVH stores Euler degrees at 6 decimals.
     assert!(rotation.angle_between(expected) < 1e-5, "{}", rotation.angle_between(expected));
+}
+
+/// The iguana's leg handles come planted (targets along model axes); the set panel's
+/// "planted" box turns one back to its space joint's axes, and Undo plants it again.
+#[test]
+fn a_leg_handle_is_planted_and_the_set_panel_toggles_it() {
+    let mut harness = blank_iguana(false);
+    let one = [(egui::vec2(0.0, 0.0), egui::vec2(0.0, 0.0))];
+    design_set(&mut harness, "l_front_leg_ik", "Front leg", &one);
+    let axes = |harness: &Harness<'_, Studio>| {
+        let setup = &harness.state().session().project().setup;
+        let id = setup.manipulator_by_name("l_front_leg_ik").expect("leg");
+        match setup.manipulator(id).expect("leg").kind {
+            esk_core::ManipulatorKind::Ik(ik) => ik.axes,
+            _ => panic!("an IK handle"),
+        }
+    };
+    assert_eq!(axes(&harness), SpaceAxes::Model);
+    harness.get_by_label("planted").click();
+    harness.run_steps(2);
+    assert_eq!(axes(&harness), SpaceAxes::Joint, "{}", harness.state().status());
+    harness.get_by_label("Undo").click();
+    harness.run_steps(2);
+    assert_eq!(axes(&harness), SpaceAxes::Model);
 }
