@@ -205,8 +205,7 @@ impl Evaluator {
     /// The body of [`Self::evaluate_lanes`], inlined into each target's entry point.
     #[inline(always)]
     fn evaluate_lanes_here(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
-        if let Some(scalar) = buffers.scalar.take() {
-            let mut scalar = scalar;
+        if let Some(mut scalar) = buffers.scalar.take() {
             for (i, input) in inputs.iter().enumerate() {
                 self.evaluate(input, &mut scalar);
                 buffers.set_lane(i, &scalar);
