@@ -2,7 +2,7 @@
 
 use esk_rig::Skeleton;
 
-use super::{Bones, ik_pair, joints};
+use super::{Bones, ik_pair, joints, planted_pair};
 use crate::manipulator::Manipulator;
 
 pub(super) fn skeleton() -> Skeleton {
@@ -29,6 +29,6 @@ pub(super) fn skeleton() -> Skeleton {
 pub(super) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
     let mut m = joints(s, &["hips", "spine", "chest", "head"]);
     m.extend(ik_pair(s, "arm", "upperarm", "hand"));
-    m.extend(ik_pair(s, "leg", "thigh", "foot"));
+    m.extend(planted_pair(s, "leg", "thigh", "foot"));
     m
 }

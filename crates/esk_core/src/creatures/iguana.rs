@@ -6,11 +6,9 @@ use std::f64::consts::TAU;
 use esk_rig::Skeleton;
 use glam::{DQuat, DVec3};
 
-use super::{Bones, Creature, ik_pair, joint, joints};
+use super::{Bones, Creature, joint, joints, planted_pair};
 use crate::character::Character;
-use crate::manipulator::{
-    Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, SpaceAxes,
-};
+use crate::manipulator::{Manipulator, ManipulatorId, ManipulatorValue};
 use crate::setup::{Marker, MarkerOutputs, SetId, Setup};
 
 /// Names of the four top controllers of the crawling setup, in the paper's order.
@@ -59,14 +57,8 @@ pub(super) fn skeleton() -> Skeleton {
 pub(super) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
     let mut m = joints(s, &["pelvis"]);
     m.extend(joints(s, &SPINE));
-    let mut legs = ik_pair(s, "front_leg", "upperarm", "hand");
-    legs.extend(ik_pair(s, "rear_leg", "thigh", "foot"));
-    for leg in &mut legs {
-        if let ManipulatorKind::Ik(ik) = &mut leg.kind {
-            ik.axes = SpaceAxes::Model;
-        }
-    }
-    m.extend(legs);
+    m.extend(planted_pair(s, "front_leg", "upperarm", "hand"));
+    m.extend(planted_pair(s, "rear_leg", "thigh", "foot"));
     m.extend(joints(s, &["head", "jaw", "dewlap"]));
     m.push(Manipulator::ik(s, "tail_ik", joint(s, "tail1"), joint(s, TAIL[6])));
     m

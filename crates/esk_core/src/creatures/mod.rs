@@ -137,6 +137,18 @@ fn joints(skeleton: &Skeleton, names: &[&str]) -> Vec<Manipulator> {
 }
 
 /// A two-sided set of IK handles `l_<start>`→`l_<end>` and `r_…`, named `<side> <label>`.
+/// [`ik_pair`] for legs: targets along model axes, so planted feet stay put while the pelvis
+/// turns above them (see [`crate::SpaceAxes::Model`]).
+fn planted_pair(skeleton: &Skeleton, label: &str, start: &str, end: &str) -> Vec<Manipulator> {
+    let mut legs = ik_pair(skeleton, label, start, end);
+    for leg in &mut legs {
+        if let crate::ManipulatorKind::Ik(ik) = &mut leg.kind {
+            ik.axes = crate::SpaceAxes::Model;
+        }
+    }
+    legs
+}
+
 fn ik_pair(skeleton: &Skeleton, label: &str, start: &str, end: &str) -> Vec<Manipulator> {
     ["l", "r"]
         .iter()

@@ -2,7 +2,7 @@
 
 use esk_rig::Skeleton;
 
-use super::{Bones, ik_pair, joint, joints};
+use super::{Bones, ik_pair, joint, joints, planted_pair};
 use crate::manipulator::Manipulator;
 
 pub(super) fn skeleton() -> Skeleton {
@@ -47,7 +47,7 @@ pub(super) fn skeleton() -> Skeleton {
 pub(super) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
     let mut m = joints(s, &["pelvis", "spine1", "spine2", "head", "l_ear", "r_ear"]);
     m.extend(ik_pair(s, "arm", "upperarm", "hand"));
-    m.extend(ik_pair(s, "leg", "thigh", "foot"));
+    m.extend(planted_pair(s, "leg", "thigh", "foot"));
     m.push(Manipulator::ik(s, "tail_ik", joint(s, "tail1"), joint(s, "tail6")));
     m
 }
