@@ -82,15 +82,12 @@ pub fn bake(
     let evaluator = session.evaluator();
     let mut lanes = evaluator.lane_buffers();
     let mut inputs = [(); LANES].map(|_| evaluator.rest_input());
-    let joint_count = evaluator.skeleton().len();
     for (first, group) in (0..).step_by(LANES).zip(sampled.chunks(LANES)) {
         // A short last group repeats its last frame in the spare lanes.
         let frames = std::array::from_fn(|i| group[i.min(group.len() - 1)] as f64);
         session.evaluate_lanes_into(frames, &mut inputs, &mut lanes);
         for lane in 0..group.len() {
-            let mut locals = vec![Transform::IDENTITY; joint_count];
-            lanes.locals_into(lane, &mut locals);
-            joints.push(locals);
+            joints.push(lanes.locals.iter().map(|l| l.lane(lane)).collect());
             for ((_, slot, order), curves) in manipulators.iter().zip(&mut channels) {
                 let value = lanes.values[*slot].lane(lane);
                 let mut angles = order.from_quat(value.rotation);

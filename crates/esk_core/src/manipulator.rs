@@ -81,8 +81,8 @@ pub struct IkHandle {
     pub pole: Pole,
     /// Soft reach in [0, 1), see [`esk_rig::IkGoal::softness`].
     pub softness: f64,
-    /// Whether the target turns with the space joint (projects before session 6 have no
-    /// field: they turn).
+    /// Whether the target turns with the space joint. Files written before this field existed
+    /// read as [`SpaceAxes::Joint`], the behaviour they were made with.
     #[serde(default)]
     pub axes: SpaceAxes,
 }

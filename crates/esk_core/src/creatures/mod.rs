@@ -136,7 +136,6 @@ fn joints(skeleton: &Skeleton, names: &[&str]) -> Vec<Manipulator> {
     names.iter().map(|n| Manipulator::joint(skeleton, joint(skeleton, n))).collect()
 }
 
-/// A two-sided set of IK handles `l_<start>`→`l_<end>` and `r_…`, named `<side> <label>`.
 /// [`ik_pair`] for legs: targets along model axes, so planted feet stay put while the pelvis
 /// turns above them (see [`crate::SpaceAxes::Model`]).
 fn planted_pair(skeleton: &Skeleton, label: &str, start: &str, end: &str) -> Vec<Manipulator> {
@@ -149,6 +148,7 @@ fn planted_pair(skeleton: &Skeleton, label: &str, start: &str, end: &str) -> Vec
     legs
 }
 
+/// A two-sided set of IK handles `l_<start>`→`l_<end>` and `r_…`, named `<side> <label>`.
 fn ik_pair(skeleton: &Skeleton, label: &str, start: &str, end: &str) -> Vec<Manipulator> {
     ["l", "r"]
         .iter()

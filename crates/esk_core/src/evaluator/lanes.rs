@@ -102,6 +102,15 @@ impl Channel {
             Self::Interpolated(c) => Lanes(channels[c]),
         }
     }
+
+    #[inline(always)]
+    fn read_lane(self, channels: &[[f64; LANES]], lane: usize, base: f64) -> f64 {
+        match self {
+            Self::Free => base,
+            Self::Constant(v) => v,
+            Self::Interpolated(c) => channels[c][lane],
+        }
+    }
 }
 
 #[inline(always)]
@@ -140,17 +149,6 @@ fn read_rotation_lanes(rotation: &RotationOutput, channels: &[[f64; LANES]], bas
         _ => LQuat::from_lanes(std::array::from_fn(|i| {
             read_rotation_with(rotation, |c, base| c.read_lane(channels, i, base), base.lane(i))
         })),
-    }
-}
-
-impl Channel {
-    #[inline(always)]
-    fn read_lane(self, channels: &[[f64; LANES]], lane: usize, base: f64) -> f64 {
-        match self {
-            Self::Free => base,
-            Self::Constant(v) => v,
-            Self::Interpolated(c) => channels[c][lane],
-        }
     }
 }
 

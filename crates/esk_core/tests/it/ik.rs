@@ -320,12 +320,7 @@ fn a_non_finite_frame_leaves_no_trace() {
 fn foot_after_pelvis_moves(axes: esk_core::SpaceAxes, turn: DQuat, shift: DVec3) -> (DVec3, DQuat) {
     let mut rig = rig(false);
     let id = rig.setup.manipulator_by_name("l_front_leg_ik").expect("leg");
-    let mut leg = rig.setup.manipulator(id).expect("leg").clone();
-    rig.setup.manipulator_remove(id).expect("removable");
-    if let ManipulatorKind::Ik(ik) = &mut leg.kind {
-        ik.axes = axes;
-    }
-    rig.setup.manipulator_add(&rig.character.skeleton, leg).expect("re-added");
+    rig.setup.ik_set_axes(id, axes).expect("an IK handle");
     let evaluator = Evaluator::new(&rig.character, &rig.setup).expect("compile");
     let mut buffers = crate::at_rest(&evaluator);
     let pelvis = &mut buffers.values[slot(&evaluator, &rig, "pelvis")];

@@ -86,11 +86,6 @@ impl Lanes {
     }
 
     #[inline(always)]
-    pub fn le(self, other: Self) -> Mask {
-        std::array::from_fn(|i| self.0[i] <= other.0[i])
-    }
-
-    #[inline(always)]
     pub fn ge(self, other: Self) -> Mask {
         std::array::from_fn(|i| self.0[i] >= other.0[i])
     }
