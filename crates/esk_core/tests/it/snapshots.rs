@@ -55,3 +55,37 @@ fn demo_bakes_do_not_drift() {
         insta::assert_snapshot!(demo.name(), channels(demo, step));
     }
 }
+
+/// FNV-1a over the bits of every f64 a bake holds: sampled frames, joint TRS, channels.
+fn bake_hash(baked: &esk_core::bake::Bake, hash: &mut u64) {
+    let mut eat = |bits: u64| {
+        for byte in bits.to_le_bytes() {
+            *hash = (*hash ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    baked.sampled.iter().for_each(|&f| eat(f as u64));
+    for t in baked.joints.iter().flatten() {
+        let r = t.rotation;
+        [t.translation.to_array(), [r.x, r.y, r.z], [r.w, 0.0, 0.0], t.scale.to_array()]
+            .iter()
+            .flatten()
+            .for_each(|x| eat(x.to_bits()));
+    }
+    baked.channels.iter().flat_map(|c| c.values.iter().flatten()).for_each(|x| eat(x.to_bits()));
+}
+
+/// The exact bits of every demo's dense and every-4th-frame bake. A refactor must leave this
+/// hash alone; an intended change of output updates it together with the snapshots above.
+#[test]
+fn demo_bakes_hash_to_the_same_bits() {
+    let mut hash = 0xcbf2_9ce4_8422_2325_u64;
+    for demo in Demo::ALL {
+        let (character, project) = demo.build();
+        let frames = project.performance.timeline.frames as usize;
+        let session = Session::new(project, character).expect("demo compiles");
+        for interval in [1, 4] {
+            bake_hash(&bake(&session, frames, interval, |_| {}), &mut hash);
+        }
+    }
+    assert_eq!(hash, 0xf759_bae5_f0b7_5a62, "bake hash {hash:#018x}");
+}
