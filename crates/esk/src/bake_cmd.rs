@@ -49,9 +49,8 @@ pub struct BakeOptions {
 }
 
 pub fn run_bake(args: &BakeArgs) -> Result<()> {
-    let project_cmd::Opening { mut session, .. } = project_cmd::open(&args.project)?;
-    let frames = session.project().performance.timeline.frames as usize;
-    let baked = bake_with_progress(&mut session, frames, args.options.sample)?;
+    let project_cmd::Opening { session, .. } = project_cmd::open(&args.project)?;
+    let baked = bake_with_progress(&session, args.options.sample)?;
     let summary = export(&session, &baked, &args.options, &args.out, &args.project)?;
     println!("{summary}");
     Ok(())
@@ -66,14 +65,19 @@ fn progress_bar(len: usize, message: &str) -> ProgressBar {
     bar
 }
 
-/// Bakes with a progress bar.
-pub fn bake_with_progress(session: &mut Session, frames: usize, sample: usize) -> Result<Bake> {
+/// Bakes the session's timeline with a progress bar.
+pub fn bake_with_progress(session: &Session, sample: usize) -> Result<Bake> {
     if sample == 0 {
         bail!("--sample must be at least 1");
     }
-    let sampled = esk_core::bake::sample_frames(frames, sample).len();
+    let project = session.project();
+    let timeline = &project.performance.timeline;
+    let sampled = esk_core::bake::sample_frames(timeline.frames as usize, sample).len();
     let bar = progress_bar(sampled, "baking");
-    let baked = bake(session, frames, sample, |done| bar.set_position(done as u64));
+    let baked =
+        bake(session.evaluator(), session.playback(), &project.setup, timeline, sample, |done| {
+            bar.set_position(done as u64)
+        });
     bar.finish_and_clear();
     Ok(baked)
 }
@@ -105,8 +109,15 @@ pub fn export(
     let clip_name = clip_name.trim_end_matches(".esk");
     let project_dir = project_path.parent().filter(|d| !d.as_os_str().is_empty());
     let project_dir = project_dir.unwrap_or(Path::new("."));
-    let exported =
-        encode(session, baked, &options.export_options(), format, clip_name, Some(project_dir))?;
+    let exported = encode(
+        session.character(),
+        &session.project().character,
+        baked,
+        &options.export_options(),
+        format,
+        clip_name,
+        Some(project_dir),
+    )?;
     for warning in &exported.warnings {
         eprintln!("warning: {warning}");
     }
@@ -130,9 +141,9 @@ pub struct StatsArgs {
 }
 
 pub fn run_stats(args: &StatsArgs) -> Result<()> {
-    let project_cmd::Opening { mut session, .. } = project_cmd::open(&args.project)?;
+    let project_cmd::Opening { session, .. } = project_cmd::open(&args.project)?;
     let name = args.project.file_stem().and_then(|s| s.to_str()).unwrap_or("project");
-    let stats = stats_with_progress(&mut session, args.sample, args.range_fraction)?;
+    let stats = stats_with_progress(&session, args.sample, args.range_fraction)?;
     if args.json {
         print(&(serde_json::to_string_pretty(&stats)? + "\n"))
     } else {
@@ -141,18 +152,29 @@ pub fn run_stats(args: &StatsArgs) -> Result<()> {
 }
 
 /// Statistics with a progress bar.
-pub fn stats_with_progress(session: &mut Session, sample: usize, fraction: f64) -> Result<Stats> {
+pub fn stats_with_progress(session: &Session, sample: usize, fraction: f64) -> Result<Stats> {
     if sample == 0 || !(fraction > 0.0 && fraction.is_finite()) {
         bail!("--sample must be at least 1 and --range-fraction positive");
     }
-    let frames = session.project().performance.timeline.frames as usize;
+    let project = session.project();
+    let timeline = &project.performance.timeline;
+    let frames = timeline.frames as usize;
     let bar = progress_bar(2 * frames, "statistics");
-    let stats = statistics(session, sample, fraction, |stage, done, _| {
-        let offset = if stage == "dense bake" { 0 } else { frames };
-        bar.set_position(
-            (offset + done * if offset == 0 { 1 } else { sample }).min(2 * frames) as u64
-        );
-    });
+    let (evaluator, playback) = (session.evaluator(), session.playback());
+    let stats = statistics(
+        evaluator,
+        playback,
+        &project.setup,
+        timeline,
+        sample,
+        fraction,
+        |stage, done, _| {
+            let offset = if stage == "dense bake" { 0 } else { frames };
+            bar.set_position(
+                (offset + done * if offset == 0 { 1 } else { sample }).min(2 * frames) as u64,
+            );
+        },
+    );
     bar.finish_and_clear();
     Ok(stats)
 }

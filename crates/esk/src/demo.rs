@@ -49,11 +49,10 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         esk_io::project::save(path, &project)?;
         eprintln!("saved the {} demo project to {}", demo.name(), path.display());
     }
-    let mut session = Session::new(project, character).context("compiling the demo")?;
-    let frames = session.project().performance.timeline.frames as usize;
-    let stats = stats_with_progress(&mut session, 4, DEFAULT_RANGE_FRACTION)?;
+    let session = Session::new(project, character).context("compiling the demo")?;
+    let stats = stats_with_progress(&session, 4, DEFAULT_RANGE_FRACTION)?;
     print!("{}", format_stats(demo.name(), &stats));
-    let baked = bake_with_progress(&mut session, frames, args.bake.sample)?;
+    let baked = bake_with_progress(&session, args.bake.sample)?;
     if let Some(path) = &args.csv {
         write_atomically(path, channels_csv(&baked).as_bytes())?;
         eprintln!(

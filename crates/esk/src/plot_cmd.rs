@@ -68,7 +68,8 @@ pub fn run(args: &PlotArgs) -> Result<()> {
         .collect();
     // Generated curves: the manipulators whose channels move most (translations by their range
     // over the character's size, rotations by range over 90°).
-    let baked = bake(&session, frames, 1, |_| {});
+    let timeline = &session.project().performance.timeline;
+    let baked = bake(session.evaluator(), session.playback(), &setup, timeline, 1, |_| {});
     let size = session.character().rest_extent().max(1e-9);
     let mut ranked: Vec<(f64, usize)> = (0..baked.channels.len())
         .map(|m| {

@@ -25,10 +25,14 @@ fn single(c: &mut Criterion) {
     let mut group = c.benchmark_group("iguana_bake");
     group.sample_size(30);
     group.throughput(Throughput::Elements(FRAMES as u64));
+    let (evaluator, playback) = (session.evaluator(), session.playback());
+    let (setup, timeline) = (&session.project().setup, &session.project().performance.timeline);
+    assert_eq!(timeline.frames as usize, FRAMES, "the demo's length");
+    let bake_all = || bake(evaluator, playback, setup, timeline, 1, |_| {});
     group.bench_function("bake_700_frames", |b| {
-        b.iter(|| black_box(bake(&session, FRAMES, 1, |_| {})));
+        b.iter(|| black_box(bake_all()));
     });
-    let dense = bake(&session, FRAMES, 1, |_| {});
+    let dense = bake_all();
     let joints = dense.dense_joints();
     let extent = session.character().rest_extent();
     group.bench_function("reduce_joints_value", |b| {
@@ -82,7 +86,7 @@ fn crowd_bake(
 fn crowd(c: &mut Criterion) {
     let session = iguana();
     let evaluator = session.evaluator().clone();
-    let playback = Playback::new(&session.project().performance, &evaluator);
+    let playback = session.playback().clone();
     let joints = session.character().skeleton.len();
     let mut tracks = vec![vec![Transform::IDENTITY; FRAMES * joints]; CROWD];
     let mut group = c.benchmark_group("iguana_crowd_bake");

@@ -16,10 +16,13 @@ fn main() {
     let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(200);
     let (character, project) = Demo::Iguana.build();
     let session = Session::new(project, character).expect("the demo compiles");
+    let (setup, timeline) = (&session.project().setup, &session.project().performance.timeline);
+    assert_eq!(timeline.frames as usize, FRAMES, "the demo's length");
     let start = Instant::now();
     let mut keys = 0;
     for _ in 0..rounds {
-        keys += std::hint::black_box(bake(&session, FRAMES, 1, |_| {})).joints.len();
+        let baked = bake(session.evaluator(), session.playback(), setup, timeline, 1, |_| {});
+        keys += std::hint::black_box(baked).joints.len();
     }
     let per_bake = start.elapsed().as_secs_f64() / rounds as f64;
     println!(

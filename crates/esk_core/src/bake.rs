@@ -7,10 +7,11 @@ use std::f64::consts::PI;
 use esk_rig::{EulerOrder, Transform};
 use glam::DVec3;
 
-use crate::evaluator::LANES;
+use crate::evaluator::{Evaluator, LANES};
 use crate::manipulator::ManipulatorKind;
+use crate::performance::{Playback, Timeline};
 use crate::rotation::unwrap_near;
-use crate::session::Session;
+use crate::setup::Setup;
 
 /// One manipulator's six channels over the baked frames: translation in scene units and
 /// rotation as Euler angles in degrees (the joint's rotate order, XYZ for IK handles and
@@ -48,25 +49,27 @@ pub fn sample_frames(frames: usize, interval: usize) -> Vec<usize> {
     sampled
 }
 
-/// Bakes `frames` frames of the session's performance every `interval` frames; `progress` is
-/// called with the number of frames done.
+/// Bakes the timeline's frames (`0..timeline.frames`) every `interval` frames: `playback`
+/// fills the input of `evaluator`, compiled from `setup`, which names the channels. `progress`
+/// is called with the number of frames done.
 pub fn bake(
-    session: &Session,
-    frames: usize,
+    evaluator: &Evaluator,
+    playback: &Playback,
+    setup: &Setup,
+    timeline: &Timeline,
     interval: usize,
     mut progress: impl FnMut(usize),
 ) -> Bake {
+    let frames = timeline.frames as usize;
     let sampled = sample_frames(frames, interval);
-    let manipulators: Vec<(String, usize, EulerOrder)> = session
-        .project()
-        .setup
+    let manipulators: Vec<(String, usize, EulerOrder)> = setup
         .manipulators()
         .filter_map(|(id, m)| {
             let order = match m.kind {
                 ManipulatorKind::Joint { rotate_order, .. } => rotate_order,
                 _ => EulerOrder::Xyz,
             };
-            Some((m.name.clone(), session.evaluator().manipulator_slot(id)?, order))
+            Some((m.name.clone(), evaluator.manipulator_slot(id)?, order))
         })
         .collect();
     let mut channels: Vec<ChannelCurves> = manipulators
@@ -79,13 +82,14 @@ pub fn bake(
         .collect();
     let mut joints = Vec::with_capacity(sampled.len());
     // Frames are independent (an evaluation keeps no state): LANES of them at a time.
-    let evaluator = session.evaluator();
     let mut lanes = evaluator.lane_buffers();
     let mut inputs = [(); LANES].map(|_| evaluator.rest_input());
     for (first, group) in (0..).step_by(LANES).zip(sampled.chunks(LANES)) {
         // A short last group repeats its last frame in the spare lanes.
-        let frames = std::array::from_fn(|i| group[i.min(group.len() - 1)] as f64);
-        session.evaluate_lanes_into(frames, &mut inputs, &mut lanes);
+        for (i, input) in inputs.iter_mut().enumerate() {
+            playback.input_at(group[i.min(group.len() - 1)] as f64, input);
+        }
+        evaluator.evaluate_lanes(std::array::from_fn(|i| inputs[i].as_slice()), &mut lanes);
         for lane in 0..group.len() {
             joints.push(lanes.locals.iter().map(|l| l.lane(lane)).collect());
             for ((_, slot, order), curves) in manipulators.iter().zip(&mut channels) {
@@ -106,14 +110,7 @@ pub fn bake(
             progress(first + lane + 1);
         }
     }
-    Bake {
-        fps: session.project().performance.timeline.fps,
-        frames,
-        sample_interval: interval.max(1),
-        sampled,
-        joints,
-        channels,
-    }
+    Bake { fps: timeline.fps, frames, sample_interval: interval.max(1), sampled, joints, channels }
 }
 
 impl Bake {

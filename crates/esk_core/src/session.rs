@@ -5,7 +5,7 @@
 use glam::{DAffine3, DVec3};
 
 use crate::character::Character;
-use crate::evaluator::{CompileError, EvalBuffers, Evaluator, LANES, LaneBuffers};
+use crate::evaluator::{CompileError, EvalBuffers, Evaluator};
 use crate::history::{Command, CommandError, History, Touched};
 use crate::manipulator::{ManipulatorId, ManipulatorValue};
 use crate::performance::{LayerId, Playback};
@@ -69,6 +69,12 @@ impl Session {
 
     pub fn evaluator(&self) -> &Evaluator {
         &self.evaluator
+    }
+
+    /// The performance compiled against [`Self::evaluator`]: what a bake or a worker thread
+    /// clones instead of the whole session.
+    pub fn playback(&self) -> &Playback {
+        &self.playback
     }
 
     pub fn history(&self) -> &History {
@@ -204,21 +210,6 @@ impl Session {
     pub fn evaluate_into(&self, frame: f64, input: &mut [DVec3], buffers: &mut EvalBuffers) {
         self.playback.input_at(frame, input);
         self.evaluator.evaluate(input, buffers);
-    }
-
-    /// [`Self::evaluate_into`] for `LANES` scene frames at once, into caller-owned buffers
-    /// (from [`Evaluator::lane_buffers`] and [`Evaluator::rest_input`]); each lane as
-    /// `evaluate_into` would write it.
-    pub fn evaluate_lanes_into(
-        &self,
-        frames: [f64; LANES],
-        inputs: &mut [Vec<DVec3>; LANES],
-        buffers: &mut LaneBuffers,
-    ) {
-        for (input, frame) in inputs.iter_mut().zip(frames) {
-            self.playback.input_at(frame, input);
-        }
-        self.evaluator.evaluate_lanes(std::array::from_fn(|i| inputs[i].as_slice()), buffers);
     }
 
     /// The evaluated state of the last [`Session::evaluate_at`].

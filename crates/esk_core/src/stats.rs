@@ -5,10 +5,11 @@
 use serde::Serialize;
 
 use crate::bake::{Bake, bake, eq11_keyframes};
+use crate::evaluator::Evaluator;
 use crate::metrics::range;
+use crate::performance::{Playback, Timeline};
 use crate::reduce::{ChannelGroup, HermiteGroup, hermite, reduce};
-use crate::session::Session;
-use crate::setup::SetKind;
+use crate::setup::{SetKind, Setup};
 
 /// Table 4's key-group count for the paper's iguana, the figure to beat.
 pub const PAPER_IGUANA_KEY_GROUPS: usize = 1314;
@@ -133,29 +134,30 @@ pub fn reduce_channels(
         .collect()
 }
 
-/// Computes the statistics of `session`'s performance over its timeline; `interval` is the
-/// sparse bake's sample interval (the paper's 4).
+/// Computes the statistics of a performance over its timeline, from the same compiled inputs
+/// as [`bake`]; `interval` is the sparse bake's sample interval (the paper's 4).
 pub fn statistics(
-    session: &mut Session,
+    evaluator: &Evaluator,
+    playback: &Playback,
+    setup: &Setup,
+    timeline: &Timeline,
     interval: usize,
     range_fraction: f64,
     mut progress: impl FnMut(&str, usize, usize),
 ) -> Stats {
-    let project = session.project();
-    let frames = project.performance.timeline.frames as usize;
-    let fps = project.performance.timeline.fps;
-    let sets = project.setup.sets().count();
-    let synchronizing_sets = project
-        .setup
-        .sets()
-        .filter(|(_, s)| matches!(s.kind, SetKind::Synchronizing { .. }))
-        .count();
-    let markers = project.setup.sets().map(|(_, s)| s.markers.len()).sum();
-    let manipulators = project.setup.manipulators().count();
-    let dense = bake(session, frames, 1, |done| progress("dense bake", done, frames));
+    let frames = timeline.frames as usize;
+    let fps = timeline.fps;
+    let sets = setup.sets().count();
+    let synchronizing_sets =
+        setup.sets().filter(|(_, s)| matches!(s.kind, SetKind::Synchronizing { .. })).count();
+    let markers = setup.sets().map(|(_, s)| s.markers.len()).sum();
+    let manipulators = setup.manipulators().count();
+    let dense =
+        bake(evaluator, playback, setup, timeline, 1, |done| progress("dense bake", done, frames));
     let sampled_frames = crate::bake::sample_frames(frames, interval).len();
-    let sampled =
-        bake(session, frames, interval, |done| progress("sample bake", done, sampled_frames));
+    let sampled = bake(evaluator, playback, setup, timeline, interval, |done| {
+        progress("sample bake", done, sampled_frames)
+    });
     let reduced = reduce_channels(&dense, range_fraction, KeyShape::Hermite);
     let key_groups_linear = reduce_channels(&dense, range_fraction, KeyShape::Linear)
         .iter()

@@ -8,7 +8,7 @@ use esk_core::bake::Bake;
 use esk_core::creatures::Creature;
 use esk_core::creatures::mesh::CreatureMesh;
 use esk_core::reduce::{JointTolerance, Reduced, ReducedJoint, reduce_joints};
-use esk_core::{Character, CharacterSource, Session};
+use esk_core::{Character, CharacterSource};
 use esk_rig::{JointId, local_to_model};
 use glam::DAffine3;
 
@@ -71,18 +71,19 @@ pub enum ExportError {
     Character(#[from] crate::GltfError),
 }
 
-/// Encodes a bake of `session`'s performance. A glTF character file is found relative to
-/// `project_dir` and carried whole (meshes, skins, materials and textures kept as on any rewrite); without
-/// a directory, or for a BVH character, the `.glb` holds the skeleton and the clip.
+/// Encodes a bake of `character`, which `source` names. A glTF character file is found
+/// relative to `project_dir` and carried whole (meshes, skins, materials and textures kept as
+/// on any rewrite); without a directory, or for a BVH character, the `.glb` holds the skeleton
+/// and the clip.
 pub fn encode(
-    session: &Session,
+    character: &Character,
+    source: &CharacterSource,
     baked: &Bake,
     options: &ExportOptions,
     format: Format,
     clip_name: &str,
     project_dir: Option<&Path>,
 ) -> Result<Exported, ExportError> {
-    let character = session.character();
     let skeleton = &character.skeleton;
     let dense = baked.dense_joints();
     let motion = Motion {
@@ -115,7 +116,7 @@ pub fn encode(
     };
     let (bytes, warnings) = match format {
         Format::Glb => {
-            let (mut scene, node_of_joint) = scene_of(session, project_dir)?;
+            let (mut scene, node_of_joint) = scene_of(character, source, project_dir)?;
             let node_of = |j: JointId| node_of_joint.get(j.index()).copied().unwrap_or(j.index());
             let mut clip =
                 GltfClip::from_motion_keys(&motion, clip_name, node_of, reduced.as_deref());
@@ -192,13 +193,13 @@ pub fn creature_scene(creature: Creature, character: &Character, mesh: &Creature
 /// creature with its skinned body, the project's glTF file as it is (its nodes are the
 /// skeleton's joints, matched by name), or the skeleton alone.
 fn scene_of(
-    session: &Session,
+    character: &Character,
+    source: &CharacterSource,
     project_dir: Option<&Path>,
 ) -> Result<(GltfScene, Vec<usize>), ExportError> {
-    let character = session.character();
     let skeleton = &character.skeleton;
     let in_order: Vec<usize> = (0..skeleton.len()).collect();
-    match &session.project().character {
+    match source {
         CharacterSource::Builtin { builtin, .. } => {
             let creature = Creature::from_name(builtin)
                 .ok_or_else(|| ExportError::UnknownCreature(builtin.clone()))?;

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::thread::JoinHandle;
 
+use esk_core::Session;
 use esk_core::bake::{bake, sample_frames};
-use esk_core::{Character, Project, Session};
 use esk_io::export::{ExportOptions, Format, encode};
 
 use crate::app::Studio;
@@ -59,25 +59,32 @@ impl ExportDialog {
         self.job.is_some()
     }
 
-    /// Starts baking and writing on a worker with its own session on a copy of the document.
-    fn start(&mut self, project: Project, character: Character, project_dir: Option<PathBuf>) {
+    /// Starts baking and writing on a worker with its own copy of the compiled evaluator and
+    /// playback (the document and its history stay with the UI).
+    fn start(&mut self, session: &Session, project_dir: Option<PathBuf>) {
         let out = PathBuf::from(self.path.trim());
         let Some(format) = Format::of(&out) else {
             self.last = Some(Err(format!("{}: export writes .glb or .bvh", out.display())));
             return;
         };
-        let frames = project.performance.timeline.frames as usize;
+        let project = session.project();
+        let timeline = project.performance.timeline;
+        let (setup, source) = (project.setup.clone(), project.character.clone());
+        let (evaluator, playback) = (session.evaluator().clone(), session.playback().clone());
+        let character = session.character().clone();
+        let frames = timeline.frames as usize;
         let sample = self.sample.max(1);
         let options = self.options;
         let done = Arc::new(AtomicUsize::new(0));
         let progress = Arc::clone(&done);
         let handle = std::thread::spawn(move || {
             let clip = out.file_stem().and_then(|s| s.to_str()).unwrap_or("take").to_owned();
-            let session = Session::new(project, character).map_err(|e| e.to_string())?;
-            let baked = bake(&session, frames, sample, |n| progress.store(n, Ordering::Relaxed));
-            let exported =
-                encode(&session, &baked, &options, format, &clip, project_dir.as_deref())
-                    .map_err(|e| e.to_string())?;
+            let baked = bake(&evaluator, &playback, &setup, &timeline, sample, |n| {
+                progress.store(n, Ordering::Relaxed)
+            });
+            let dir = project_dir.as_deref();
+            let exported = encode(&character, &source, &baked, &options, format, &clip, dir)
+                .map_err(|e| e.to_string())?;
             esk_io::project::write_atomically(&out, &exported.bytes)
                 .map_err(|e| format!("{}: {e}", out.display()))?;
             let mut summary = format!("Exported {} to {}", exported.summary, out.display());
@@ -171,15 +178,13 @@ impl Studio {
         });
         self.export.open = open;
         if start {
-            let project = self.session.project().clone();
-            let character = self.session.character().clone();
             let dir = self.path.as_ref().map(|p| {
                 p.parent()
                     .filter(|d| !d.as_os_str().is_empty())
                     .unwrap_or(Path::new("."))
                     .to_owned()
             });
-            self.export.start(project, character, dir);
+            self.export.start(&self.session, dir);
         }
     }
 }

@@ -3,7 +3,6 @@
 
 use std::f64::consts::PI;
 
-use esk_core::bake::bake;
 use esk_core::creatures::demos::IGUANA_FRAMES;
 use esk_core::creatures::{Demo, GAIT_PERIOD_S};
 use esk_core::{LayerSource, ManipulatorKind, Session};
@@ -13,9 +12,8 @@ use glam::DAffine3;
 /// World matrices of every joint at every baked frame.
 fn world_poses(demo: Demo) -> (Session, Vec<Vec<DAffine3>>) {
     let (character, project) = demo.build();
-    let frames = project.performance.timeline.frames as usize;
     let session = Session::new(project, character).expect("demo compiles");
-    let baked = bake(&session, frames, 1, |_| {});
+    let baked = crate::bake_session(&session, 1);
     let skeleton = &session.character().skeleton;
     let poses = baked
         .joints

@@ -20,6 +20,13 @@ use esk_core::{EvalBuffers, Evaluator};
 use esk_rig::rotation_angle_between;
 use glam::DAffine3;
 
+/// The session's whole timeline baked every `interval` frames.
+pub fn bake_session(session: &esk_core::Session, interval: usize) -> esk_core::bake::Bake {
+    let project = session.project();
+    let (setup, timeline) = (&project.setup, &project.performance.timeline);
+    esk_core::bake::bake(session.evaluator(), session.playback(), setup, timeline, interval, |_| {})
+}
+
 /// Largest difference between two affine maps, by entry.
 pub fn affine_error(a: &DAffine3, b: &DAffine3) -> f64 {
     a.to_cols_array().iter().zip(b.to_cols_array()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)

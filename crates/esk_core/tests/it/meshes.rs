@@ -244,14 +244,13 @@ fn renders_of_every_creature_for_the_readme() {
 #[test]
 fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
     use esk_core::Session;
-    use esk_core::bake::bake;
     use esk_core::creatures::Demo;
     use esk_rig::{local_to_model, skin_vertices, skinning_matrices};
     use glam::{DAffine3, DVec3, Vec3};
 
     let (character, project) = Demo::Iguana.build();
     let session = Session::new(project, character.clone()).expect("demo");
-    let baked = bake(&session, 700, 1, |_| {});
+    let baked = crate::bake_session(&session, 1);
     let mesh = Creature::Iguana.mesh();
     let joints: Vec<usize> = (0..character.skeleton.len()).collect();
     let inverse_bind: Vec<DAffine3> = character.rest_model.iter().map(|m| m.inverse()).collect();

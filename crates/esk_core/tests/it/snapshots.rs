@@ -7,10 +7,11 @@
 use std::fmt::Write as _;
 
 use esk_core::Session;
-use esk_core::bake::bake;
 use esk_core::creatures::Demo;
 use esk_rig::{JointId, local_to_model};
 use glam::DAffine3;
+
+use crate::bake_session;
 
 /// Every manipulator channel and every joint's model-space position every `step` frames,
 /// 4 decimals (0.1 mm, 0.0001°).
@@ -18,7 +19,7 @@ fn channels(demo: Demo, step: usize) -> String {
     let (character, project) = demo.build();
     let frames = project.performance.timeline.frames as usize;
     let session = Session::new(project, character).expect("demo compiles");
-    let baked = bake(&session, frames, 1, |_| {});
+    let baked = bake_session(&session, 1);
     // `+ 0.0` turns −0.0 into 0.0 so the sign of a zero never shows as a change.
     let fixed = |x: f64| format!("{:.4}", (x * 1e4).round() / 1e4 + 0.0);
     let mut text = format!("solver {} · {} frames\n", esk_core::SOLVER_VERSION, frames);
@@ -81,10 +82,9 @@ fn demo_bakes_hash_to_the_same_bits() {
     let mut hash = 0xcbf2_9ce4_8422_2325_u64;
     for demo in Demo::ALL {
         let (character, project) = demo.build();
-        let frames = project.performance.timeline.frames as usize;
         let session = Session::new(project, character).expect("demo compiles");
         for interval in [1, 4] {
-            bake_hash(&bake(&session, frames, interval, |_| {}), &mut hash);
+            bake_hash(&bake_session(&session, interval), &mut hash);
         }
     }
     assert_eq!(hash, 0xf759_bae5_f0b7_5a62, "bake hash {hash:#018x}");

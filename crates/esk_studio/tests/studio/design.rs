@@ -180,10 +180,14 @@ fn a_pose_comes_from_a_frame_of_an_imported_clip() {
     let clip = dir.join("crawl.bvh");
     let (character, project) = esk_core::creatures::Demo::Iguana.build();
     let session = esk_core::Session::new(project, character).expect("session");
-    let baked = esk_core::bake::bake(&session, 700, 1, |_| {});
+    let project = session.project();
+    let (setup, timeline) = (&project.setup, &project.performance.timeline);
+    let baked =
+        esk_core::bake::bake(session.evaluator(), session.playback(), setup, timeline, 1, |_| {});
     let options = esk_io::export::ExportOptions::default();
     let bvh = esk_io::export::encode(
-        &session,
+        session.character(),
+        &project.character,
         &baked,
         &options,
         esk_io::export::Format::Bvh,
