@@ -61,6 +61,21 @@ enum Command {
     },
 }
 
+#[cfg(feature = "studio")]
+fn studio(file: Option<&std::path::Path>) -> anyhow::Result<()> {
+    Ok(esk_studio::run(file)?)
+}
+
+/// What `esk studio` says when this esk was built without the editor.
+#[cfg(not(feature = "studio"))]
+const NO_STUDIO: &str = "this esk was built without the studio; rebuild with the default \
+    features (`cargo install --path crates/esk`, or `--features studio`)";
+
+#[cfg(not(feature = "studio"))]
+fn studio(_file: Option<&std::path::Path>) -> anyhow::Result<()> {
+    anyhow::bail!(NO_STUDIO)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let (name, result) = match &cli.command {
@@ -77,9 +92,7 @@ fn main() -> ExitCode {
         Command::Layers(args) => ("layers", layers::run(args)),
         Command::Recover(args) => ("recover", project_cmd::recover(args)),
         Command::Setup(args) => ("setup", setup_cmd::run(args)),
-        Command::Studio { file } => {
-            ("studio", esk_studio::run(file.as_deref()).map_err(anyhow::Error::from))
-        }
+        Command::Studio { file } => ("studio", studio(file.as_deref())),
     };
     // Every error is reported once, here, with its causes.
     match result {

@@ -13,6 +13,21 @@ pub fn esk() -> Command {
     Command::new(env!("CARGO_BIN_EXE_esk"))
 }
 
+/// Built with `--no-default-features`, `esk studio` refuses with the way to get it back
+/// (`.ci/run` runs this with `cargo test -p esk --no-default-features --test it`).
+#[cfg(not(feature = "studio"))]
+#[test]
+fn studio_without_the_feature_says_how_to_rebuild() {
+    let output = esk().arg("studio").output().expect("run esk");
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(
+        stderr.trim_end(),
+        "esk studio: this esk was built without the studio; rebuild with the default features \
+         (`cargo install --path crates/esk`, or `--features studio`)"
+    );
+}
+
 #[test]
 fn demo_iguana_writes_every_manipulator_channel_for_700_frames() {
     let dir = std::env::temp_dir().join(format!("esk-demo-{}", std::process::id()));
@@ -70,6 +85,7 @@ fn unknown_demo_and_bad_path_fail_with_a_message() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("/nonexistent-dir/x.csv"));
 }
 
+#[cfg(feature = "studio")]
 #[test]
 fn studio_without_a_display_says_why_and_fails_cleanly() {
     // CI has no display: the studio reports it instead of panicking. (The UI itself is tested
