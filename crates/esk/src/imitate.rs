@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 use esk_core::Character;
-use esk_core::imitate::{Imitation, imitate, map_roles};
+use esk_core::imitate::{ImitateError, Imitation, imitate, map_roles};
 
 use crate::convert::{read_motion, write_atomically};
 use crate::inspect::print;
@@ -38,7 +38,7 @@ pub struct ImitateArgs {
     /// Plot the clip (dashed) against the Hardy + tail imitation, per channel (PNG).
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Print JSON instead of the table.
+    /// Print JSON instead of the table (fields: docs/imitate-json.md).
     #[arg(long)]
     pub json: bool,
 }
@@ -67,8 +67,14 @@ pub fn run(args: &ImitateArgs) -> Result<()> {
     let fps = 1.0 / motion.frame_time_s;
     let name = args.clip.file_stem().and_then(|s| s.to_str()).unwrap_or("clip");
     let character = Character::new(name, motion.skeleton.clone());
-    let roles = map_roles(&character.skeleton, &args.map)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", args.clip.display()))?;
+    let roles = map_roles(&character.skeleton, &args.map).map_err(|e| {
+        let hint = match &e {
+            ImitateError::MissingRole { role, .. } => format!("; pass --map {role}=JOINT"),
+            ImitateError::UnknownJoint { role, .. } => format!(" (--map {role}=…)"),
+            _ => String::new(),
+        };
+        anyhow::anyhow!("{}: {e}{hint}", args.clip.display())
+    })?;
     let locals: Vec<Vec<esk_rig::Transform>> =
         (0..frames).map(|f| motion.frame(f).to_vec()).collect();
     let result = imitate(&character, &locals, fps, &roles)
@@ -96,22 +102,22 @@ fn plot(path: &std::path::Path, name: &str, result: &Imitation) -> Result<()> {
             v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
         hi - lo
     };
-    for (_, manipulators) in &result.set_manipulators {
-        for manipulator in manipulators {
+    for (_, set) in result.sets.named() {
+        for manipulator in &set.manipulators {
             let prefix = format!("{manipulator}.");
             let best = result
                 .curves
                 .iter()
-                .filter(|c| c.0.starts_with(&prefix) && c.0.contains(".r"))
-                .max_by(|a, b| spread(&a.1).total_cmp(&spread(&b.1)));
-            if let Some((channel, original, imitated)) = best {
+                .filter(|c| c.channel.starts_with(&prefix) && c.channel.contains(".r"))
+                .max_by(|a, b| spread(&a.clip).total_cmp(&spread(&b.clip)));
+            if let Some(curve) = best {
                 panels.push(Panel {
-                    title: format!("{channel} (degrees)"),
+                    title: format!("{} (degrees)", curve.channel),
                     series: vec![
-                        Series { label: "clip".into(), values: original.clone(), dashed: true },
+                        Series { label: "clip".into(), values: curve.clip.clone(), dashed: true },
                         Series {
                             label: "esk hardy+tail".into(),
-                            values: imitated.clone(),
+                            values: curve.imitation.clone(),
                             dashed: false,
                         },
                     ],
@@ -125,14 +131,15 @@ fn plot(path: &std::path::Path, name: &str, result: &Imitation) -> Result<()> {
 
 fn curves_csv(result: &Imitation) -> String {
     let mut out = String::from("cycle_frame");
-    for (name, _, _) in &result.curves {
+    for curve in &result.curves {
+        let name = &curve.channel;
         let _ = write!(out, ",{name}.clip,{name}.esk");
     }
     out.push('\n');
     for k in 0..result.cycle_frames {
         let _ = write!(out, "{k}");
-        for (_, original, imitated) in &result.curves {
-            let _ = write!(out, ",{:.6},{:.6}", original[k], imitated[k]);
+        for curve in &result.curves {
+            let _ = write!(out, ",{:.6},{:.6}", curve.clip[k], curve.imitation[k]);
         }
         out.push('\n');
     }
@@ -151,8 +158,8 @@ pub fn table(name: &str, r: &Imitation) -> String {
         r.cycle_start,
         r.leg_length
     );
-    for (set, keys) in &r.key_frames {
-        let _ = writeln!(t, "  {set:<6} key poses at cycle frames {keys:?}");
+    for (set, summary) in r.sets.named() {
+        let _ = writeln!(t, "  {set:<6} key poses at cycle frames {:?}", summary.key_frames);
     }
     for exaggerated in [false, true] {
         let variants: Vec<_> = r.variants.iter().filter(|v| v.exaggerated == exaggerated).collect();
@@ -165,14 +172,14 @@ pub fn table(name: &str, r: &Imitation) -> String {
         t.push('\n');
         let rows = variants.first().map_or(0, |v| v.channels.len());
         for row in 0..rows {
-            let (manipulator, channel, _, skipped) = &variants[0].channels[row];
-            let label = format!("{manipulator}.{channel}");
+            let first = &variants[0].channels[row];
+            let label = format!("{}.{}", first.manipulator, first.channel);
             let _ = write!(t, "  {label:<22}");
             for v in &variants {
-                let _ = write!(t, " {:>10.2}", v.channels[row].2);
+                let _ = write!(t, " {:>10.2}", v.channels[row].mape_percent);
             }
-            if *skipped > 0 {
-                let _ = write!(t, "  ({skipped} skipped)");
+            if first.skipped > 0 {
+                let _ = write!(t, "  ({} skipped)", first.skipped);
             }
             t.push('\n');
         }

@@ -105,7 +105,7 @@ fn inspect_asf(args: &InspectArgs) -> Result<()> {
     let asf_path = match (&args.asf, is_amc) {
         (Some(path), _) => path.clone(),
         (None, true) => esk_io::sibling_asf(&args.file)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?,
+            .map_err(|e| anyhow::anyhow!("{}: {e}; pass --asf", args.file.display()))?,
         (None, false) => args.file.clone(),
     };
     let asf = Asf::read(&asf_path)?;

@@ -83,8 +83,7 @@ pub fn new(args: &NewArgs) -> Result<()> {
         (None, Some(file)) => {
             let bytes =
                 std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
-            let character =
-                project::character_from_file(file, &bytes).map_err(anyhow::Error::msg)?;
+            let character = project::character_from_file(file, &bytes)?;
             let dir = project_dir(&args.project);
             let relative = relative_path(file, &dir)?;
             let source = CharacterSource::File {

@@ -2,18 +2,17 @@
 //! journal and history the studio uses. Each take is journaled while it runs and the project is
 //! saved atomically at the end.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_core::performance::{FrameRange, Smoothing};
+use esk_core::performance::FrameRange;
 use esk_core::recorder::TakeSettings;
-use esk_core::{Camera, LayerMode};
+use esk_io::Script;
 use esk_io::project::{self, Journal};
 use glam::DVec2;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Deserialize;
 
 use crate::project_cmd;
 
@@ -31,76 +30,8 @@ pub struct RecordArgs {
     pub realtime: bool,
 }
 
-/// A scripted performance.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Script {
-    /// The view the pointer positions are in.
-    pub camera: Camera,
-    pub takes: Vec<ScriptTake>,
-}
-
-/// One take: which controller, how, and the pointer path.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ScriptTake {
-    /// The controller's name (e.g. "Head", "Crawling").
-    pub controller: String,
-    #[serde(default)]
-    pub name: Option<String>,
-    /// Playback speed while recording, 0.25–1.
-    #[serde(default = "one")]
-    pub speed: f64,
-    #[serde(default)]
-    pub start_frame: f64,
-    /// Loop recording range `[start, end)` in frames.
-    #[serde(default)]
-    pub loop_range: Option<[f64; 2]>,
-    /// Punch-in/out range `[start, end)` in frames.
-    #[serde(default)]
-    pub punch: Option<[f64; 2]>,
-    #[serde(default)]
-    pub mode: Option<LayerMode>,
-    #[serde(default)]
-    pub smoothing: Smoothing,
-    /// Pointer events `[t_s, x_px, y_px]`, time from the take's start, pixels offset from where
-    /// the controller appears when the take starts (the grab point).
-    pub drag_px: Vec<[f64; 3]>,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-/// Reads and checks a script.
-pub fn read_script(path: &Path) -> Result<Script> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let script: Script = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}:{}:{}: {e}", path.display(), e.line(), e.column()))?;
-    if !script.camera.is_valid() {
-        bail!(
-            "{}: the camera is degenerate (eye = target, up along the view, or bad field of view)",
-            path.display()
-        );
-    }
-    for (i, take) in script.takes.iter().enumerate() {
-        let times: Vec<f64> = take.drag_px.iter().map(|e| e[0]).collect();
-        if take.drag_px.iter().flatten().any(|v| !v.is_finite()) {
-            bail!("{}: take {i}: a pointer event is not finite", path.display());
-        }
-        if times.windows(2).any(|w| w[1] < w[0]) {
-            bail!("{}: take {i}: pointer times must not decrease", path.display());
-        }
-        if take.drag_px.is_empty() {
-            bail!("{}: take {i}: no pointer events", path.display());
-        }
-    }
-    Ok(script)
-}
-
 pub fn run(args: &RecordArgs) -> Result<()> {
-    let script = read_script(&args.script)?;
+    let script = Script::read(&args.script)?;
     let project_cmd::Opening { mut session, opened_sha256, .. } = project_cmd::open(&args.project)?;
     let mut journal = Journal::open(&args.project, &opened_sha256)?;
     let fps = session.project().performance.timeline.fps;

@@ -9,11 +9,13 @@ use crate::character::Character;
 use crate::keys::{ControllerKey, KeyCurve, KeyError, keys_from_path};
 use crate::manipulator::{ChannelMask, Manipulator, ManipulatorId, ManipulatorValue, SpaceAxes};
 use crate::performance::{
-    FRAME_RATES, FrameRange, Layer, LayerError, LayerId, LayerMode, LayerSource, Smoothing,
-    Timeline,
+    FrameRange, KeyEditError, Layer, LayerError, LayerId, LayerMode, LayerSource, Performance,
+    Smoothing, Timeline,
 };
 use crate::project::Project;
-use crate::setup::{Marker, MarkerAdded, MarkerOutputs, SetId, SetOptions, SetupError, SpatialSet};
+use crate::setup::{
+    Marker, MarkerAdded, MarkerOutputs, SetId, SetOptions, Setup, SetupError, SpatialSet,
+};
 
 /// One edit of a project.
 #[derive(Debug, Clone, PartialEq)]
@@ -227,8 +229,17 @@ pub enum CommandError {
     Layer(#[from] LayerError),
     #[error(transparent)]
     Key(#[from] KeyError),
-    #[error("step {step} of the batch: {source}")]
-    Batch { step: usize, source: Box<CommandError> },
+    #[error("step {step} of the batch: {error}")]
+    Batch { step: usize, error: Box<CommandError> },
+}
+
+impl From<KeyEditError> for CommandError {
+    fn from(e: KeyEditError) -> Self {
+        match e {
+            KeyEditError::Layer(e) => e.into(),
+            KeyEditError::Key(e) => e.into(),
+        }
+    }
 }
 
 /// What an applied command touched, so a session refreshes only what it must.
@@ -301,282 +312,275 @@ impl Command {
         name.to_owned()
     }
 
+    /// Whether the command edits only layers, keys or the timeline (the evaluator stays).
+    fn edits_performance_only(&self) -> bool {
+        use Command::*;
+        matches!(
+            self,
+            LayerAdd(_)
+                | LayerRemove(_)
+                | LayerMove { .. }
+                | LayerMute { .. }
+                | LayerSolo { .. }
+                | LayerWeight { .. }
+                | LayerMode { .. }
+                | LayerRange { .. }
+                | LayerSmoothing { .. }
+                | LayerRename { .. }
+                | LayerSource { .. }
+                | LayerToKeys { .. }
+                | KeyAdd { .. }
+                | KeyMove { .. }
+                | KeyRemove { .. }
+                | Timeline(_)
+        )
+    }
+
     /// Applies the command; returns its inverse and what it touched. On error nothing changed.
+    /// Each edit is one call into the document, which validates it and hands back the old value.
     pub fn apply(
         self,
         project: &mut Project,
         character: &Character,
     ) -> Result<(Command, Touched), CommandError> {
-        const SETUP: Touched = Touched { setup: true, performance: true };
-        const PERFORMANCE: Touched = Touched { setup: false, performance: true };
-        let skeleton = &character.skeleton;
+        let touched = if self.edits_performance_only() { PERFORMANCE } else { SETUP };
+        let setup = &mut project.setup;
+        let p = &mut project.performance;
         let inverse = match self {
             Command::ManipulatorAdd(manipulator) => {
-                let before = Snapshot::take(project, &[], &[], &[]);
-                let id = project.setup.manipulator_add(skeleton, manipulator)?;
-                let mut before = before;
-                before.manipulators.push((id, None));
-                (Command::Restore(Box::new(before)), SETUP)
+                manipulator_add(project, character, manipulator)?
             }
             Command::ManipulatorRemove(id) => {
                 let before = Snapshot::take(project, &[], &[id], &[]);
                 project.setup.manipulator_remove(id)?;
-                (Command::Restore(Box::new(before)), SETUP)
+                Command::Restore(Box::new(before))
             }
-            Command::ManipulatorMask { manipulator, mask } => {
-                let old = project.setup.manipulator_set_mask(manipulator, mask)?;
-                (Command::ManipulatorMask { manipulator, mask: old }, SETUP)
-            }
+            Command::ManipulatorMask { manipulator, mask } => Command::ManipulatorMask {
+                manipulator,
+                mask: setup.manipulator_set_mask(manipulator, mask)?,
+            },
             Command::IkAxes { manipulator, axes } => {
-                let old = project.setup.ik_set_axes(manipulator, axes)?;
-                (Command::IkAxes { manipulator, axes: old }, SETUP)
+                Command::IkAxes { manipulator, axes: setup.ik_set_axes(manipulator, axes)? }
             }
             Command::SetAddIndividual { name, manipulators, controller } => {
-                let before = Snapshot::take(project, &[], &[], &[]);
-                let id =
-                    project.setup.set_add_individual(character, &name, manipulators, controller)?;
-                let mut before = before;
-                before.sets.push((id, None));
-                (Command::Restore(Box::new(before)), SETUP)
+                let kind = NewSet::Individual(manipulators);
+                set_add(project, character, &name, kind, controller)?
             }
             Command::SetAddSynchronizing { name, children, controller } => {
-                let before = Snapshot::take(project, &[], &[], &[]);
-                let id =
-                    project.setup.set_add_synchronizing(character, &name, children, controller)?;
-                let mut before = before;
-                before.sets.push((id, None));
-                (Command::Restore(Box::new(before)), SETUP)
+                set_add(project, character, &name, NewSet::Synchronizing(children), controller)?
             }
-            Command::SetRemove(id) => {
-                project.setup.set(id)?;
-                let mut sets = vec![id];
-                sets.extend(project.setup.parent(id));
-                let layers: Vec<LayerId> =
-                    project.performance.layers_of(id).map(|(l, _)| l).collect();
-                let before = Snapshot::take(project, &sets, &[], &layers);
-                project.setup.set_remove(id)?;
-                for layer in layers {
-                    project.performance.layer_remove(layer)?;
-                }
-                (Command::Restore(Box::new(before)), SETUP)
-            }
+            Command::SetRemove(id) => set_remove(project, id)?,
             Command::SetAddManipulator { set, manipulator, value } => {
-                project.setup.set_add_manipulator(set, manipulator, value)?;
-                (Command::SetRemoveManipulator { set, manipulator }, SETUP)
+                setup.set_add_manipulator(set, manipulator, value)?;
+                Command::SetRemoveManipulator { set, manipulator }
             }
             Command::SetRemoveManipulator { set, manipulator } => {
                 let before = Snapshot::take(project, &[set], &[], &[]);
                 project.setup.set_remove_manipulator(set, manipulator)?;
-                (Command::Restore(Box::new(before)), SETUP)
+                Command::Restore(Box::new(before))
             }
             Command::SetOptions { set, options } => {
-                let old = project.setup.set(set)?.options;
-                project.setup.set_options(set, options)?;
-                (Command::SetOptions { set, options: old }, SETUP)
+                Command::SetOptions { set, options: setup.set_options(set, options)? }
             }
             Command::SetController { set, position } => {
-                let old = project.setup.set(set)?.controller;
-                project.setup.set_controller(set, position)?;
-                (Command::SetController { set, position: old }, SETUP)
+                Command::SetController { set, position: setup.set_controller(set, position)? }
             }
             Command::ControllerRename { set, name } => {
-                let old = project.setup.set(set)?.controller_name.clone();
-                project.setup.controller_rename(set, &name)?;
-                (Command::ControllerRename { set, name: old }, SETUP)
+                Command::ControllerRename { set, name: setup.controller_rename(set, &name)? }
             }
-            Command::MarkerAdd { set, marker } => {
-                let old = project.setup.set(set)?.markers.clone();
-                match project.setup.marker_add(set, marker)? {
-                    MarkerAdded::New(index) => (Command::MarkerRemove { set, index }, SETUP),
-                    MarkerAdded::Replaced(index) => {
-                        let outputs = old[index].outputs.clone();
-                        (Command::MarkerRepose { set, index, outputs }, SETUP)
-                    }
-                }
-            }
+            Command::MarkerAdd { set, marker } => marker_add(setup, set, marker)?,
             Command::MarkerMove { set, index, position } => {
-                let old = marker(project.setup.set(set)?, set, index)?.position;
-                project.setup.marker_move(set, index, position)?;
-                (Command::MarkerMove { set, index, position: old }, SETUP)
+                let position = setup.marker_move(set, index, position)?;
+                Command::MarkerMove { set, index, position }
             }
             Command::MarkerRepose { set, index, outputs } => {
-                let old = marker(project.setup.set(set)?, set, index)?.outputs.clone();
-                project.setup.marker_repose(set, index, outputs)?;
-                (Command::MarkerRepose { set, index, outputs: old }, SETUP)
+                let outputs = setup.marker_repose(set, index, outputs)?;
+                Command::MarkerRepose { set, index, outputs }
             }
             Command::MarkerRemove { set, index } => {
-                let marker = project.setup.marker_remove(set, index)?;
-                (Command::MarkerInsert { set, index, marker }, SETUP)
+                Command::MarkerInsert { set, index, marker: setup.marker_remove(set, index)? }
             }
             Command::MarkerInsert { set, index, marker } => {
-                project.setup.marker_insert(set, index, marker)?;
-                (Command::MarkerRemove { set, index }, SETUP)
+                setup.marker_insert(set, index, marker)?;
+                Command::MarkerRemove { set, index }
             }
-            Command::LayerAdd(layer) => {
-                if project.setup.set(layer.controller).is_err() {
-                    return Err(SetupError::UnknownSet(layer.controller).into());
-                }
-                let mut before = Snapshot::take(project, &[], &[], &[]);
-                let id = project.performance.layer_add(layer)?;
-                before.layers.push((id, None));
-                (Command::Restore(Box::new(before)), PERFORMANCE)
-            }
+            Command::LayerAdd(layer) => layer_add(project, layer)?,
             Command::LayerRemove(id) => {
                 let before = Snapshot::take(project, &[], &[], &[id]);
                 project.performance.layer_remove(id)?;
-                (Command::Restore(Box::new(before)), PERFORMANCE)
+                Command::Restore(Box::new(before))
             }
             Command::LayerMove { layer, index } => {
-                let from = project.performance.layer_move(layer, index)?;
-                (Command::LayerMove { layer, index: from }, PERFORMANCE)
+                Command::LayerMove { layer, index: p.layer_move(layer, index)? }
             }
             Command::LayerMute { layer, muted } => {
-                let l = project.performance.layer_mut(layer)?;
-                let old = std::mem::replace(&mut l.muted, muted);
-                (Command::LayerMute { layer, muted: old }, PERFORMANCE)
+                Command::LayerMute { layer, muted: p.layer_set_mute(layer, muted)? }
             }
             Command::LayerSolo { layer, solo } => {
-                let l = project.performance.layer_mut(layer)?;
-                let old = std::mem::replace(&mut l.solo, solo);
-                (Command::LayerSolo { layer, solo: old }, PERFORMANCE)
+                Command::LayerSolo { layer, solo: p.layer_set_solo(layer, solo)? }
             }
             Command::LayerWeight { layer, weight } => {
-                if !weight.is_finite() {
-                    return Err(LayerError::BadValue("weight must be finite").into());
-                }
-                let l = project.performance.layer_mut(layer)?;
-                let old = std::mem::replace(&mut l.weight, weight);
-                (Command::LayerWeight { layer, weight: old }, PERFORMANCE)
+                Command::LayerWeight { layer, weight: p.layer_set_weight(layer, weight)? }
             }
             Command::LayerMode { layer, mode } => {
-                let l = project.performance.layer_mut(layer)?;
-                let old = std::mem::replace(&mut l.mode, mode);
-                (Command::LayerMode { layer, mode: old }, PERFORMANCE)
+                Command::LayerMode { layer, mode: p.layer_set_mode(layer, mode)? }
             }
             Command::LayerRange { layer, range, fade_frames } => {
-                let l = project.performance.layer_mut(layer)?;
-                let mut edited = l.clone();
-                edited.range = range;
-                edited.fade_frames = fade_frames;
-                edited.validate()?;
-                let old = (l.range, l.fade_frames);
-                (l.range, l.fade_frames) = (range, fade_frames);
-                (Command::LayerRange { layer, range: old.0, fade_frames: old.1 }, PERFORMANCE)
+                let (range, fade_frames) = p.layer_set_range(layer, range, fade_frames)?;
+                Command::LayerRange { layer, range, fade_frames }
             }
             Command::LayerSmoothing { layer, smoothing } => {
-                let l = project.performance.layer_mut(layer)?;
-                let mut edited = l.clone();
-                edited.smoothing = smoothing;
-                edited.validate()?;
-                let old = std::mem::replace(&mut l.smoothing, smoothing);
-                (Command::LayerSmoothing { layer, smoothing: old }, PERFORMANCE)
+                let smoothing = p.layer_set_smoothing(layer, smoothing)?;
+                Command::LayerSmoothing { layer, smoothing }
             }
             Command::LayerRename { layer, name } => {
-                let l = project.performance.layer_mut(layer)?;
-                let old = std::mem::replace(&mut l.name, name);
-                (Command::LayerRename { layer, name: old }, PERFORMANCE)
+                Command::LayerRename { layer, name: p.layer_rename(layer, name)? }
             }
-            Command::LayerSource { layer, source } => replace_source(project, layer, source)?,
-            Command::LayerToKeys { layer, tolerance } => {
-                let l = project.performance.layer(layer)?;
-                let LayerSource::Path(path) = &l.source else {
-                    return Err(LayerError::NotPath.into());
-                };
-                if !(tolerance > 0.0 && tolerance.is_finite()) {
-                    return Err(LayerError::BadValue("tolerance must be positive").into());
-                }
-                let fps = f64::from(project.performance.timeline.fps);
-                let smoothed = crate::performance::smooth(&path.positions, l.smoothing, fps);
-                let mut curve = keys_from_path(path.start_frame, &smoothed, tolerance, None);
-                if l.periodic {
-                    curve = periodic_keys(path.start_frame, &smoothed, tolerance);
-                }
-                let (inverse, touched) = replace_source(project, layer, LayerSource::Keys(curve))?;
-                // Keys carry the smoothing already; the inverse restores both.
-                let l = project.performance.layer_mut(layer)?;
-                let smoothing = std::mem::replace(&mut l.smoothing, Smoothing::None);
-                let inverse =
-                    Command::Batch(vec![Command::LayerSmoothing { layer, smoothing }, inverse]);
-                (inverse, touched)
+            Command::LayerSource { layer, source } => {
+                Command::LayerSource { layer, source: p.layer_set_source(layer, source)? }
             }
+            Command::LayerToKeys { layer, tolerance } => layer_to_keys(p, layer, tolerance)?,
             Command::KeyAdd { layer, key } => {
-                let index = keys_mut(project, layer)?.insert(key)?;
-                (Command::KeyRemove { layer, index }, PERFORMANCE)
+                Command::KeyRemove { layer, index: p.key_add(layer, key)? }
             }
             Command::KeyMove { layer, index, key } => {
-                let curve = keys_mut(project, layer)?;
-                let old = *curve.keys.get(index).ok_or(KeyError::UnknownKey(index))?;
-                let new_index = curve.replace(index, key)?;
-                (Command::KeyMove { layer, index: new_index, key: old }, PERFORMANCE)
+                let (old, index) = p.key_move(layer, index, key)?;
+                Command::KeyMove { layer, index, key: old }
             }
             Command::KeyRemove { layer, index } => {
-                let curve = keys_mut(project, layer)?;
-                if curve.keys.len() == 1 {
-                    return Err(LayerError::Empty.into());
-                }
-                let key = curve.remove(index)?;
-                (Command::KeyAdd { layer, key }, PERFORMANCE)
+                Command::KeyAdd { layer, key: p.key_remove(layer, index)? }
             }
-            Command::Timeline(timeline) => {
-                if !FRAME_RATES.contains(&timeline.fps) {
-                    return Err(LayerError::FrameRate(timeline.fps).into());
-                }
-                if timeline.loop_range.is_some_and(|r| r.is_empty()) {
-                    return Err(LayerError::BadValue("loop range must have end > start").into());
-                }
-                let old = std::mem::replace(&mut project.performance.timeline, timeline);
-                (Command::Timeline(old), PERFORMANCE)
-            }
-            Command::Batch(commands) => {
-                let mut inverses = Vec::with_capacity(commands.len());
-                let mut touched = Touched::default();
-                for (step, command) in commands.into_iter().enumerate() {
-                    match command.apply(project, character) {
-                        Ok((inverse, t)) => {
-                            inverses.push(inverse);
-                            touched = touched.union(t);
-                        }
-                        Err(source) => {
-                            for inverse in inverses.into_iter().rev() {
-                                inverse.apply(project, character).expect("an inverse applies");
-                            }
-                            return Err(CommandError::Batch { step, source: Box::new(source) });
-                        }
-                    }
-                }
-                inverses.reverse();
-                (Command::Batch(inverses), touched)
-            }
-            Command::Restore(snapshot) => {
-                (Command::Restore(Box::new(snapshot.restore(project))), SETUP)
-            }
+            Command::Timeline(timeline) => Command::Timeline(p.timeline_set(timeline)?),
+            Command::Batch(commands) => return apply_batch(commands, project, character),
+            Command::Restore(snapshot) => Command::Restore(Box::new(snapshot.restore(project))),
         };
-        Ok(inverse)
+        Ok((inverse, touched))
     }
 }
 
-fn marker(set: &SpatialSet, id: SetId, index: usize) -> Result<&Marker, SetupError> {
-    set.markers.get(index).ok_or(SetupError::UnknownMarker { set: id, index })
-}
+const SETUP: Touched = Touched { setup: true, performance: true };
+const PERFORMANCE: Touched = Touched { setup: false, performance: true };
 
-fn keys_mut(project: &mut Project, layer: LayerId) -> Result<&mut KeyCurve, CommandError> {
-    match &mut project.performance.layer_mut(layer)?.source {
-        LayerSource::Keys(curve) => Ok(curve),
-        LayerSource::Path(_) => Err(LayerError::NotKeys.into()),
-    }
-}
-
-fn replace_source(
+fn manipulator_add(
     project: &mut Project,
-    layer: LayerId,
-    source: LayerSource,
+    character: &Character,
+    manipulator: Manipulator,
+) -> Result<Command, CommandError> {
+    let mut before = Snapshot::take(project, &[], &[], &[]);
+    let id = project.setup.manipulator_add(&character.skeleton, manipulator)?;
+    before.manipulators.push((id, None));
+    Ok(Command::Restore(Box::new(before)))
+}
+
+/// What a new set holds.
+enum NewSet {
+    Individual(Vec<ManipulatorId>),
+    Synchronizing(Vec<SetId>),
+}
+
+fn set_add(
+    project: &mut Project,
+    character: &Character,
+    name: &str,
+    kind: NewSet,
+    controller: DVec3,
+) -> Result<Command, CommandError> {
+    let mut before = Snapshot::take(project, &[], &[], &[]);
+    let setup = &mut project.setup;
+    let id = match kind {
+        NewSet::Individual(m) => setup.set_add_individual(character, name, m, controller)?,
+        NewSet::Synchronizing(c) => setup.set_add_synchronizing(character, name, c, controller)?,
+    };
+    before.sets.push((id, None));
+    Ok(Command::Restore(Box::new(before)))
+}
+
+/// A marker added, or, at an existing marker's place, that marker re-posed.
+fn marker_add(setup: &mut Setup, set: SetId, marker: Marker) -> Result<Command, CommandError> {
+    let old = setup.set(set)?.markers.clone();
+    Ok(match setup.marker_add(set, marker)? {
+        MarkerAdded::New(index) => Command::MarkerRemove { set, index },
+        MarkerAdded::Replaced(index) => {
+            Command::MarkerRepose { set, index, outputs: old[index].outputs.clone() }
+        }
+    })
+}
+
+fn layer_add(project: &mut Project, layer: Layer) -> Result<Command, CommandError> {
+    project.setup.set(layer.controller)?;
+    let mut before = Snapshot::take(project, &[], &[], &[]);
+    let id = project.performance.layer_add(layer)?;
+    before.layers.push((id, None));
+    Ok(Command::Restore(Box::new(before)))
+}
+
+/// Deletes a set with its layers; a synchronizing parent loses its column.
+fn set_remove(project: &mut Project, id: SetId) -> Result<Command, CommandError> {
+    project.setup.set(id)?;
+    let mut sets = vec![id];
+    sets.extend(project.setup.parent(id));
+    let layers: Vec<LayerId> = project.performance.layers_of(id).map(|(l, _)| l).collect();
+    let before = Snapshot::take(project, &sets, &[], &layers);
+    project.setup.set_remove(id)?;
+    for layer in layers {
+        project.performance.layer_remove(layer)?;
+    }
+    Ok(Command::Restore(Box::new(before)))
+}
+
+/// All the commands or none: a failing step undoes the ones before it.
+fn apply_batch(
+    commands: Vec<Command>,
+    project: &mut Project,
+    character: &Character,
 ) -> Result<(Command, Touched), CommandError> {
-    let l = project.performance.layer_mut(layer)?;
-    let mut edited = l.clone();
-    edited.source = source;
-    edited.validate()?;
-    let old = std::mem::replace(&mut l.source, edited.source);
-    Ok((Command::LayerSource { layer, source: old }, Touched { setup: false, performance: true }))
+    let mut inverses = Vec::with_capacity(commands.len());
+    let mut touched = Touched::default();
+    for (step, command) in commands.into_iter().enumerate() {
+        match command.apply(project, character) {
+            Ok((inverse, t)) => {
+                inverses.push(inverse);
+                touched = touched.union(t);
+            }
+            Err(error) => {
+                for inverse in inverses.into_iter().rev() {
+                    inverse.apply(project, character).expect("an inverse applies");
+                }
+                return Err(CommandError::Batch { step, error: Box::new(error) });
+            }
+        }
+    }
+    inverses.reverse();
+    Ok((Command::Batch(inverses), touched))
+}
+
+/// A recorded layer reduced to keys within `tolerance` scene units. The keys carry the
+/// smoothing, so the layer's own is cleared; the inverse restores both.
+fn layer_to_keys(
+    performance: &mut Performance,
+    layer: LayerId,
+    tolerance: f64,
+) -> Result<Command, CommandError> {
+    let l = performance.layer(layer)?;
+    let LayerSource::Path(path) = &l.source else {
+        return Err(LayerError::NotPath.into());
+    };
+    if !(tolerance > 0.0 && tolerance.is_finite()) {
+        return Err(LayerError::OutOfRange { what: "the key tolerance", value: tolerance }.into());
+    }
+    let fps = f64::from(performance.timeline.fps);
+    let smoothed = crate::performance::smooth(&path.positions, l.smoothing, fps);
+    let curve = if l.periodic {
+        periodic_keys(path.start_frame, &smoothed, tolerance)
+    } else {
+        keys_from_path(path.start_frame, &smoothed, tolerance, None)
+    };
+    let source = performance.layer_set_source(layer, LayerSource::Keys(curve))?;
+    let smoothing = performance.layer_set_smoothing(layer, Smoothing::None)?;
+    Ok(Command::Batch(vec![
+        Command::LayerSmoothing { layer, smoothing },
+        Command::LayerSource { layer, source },
+    ]))
 }
 
 /// Keys for a periodic layer: the drift-corrected path (as playback makes it) reduced as a

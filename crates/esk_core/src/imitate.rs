@@ -114,14 +114,18 @@ impl Role {
 /// Why a clip cannot be imitated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ImitateError {
-    #[error("no joint for {role} (looked for {looked}); pass --map {role}=JOINT")]
+    /// No joint goes by any of the role's usual names; name one for it.
+    #[error("no joint for {role} (looked for {looked})")]
     MissingRole { role: &'static str, looked: String },
-    #[error("--map {0}: no such joint in the clip")]
-    BadMap(String),
+    /// The joint named for a role is not in the clip.
+    #[error("no joint {joint:?} in the clip for {role}")]
+    UnknownJoint { role: &'static str, joint: String },
     #[error("the clip has {frames} frames, too few to find a cycle (need at least {needed})")]
     TooShort { frames: usize, needed: usize },
     #[error("building the imitation setup: {0}")]
-    Setup(String),
+    Setup(#[from] crate::setup::SetupError),
+    #[error("compiling the imitation setup: {0}")]
+    Compile(#[from] crate::evaluator::CompileError),
 }
 
 /// Joint per role.
@@ -136,11 +140,10 @@ pub fn map_roles(
     for role in Role::ALL {
         let chosen = overrides.iter().find(|(k, _)| k == role.key()).map(|(_, v)| v.as_str());
         let joint = match chosen {
-            Some(name) => Some(
-                skeleton
-                    .find(name)
-                    .ok_or_else(|| ImitateError::BadMap(format!("{}={name}", role.key())))?,
-            ),
+            Some(name) => Some(skeleton.find(name).ok_or_else(|| ImitateError::UnknownJoint {
+                role: role.key(),
+                joint: name.to_owned(),
+            })?),
             // Exact names first, then names made unique with a `#n` suffix (a glTF node sharing
             // its name with a mesh node, say).
             None => role.names().iter().find_map(|n| skeleton.find(n)).or_else(|| {
@@ -165,11 +168,45 @@ pub fn map_roles(
     Ok(map)
 }
 
-/// One imitation set: its name, its manipulators (ids in the setup) and their body parts.
-#[derive(Debug, Clone)]
-struct ImitationSet {
-    name: &'static str,
-    manipulators: Vec<ManipulatorId>,
+/// The four imitation sets: something per set, named after the set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImitationSets<T> {
+    /// Hips height and rotation, spine, chest.
+    pub spine: T,
+    /// Both legs: two-bone IK where the chain exists, else the leg joints.
+    pub legs: T,
+    /// Both arms, as the legs.
+    pub arms: T,
+    pub head: T,
+}
+
+impl<T> ImitationSets<T> {
+    /// Each set's value with the set's name, in build order.
+    pub fn named(&self) -> [(&'static str, &T); 4] {
+        [("Spine", &self.spine), ("Legs", &self.legs), ("Arms", &self.arms), ("Head", &self.head)]
+    }
+
+    fn try_map<U, E>(
+        &self,
+        mut f: impl FnMut(usize, &'static str, &T) -> Result<U, E>,
+    ) -> Result<ImitationSets<U>, E> {
+        let [spine, legs, arms, head] = self.named();
+        Ok(ImitationSets {
+            spine: f(0, spine.0, spine.1)?,
+            legs: f(1, legs.0, legs.1)?,
+            arms: f(2, arms.0, arms.1)?,
+            head: f(3, head.0, head.1)?,
+        })
+    }
+}
+
+/// What the imitation built for one set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SetSummary {
+    /// The set's manipulators, by name.
+    pub manipulators: Vec<String>,
+    /// The cycle frames chosen as its key poses (one marker each), ascending.
+    pub key_frames: Vec<usize>,
 }
 
 /// The clip's manipulator values per frame (what the imitation must reproduce).
@@ -207,11 +244,10 @@ fn values_at(
 fn build_rig(
     character: &Character,
     roles: &RoleMap,
-) -> Result<(Setup, Vec<ImitationSet>), ImitateError> {
+) -> Result<(Setup, ImitationSets<Vec<ManipulatorId>>), ImitateError> {
     let skeleton = &character.skeleton;
     let mut setup = Setup::new();
-    let err = |e: crate::setup::SetupError| ImitateError::Setup(e.to_string());
-    let add = |setup: &mut Setup, m: Manipulator| setup.manipulator_add(skeleton, m).map_err(err);
+    let add = |setup: &mut Setup, m: Manipulator| setup.manipulator_add(skeleton, m);
     let joint = |role: Role| roles[&role];
     let mut hips = Manipulator::joint(skeleton, joint(Role::Hips));
     // Height and rotation only: the clip's travel over the ground is not part of a cycle.
@@ -227,7 +263,7 @@ fn build_rig(
                 side: &str,
                 label: &str,
                 roles3: [Role; 3]|
-     -> Result<Vec<ManipulatorId>, ImitateError> {
+     -> Result<Vec<ManipulatorId>, crate::setup::SetupError> {
         let [upper, lower, end] = roles3.map(joint);
         let chain = skeleton.chain(upper, end);
         match chain {
@@ -259,13 +295,7 @@ fn build_rig(
     let mut head = Manipulator::joint(skeleton, joint(Role::Head));
     head.name = "head".into();
     let head_ids = vec![add(&mut setup, head)?];
-    let sets = vec![
-        ImitationSet { name: "Spine", manipulators: spine_ids },
-        ImitationSet { name: "Legs", manipulators: legs },
-        ImitationSet { name: "Arms", manipulators: arms },
-        ImitationSet { name: "Head", manipulators: head_ids },
-    ];
-    Ok((setup, sets))
+    Ok((setup, ImitationSets { spine: spine_ids, legs, arms, head: head_ids }))
 }
 
 /// The cycle: the lag in [0.4 s, 2.5 s] where the legs' pose best repeats, and the start
@@ -312,35 +342,75 @@ fn find_cycle(signal: &[Vec<f64>], fps: f64) -> Result<(usize, usize), ImitateEr
     Ok((start, period))
 }
 
+/// One channel's error in one variant.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelResult {
+    /// The manipulator's name.
+    pub manipulator: String,
+    /// `tx`, `ty`, `tz`, `rx`, `ry` or `rz`.
+    pub channel: &'static str,
+    /// Eq. 9 (positions) or Eq. 10 (angles), percent.
+    pub mape_percent: f64,
+    /// Samples Eq. 9 skipped (a reference value too near zero to divide by).
+    pub skipped: usize,
+}
+
 /// One variant's figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct VariantResult {
+    /// `linear`, `gaussian` or `hardy`.
     pub kernel: &'static str,
+    /// Whether the fit has the affine tail.
     pub tail: bool,
+    /// Whether the reference is the clip exaggerated by [`EXAGGERATION`].
     pub exaggerated: bool,
-    /// Per manipulator channel: (manipulator, channel, MAPE %, skipped samples).
-    pub channels: Vec<(String, &'static str, f64, usize)>,
+    /// Every channel the clip moves, in manipulator order.
+    pub channels: Vec<ChannelResult>,
+    /// Mean of the channels' MAPE, percent.
     pub mean_mape: f64,
     /// Mean range-normalised MAE over the channels, percent.
     pub mean_mae_percent: f64,
 }
 
-/// A channel over the cycle: (name, the clip's values, the imitation's), degrees for angles.
-pub type Curve = (String, Vec<f64>, Vec<f64>);
+/// A channel over the cycle: the clip's values and the imitation's, scene units or degrees.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelCurve {
+    /// `manipulator.channel`, e.g. `l_leg_ik.ty`.
+    pub channel: String,
+    pub clip: Vec<f64>,
+    pub imitation: Vec<f64>,
+}
 
 /// Everything `esk imitate` reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct Imitation {
+    /// The cycle's first frame in the clip.
     pub cycle_start: usize,
     pub cycle_frames: usize,
+    /// The clip's frame rate, Hz.
     pub fps: f64,
+    /// Upper plus lower leg at rest, scene units: the markers' circle radius.
     pub leg_length: f64,
-    /// Per set: its name, the cycle frames chosen as key poses, and its manipulators.
-    pub key_frames: Vec<(&'static str, Vec<usize>)>,
-    pub set_manipulators: Vec<(&'static str, Vec<String>)>,
+    /// Per set: its manipulators and key poses.
+    pub sets: ImitationSets<SetSummary>,
     pub variants: Vec<VariantResult>,
     /// The dense channel curves of the Hardy + tail natural run and the clip (for CSV/plots).
-    pub curves: Vec<Curve>,
+    pub curves: Vec<ChannelCurve>,
+}
+
+/// What every variant of one imitation shares.
+struct Experiment<'a> {
+    character: &'a Character,
+    /// The manipulators, no sets yet.
+    setup: &'a Setup,
+    sets: &'a ImitationSets<Vec<ManipulatorId>>,
+    key_frames: &'a ImitationSets<Vec<usize>>,
+    /// The clip's value of every manipulator (in `all_ids` order) per clip frame.
+    clip_values: &'a [Vec<ManipulatorValue>],
+    all_ids: &'a [ManipulatorId],
+    /// The clip frames of the cycle.
+    cycle: &'a [usize],
+    leg_length: f64,
 }
 
 const KERNELS: [(&str, Kernel); 3] =
@@ -394,7 +464,7 @@ pub fn imitate(
         })
         .collect();
     // The cycle from the leg channels (feet in hips space, or leg joint rotations).
-    let leg_ids = &sets[1].manipulators;
+    let leg_ids = &sets.legs;
     let signal: Vec<Vec<f64>> = clip_values
         .iter()
         .map(|values| {
@@ -424,10 +494,8 @@ pub fn imitate(
             })
             .collect()
     };
-    let mut key_frames = Vec::new();
-    for set in &sets {
-        let vectors: Vec<Vec<f64>> =
-            cycle.iter().map(|&f| pose_vector(f, &set.manipulators)).collect();
+    let key_frames = sets.try_map(|_, _, ids| -> Result<Vec<usize>, ImitateError> {
+        let vectors: Vec<Vec<f64>> = cycle.iter().map(|&f| pose_vector(f, ids)).collect();
         let d = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
         let mut chosen = vec![0usize];
         while chosen.len() < MAX_KEY_POSES {
@@ -448,8 +516,18 @@ pub fn imitate(
             chosen.push(far);
         }
         chosen.sort_unstable();
-        key_frames.push((set.name, chosen));
-    }
+        Ok(chosen)
+    })?;
+    let experiment = Experiment {
+        character,
+        setup: &setup0,
+        sets: &sets,
+        key_frames: &key_frames,
+        clip_values: &clip_values,
+        all_ids: &all_ids,
+        cycle: &cycle,
+        leg_length,
+    };
 
     let mut variants = Vec::new();
     let mut curves = Vec::new();
@@ -464,19 +542,7 @@ pub fn imitate(
                     },
                     ..SetOptions::default()
                 };
-                let run = run_variant(
-                    character,
-                    &setup0,
-                    &sets,
-                    &key_frames,
-                    &clip_values,
-                    &all_ids,
-                    &cycle,
-                    options,
-                    leg_length,
-                    exaggerated,
-                )?;
-                let (result, dense) = run;
+                let (result, dense) = run_variant(&experiment, options, exaggerated)?;
                 if !exaggerated && kernel_name == "hardy" && tail {
                     curves = dense;
                 }
@@ -484,48 +550,38 @@ pub fn imitate(
             }
         }
     }
-    let set_manipulators = sets
-        .iter()
-        .map(|set| {
-            let names = set
-                .manipulators
-                .iter()
-                .map(|id| setup0.manipulator(*id).map(|m| m.name.clone()).unwrap_or_default())
-                .collect();
-            (set.name, names)
-        })
-        .collect();
+    let sets = sets.try_map(|i, _, ids| -> Result<SetSummary, ImitateError> {
+        let manipulators = ids
+            .iter()
+            .map(|id| Ok(setup0.manipulator(*id)?.name.clone()))
+            .collect::<Result<_, ImitateError>>()?;
+        let key_frames = key_frames.named()[i].1.clone();
+        Ok(SetSummary { manipulators, key_frames })
+    })?;
     Ok(Imitation {
         cycle_start: start,
         cycle_frames: period,
         fps,
         leg_length,
-        key_frames,
-        set_manipulators,
+        sets,
         variants,
         curves,
     })
 }
 
-#[allow(clippy::too_many_arguments)]
 fn run_variant(
-    character: &Character,
-    setup0: &Setup,
-    sets: &[ImitationSet],
-    key_frames: &[(&'static str, Vec<usize>)],
-    clip_values: &[Vec<ManipulatorValue>],
-    all_ids: &[ManipulatorId],
-    cycle: &[usize],
+    experiment: &Experiment,
     options: SetOptions,
-    leg_length: f64,
     exaggerated: bool,
-) -> Result<(VariantResult, Vec<Curve>), ImitateError> {
+) -> Result<(VariantResult, Vec<ChannelCurve>), ImitateError> {
+    let Experiment { character, clip_values, all_ids, cycle, leg_length, .. } = *experiment;
     let period = cycle.len() as f64;
     let slot = |id: &ManipulatorId| all_ids.iter().position(|i| i == id).expect("listed");
-    let mut setup = setup0.clone();
+    let mut setup = experiment.setup.clone();
     let mut curves: Vec<(SetId, KeyCurve)> = Vec::new();
-    let err = |e: crate::setup::SetupError| ImitateError::Setup(e.to_string());
-    for (index, (set, (_, keys))) in sets.iter().zip(key_frames).enumerate() {
+    let sets = experiment.sets.named();
+    let key_frames = experiment.key_frames.named();
+    for (index, ((name, manipulators), (_, keys))) in sets.into_iter().zip(key_frames).enumerate() {
         // Markers on a circle in cycle-phase order, radius the leg length; each set's circle
         // stands apart so no two share a position.
         let centre = DVec3::new(3.0 * leg_length * index as f64, leg_length, 0.0);
@@ -533,19 +589,13 @@ fn run_variant(
             let angle = TAU * k as f64 / period;
             centre + leg_length * DVec3::new(angle.cos(), angle.sin(), 0.0)
         };
-        let id = setup
-            .set_add_individual(character, set.name, set.manipulators.clone(), centre)
-            .map_err(err)?;
-        setup.set_options(id, options).map_err(err)?;
+        let id = setup.set_add_individual(character, name, manipulators.clone(), centre)?;
+        setup.set_options(id, options)?;
         for &k in keys {
             // The markers hold the clip's own key poses in both runs; only the path changes.
-            let pose = set.manipulators.iter().map(|m| clip_values[cycle[k]][slot(m)]).collect();
-            setup
-                .marker_add(
-                    id,
-                    Marker { position: on_circle(k), outputs: MarkerOutputs::Pose(pose) },
-                )
-                .map_err(err)?;
+            let pose = manipulators.iter().map(|m| clip_values[cycle[k]][slot(m)]).collect();
+            let outputs = MarkerOutputs::Pose(pose);
+            setup.marker_add(id, Marker { position: on_circle(k), outputs })?;
         }
         // The controller passes through the markers at their key frames' times, nothing more;
         // exaggerated, the same path scaled about the markers' centroid.
@@ -557,8 +607,7 @@ fn run_variant(
             .collect();
         curves.push((id, KeyCurve::new(path, Interpolation::CatmullRom).cyclic(period)));
     }
-    let evaluator =
-        Evaluator::new(character, &setup).map_err(|e| ImitateError::Setup(e.to_string()))?;
+    let evaluator = Evaluator::new(character, &setup)?;
     let mut buffers = evaluator.buffers();
     let mut input = evaluator.rest_input();
     let manipulators: Vec<(ManipulatorId, Manipulator)> =
@@ -610,13 +659,19 @@ fn run_variant(
             mape_sum += mape;
             mae_sum += 100.0 * crate::metrics::range_normalised_mae(&o, &im);
             count += 1;
-            channels.push((m.name.clone(), names[c], mape, skipped));
+            let manipulator = m.name.clone();
+            channels.push(ChannelResult {
+                manipulator,
+                channel: names[c],
+                mape_percent: mape,
+                skipped,
+            });
             let scale = if c < 3 { 1.0 } else { 180.0 / PI };
-            dense.push((
-                format!("{}.{}", m.name, names[c]),
-                o.iter().map(|v| v * scale).collect(),
-                im.iter().map(|v| v * scale).collect(),
-            ));
+            dense.push(ChannelCurve {
+                channel: format!("{}.{}", m.name, names[c]),
+                clip: o.iter().map(|v| v * scale).collect(),
+                imitation: im.iter().map(|v| v * scale).collect(),
+            });
         }
     }
     let n = count.max(1) as f64;

@@ -8,7 +8,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::evaluator::Evaluator;
-use crate::keys::KeyCurve;
+use crate::keys::{ControllerKey, KeyCurve, KeyError};
 use crate::setup::SetId;
 
 /// Frame rates a project may use.
@@ -53,6 +53,16 @@ pub struct Timeline {
     /// Whether the clip is cyclic: recorded displacements are made periodic so it still loops.
     #[serde(default)]
     pub cyclic: bool,
+}
+
+impl Timeline {
+    /// The frame rate must be one of [`FRAME_RATES`]; a loop range must hold frames.
+    pub fn check(&self) -> Result<(), LayerError> {
+        if !FRAME_RATES.contains(&self.fps) {
+            return Err(LayerError::FrameRate(self.fps));
+        }
+        self.loop_range.as_ref().map_or(Ok(()), FrameRange::check)
+    }
 }
 
 impl Default for Timeline {
@@ -168,86 +178,155 @@ impl Layer {
 
     /// Checks the values a file or a command could get wrong.
     pub fn validate(&self) -> Result<(), LayerError> {
-        let finite = |v: f64| v.is_finite();
-        if !finite(self.weight) || !finite(self.fade_frames) || self.fade_frames < 0.0 {
-            return Err(LayerError::BadValue("weight and fade must be finite, fade ≥ 0"));
+        check_weight(self.weight)?;
+        check_fade(self.fade_frames)?;
+        if let Some(range) = self.range {
+            range.check()?;
         }
-        if let Some(range) = self.range
-            && range.is_empty()
-        {
-            return Err(LayerError::BadValue("range must have end > start"));
-        }
-        match self.smoothing {
-            Smoothing::None => {}
+        self.smoothing.check()?;
+        self.source.check()
+    }
+}
+
+impl FrameRange {
+    /// A punch or loop range must hold frames: finite, `end > start`.
+    pub fn check(&self) -> Result<(), LayerError> {
+        if self.is_empty() { Err(LayerError::EmptyRange(*self)) } else { Ok(()) }
+    }
+}
+
+impl Smoothing {
+    /// Gaussian σ and One Euro cut-offs must be positive and finite, β finite and ≥ 0.
+    pub fn check(&self) -> Result<(), LayerError> {
+        match *self {
+            Smoothing::None => Ok(()),
             Smoothing::Gaussian { sigma_frames } => {
-                if !(sigma_frames > 0.0 && sigma_frames.is_finite()) {
-                    return Err(LayerError::BadValue("Gaussian σ must be positive"));
-                }
+                positive(sigma_frames, "the Gaussian σ (frames)")
             }
             Smoothing::OneEuro { min_cutoff_hz, beta, derivative_cutoff_hz } => {
-                let ok = min_cutoff_hz > 0.0
-                    && derivative_cutoff_hz > 0.0
-                    && beta >= 0.0
-                    && [min_cutoff_hz, beta, derivative_cutoff_hz].iter().all(|v| v.is_finite());
-                if !ok {
-                    return Err(LayerError::BadValue("One Euro cut-offs must be positive"));
+                positive(min_cutoff_hz, "the One Euro minimum cut-off (Hz)")?;
+                positive(derivative_cutoff_hz, "the One Euro derivative cut-off (Hz)")?;
+                if beta.is_finite() && beta >= 0.0 {
+                    Ok(())
+                } else {
+                    Err(LayerError::OutOfRange { what: "the One Euro β", value: beta })
                 }
             }
         }
-        match &self.source {
+    }
+}
+
+impl LayerSource {
+    /// A path needs finite samples; keys must be finite, strictly increasing and, on a cyclic
+    /// curve, within one period.
+    pub fn check(&self) -> Result<(), LayerError> {
+        match self {
             LayerSource::Path(path) => {
                 if path.positions.is_empty() {
                     return Err(LayerError::Empty);
                 }
-                if !path.start_frame.is_finite() || !path.positions.iter().all(|p| p.is_finite()) {
-                    return Err(LayerError::BadValue("path positions must be finite"));
+                if !path.start_frame.is_finite() {
+                    return Err(LayerError::NonFinite { what: "the path's start frame" });
+                }
+                match path.positions.iter().position(|p| !p.is_finite()) {
+                    Some(sample) => Err(LayerError::NonFiniteSample { sample }),
+                    None => Ok(()),
                 }
             }
             LayerSource::Keys(curve) => {
-                if curve.keys.is_empty() {
+                let (Some(first), Some(last)) = (curve.keys.first(), curve.keys.last()) else {
                     return Err(LayerError::Empty);
-                }
-                let finite = curve.keys.iter().all(|k| {
+                };
+                let finite = |k: &ControllerKey| {
                     k.frame.is_finite()
                         && k.position.is_finite()
                         && k.tangent.is_none_or(|t| t.is_finite())
-                });
-                let sorted = curve.keys.windows(2).all(|w| w[0].frame < w[1].frame);
-                if !finite || !sorted {
-                    return Err(LayerError::BadValue(
-                        "keys must be finite and strictly increasing",
-                    ));
+                };
+                if let Some(index) = curve.keys.iter().position(|k| !finite(k)) {
+                    return Err(LayerError::NonFiniteKey { index });
                 }
-                if let Some(period) = curve.period
-                    && !(period > 0.0
-                        && curve.keys.last().map(|k| k.frame)
-                            < curve.keys.first().map(|k| k.frame + period))
-                {
-                    return Err(LayerError::BadValue(
-                        "a cyclic curve's keys must lie within one period",
-                    ));
+                if let Some(index) = curve.keys.windows(2).position(|w| w[0].frame >= w[1].frame) {
+                    return Err(LayerError::KeysOutOfOrder { index: index + 1 });
+                }
+                match curve.period {
+                    Some(period) if !(period > 0.0 && last.frame < first.frame + period) => {
+                        Err(LayerError::KeysBeyondPeriod { period, span: last.frame - first.frame })
+                    }
+                    _ => Ok(()),
                 }
             }
         }
-        Ok(())
     }
 }
 
-/// A layer that cannot be played.
+fn check_weight(weight: f64) -> Result<(), LayerError> {
+    if weight.is_finite() { Ok(()) } else { Err(LayerError::NonFinite { what: "the weight" }) }
+}
+
+fn check_fade(fade_frames: f64) -> Result<(), LayerError> {
+    if !fade_frames.is_finite() {
+        return Err(LayerError::NonFinite { what: "the fade" });
+    }
+    if fade_frames < 0.0 { Err(LayerError::NegativeFade(fade_frames)) } else { Ok(()) }
+}
+
+fn positive(value: f64, what: &'static str) -> Result<(), LayerError> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(LayerError::OutOfRange { what, value })
+    }
+}
+
+/// A layer, a performance or an edit of one that cannot be played. One variant per cause.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LayerError {
     #[error("no layer {0:?}")]
     Unknown(LayerId),
     #[error("the layer has no samples or keys")]
     Empty,
-    #[error("{0}")]
-    BadValue(&'static str),
+    #[error("{what} is not finite")]
+    NonFinite { what: &'static str },
+    #[error("sample {sample} of the recorded path is not finite")]
+    NonFiniteSample { sample: usize },
+    #[error("key {index} is not finite")]
+    NonFiniteKey { index: usize },
+    #[error("key {index} is not after key {}: keys must be in strictly increasing frames", .index - 1)]
+    KeysOutOfOrder { index: usize },
+    #[error(
+        "a cyclic curve's keys must lie within one period: they span {span} frames, the period \
+         is {period}"
+    )]
+    KeysBeyondPeriod { period: f64, span: f64 },
+    #[error("the fade is {0} frames; it must be ≥ 0")]
+    NegativeFade(f64),
+    #[error("{what} must be positive, got {value}")]
+    OutOfRange { what: &'static str, value: f64 },
+    #[error("the range {}..{} holds no frames (it needs a finite end > start)", .0.start, .0.end)]
+    EmptyRange(FrameRange),
+    #[error("stack position {index} is beyond the top of {len} layers")]
+    StackPosition { index: usize, len: usize },
+    #[error("two layers share id {0:?}")]
+    DuplicateId(LayerId),
+    #[error("layer id {id:?} is not below the file's id counter {next}")]
+    IdBeyondCounter { id: LayerId, next: u32 },
     #[error("frame rate {0} fps is not one of 24, 25, 30, 60")]
     FrameRate(u32),
     #[error("the layer is not a keyed curve")]
     NotKeys,
     #[error("the layer is not a recorded path")]
     NotPath,
+    #[error("a keyed curve keeps at least one key")]
+    LastKey,
+}
+
+/// A refused key edit: the layer, or the key within it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KeyEditError {
+    #[error(transparent)]
+    Layer(#[from] LayerError),
+    #[error(transparent)]
+    Key(#[from] KeyError),
 }
 
 /// A layer with its id, in a performance's stacking order.
@@ -268,9 +347,7 @@ pub struct Performance {
 impl Performance {
     /// An empty performance on `timeline`.
     pub fn new(timeline: Timeline) -> Result<Self, LayerError> {
-        if !FRAME_RATES.contains(&timeline.fps) {
-            return Err(LayerError::FrameRate(timeline.fps));
-        }
+        timeline.check()?;
         Ok(Self { timeline, layers: Vec::new(), next_layer: 0 })
     }
 
@@ -293,9 +370,118 @@ impl Performance {
         Ok(&self.layers[self.index_of(id)?].layer)
     }
 
-    pub(crate) fn layer_mut(&mut self, id: LayerId) -> Result<&mut Layer, LayerError> {
+    fn layer_mut(&mut self, id: LayerId) -> Result<&mut Layer, LayerError> {
         let index = self.index_of(id)?;
         Ok(&mut self.layers[index].layer)
+    }
+
+    /// Mutes or unmutes a layer; returns the old state.
+    pub fn layer_set_mute(&mut self, id: LayerId, muted: bool) -> Result<bool, LayerError> {
+        Ok(std::mem::replace(&mut self.layer_mut(id)?.muted, muted))
+    }
+
+    /// Solos or unsolos a layer; returns the old state.
+    pub fn layer_set_solo(&mut self, id: LayerId, solo: bool) -> Result<bool, LayerError> {
+        Ok(std::mem::replace(&mut self.layer_mut(id)?.solo, solo))
+    }
+
+    /// Sets a layer's weight (finite); returns the old one.
+    pub fn layer_set_weight(&mut self, id: LayerId, weight: f64) -> Result<f64, LayerError> {
+        let layer = self.layer_mut(id)?;
+        check_weight(weight)?;
+        Ok(std::mem::replace(&mut layer.weight, weight))
+    }
+
+    /// Sets how a layer combines with the ones below; returns the old mode.
+    pub fn layer_set_mode(
+        &mut self,
+        id: LayerId,
+        mode: LayerMode,
+    ) -> Result<LayerMode, LayerError> {
+        Ok(std::mem::replace(&mut self.layer_mut(id)?.mode, mode))
+    }
+
+    /// Sets a layer's punch range and fade (frames); returns the old pair.
+    pub fn layer_set_range(
+        &mut self,
+        id: LayerId,
+        range: Option<FrameRange>,
+        fade_frames: f64,
+    ) -> Result<(Option<FrameRange>, f64), LayerError> {
+        let layer = self.layer_mut(id)?;
+        range.as_ref().map_or(Ok(()), FrameRange::check)?;
+        check_fade(fade_frames)?;
+        let old = (layer.range, layer.fade_frames);
+        (layer.range, layer.fade_frames) = (range, fade_frames);
+        Ok(old)
+    }
+
+    /// Sets a layer's smoothing; returns the old one.
+    pub fn layer_set_smoothing(
+        &mut self,
+        id: LayerId,
+        smoothing: Smoothing,
+    ) -> Result<Smoothing, LayerError> {
+        let layer = self.layer_mut(id)?;
+        smoothing.check()?;
+        Ok(std::mem::replace(&mut layer.smoothing, smoothing))
+    }
+
+    /// Replaces what a layer plays (take → keys, or back); returns the old source.
+    pub fn layer_set_source(
+        &mut self,
+        id: LayerId,
+        source: LayerSource,
+    ) -> Result<LayerSource, LayerError> {
+        let layer = self.layer_mut(id)?;
+        source.check()?;
+        Ok(std::mem::replace(&mut layer.source, source))
+    }
+
+    /// Renames a layer; returns the old name.
+    pub fn layer_rename(&mut self, id: LayerId, name: String) -> Result<String, LayerError> {
+        Ok(std::mem::replace(&mut self.layer_mut(id)?.name, name))
+    }
+
+    /// A keyed layer's curve, to edit its keys (its own methods keep them in order).
+    fn keys_mut(&mut self, id: LayerId) -> Result<&mut KeyCurve, LayerError> {
+        match &mut self.layer_mut(id)?.source {
+            LayerSource::Keys(curve) => Ok(curve),
+            LayerSource::Path(_) => Err(LayerError::NotKeys),
+        }
+    }
+
+    /// Adds a key to a keyed layer; returns its index.
+    pub fn key_add(&mut self, id: LayerId, key: ControllerKey) -> Result<usize, KeyEditError> {
+        Ok(self.keys_mut(id)?.insert(key)?)
+    }
+
+    /// Replaces key `index` of a keyed layer (it may move in time and reorder); returns the
+    /// old key and the new key's index.
+    pub fn key_move(
+        &mut self,
+        id: LayerId,
+        index: usize,
+        key: ControllerKey,
+    ) -> Result<(ControllerKey, usize), KeyEditError> {
+        let curve = self.keys_mut(id)?;
+        let old = *curve.keys.get(index).ok_or(KeyError::UnknownKey(index))?;
+        Ok((old, curve.replace(index, key)?))
+    }
+
+    /// Removes key `index` of a keyed layer, which keeps at least one; returns it.
+    pub fn key_remove(&mut self, id: LayerId, index: usize) -> Result<ControllerKey, KeyEditError> {
+        let curve = self.keys_mut(id)?;
+        if curve.keys.len() == 1 && index == 0 {
+            return Err(LayerError::LastKey.into());
+        }
+        Ok(curve.remove(index)?)
+    }
+
+    /// Replaces the timeline (a listed frame rate, a loop range with frames); returns the old.
+    pub fn timeline_set(&mut self, timeline: Timeline) -> Result<Timeline, LayerError> {
+        timeline.check()?;
+        Ok(std::mem::replace(&mut self.timeline, timeline))
     }
 
     /// The id the next added layer gets.
@@ -321,8 +507,9 @@ impl Performance {
     /// Moves a layer to stack position `index` (0 = bottom); returns where it was.
     pub fn layer_move(&mut self, id: LayerId, index: usize) -> Result<usize, LayerError> {
         let from = self.index_of(id)?;
-        if index >= self.layers.len() {
-            return Err(LayerError::BadValue("stack position beyond the top"));
+        let len = self.layers.len();
+        if index >= len {
+            return Err(LayerError::StackPosition { index, len });
         }
         let entry = self.layers.remove(from);
         self.layers.insert(index, entry);
@@ -347,21 +534,15 @@ impl Performance {
 
     /// Checks every layer and the timeline (after loading a file).
     pub fn validate(&self) -> Result<(), (Option<LayerId>, LayerError)> {
-        if !FRAME_RATES.contains(&self.timeline.fps) {
-            return Err((None, LayerError::FrameRate(self.timeline.fps)));
-        }
-        if let Some(range) = self.timeline.loop_range
-            && range.is_empty()
-        {
-            return Err((None, LayerError::BadValue("loop range must have end > start")));
-        }
+        self.timeline.check().map_err(|e| (None, e))?;
         for (index, LayerEntry { id, layer }) in self.layers.iter().enumerate() {
             layer.validate().map_err(|e| (Some(*id), e))?;
             if id.0 >= self.next_layer {
-                return Err((Some(*id), LayerError::BadValue("layer id beyond the id counter")));
+                let next = self.next_layer;
+                return Err((Some(*id), LayerError::IdBeyondCounter { id: *id, next }));
             }
             if self.layers[..index].iter().any(|e| e.id == *id) {
-                return Err((Some(*id), LayerError::BadValue("two layers share this id")));
+                return Err((Some(*id), LayerError::DuplicateId(*id)));
             }
         }
         Ok(())

@@ -32,10 +32,10 @@ pub struct Project {
 /// A project that does not fit its character, with where.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProjectError {
-    #[error("{at}: {source}")]
-    Setup { at: String, source: SetupError },
-    #[error("{}: {source}", .layer.map_or("timeline".to_owned(), |l| format!("layer {}", l.0)))]
-    Layer { layer: Option<LayerId>, source: LayerError },
+    #[error("{at}: {error}")]
+    Setup { at: String, error: SetupError },
+    #[error("{}: {error}", .layer.map_or("timeline".to_owned(), |l| format!("layer {}", l.0)))]
+    Layer { layer: Option<LayerId>, error: LayerError },
     #[error("layer {layer} moves set {set}, which does not exist")]
     LayerTarget { layer: u32, set: u32 },
 }
@@ -54,10 +54,10 @@ impl Project {
     pub fn validate(&self, character: &Character) -> Result<(), ProjectError> {
         self.setup
             .validate(&character.skeleton)
-            .map_err(|(at, source)| ProjectError::Setup { at, source })?;
+            .map_err(|(at, error)| ProjectError::Setup { at, error })?;
         self.performance
             .validate()
-            .map_err(|(layer, source)| ProjectError::Layer { layer, source })?;
+            .map_err(|(layer, error)| ProjectError::Layer { layer, error })?;
         for (id, layer) in self.performance.layers() {
             if self.setup.set(layer.controller).is_err() {
                 return Err(ProjectError::LayerTarget { layer: id.0, set: layer.controller.0 });

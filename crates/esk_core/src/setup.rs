@@ -129,8 +129,13 @@ pub enum SetupError {
     Cycle(String),
     #[error("marker outputs do not match set {set:?}: expected {expected} {what}, got {found}")]
     OutputsMismatch { set: String, what: &'static str, expected: usize, found: usize },
-    #[error("marker position is not finite")]
-    NonFinite,
+    #[error("{what} is not finite")]
+    NonFinite { what: &'static str },
+    /// Manipulators belong to individual sets; a synchronizing set drives controllers.
+    #[error("set {0:?} synchronizes other sets' controllers; manipulators go in individual sets")]
+    NotIndividual(String),
+    #[error("manipulator {manipulator:?} is not in set {set:?}")]
+    NotInSet { manipulator: String, set: String },
 }
 
 /// The editable setup: manipulators and sets with stable ids.
@@ -350,7 +355,7 @@ impl Setup {
         controller: DVec3,
     ) -> Result<SetId, SetupError> {
         if !controller.is_finite() {
-            return Err(SetupError::NonFinite);
+            return Err(SetupError::NonFinite { what: "the controller position" });
         }
         let id = SetId(self.next_set);
         let set = SpatialSet {
@@ -383,16 +388,11 @@ impl Setup {
             return Err(SetupError::ManipulatorInUse(name, self.sets[&owner].name.clone()));
         }
         if !value.translation.is_finite() || !value.rotation.is_finite() {
-            return Err(SetupError::NonFinite);
+            return Err(SetupError::NonFinite { what: "the manipulator's value" });
         }
         let set = self.set_mut(id)?;
         let SetKind::Individual { manipulators } = &mut set.kind else {
-            return Err(SetupError::OutputsMismatch {
-                set: set.name.clone(),
-                what: "manipulator values",
-                expected: 0,
-                found: 1,
-            });
+            return Err(SetupError::NotIndividual(set.name.clone()));
         };
         manipulators.push(manipulator);
         for marker in &mut set.markers {
@@ -413,10 +413,10 @@ impl Setup {
         let name = self.manipulator(manipulator)?.name.clone();
         let set = self.set_mut(id)?;
         let SetKind::Individual { manipulators } = &mut set.kind else {
-            return Err(SetupError::UnknownManipulator(manipulator));
+            return Err(SetupError::NotIndividual(set.name.clone()));
         };
         let Some(column) = manipulators.iter().position(|m| *m == manipulator) else {
-            return Err(SetupError::ManipulatorInUse(name, "no set: it is not in this one".into()));
+            return Err(SetupError::NotInSet { manipulator: name, set: set.name.clone() });
         };
         if manipulators.len() == 1 {
             return Err(SetupError::EmptySet);
@@ -451,16 +451,18 @@ impl Setup {
         Ok(self.sets.remove(&id).expect("checked above"))
     }
 
-    /// Changes a set's interpolation settings.
-    pub fn set_options(&mut self, id: SetId, options: SetOptions) -> Result<(), SetupError> {
-        self.set_mut(id)?.options = options;
-        Ok(())
+    /// Changes a set's interpolation settings; returns the old ones.
+    pub fn set_options(
+        &mut self,
+        id: SetId,
+        options: SetOptions,
+    ) -> Result<SetOptions, SetupError> {
+        Ok(std::mem::replace(&mut self.set_mut(id)?.options, options))
     }
 
-    /// Renames a set's controller.
-    pub fn controller_rename(&mut self, id: SetId, name: &str) -> Result<(), SetupError> {
-        self.set_mut(id)?.controller_name = name.to_owned();
-        Ok(())
+    /// Renames a set's controller; returns the old name.
+    pub fn controller_rename(&mut self, id: SetId, name: &str) -> Result<String, SetupError> {
+        Ok(std::mem::replace(&mut self.set_mut(id)?.controller_name, name.to_owned()))
     }
 
     /// The set whose controller is called `name`.
@@ -468,13 +470,12 @@ impl Setup {
         self.sets.iter().find(|(_, s)| s.controller_name == name).map(|(id, _)| *id)
     }
 
-    /// Moves a set's resting controller position (set frame).
-    pub fn set_controller(&mut self, id: SetId, controller: DVec3) -> Result<(), SetupError> {
+    /// Moves a set's resting controller position (set frame); returns the old one.
+    pub fn set_controller(&mut self, id: SetId, controller: DVec3) -> Result<DVec3, SetupError> {
         if !controller.is_finite() {
-            return Err(SetupError::NonFinite);
+            return Err(SetupError::NonFinite { what: "the controller position" });
         }
-        self.set_mut(id)?.controller = controller;
-        Ok(())
+        Ok(std::mem::replace(&mut self.set_mut(id)?.controller, controller))
     }
 
     fn set_mut(&mut self, id: SetId) -> Result<&mut SpatialSet, SetupError> {
@@ -506,31 +507,29 @@ impl Setup {
         }
     }
 
-    /// Moves marker `index` of set `id` to `position` (set frame).
+    /// Moves marker `index` of set `id` to `position` (set frame); returns the old position.
     pub fn marker_move(
         &mut self,
         id: SetId,
         index: usize,
         position: DVec3,
-    ) -> Result<(), SetupError> {
+    ) -> Result<DVec3, SetupError> {
         if !position.is_finite() {
-            return Err(SetupError::NonFinite);
+            return Err(SetupError::NonFinite { what: "the marker position" });
         }
-        self.marker_mut(id, index)?.position = position;
-        Ok(())
+        Ok(std::mem::replace(&mut self.marker_mut(id, index)?.position, position))
     }
 
-    /// Replaces the outputs registered at marker `index`.
+    /// Replaces the outputs registered at marker `index`; returns the old outputs.
     pub fn marker_repose(
         &mut self,
         id: SetId,
         index: usize,
         outputs: MarkerOutputs,
-    ) -> Result<(), SetupError> {
+    ) -> Result<MarkerOutputs, SetupError> {
         let position = self.marker_mut(id, index)?.position;
         self.check_marker(id, &Marker { position, outputs: outputs.clone() })?;
-        self.marker_mut(id, index)?.outputs = outputs;
-        Ok(())
+        Ok(std::mem::replace(&mut self.marker_mut(id, index)?.outputs, outputs))
     }
 
     /// Deletes marker `index`.
@@ -546,7 +545,7 @@ impl Setup {
     fn check_marker(&self, id: SetId, marker: &Marker) -> Result<(), SetupError> {
         let set = self.set(id)?;
         if !marker.position.is_finite() {
-            return Err(SetupError::NonFinite);
+            return Err(SetupError::NonFinite { what: "the marker position" });
         }
         let (what, expected, found, finite) = match (&set.kind, &marker.outputs) {
             (SetKind::Individual { manipulators }, MarkerOutputs::Pose(values)) => (
@@ -577,7 +576,7 @@ impl Setup {
             });
         }
         if !finite {
-            return Err(SetupError::NonFinite);
+            return Err(SetupError::NonFinite { what: "the marker's outputs" });
         }
         Ok(())
     }
@@ -779,7 +778,7 @@ impl Setup {
                 return Err((at(), SetupError::UnknownSet(*id)));
             }
             if !set.controller.is_finite() {
-                return Err((at(), SetupError::NonFinite));
+                return Err((at(), SetupError::NonFinite { what: "the controller position" }));
             }
             match &set.kind {
                 SetKind::Individual { manipulators } => {

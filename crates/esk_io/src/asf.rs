@@ -139,10 +139,10 @@ impl AsfError {
 /// An ASF or AMC file that could not be read, naming the file.
 #[derive(Debug, thiserror::Error)]
 pub enum AsfFileError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: {source}")]
-    Parse { path: PathBuf, source: AsfError },
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
+    #[error("{path}: {error}")]
+    Parse { path: PathBuf, error: AsfError },
 }
 
 fn text(bytes: &[u8]) -> Result<&str, AsfError> {
@@ -292,10 +292,7 @@ impl Asf {
         }
         let last_line = lines.last().map_or(1, |l| l.0);
         if hierarchy.is_empty() && !asf.bones.is_empty() {
-            return Err(AsfError::Truncated {
-                line: last_line,
-                inside: "the file (no :hierarchy block)",
-            });
+            return Err(syntax(last_line, "the file ends without a :hierarchy block"));
         }
         asf.link(&hierarchy, last_line)?;
         Ok(asf)
@@ -364,8 +361,8 @@ impl Asf {
     /// Reads and parses an ASF file.
     pub fn read(path: &Path) -> Result<Self, AsfFileError> {
         let bytes = std::fs::read(path)
-            .map_err(|source| AsfFileError::Io { path: path.to_owned(), source })?;
-        Self::parse(&bytes).map_err(|source| AsfFileError::Parse { path: path.to_owned(), source })
+            .map_err(|error| AsfFileError::Io { path: path.to_owned(), error })?;
+        Self::parse(&bytes).map_err(|error| AsfFileError::Parse { path: path.to_owned(), error })
     }
 
     /// Parses an AMC motion for this skeleton.
@@ -437,9 +434,8 @@ impl Asf {
     /// Reads and parses an AMC file for this skeleton.
     pub fn read_amc(&self, path: &Path) -> Result<Amc, AsfFileError> {
         let bytes = std::fs::read(path)
-            .map_err(|source| AsfFileError::Io { path: path.to_owned(), source })?;
-        self.parse_amc(&bytes)
-            .map_err(|source| AsfFileError::Parse { path: path.to_owned(), source })
+            .map_err(|error| AsfFileError::Io { path: path.to_owned(), error })?;
+        self.parse_amc(&bytes).map_err(|error| AsfFileError::Parse { path: path.to_owned(), error })
     }
 
     /// The skeleton: a `root` joint, then one joint per bone at its start (its parent's end).

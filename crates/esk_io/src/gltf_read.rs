@@ -12,8 +12,8 @@ use serde::Serialize;
 /// A glTF file that could not be read: the file, and the JSON path or byte place.
 #[derive(Debug, thiserror::Error)]
 pub enum GltfError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     /// The gltf crate's parse or validation error names the JSON path (e.g. `accessors[3].count`).
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
@@ -225,8 +225,8 @@ pub struct GltfScene {
 impl GltfScene {
     /// Reads a `.glb` or `.gltf` (external buffers resolved beside it).
     pub fn read(path: &Path) -> Result<Self, GltfError> {
-        let bytes = std::fs::read(path)
-            .map_err(|source| GltfError::Io { path: path.to_owned(), source })?;
+        let bytes =
+            std::fs::read(path).map_err(|error| GltfError::Io { path: path.to_owned(), error })?;
         Self::parse(&bytes, path)
     }
 
@@ -242,6 +242,20 @@ impl GltfScene {
                 gltf::Error::Binary(b) => {
                     format!("GLB container (12-byte header at byte 0, then chunks): {b:?}")
                 }
+                // Each problem at its JSON path, in our words' case ("index out of bounds").
+                gltf::Error::Validation(problems) => problems
+                    .iter()
+                    .map(|(place, problem)| {
+                        format!("{place}: {}", lower_first(&problem.to_string()))
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; "),
+                gltf::Error::Deserialize(e) => format!(
+                    "not glTF JSON at line {} column {}: {}",
+                    e.line(),
+                    e.column(),
+                    crate::project::json_message(&e)
+                ),
                 other => other.to_string(),
             };
             GltfError::Invalid { path: path.to_owned(), message }
@@ -663,28 +677,12 @@ where
     Some(GltfChannel { node: c.target().node().index(), path, interpolation, times, values })
 }
 
-thread_local! {
-    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Runs `f`, turning a panic inside the gltf crate into an error: gltf 1.4.1's validator
-/// indexes some arrays unchecked, so malformed files can panic it. While `f` runs, this
-/// thread's panic messages are not printed (a hook installed once forwards every other panic
-/// to the previous hook).
+/// Runs `f`, turning a panic inside the gltf crate into an error: the last guard behind the
+/// checks that run before gltf 1.4.1 validates (its validator and readers index some arrays
+/// unchecked). A caught panic is a bug to pre-validate: its message still prints (library code
+/// leaves the process's panic hook alone) and the fuzz harness counts it as a failure.
 fn guarded<T>(path: &Path, f: impl FnOnce() -> Result<T, GltfError>) -> Result<T, GltfError> {
-    static HOOK: std::sync::Once = std::sync::Once::new();
-    HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if !QUIET.with(std::cell::Cell::get) {
-                previous(info);
-            }
-        }));
-    });
-    QUIET.with(|q| q.set(true));
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
-    QUIET.with(|q| q.set(false));
-    result.unwrap_or_else(|panic| {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|panic| {
         let why = panic
             .downcast_ref::<&str>()
             .map(|s| (*s).to_owned())
@@ -694,6 +692,11 @@ fn guarded<T>(path: &Path, f: impl FnOnce() -> Result<T, GltfError>) -> Result<T
             format!("malformed glTF the reader could not validate, place unknown ({why})");
         Err(GltfError::Invalid { path: path.to_owned(), message })
     })
+}
+
+fn lower_first(text: &str) -> String {
+    let mut chars = text.chars();
+    chars.next().map_or_else(String::new, |c| c.to_lowercase().chain(chars).collect())
 }
 
 /// The BIN chunk, data URIs and external files, each checked against its declared length.

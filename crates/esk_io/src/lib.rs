@@ -11,6 +11,7 @@ mod gltf_read;
 mod gltf_write;
 mod motion;
 pub mod project;
+pub mod script;
 
 pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, CGSPEED_TO_ASF, Dof};
 pub use bvh::{
@@ -23,4 +24,7 @@ pub use gltf_read::{
     linear_to_srgb, srgb_to_linear,
 };
 pub use gltf_write::{write_glb, write_scene_glb};
-pub use motion::{Motion, MotionError, MotionReadError, MotionReadOptions, sibling_asf};
+pub use motion::{
+    Motion, MotionError, MotionReadError, MotionReadOptions, SiblingAsfError, sibling_asf,
+};
+pub use script::{Script, ScriptError, ScriptTake};

@@ -36,11 +36,29 @@ pub enum MotionReadError {
     #[error(transparent)]
     Gltf(#[from] GltfError),
     #[error(transparent)]
-    Asf(#[from] AsfFileError),
-    #[error("{path}: {source}")]
-    Motion { path: PathBuf, source: MotionError },
-    #[error("{path}: {message}")]
-    Other { path: PathBuf, message: String },
+    AsfFile(#[from] AsfFileError),
+    #[error("{path}: {error}")]
+    Motion { path: PathBuf, error: MotionError },
+    #[error("{path}: no clip called {name:?}")]
+    NoClipNamed { path: PathBuf, name: String },
+    #[error("{path}: the frame rate must be positive, got {fps}")]
+    BadRate { path: PathBuf, fps: f64 },
+    /// An `.amc` take needs its skeleton: one `.asf` beside it, or named.
+    #[error("{path}: {error}")]
+    Asf { path: PathBuf, error: SiblingAsfError },
+    #[error("{path}: motion is read from .bvh, .glb, .gltf or .amc files")]
+    Unsupported { path: PathBuf },
+}
+
+/// Why the `.asf` skeleton of an `.amc` take could not be found beside it.
+#[derive(Debug, thiserror::Error)]
+pub enum SiblingAsfError {
+    #[error("listing {dir}: {error}")]
+    List { dir: PathBuf, error: std::io::Error },
+    #[error("no .asf skeleton beside it")]
+    None,
+    #[error("{0} .asf files beside it")]
+    Several(usize),
 }
 
 /// Frames of joint local transforms at a fixed rate.
@@ -146,7 +164,6 @@ impl Motion {
         path: &Path,
         options: &MotionReadOptions,
     ) -> Result<(Self, Vec<String>), MotionReadError> {
-        let other = |message: String| MotionReadError::Other { path: path.to_owned(), message };
         let extension =
             path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         let (mut motion, warnings) = match extension.as_str() {
@@ -169,27 +186,31 @@ impl Motion {
                             .clips
                             .iter()
                             .position(|c| c.name.as_deref() == Some(name))
-                            .ok_or_else(|| other(format!("no clip called {name:?}")))?,
+                            .ok_or_else(|| MotionReadError::NoClipNamed {
+                                path: path.to_owned(),
+                                name: name.clone(),
+                            })?,
                     },
                 };
                 let fps = options.fps.unwrap_or_else(|| key_rate(&scene, clip));
                 Self::from_gltf(&scene, clip, options.skin, fps)
-                    .map_err(|source| MotionReadError::Motion { path: path.to_owned(), source })?
+                    .map_err(|error| MotionReadError::Motion { path: path.to_owned(), error })?
             }
             "amc" => {
                 let fps = options.fps.unwrap_or(120.0);
                 if !(fps.is_finite() && fps > 0.0) {
-                    return Err(other(format!("the frame rate must be positive, got {fps}")));
+                    return Err(MotionReadError::BadRate { path: path.to_owned(), fps });
                 }
                 let asf_path = match &options.asf {
                     Some(asf) => asf.clone(),
-                    None => sibling_asf(path).map_err(other)?,
+                    None => sibling_asf(path)
+                        .map_err(|error| MotionReadError::Asf { path: path.to_owned(), error })?,
                 };
                 let asf = Asf::read(&asf_path)?;
                 let amc = asf.read_amc(path)?;
                 (Self::from_asf_amc(&asf, &amc, 1.0 / fps), Vec::new())
             }
-            _ => return Err(other("motion is read from .bvh, .glb, .gltf or .amc files".into())),
+            _ => return Err(MotionReadError::Unsupported { path: path.to_owned() }),
         };
         if let Some(scale) = options.scale {
             motion.scale(scale);
@@ -345,16 +366,16 @@ fn key_rate(scene: &GltfScene, clip: usize) -> f64 {
 }
 
 /// The only `.asf` file in the folder of `amc`.
-pub fn sibling_asf(amc: &Path) -> Result<PathBuf, String> {
+pub fn sibling_asf(amc: &Path) -> Result<PathBuf, SiblingAsfError> {
     let dir = amc.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| format!("listing {}: {e}", dir.display()))?
+        .map_err(|error| SiblingAsfError::List { dir: dir.to_owned(), error })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("asf")))
         .collect();
     match found.len() {
         1 => Ok(found.remove(0)),
-        0 => Err("no .asf skeleton beside it; pass --asf".into()),
-        _ => Err("several .asf files beside it; pass --asf".into()),
+        0 => Err(SiblingAsfError::None),
+        n => Err(SiblingAsfError::Several(n)),
     }
 }

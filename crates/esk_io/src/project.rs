@@ -3,7 +3,7 @@
 //! journal that makes a crash mid-take lose at most the last second.
 
 use std::fs::File;
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use esk_core::creatures::{Creature, GENERATOR_VERSION};
@@ -29,28 +29,62 @@ pub const JOURNAL_FLUSH_INTERVAL_S: f64 = 0.5;
 /// Why a project could not be opened or saved. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ProjectFileError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
     Json { path: PathBuf, line: usize, column: usize, message: String },
-    #[error("{path}: not an esk project (its \"format\" is {found:?}, expected \"esk-project\")")]
+    #[error(
+        "{path}: not an esk project ({}, expected \"esk-project\")",
+        .found.as_ref().map_or("it has no \"format\"".to_owned(), |f| format!("its \"format\" is {f:?}"))
+    )]
     NotAProject { path: PathBuf, found: Option<String> },
     #[error(
         "{path}: project version {version} is newer than this esk reads (up to {PROJECT_VERSION}); \
          update esk — the file was not changed"
     )]
     Newer { path: PathBuf, version: u32 },
-    #[error("{path}: migrating from version {from}: {message}")]
-    Migration { path: PathBuf, from: u32, message: String },
-    #[error("{path}: {source}")]
-    Invalid { path: PathBuf, source: ProjectError },
-    #[error("{path}: character: {message}")]
-    Character { path: PathBuf, message: String },
+    #[error("{path}: migrating from version {from}: {error}")]
+    Migration { path: PathBuf, from: u32, error: MigrationError },
+    #[error("{path}: {error}")]
+    Invalid { path: PathBuf, error: ProjectError },
+    #[error("{path}: no built-in creature {builtin:?} (try {})", Creature::ALL.map(Creature::name).join(", "))]
+    UnknownCreature { path: PathBuf, builtin: String },
+    /// The character file the project names could not be read.
+    #[error("{path}: character: {error}")]
+    Character { path: PathBuf, error: CharacterFileError },
     #[error(
         "{path}: character file {file} changed since the project was saved (sha256 {found}, \
          expected {expected}); the setup may not fit it"
     )]
     CharacterChanged { path: PathBuf, file: String, expected: String, found: String },
+}
+
+/// Why a file older than [`PROJECT_VERSION`] could not be brought up to it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MigrationError {
+    #[error("no migration from version {0}")]
+    NoStep(u32),
+    /// A field the old version must have is missing or of the wrong type.
+    #[error("{field} {problem} in version {version}")]
+    Field { version: u32, field: &'static str, problem: &'static str },
+    #[error("performance.layers: key {0:?} is not a layer id")]
+    LayerKey(String),
+    /// The migrated JSON does not read as the current version.
+    #[error("{0}")]
+    Json(String),
+}
+
+/// Why a character file (glTF or BVH) could not give a character.
+#[derive(Debug, thiserror::Error)]
+pub enum CharacterFileError {
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
+    #[error(transparent)]
+    Gltf(#[from] crate::GltfError),
+    #[error("{path}: {error}")]
+    Bvh { path: PathBuf, error: crate::BvhError },
+    #[error("{path}: not a .glb, .gltf or .bvh file")]
+    Unsupported { path: PathBuf },
 }
 
 /// A project opened from disk.
@@ -147,8 +181,15 @@ fn json_error(path: &Path, e: &serde_json::Error) -> ProjectFileError {
         path: path.to_owned(),
         line: e.line(),
         column: e.column(),
-        message: e.to_string(),
+        message: json_message(e),
     }
+}
+
+/// serde_json's message without its " at line L column C" (errors here put the place first).
+pub(crate) fn json_message(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    text.strip_suffix(&suffix).map_or(text.clone(), str::to_owned)
 }
 
 /// Parses project text (any supported version) without resolving the character. Returns the
@@ -174,27 +215,25 @@ pub fn parse(text: &str, path: &Path) -> Result<(Project, u32, u32), ProjectFile
     } else {
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| json_error(path, &e))?;
-        let value = migrate(value, version).map_err(|message| ProjectFileError::Migration {
-            path: path.to_owned(),
-            from: version,
-            message,
-        })?;
-        serde_json::from_value(value).map_err(|e| ProjectFileError::Migration {
-            path: path.to_owned(),
-            from: version,
-            message: e.to_string(),
-        })?
+        let migration =
+            |error| ProjectFileError::Migration { path: path.to_owned(), from: version, error };
+        let value = migrate(value, version).map_err(migration)?;
+        serde_json::from_value(value)
+            .map_err(|e| migration(MigrationError::Json(json_message(&e))))?
     };
     Ok((project, version, solver_version))
 }
 
 /// Brings a parsed file of `version` up to [`PROJECT_VERSION`], one step per version.
-pub fn migrate(mut value: serde_json::Value, version: u32) -> Result<serde_json::Value, String> {
+pub fn migrate(
+    mut value: serde_json::Value,
+    version: u32,
+) -> Result<serde_json::Value, MigrationError> {
     let mut version = version;
     while version < PROJECT_VERSION {
         value = match version {
             1 => v1_to_v2(value)?,
-            v => return Err(format!("no migration from version {v}")),
+            v => return Err(MigrationError::NoStep(v)),
         };
         version += 1;
     }
@@ -203,14 +242,14 @@ pub fn migrate(mut value: serde_json::Value, version: u32) -> Result<serde_json:
 
 /// v1 → v2: `performance.layers` from `{"<id>": layer}` (stacked in id order) to
 /// `[{"id": id, "layer": layer}]` in that order.
-fn v1_to_v2(mut value: serde_json::Value) -> Result<serde_json::Value, String> {
-    let layers = value.pointer_mut("/performance/layers").ok_or("performance.layers is missing")?;
-    let map = layers.as_object().ok_or("performance.layers is not an object in version 1")?;
+fn v1_to_v2(mut value: serde_json::Value) -> Result<serde_json::Value, MigrationError> {
+    let field =
+        |problem| MigrationError::Field { version: 1, field: "performance.layers", problem };
+    let layers = value.pointer_mut("/performance/layers").ok_or(field("is missing"))?;
+    let map = layers.as_object().ok_or(field("is not an object"))?;
     let mut entries = Vec::with_capacity(map.len());
     for (key, layer) in map {
-        let id: u32 = key
-            .parse()
-            .map_err(|_| format!("performance.layers: key {key:?} is not a layer id"))?;
+        let id: u32 = key.parse().map_err(|_| MigrationError::LayerKey(key.clone()))?;
         entries.push((id, layer.clone()));
     }
     entries.sort_by_key(|(id, _)| *id);
@@ -232,16 +271,14 @@ pub fn resolve_character(
 ) -> Result<(Character, Vec<String>), ProjectFileError> {
     let mut warnings = Vec::new();
     let character_error =
-        |message: String| ProjectFileError::Character { path: path.to_owned(), message };
+        |error: CharacterFileError| ProjectFileError::Character { path: path.to_owned(), error };
     match source {
         CharacterSource::Builtin { builtin, generator_version } => {
-            let creature = Creature::from_name(builtin).ok_or_else(|| {
-                let names: Vec<&str> = Creature::ALL.iter().map(|c| c.name()).collect();
-                character_error(format!(
-                    "no built-in creature {builtin:?} (try {})",
-                    names.join(", ")
-                ))
-            })?;
+            let creature =
+                Creature::from_name(builtin).ok_or_else(|| ProjectFileError::UnknownCreature {
+                    path: path.to_owned(),
+                    builtin: builtin.clone(),
+                })?;
             if *generator_version != GENERATOR_VERSION {
                 warnings.push(format!(
                     "the built-in {builtin} was generated by version {generator_version}, this esk \
@@ -252,8 +289,9 @@ pub fn resolve_character(
         }
         CharacterSource::File { file, sha256 } => {
             let full = project_dir.join(file);
-            let bytes = std::fs::read(&full)
-                .map_err(|e| character_error(format!("{}: {e}", full.display())))?;
+            let bytes = std::fs::read(&full).map_err(|error| {
+                character_error(CharacterFileError::Io { path: full.clone(), error })
+            })?;
             let found = sha256_hex(&bytes);
             if &found != sha256 {
                 return Err(ProjectFileError::CharacterChanged {
@@ -269,13 +307,15 @@ pub fn resolve_character(
 }
 
 /// A character (skeleton and rest pose) from a glTF or BVH file's bytes.
-pub fn character_from_file(path: &Path, bytes: &[u8]) -> Result<Character, String> {
+pub fn character_from_file(path: &Path, bytes: &[u8]) -> Result<Character, CharacterFileError> {
     let name = path.file_stem().and_then(|n| n.to_str()).unwrap_or("character");
     let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let skeleton = match extension.as_str() {
-        "glb" | "gltf" => GltfScene::parse(bytes, path).map_err(|e| e.to_string())?.skeleton(),
-        "bvh" => Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?.skeleton(),
-        _ => return Err(format!("{}: not a .glb, .gltf or .bvh file", path.display())),
+        "glb" | "gltf" => GltfScene::parse(bytes, path)?.skeleton(),
+        "bvh" => Bvh::parse(bytes)
+            .map_err(|error| CharacterFileError::Bvh { path: path.to_owned(), error })?
+            .skeleton(),
+        _ => return Err(CharacterFileError::Unsupported { path: path.to_owned() }),
     };
     Ok(Character::new(name, skeleton))
 }
@@ -283,7 +323,7 @@ pub fn character_from_file(path: &Path, bytes: &[u8]) -> Result<Character, Strin
 /// Opens a project: parses (migrating older versions), resolves and checks the character,
 /// validates the setup and performance against it, and collects journaled takes.
 pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
-    let io = |source| ProjectFileError::Io { path: path.to_owned(), source };
+    let io = |error| ProjectFileError::Io { path: path.to_owned(), error };
     let bytes = std::fs::read(path).map_err(io)?;
     let text = std::str::from_utf8(&bytes).map_err(|e| ProjectFileError::Json {
         path: path.to_owned(),
@@ -296,7 +336,7 @@ pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
     let (character, mut warnings) = resolve_character(&project.character, dir, path)?;
     project
         .validate(&character)
-        .map_err(|source| ProjectFileError::Invalid { path: path.to_owned(), source })?;
+        .map_err(|error| ProjectFileError::Invalid { path: path.to_owned(), error })?;
     if file_version < PROJECT_VERSION {
         warnings.push(format!(
             "migrated from project version {file_version} to {PROJECT_VERSION}; saving writes \
@@ -358,7 +398,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// Refuses to replace a file that is not a project this esk can read, so a corrupt or newer
 /// file is never overwritten. Returns the SHA-256 of what was written.
 pub fn save(path: &Path, project: &Project) -> Result<String, ProjectFileError> {
-    let io = |source| ProjectFileError::Io { path: path.to_owned(), source };
+    let io = |error| ProjectFileError::Io { path: path.to_owned(), error };
     match std::fs::read(path) {
         Ok(existing) => {
             let text = String::from_utf8_lossy(&existing);
@@ -373,7 +413,7 @@ pub fn save(path: &Path, project: &Project) -> Result<String, ProjectFileError> 
     match std::fs::remove_file(journal_path(path)) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-        Err(e) => return Err(ProjectFileError::Io { path: journal_path(path), source: e }),
+        Err(e) => return Err(ProjectFileError::Io { path: journal_path(path), error: e }),
     }
     Ok(sha256_hex(text.as_bytes()))
 }
@@ -426,15 +466,21 @@ pub struct JournalContents {
 /// Reads a journal; `None` if there is none. A torn final line is skipped; damage elsewhere is
 /// an error naming the line.
 pub fn read_journal(path: &Path) -> Result<Option<JournalContents>, ProjectFileError> {
-    let file = match File::open(path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(ProjectFileError::Io { path: path.to_owned(), source: e }),
-    };
-    let lines: Vec<String> = BufReader::new(file)
-        .lines()
-        .collect::<Result<_, _>>()
-        .map_err(|e| ProjectFileError::Io { path: path.to_owned(), source: e })?;
+    match std::fs::read(path) {
+        Ok(bytes) => parse_journal(&bytes, path).map(Some),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(ProjectFileError::Io { path: path.to_owned(), error: e }),
+    }
+}
+
+/// Parses a journal's bytes; `path` names it in errors.
+pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, ProjectFileError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = 1 + bytes[..e.valid_up_to()].iter().filter(|b| **b == b'\n').count();
+        let message = "not UTF-8 text".to_owned();
+        ProjectFileError::Json { path: path.to_owned(), line, column: 1, message }
+    })?;
+    let lines: Vec<&str> = text.lines().collect();
     let mut contents =
         JournalContents { base_sha256: String::new(), takes: Vec::new(), torn_tail: false };
     for (index, line) in lines.iter().enumerate() {
@@ -449,7 +495,7 @@ pub fn read_journal(path: &Path) -> Result<Option<JournalContents>, ProjectFileE
                     path: path.to_owned(),
                     line: index + 1,
                     column: e.column(),
-                    message: e.to_string(),
+                    message: json_message(&e),
                 });
             }
         };
@@ -467,7 +513,7 @@ pub fn read_journal(path: &Path) -> Result<Option<JournalContents>, ProjectFileE
             _ => return Err(journal_order(path, index)),
         }
     }
-    Ok(Some(contents))
+    Ok(contents)
 }
 
 fn journal_order(path: &Path, index: usize) -> ProjectFileError {
@@ -495,7 +541,7 @@ impl Journal {
     /// hash to `base_sha256`. An existing journal from the same save is appended to.
     pub fn open(project_path: &Path, base_sha256: &str) -> Result<Self, ProjectFileError> {
         let path = journal_path(project_path);
-        let io = |source| ProjectFileError::Io { path: path.clone(), source };
+        let io = |error| ProjectFileError::Io { path: path.clone(), error };
         let continuing = matches!(read_journal(&path), Ok(Some(j)) if j.base_sha256 == base_sha256 && !j.torn_tail);
         let mut file = std::fs::OpenOptions::new()
             .create(true)
@@ -517,7 +563,7 @@ impl Journal {
     }
 
     fn io(&self) -> impl Fn(std::io::Error) -> ProjectFileError + '_ {
-        |source| ProjectFileError::Io { path: self.path.clone(), source }
+        |error| ProjectFileError::Io { path: self.path.clone(), error }
     }
 
     /// Starts a take (call once recording starts).

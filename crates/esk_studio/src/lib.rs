@@ -32,8 +32,12 @@ pub enum StudioError {
     Project(#[from] esk_io::project::ProjectFileError),
     #[error(transparent)]
     Session(#[from] esk_core::SessionError),
-    #[error("{0}")]
-    Character(String),
+    #[error(transparent)]
+    Character(#[from] esk_io::project::CharacterFileError),
+    #[error(transparent)]
+    Setup(#[from] esk_core::SetupError),
+    #[error(transparent)]
+    Layer(#[from] esk_core::performance::LayerError),
     #[error("the window could not open: {0}")]
     Window(String),
 }
@@ -49,10 +53,10 @@ fn is_character_file(path: &Path) -> bool {
 pub fn studio_for(path: Option<&Path>) -> Result<Studio, StudioError> {
     match path {
         Some(path) if is_character_file(path) => {
-            let bytes = std::fs::read(path)
-                .map_err(|e| StudioError::Character(format!("{}: {e}", path.display())))?;
-            let character = esk_io::project::character_from_file(path, &bytes)
-                .map_err(StudioError::Character)?;
+            let bytes = std::fs::read(path).map_err(|error| {
+                esk_io::project::CharacterFileError::Io { path: path.to_owned(), error }
+            })?;
+            let character = esk_io::project::character_from_file(path, &bytes)?;
             let file = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
             let project = Project {
                 character: CharacterSource::File {
@@ -60,8 +64,7 @@ pub fn studio_for(path: Option<&Path>) -> Result<Studio, StudioError> {
                     sha256: esk_io::project::sha256_hex(&bytes),
                 },
                 setup: Setup::new(),
-                performance: Performance::new(Timeline::default())
-                    .map_err(|e| StudioError::Character(e.to_string()))?,
+                performance: Performance::new(Timeline::default())?,
             };
             let dir = project_dir(path);
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("character");
@@ -102,9 +105,7 @@ pub fn studio_for_creature(creature: Creature) -> Result<Studio, StudioError> {
     let built = creature.build();
     let mut setup = Setup::new();
     for manipulator in built.manipulators {
-        setup
-            .manipulator_add(&built.character.skeleton, manipulator)
-            .map_err(|e| StudioError::Character(e.to_string()))?;
+        setup.manipulator_add(&built.character.skeleton, manipulator)?;
     }
     let project = Project {
         character: CharacterSource::Builtin {
@@ -112,8 +113,7 @@ pub fn studio_for_creature(creature: Creature) -> Result<Studio, StudioError> {
             generator_version: GENERATOR_VERSION,
         },
         setup,
-        performance: Performance::new(Timeline::default())
-            .map_err(|e| StudioError::Character(e.to_string()))?,
+        performance: Performance::new(Timeline::default())?,
     };
     let character = built.character;
     let body = Some(Body::builtin(creature, &character.rest_model));

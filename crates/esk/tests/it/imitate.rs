@@ -27,29 +27,32 @@ fn mean(result: &serde_json::Value, kernel: &str, tail: bool, exaggerated: bool,
 #[allow(clippy::unwrap_used)] // test helper
 fn check(name: &str, result: &serde_json::Value) {
     let cycle = result["cycle_frames"].as_u64().unwrap() as usize;
-    let key_frames = result["key_frames"].as_array().unwrap();
-    assert_eq!(key_frames.len(), 4, "Spine, Legs, Arms, Head");
-    let sets = result["set_manipulators"].as_array().unwrap();
-    for (entry, set) in key_frames.iter().zip(sets) {
-        let frames: Vec<usize> =
-            entry[1].as_array().unwrap().iter().map(|f| f.as_u64().unwrap() as usize).collect();
-        assert!(!frames.is_empty() && frames.len() <= 6, "{name}: {entry}");
+    let sets = result["sets"].as_object().unwrap();
+    assert_eq!(sets.keys().collect::<Vec<_>>(), ["arms", "head", "legs", "spine"]);
+    for set in sets.values() {
+        let frames: Vec<usize> = set["key_frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f.as_u64().unwrap() as usize)
+            .collect();
+        assert!(!frames.is_empty() && frames.len() <= 6, "{name}: {set}");
         assert!(frames.iter().all(|&f| f < cycle));
         // At its key frames the imitation (Hardy + tail, natural) is the clip, to rounding.
-        for manipulator in set[1].as_array().unwrap() {
+        for manipulator in set["manipulators"].as_array().unwrap() {
             let prefix = format!("{}.", manipulator.as_str().unwrap());
             for curve in result["curves"].as_array().unwrap() {
-                if !curve[0].as_str().unwrap().starts_with(&prefix) {
+                if !curve["channel"].as_str().unwrap().starts_with(&prefix) {
                     continue;
                 }
                 let (original, imitated) =
-                    (curve[1].as_array().unwrap(), curve[2].as_array().unwrap());
+                    (curve["clip"].as_array().unwrap(), curve["imitation"].as_array().unwrap());
                 for &f in &frames {
                     let (o, i) = (original[f].as_f64().unwrap(), imitated[f].as_f64().unwrap());
                     assert!(
                         (o - i).abs() < 1e-6 * (1.0 + o.abs()),
                         "{name} {} frame {f}: {o} vs {i}",
-                        curve[0]
+                        curve["channel"]
                     );
                 }
             }
@@ -83,6 +86,7 @@ fn imitates_the_cmu_run_with_its_true_frame_time() {
     let seconds = r["cycle_frames"].as_f64().unwrap() / r["fps"].as_f64().unwrap();
     assert!((0.5..1.0).contains(&seconds), "{seconds} s");
     check("02_03 run", &r);
+    crate::corpus::check_imitation("CMU 02_03 run", &r);
 }
 
 #[test]
@@ -92,6 +96,7 @@ fn imitates_the_cgspeed_walk_skipping_its_t_pose() {
     let seconds = r["cycle_frames"].as_f64().unwrap() / r["fps"].as_f64().unwrap();
     assert!((0.8..1.5).contains(&seconds), "a walking stride: {seconds} s");
     check("02_01 walk", &r);
+    crate::corpus::check_imitation("CMU 02_01 walk", &r);
 }
 
 #[test]
@@ -101,4 +106,5 @@ fn imitates_robot_expressive_running() {
         return;
     };
     check("RobotExpressive Running", &r);
+    crate::corpus::check_imitation("RobotExpressive Running", &r);
 }

@@ -132,8 +132,8 @@ struct CompiledIk {
 pub enum CompileError {
     #[error(transparent)]
     Setup(#[from] SetupError),
-    #[error("set {set:?}: {source}")]
-    Fit { set: String, source: FitError },
+    #[error("set {set:?}: {error}")]
+    Fit { set: String, error: FitError },
 }
 
 /// A setup compiled against a character: immutable and shareable across a crowd.
@@ -747,7 +747,7 @@ fn compile_set(
         let centres: Vec<DVec3> = set.markers.iter().map(|m| m.position).collect();
         let values = esk_rbf::faer::Mat::from_fn(k, columns.data.len(), |i, c| columns.data[c][i]);
         let (rbf, fit) = try_fit(&centres, values.as_ref(), &set.options.fit)
-            .map_err(|source| CompileError::Fit { set: set.name.clone(), source })?;
+            .map_err(|error| CompileError::Fit { set: set.name.clone(), error })?;
         report.fit = Some(fit);
         Some(rbf)
     };

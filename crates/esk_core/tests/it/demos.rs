@@ -9,6 +9,52 @@ use esk_core::{LayerSource, ManipulatorKind, Session};
 use esk_rig::{JointId, local_to_model};
 use glam::DAffine3;
 
+/// A README figure's bound.
+#[derive(Debug, Clone, Copy)]
+enum Bound {
+    /// The README's value, give or take an absolute amount (its rounding, at most 5 %).
+    Near(f64, f64),
+    /// A range the README gives ("27–28 %").
+    Within(f64, f64),
+    /// A ceiling the README states ("< 1e-14").
+    Below(f64),
+}
+
+/// Every figure the README's demo table prints, with its bound (DESIGN §9's corpus in the
+/// manner of ACL). After an intended change, update the README and this table together.
+const README: &[(&str, Bound)] = &[
+    ("iguana FL−RR phase (°)", Bound::Near(0.0, 0.5)),
+    ("iguana FL−FR phase (°)", Bound::Near(179.5, 0.5)),
+    ("iguana RL−RR phase (°)", Bound::Near(179.5, 0.5)),
+    ("iguana foot lift (% of leg)", Bound::Within(27.0, 28.0)),
+    ("iguana spine bend at the gait frequency (m)", Bound::Near(0.039, 0.0005)),
+    ("iguana spine bend at twice it (m)", Bound::Near(0.0008, 0.0001)),
+    ("iguana travel (m)", Bound::Near(4.28, 0.02)),
+    ("iguana planted foot slide (m/s)", Bound::Below(1e-14)),
+    ("running man keys", Bound::Near(12.0, 0.0)),
+    ("running man controllers", Bound::Near(3.0, 0.0)),
+    ("running man feet apart (°)", Bound::Near(180.0, 0.5)),
+    ("running man stride amplitude (m)", Bound::Near(0.226, 0.005)),
+    ("exaggerated run key edits", Bound::Near(8.0, 0.0)),
+    ("exaggerated stride (× natural)", Bound::Near(1.45, 0.005)),
+];
+
+/// Checks `value` against the README's figure `name`; a failure says how to reproduce it.
+fn readme(name: &str, value: f64) {
+    let (_, bound) = README.iter().find(|(n, _)| *n == name).expect("a README figure");
+    let ok = match *bound {
+        Bound::Near(figure, slack) => (value - figure).abs() <= slack,
+        // Rounded to the README's digits: 27.5–28.4 prints as 27–28.
+        Bound::Within(lo, hi) => (lo - 0.5..hi + 0.5).contains(&value),
+        Bound::Below(ceiling) => value < ceiling,
+    };
+    assert!(
+        ok,
+        "README figure {name:?} moved: {value} against {bound:?} (reproduce: cargo test -p \
+         esk_core --test it demos -- --nocapture; update the README and this table if intended)"
+    );
+}
+
 /// World matrices of every joint at every baked frame.
 fn world_poses(demo: Demo) -> (Session, Vec<Vec<DAffine3>>) {
     let (character, project) = demo.build();
@@ -86,6 +132,7 @@ fn the_crawling_iguana_walks_a_diagonal_gait_forward() {
             100.0 * lift / leg_length
         );
         assert!(lift >= 0.15 * leg_length, "{name} lifts {lift} of leg {leg_length}");
+        readme("iguana foot lift (% of leg)", 100.0 * lift / leg_length);
         // Planted feet: while within 3 mm of the ground, how fast does the foot slide?
         let slides: Vec<f64> = (1..poses.len())
             .filter(|&t| heights[t] - ground < 0.003 && heights[t - 1] - ground < 0.003)
@@ -120,6 +167,9 @@ fn the_crawling_iguana_walks_a_diagonal_gait_forward() {
     assert!(diagonal.abs() <= 30.0, "front-left and rear-right in phase: {diagonal}°");
     assert!((sides - 180.0).abs() <= 30.0, "left and right in antiphase: {sides}°");
     assert!((rear_sides - 180.0).abs() <= 30.0, "rear left and right in antiphase: {rear_sides}°");
+    readme("iguana FL−RR phase (°)", diagonal);
+    readme("iguana FL−FR phase (°)", sides);
+    readme("iguana RL−RR phase (°)", rear_sides);
 
     // The spine bends sideways once per gait cycle, locked to the feet: the chest's lateral
     // offset in the pelvis frame has its main component at the gait frequency.
@@ -139,6 +189,8 @@ fn the_crawling_iguana_walks_a_diagonal_gait_forward() {
         phase_difference_deg(bend_phase, fl)
     );
     assert!(at_gait > 0.005 && at_gait > 3.0 * at_double && at_gait > 3.0 * at_slow);
+    readme("iguana spine bend at the gait frequency (m)", at_gait);
+    readme("iguana spine bend at twice it (m)", at_double);
 
     // Travel: the pelvis moves forward, straight, while planted feet barely slide.
     let start = poses[0][pelvis].translation;
@@ -147,12 +199,14 @@ fn the_crawling_iguana_walks_a_diagonal_gait_forward() {
     eprintln!("travelled {:.3} m, {speed:.3} m/s", end.z - start.z);
     assert!(speed > 0.1, "the iguana travels forward: {speed} m/s");
     assert!((end.x - start.x).abs() < 0.05, "straight ahead");
+    readme("iguana travel (m)", end.z - start.z);
     // The travel cancels the planted pair's mean backward motion, and the leg targets follow
     // the pelvis's position but not its yaw (±0.12 rad): in the pelvis's own axes the yaw
     // turned the two planted feet in opposite directions, 0.055 m/s forward and 0.14 m/s
     // sideways at the front (session 5).
     for slide in slide_speeds {
         assert!(slide < 0.01 * speed, "planted feet slide {slide} m/s at body speed {speed}");
+        readme("iguana planted foot slide (m/s)", slide);
     }
 }
 
@@ -176,6 +230,8 @@ fn the_running_man_is_a_cycle_of_at_most_16_keys_on_3_controllers() {
     let (keys, controllers) = keyed(&session);
     eprintln!("running man: {keys} keys on {controllers} controllers");
     assert!(keys <= 16 && controllers <= 3);
+    readme("running man keys", keys as f64);
+    readme("running man controllers", controllers as f64);
     assert_eq!(poses.len(), 25);
     let skeleton = &session.character().skeleton;
     let (l, r) =
@@ -190,6 +246,8 @@ fn the_running_man_is_a_cycle_of_at_most_16_keys_on_3_controllers() {
     eprintln!("feet stride amplitude {al:.3} m, left–right {between:.1}°");
     assert!(al > 0.1, "the feet swing: {al}");
     assert!((between - 180.0).abs() < 30.0, "feet in antiphase: {between}");
+    readme("running man feet apart (°)", between);
+    readme("running man stride amplitude (m)", al);
     // Cyclic: one period on, the pose repeats.
     let (character, project) = Demo::RunningMan.build();
     let mut s = Session::new(project, character).unwrap();
@@ -205,6 +263,7 @@ fn the_exaggerated_run_edits_at_most_11_keys_and_no_spatial_keyframe() {
     let (_, natural) = Demo::RunningMan.build();
     let edits = esk_core::creatures::running::exaggerate(&natural);
     assert!(edits.len() <= 11, "{} key edits", edits.len());
+    readme("exaggerated run key edits", edits.len() as f64);
     let (_, exaggerated) = Demo::RunningManExaggerated.build();
     assert_eq!(exaggerated.setup, natural.setup, "no marker changed");
     let amplitude = |demo: Demo| {
@@ -217,6 +276,7 @@ fn the_exaggerated_run_edits_at_most_11_keys_and_no_spatial_keyframe() {
     let (a, b) = (amplitude(Demo::RunningMan), amplitude(Demo::RunningManExaggerated));
     eprintln!("stride amplitude natural {a:.3} m, exaggerated {b:.3} m ({:.2}×)", b / a);
     assert!(b > 1.25 * a, "exaggerated stride {b} vs {a}");
+    readme("exaggerated stride (× natural)", b / a);
 }
 
 #[test]

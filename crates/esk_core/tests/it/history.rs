@@ -329,3 +329,101 @@ fn an_ik_handles_axes_change_and_undo_exactly() {
     assert_eq!(session.evaluate_at(30.0).model_from_joint[foot].translation, planted);
     assert_eq!(serde_json::to_string(session.project()).expect("json"), start);
 }
+
+/// Each refused edit names its own cause, in words about that cause, and changes nothing.
+#[test]
+fn each_refusal_says_its_own_cause() {
+    use esk_core::performance::{FrameRange, Smoothing};
+    let (character, mut project) = project();
+    let head = project.setup.set_by_controller("Head").unwrap();
+    let crawling = project.setup.set_by_controller("Crawling").unwrap();
+    let jaw = project.setup.manipulator_by_name("jaw").unwrap();
+    let head_joint = project.setup.manipulator_by_name("head").unwrap();
+    let mut history = History::new();
+    history.execute(&mut project, &character, Command::LayerAdd(path_layer(head, 30))).unwrap();
+    let keys = KeyCurve::new(vec![ControllerKey::new(0.0, DVec3::ZERO)], Interpolation::Linear);
+    let keyed = Layer::new("keys", head, LayerSource::Keys(keys), LayerMode::Additive);
+    history.execute(&mut project, &character, Command::LayerAdd(keyed)).unwrap();
+    let (take, keyed) = (LayerId(0), LayerId(1));
+    let value = ManipulatorValue { translation: DVec3::ZERO, rotation: DQuat::IDENTITY };
+    let before = bytes(&project);
+    let cases = [
+        (
+            Command::SetAddManipulator { set: crawling, manipulator: jaw, value },
+            "manipulator \"jaw\" is used by \"Mouth\"; remove it there first",
+        ),
+        (
+            Command::SetRemoveManipulator { set: crawling, manipulator: jaw },
+            "set \"Spine & legs\" synchronizes other sets' controllers; manipulators go in individual sets",
+        ),
+        (
+            Command::SetRemoveManipulator { set: head, manipulator: jaw },
+            "manipulator \"jaw\" is not in set \"Head\"",
+        ),
+        (
+            Command::SetController { set: head, position: DVec3::new(0.0, f64::NAN, 0.0) },
+            "the controller position is not finite",
+        ),
+        (Command::LayerWeight { layer: take, weight: f64::INFINITY }, "the weight is not finite"),
+        (
+            Command::LayerRange {
+                layer: take,
+                range: Some(FrameRange::new(5.0, 5.0)),
+                fade_frames: 3.0,
+            },
+            "the range 5..5 holds no frames (it needs a finite end > start)",
+        ),
+        (
+            Command::LayerRange { layer: take, range: None, fade_frames: -1.0 },
+            "the fade is -1 frames; it must be ≥ 0",
+        ),
+        (
+            Command::LayerSmoothing {
+                layer: take,
+                smoothing: Smoothing::Gaussian { sigma_frames: 0.0 },
+            },
+            "the Gaussian σ (frames) must be positive, got 0",
+        ),
+        (
+            Command::LayerMove { layer: take, index: 2 },
+            "stack position 2 is beyond the top of 2 layers",
+        ),
+        (
+            Command::LayerToKeys { layer: keyed, tolerance: 0.01 },
+            "the layer is not a recorded path",
+        ),
+        (
+            Command::LayerToKeys { layer: take, tolerance: 0.0 },
+            "the key tolerance must be positive, got 0",
+        ),
+        (Command::KeyRemove { layer: keyed, index: 0 }, "a keyed curve keeps at least one key"),
+        (
+            Command::KeyAdd { layer: take, key: ControllerKey::new(1.0, DVec3::ZERO) },
+            "the layer is not a keyed curve",
+        ),
+        (
+            Command::Timeline(Timeline { fps: 29, ..Timeline::default() }),
+            "frame rate 29 fps is not one of 24, 25, 30, 60",
+        ),
+        (
+            Command::Timeline(Timeline {
+                loop_range: Some(FrameRange::new(9.0, 2.0)),
+                ..Timeline::default()
+            }),
+            "the range 9..2 holds no frames (it needs a finite end > start)",
+        ),
+        (
+            Command::Batch(vec![
+                Command::LayerMute { layer: take, muted: true },
+                Command::SetRemoveManipulator { set: head, manipulator: head_joint },
+            ]),
+            "step 1 of the batch: a set needs at least one manipulator or child",
+        ),
+    ];
+    for (command, expected) in cases {
+        let error = history.execute(&mut project, &character, command).unwrap_err();
+        assert_eq!(error.to_string(), expected);
+        assert!(std::error::Error::source(&error).is_none(), "{error}: said once, no source");
+        assert_eq!(bytes(&project), before, "{error}");
+    }
+}

@@ -104,8 +104,12 @@ pub enum BvhError {
     Unexpected { line: usize, expected: &'static str, found: String },
     #[error("line {line}: the file ends inside {inside}")]
     Truncated { line: usize, inside: &'static str },
+    #[error("line {line}: the file ends without a MOTION block")]
+    NoMotion { line: usize },
     #[error("line {line}: {what} is not a number: {token:?}")]
     BadNumber { line: usize, what: &'static str, token: String },
+    #[error("line {line}: {what} {token} is out of range ({range})")]
+    OutOfRange { line: usize, what: &'static str, token: String, range: &'static str },
     #[error("line {line}: unknown channel {token:?} (X/Y/Z position or rotation)")]
     UnknownChannel { line: usize, token: String },
     #[error("line {line}: channel {token:?} listed twice")]
@@ -127,7 +131,9 @@ impl BvhError {
             Self::NotText { .. } => 0,
             Self::Unexpected { line, .. }
             | Self::Truncated { line, .. }
+            | Self::NoMotion { line }
             | Self::BadNumber { line, .. }
+            | Self::OutOfRange { line, .. }
             | Self::UnknownChannel { line, .. }
             | Self::RepeatedChannel { line, .. }
             | Self::DuplicateJoint { line, .. }
@@ -140,10 +146,10 @@ impl BvhError {
 /// A BVH file that could not be read, naming the file.
 #[derive(Debug, thiserror::Error)]
 pub enum BvhFileError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: {source}")]
-    Parse { path: PathBuf, source: BvhError },
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
+    #[error("{path}: {error}")]
+    Parse { path: PathBuf, error: BvhError },
 }
 
 /// Import adjustments: the header's frame time can lie, units and up axes differ.
@@ -175,9 +181,9 @@ impl Bvh {
     /// Reads and parses a BVH file, applying `options`.
     pub fn read(path: &Path, options: &BvhImportOptions) -> Result<Self, BvhFileError> {
         let bytes = std::fs::read(path)
-            .map_err(|source| BvhFileError::Io { path: path.to_owned(), source })?;
+            .map_err(|error| BvhFileError::Io { path: path.to_owned(), error })?;
         let mut bvh = Self::parse(&bytes)
-            .map_err(|source| BvhFileError::Parse { path: path.to_owned(), source })?;
+            .map_err(|error| BvhFileError::Parse { path: path.to_owned(), error })?;
         bvh.apply(options);
         Ok(bvh)
     }

@@ -52,6 +52,16 @@ fn parse_number(text: &str, line: usize, what: &'static str) -> Result<f64, BvhE
     })
 }
 
+/// A count: digits only. Too many digits for a `usize` is out of range, not "not a number".
+fn parse_count(text: &str, line: usize, what: &'static str) -> Result<usize, BvhError> {
+    text.parse::<usize>().map_err(|e| match e.kind() {
+        std::num::IntErrorKind::PosOverflow => {
+            BvhError::OutOfRange { line, what, token: text.to_owned(), range: "too large" }
+        }
+        _ => BvhError::BadNumber { line, what, token: text.to_owned() },
+    })
+}
+
 /// Parses BVH bytes.
 pub(super) fn parse(bytes: &[u8]) -> Result<Bvh, BvhError> {
     let text = std::str::from_utf8(bytes)
@@ -61,7 +71,7 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Bvh, BvhError> {
     let motion_line = lines
         .iter()
         .position(|l| l.trim().eq_ignore_ascii_case("MOTION"))
-        .ok_or(BvhError::Truncated { line: lines.len(), inside: "the file (no MOTION block)" })?;
+        .ok_or(BvhError::NoMotion { line: lines.len() })?;
     let tokens: Vec<Token> = lines[..motion_line]
         .iter()
         .enumerate()
@@ -98,13 +108,15 @@ fn parse_joint(
     let offset = vector(tokens, "OFFSET")?;
     tokens.expect("CHANNELS", "a joint")?;
     let count_token = tokens.take("CHANNELS")?;
-    let count = count_token.text.parse::<usize>().ok().filter(|c| *c <= 6).ok_or_else(|| {
-        BvhError::BadNumber {
+    let count = parse_count(count_token.text, count_token.line, "channel count")?;
+    if count > 6 {
+        return Err(BvhError::OutOfRange {
             line: count_token.line,
-            what: "channel count (0–6)",
+            what: "channel count",
             token: count_token.text.to_owned(),
-        }
-    })?;
+            range: "0–6",
+        });
+    }
     let mut channels = Vec::with_capacity(count);
     for _ in 0..count {
         let token = tokens.take("CHANNELS")?;
@@ -172,22 +184,31 @@ fn parse_motion(
         Ok((index + 1, value.trim()))
     };
     let (frames_line, frames_text) = header(1, "Frames:")?;
-    let frames = frames_text.parse::<usize>().map_err(|_| BvhError::BadNumber {
-        line: frames_line,
-        what: "frame count",
-        token: frames_text.to_owned(),
-    })?;
+    let frames = parse_count(frames_text, frames_line, "frame count")?;
     let (time_line, time_text) = header(2, "Frame Time:")?;
     let frame_time_s = parse_number(time_text, time_line, "frame time")?;
     if frame_time_s <= 0.0 {
-        return Err(BvhError::BadNumber {
+        return Err(BvhError::OutOfRange {
             line: time_line,
-            what: "frame time (> 0)",
+            what: "frame time",
             token: time_text.to_owned(),
+            range: "it must be > 0 s",
         });
     }
     let width: usize = joints.iter().map(|j| j.channels.len()).sum();
-    let mut motion = Vec::with_capacity(frames.saturating_mul(width).min(1 << 24));
+    // A header may declare more frames than the file holds: refuse before allocating for them.
+    let block = &lines[(motion_line + 3).min(lines.len())..];
+    let lines_left = block.iter().filter(|l| !l.trim().is_empty()).count();
+    if frames > lines_left {
+        return Err(BvhError::FrameCount {
+            line: lines.len(),
+            declared: frames,
+            found: lines_left,
+        });
+    }
+    // Every value takes at least two bytes ("0 "), so the block bounds what is stored.
+    let most_values = block.iter().map(|l| l.len() + 1).sum::<usize>() / 2;
+    let mut motion = Vec::with_capacity(frames.saturating_mul(width).min(most_values));
     let mut found = 0;
     for (i, line) in lines.iter().enumerate().skip(motion_line + 3) {
         if line.trim().is_empty() {

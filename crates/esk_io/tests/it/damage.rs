@@ -1,6 +1,6 @@
 //! Truncation and byte mutation of real files: a reader must return an error naming a place,
-//! never panic. Files under 20 kB are cut at every offset, larger ones at 2,000 seeded offsets;
-//! then 10,000 seeded mutations of 1–4 bytes each.
+//! with no clause said twice, never panic. Files under 20 kB are cut at every offset, larger
+//! ones at 2,000 seeded offsets; then 10,000 seeded mutations of 1–4 bytes each.
 
 /// Deterministic 64-bit LCG.
 struct Lcg(u64);
@@ -12,7 +12,7 @@ impl Lcg {
     }
 }
 
-pub fn check<T, E: std::fmt::Display>(
+pub fn check<T, E: std::error::Error>(
     name: &str,
     bytes: &[u8],
     parse: impl Fn(&[u8]) -> Result<T, E>,
@@ -27,6 +27,7 @@ pub fn check<T, E: std::fmt::Display>(
     for cut in cuts {
         if let Err(error) = parse(&bytes[..cut]) {
             assert!(names_a_place(&error, &bytes[..cut]), "{name} cut at {cut}: {error}");
+            crate::messages::assert_each_clause_once(&format!("{name} cut at {cut}"), &error);
         }
     }
     for _ in 0..10_000 {
@@ -37,6 +38,7 @@ pub fn check<T, E: std::fmt::Display>(
         }
         if let Err(error) = parse(&mutated) {
             assert!(names_a_place(&error, &mutated), "{name} mutated: {error}");
+            crate::messages::assert_each_clause_once(name, &error);
         }
     }
 }

@@ -143,11 +143,18 @@ fn names_a_place(error: &GltfError, _: &[u8]) -> bool {
     }
     match error {
         GltfError::Io { .. } => false,
-        // Validation messages read "invalid glTF: <JSON path>: <problem>".
+        // The catch-unwind guard is a last resort: every panic it catches is a missing check.
+        GltfError::Invalid { message, .. } if message.contains("could not validate") => false,
+        // Validation messages read "<JSON path>: <problem>" (`scene`, `nodes[3].children[0]`).
         GltfError::Invalid { message, .. } => {
-            ["invalid gltf: ", "[", "line ", "column", "byte", "offset", "chunk", "header"]
-                .iter()
-                .any(|place| message.to_ascii_lowercase().contains(place))
+            let json_path = message.split_once(": ").is_some_and(|(place, _)| {
+                let root = place.split(['[', '.']).next().unwrap_or_default();
+                !root.is_empty() && root.chars().all(|c| c.is_ascii_alphanumeric())
+            });
+            json_path
+                || ["line ", "column", "byte", "offset", "chunk", "header"]
+                    .iter()
+                    .any(|place| message.to_ascii_lowercase().contains(place))
         }
         GltfError::Data { place, .. } => !place.is_empty(),
     }

@@ -8,4 +8,5 @@ mod bvh;
 mod damage;
 mod gltf;
 mod hierarchy;
+mod messages;
 mod project;
