@@ -929,15 +929,14 @@ impl Studio {
             fps: self.session.project().performance.timeline.fps,
             name,
         };
+        // A take is journaled while it runs, so a crash cannot lose it: no journal, no take.
+        if let Err(why) = self.open_journal() {
+            self.status = format!("Cannot record: {why}; nothing was recorded");
+            return false;
+        }
         if let Err(e) = self.session.arm(settings.clone()).and_then(|()| self.session.start(now)) {
             self.status = format!("Cannot record: {e}");
             return false;
-        }
-        if let Some(path) = &self.path
-            && self.journal.is_none()
-        {
-            let base = std::fs::read(path).map(|b| project::sha256_hex(&b)).unwrap_or_default();
-            self.journal = Journal::open(path, &base).ok();
         }
         if let Some(journal) = &mut self.journal
             && let Err(e) = journal.begin(&settings, now)
@@ -947,6 +946,25 @@ impl Studio {
         self.playing = false;
         self.status = format!("Recording at {:.2}x speed", self.speed);
         true
+    }
+
+    /// Opens the project's take journal if it is not open yet. A project saved nowhere yet has
+    /// none (its takes live in the document until it is saved).
+    fn open_journal(&mut self) -> Result<(), String> {
+        let Some(path) = &self.path else { return Ok(()) };
+        if self.journal.is_some() {
+            return Ok(());
+        }
+        // The journal names the save it continues; a project not written yet continues none.
+        let base = match std::fs::read(path) {
+            Ok(bytes) => project::sha256_hex(&bytes),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+            Err(e) => return Err(format!("{} cannot be read: {e}", path.display())),
+        };
+        let journal = Journal::open(path, &base)
+            .map_err(|e| format!("the take journal cannot be written ({e})"))?;
+        self.journal = Some(journal);
+        Ok(())
     }
 
     fn drag_to(&mut self, grab: Grab, camera: &esk_core::Camera, px: DVec2, now: f64) {
@@ -1047,9 +1065,16 @@ impl eframe::App for Studio {
     }
 
     /// Closing with unsaved edits leaves them in the autosave, offered back on the next open.
+    /// A failed write leaves the previous autosave in place (writes are atomic); the window is
+    /// gone, so the error goes to standard error.
     fn on_exit(&mut self) {
-        if self.unsaved() && self.path.is_some() {
-            let _ = self.autosave.write(self.session.project());
+        if self.unsaved()
+            && self.path.is_some()
+            && let Err(e) = self.autosave.write(self.session.project())
+        {
+            eprintln!(
+                "esk studio: the autosave on closing failed, edits since the last one are lost: {e}"
+            );
         }
     }
 }

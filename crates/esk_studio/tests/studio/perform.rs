@@ -214,3 +214,43 @@ fn re_recording_a_layer_replaces_it_and_undoes_in_one_step() {
     let back = esk_io::project::to_json(harness.state().session().project());
     assert!(back == start_json, "one undo restores the document exactly");
 }
+
+#[test]
+fn record_is_refused_with_the_reason_when_the_journal_cannot_be_written() {
+    // CI runs as root, so a read-only folder would not stop the write: the journal's path is a
+    // directory instead.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-no-journal");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("crawl.esk.json");
+    let (_, project) = esk_core::creatures::Demo::Iguana.build();
+    esk_io::project::save(&path, &project).expect("save the demo");
+    let studio = studio_for(Some(&path)).expect("opens");
+    std::fs::create_dir_all(esk_io::project::journal_path(&path)).expect("journal dir");
+    let mut harness = Harness::builder()
+        .with_size([1280.0, 800.0])
+        .with_step_dt(FPS_STEP)
+        .build_eframe(|_cc| studio);
+    harness.run_steps(2);
+    harness.get_by_label("Mouth").click();
+    harness.get_by_label("Record").click();
+    harness.run_steps(1);
+    let mouth =
+        harness.state().session().project().setup.set_by_controller("Mouth").expect("mouth");
+    let layers = harness.state().session().project().performance.layers().count();
+    let start = harness.state_mut().controller_screen(mouth).expect("on screen");
+    harness.hover_at(start);
+    harness.step();
+    harness.drag_at(start);
+    harness.step();
+    for k in 1..=10 {
+        harness.hover_at(start + egui::vec2(0.0, 2.0 * k as f32));
+        harness.step();
+    }
+    harness.drop_at(start + egui::vec2(0.0, 20.0));
+    harness.run_steps(2);
+    let status = harness.state().status().to_owned();
+    assert!(status.starts_with("Cannot record: the take journal cannot be written"), "{status}");
+    assert!(status.contains("crawl.esk.json.journal") && status.ends_with("nothing was recorded"));
+    assert_eq!(harness.state().session().project().performance.layers().count(), layers);
+}
