@@ -566,7 +566,7 @@ fn layer_to_keys(
         return Err(LayerError::NotPath.into());
     };
     if !(tolerance > 0.0 && tolerance.is_finite()) {
-        return Err(LayerError::OutOfRange { what: "the key tolerance", value: tolerance }.into());
+        return Err(LayerError::NotPositive { what: "the key tolerance", value: tolerance }.into());
     }
     let fps = f64::from(performance.timeline.fps);
     let smoothed = crate::performance::smooth(&path.positions, l.smoothing, fps);

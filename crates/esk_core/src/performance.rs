@@ -209,7 +209,7 @@ impl Smoothing {
                 if beta.is_finite() && beta >= 0.0 {
                     Ok(())
                 } else {
-                    Err(LayerError::OutOfRange { what: "the One Euro β", value: beta })
+                    Err(LayerError::NegativeBeta(beta))
                 }
             }
         }
@@ -274,7 +274,7 @@ fn positive(value: f64, what: &'static str) -> Result<(), LayerError> {
     if value > 0.0 && value.is_finite() {
         Ok(())
     } else {
-        Err(LayerError::OutOfRange { what, value })
+        Err(LayerError::NotPositive { what, value })
     }
 }
 
@@ -301,7 +301,9 @@ pub enum LayerError {
     #[error("the fade is {0} frames; it must be ≥ 0")]
     NegativeFade(f64),
     #[error("{what} must be positive, got {value}")]
-    OutOfRange { what: &'static str, value: f64 },
+    NotPositive { what: &'static str, value: f64 },
+    #[error("the One Euro β is {0}; it must be finite and ≥ 0")]
+    NegativeBeta(f64),
     #[error("the range {}..{} holds no frames (it needs a finite end > start)", .0.start, .0.end)]
     EmptyRange(FrameRange),
     #[error("stack position {index} is beyond the top of {len} layers")]
