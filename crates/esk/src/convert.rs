@@ -102,7 +102,13 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         fps: args.fps,
         asf: args.asf.clone(),
     };
-    let motion = read_motion(&args.input, &options)?;
+    let motion = read_motion(&args.input, &options).map_err(|e| {
+        // The library names no flag; `esk convert` has the one that finds the skeleton.
+        match e.downcast_ref::<esk_io::MotionReadError>() {
+            Some(esk_io::MotionReadError::Asf { .. }) => anyhow::anyhow!("{e}; pass --asf"),
+            _ => e,
+        }
+    })?;
 
     let bytes = match extension(&args.output).as_str() {
         "bvh" => {

@@ -110,20 +110,30 @@ fn dragging_without_recording_poses_live_and_leaves_the_document_alone() {
     assert!(!harness.state().outside().contains(&tail), "released, it is back on its take");
 }
 
-#[test]
-fn a_take_recorded_on_a_project_is_journaled_then_saved() {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-journal");
+/// The iguana demo saved to `<tmp>/<folder>/crawl.esk.json` and opened in the studio;
+/// `after_open` runs on the path once the studio has read the project.
+fn saved_demo(
+    folder: &str,
+    after_open: impl FnOnce(&std::path::Path),
+) -> (std::path::PathBuf, Harness<'static, Studio>) {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(folder);
     std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).expect("dir");
     let path = dir.join("crawl.esk.json");
     let (_, project) = esk_core::creatures::Demo::Iguana.build();
     esk_io::project::save(&path, &project).expect("save the demo");
     let studio = studio_for(Some(&path)).expect("opens");
+    after_open(&path);
     let mut harness = Harness::builder()
         .with_size([1280.0, 800.0])
         .with_step_dt(FPS_STEP)
         .build_eframe(|_cc| studio);
     harness.run_steps(2);
+    (path, harness)
+}
+
+/// Selects Mouth, arms Record and grabs its controller; returns where it was grabbed.
+fn arm_and_grab_mouth(harness: &mut Harness<'_, Studio>) -> egui::Pos2 {
     harness.get_by_label("Mouth").click();
     harness.get_by_label("Record").click();
     harness.run_steps(1);
@@ -134,6 +144,13 @@ fn a_take_recorded_on_a_project_is_journaled_then_saved() {
     harness.step();
     harness.drag_at(start);
     harness.step();
+    start
+}
+
+#[test]
+fn a_take_recorded_on_a_project_is_journaled_then_saved() {
+    let (path, mut harness) = saved_demo("studio-journal", |_| {});
+    let start = arm_and_grab_mouth(&mut harness);
     for k in 1..=45 {
         harness.hover_at(start + egui::vec2(0.0, 1.5 * k as f32));
         harness.step();
@@ -218,31 +235,12 @@ fn re_recording_a_layer_replaces_it_and_undoes_in_one_step() {
 #[test]
 fn record_is_refused_with_the_reason_when_the_journal_cannot_be_written() {
     // CI runs as root, so a read-only folder would not stop the write: the journal's path is a
-    // directory instead.
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-no-journal");
-    std::fs::remove_dir_all(&dir).ok();
-    std::fs::create_dir_all(&dir).expect("dir");
-    let path = dir.join("crawl.esk.json");
-    let (_, project) = esk_core::creatures::Demo::Iguana.build();
-    esk_io::project::save(&path, &project).expect("save the demo");
-    let studio = studio_for(Some(&path)).expect("opens");
-    std::fs::create_dir_all(esk_io::project::journal_path(&path)).expect("journal dir");
-    let mut harness = Harness::builder()
-        .with_size([1280.0, 800.0])
-        .with_step_dt(FPS_STEP)
-        .build_eframe(|_cc| studio);
-    harness.run_steps(2);
-    harness.get_by_label("Mouth").click();
-    harness.get_by_label("Record").click();
-    harness.run_steps(1);
-    let mouth =
-        harness.state().session().project().setup.set_by_controller("Mouth").expect("mouth");
+    // directory instead (made once the project is open, which reads any journal there).
+    let (_, mut harness) = saved_demo("studio-no-journal", |path| {
+        std::fs::create_dir_all(esk_io::project::journal_path(path)).expect("journal dir");
+    });
     let layers = harness.state().session().project().performance.layers().count();
-    let start = harness.state_mut().controller_screen(mouth).expect("on screen");
-    harness.hover_at(start);
-    harness.step();
-    harness.drag_at(start);
-    harness.step();
+    let start = arm_and_grab_mouth(&mut harness);
     for k in 1..=10 {
         harness.hover_at(start + egui::vec2(0.0, 2.0 * k as f32));
         harness.step();
