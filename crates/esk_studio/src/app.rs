@@ -100,6 +100,8 @@ pub struct Studio {
     setup_snapshot: Option<(u64, std::rc::Rc<esk_core::Setup>)>,
     pub(crate) curves_state: crate::curves::CurvesState,
     pub(crate) autosave: crate::autosave::Autosave,
+    /// The Save as window's path, while it is open.
+    save_as: Option<String>,
 }
 
 impl Studio {
@@ -151,6 +153,7 @@ impl Studio {
             rerecord: None,
             setup_snapshot: None,
             autosave,
+            save_as: None,
         }
     }
 
@@ -351,18 +354,72 @@ impl Studio {
     }
 
     fn save(&mut self) {
-        let Some(path) = self.path.clone() else {
-            self.status = "No file: start the studio with a project path to save.".into();
-            return;
+        match self.path.clone() {
+            Some(path) => self.save_to(path),
+            None => self.open_save_as(),
+        }
+    }
+
+    fn open_save_as(&mut self) {
+        let suggested = match &self.path {
+            Some(path) => path.display().to_string(),
+            None => match &self.session.project().character {
+                esk_core::CharacterSource::Builtin { builtin, .. } => format!("{builtin}.esk.json"),
+                esk_core::CharacterSource::File { .. } => "untitled.esk.json".to_owned(),
+            },
         };
+        self.save_as = Some(suggested);
+    }
+
+    /// Saves to `path`, which becomes the document's file (its journal and autosave go beside
+    /// it from now on; a recovery copy is retired).
+    fn save_to(&mut self, path: PathBuf) {
+        // A character file is named relative to the project: the project cannot move away.
+        if let esk_core::CharacterSource::File { file, .. } = &self.session.project().character {
+            let dir = |p: &std::path::Path| crate::project_dir(p).canonicalize().ok();
+            if let Some(current) = &self.path
+                && dir(current) != dir(&path)
+            {
+                self.status = format!(
+                    "Not saved: the project names its character file {file} relative to {}; \
+                     save it in that folder",
+                    crate::project_dir(current).display()
+                );
+                return;
+            }
+        }
         match project::save(&path, self.session.project()) {
             Ok(_) => {
                 self.saved_revision = self.session.revision();
                 self.journal = None;
-                self.autosave.saved();
+                self.autosave.saved(&path);
+                if self.path.as_ref() != Some(&path) && !self.export.running() {
+                    self.export = ExportDialog::new(Some(&path));
+                }
                 self.status = format!("Saved {}", path.display());
+                self.path = Some(path);
             }
             Err(e) => self.status = format!("Not saved: {e}"),
+        }
+    }
+
+    fn save_as_window(&mut self, ui: &mut egui::Ui) {
+        let Some(mut text) = self.save_as.take() else { return };
+        let mut open = true;
+        let mut chosen = false;
+        egui::Window::new("Save as").open(&mut open).resizable(false).show(ui.ctx(), |ui| {
+            ui.horizontal(|ui| {
+                ui.label("Project file (.esk.json)");
+                let field = ui.add(egui::TextEdit::singleline(&mut text).desired_width(260.0));
+                chosen = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                chosen |= ui.button("Save to file").clicked();
+            });
+        });
+        let path = PathBuf::from(text.trim());
+        if chosen && !path.as_os_str().is_empty() {
+            self.save_to(path);
+        } else if open {
+            self.save_as = Some(text);
         }
     }
 
@@ -379,10 +436,20 @@ impl Studio {
         self.bottom_panel(ui);
         self.export_window(ui);
         self.open_window(ui);
+        self.save_as_window(ui);
         self.recovery_prompt(ui);
         self.viewport(ui, now);
-        if let Some(message) = self.autosave.tick(now, self.unsaved(), self.session.project()) {
-            self.status = message;
+        let recording = self.session.recorder().take().is_some();
+        match self.autosave.tick(now, self.unsaved(), recording, self.session.project()) {
+            Some(Ok(path)) => {
+                if self.path.is_none() {
+                    // The recovery copy was rewritten and its journal retired with it.
+                    self.journal = None;
+                }
+                self.status = format!("Autosaved to {}", path.display());
+            }
+            Some(Err(e)) => self.status = format!("Autosave failed, save soon: {e}"),
+            None => {}
         }
         if self.playing || self.grab.is_some() || self.export.running() {
             ui.ctx().request_repaint();
@@ -425,6 +492,9 @@ impl Studio {
                 }
                 if ui.button("Save").clicked() {
                     self.save();
+                }
+                if ui.button("Save as...").clicked() {
+                    self.open_save_as();
                 }
                 if ui.button("Export...").clicked() {
                     self.export.open = true;
@@ -948,20 +1018,28 @@ impl Studio {
         true
     }
 
-    /// Opens the project's take journal if it is not open yet. A project saved nowhere yet has
-    /// none (its takes live in the document until it is saved).
+    /// Opens the take journal if it is not open yet: beside the project file, or for a
+    /// document without one beside a fresh recovery copy. Only an embedding without a recovery
+    /// folder records unjournaled (its takes live in the document until it is saved).
     fn open_journal(&mut self) -> Result<(), String> {
-        let Some(path) = &self.path else { return Ok(()) };
         if self.journal.is_some() {
             return Ok(());
         }
+        let path = match &self.path {
+            Some(path) => path.clone(),
+            None if self.autosave.protects() => self
+                .autosave
+                .write(self.session.project())
+                .map_err(|e| format!("the recovery copy cannot be written ({e})"))?,
+            None => return Ok(()),
+        };
         // The journal names the save it continues; a project not written yet continues none.
-        let base = match std::fs::read(path) {
+        let base = match std::fs::read(&path) {
             Ok(bytes) => project::sha256_hex(&bytes),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
             Err(e) => return Err(format!("{} cannot be read: {e}", path.display())),
         };
-        let journal = Journal::open(path, &base)
+        let journal = Journal::open(&path, &base)
             .map_err(|e| format!("the take journal cannot be written ({e})"))?;
         self.journal = Some(journal);
         Ok(())
@@ -1064,12 +1142,18 @@ impl eframe::App for Studio {
         Studio::ui(self, ui);
     }
 
-    /// Closing with unsaved edits leaves them in the autosave, offered back on the next open.
-    /// A failed write leaves the previous autosave in place (writes are atomic); the window is
-    /// gone, so the error goes to standard error.
+    /// Closing with unsaved edits leaves them in the autosave or recovery copy, offered back
+    /// on the next start. A failed write leaves the previous one in place (writes are atomic);
+    /// the window is gone, so the error goes to standard error.
     fn on_exit(&mut self) {
+        // A take in progress is kept: it becomes a layer before the document is written.
+        if let Some(now) = self.last_time
+            && self.session.recorder().take().is_some()
+        {
+            self.stop_take(now);
+        }
         if self.unsaved()
-            && self.path.is_some()
+            && self.autosave.protects()
             && let Err(e) = self.autosave.write(self.session.project())
         {
             eprintln!(

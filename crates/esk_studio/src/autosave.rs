@@ -1,15 +1,27 @@
-//! Autosave and recovery: unsaved edits are written beside the project every half minute
-//! (atomically, never over the project itself); on opening, an autosave newer than the file
-//! is offered back. Takes in progress have their own journal (`esk_io::project::Journal`).
+//! Autosave and recovery, so closing, a crash or a power cut never loses more than half a
+//! minute of edits and no part of a take:
+//! - a project with a file autosaves beside it (`walk.esk.json.autosave`, never over the file
+//!   itself); on opening, an autosave newer than the file is offered back;
+//! - a project without one (a demo, a blank creature) keeps a *recovery copy* in the recovery
+//!   folder instead: the project itself, rewritten at each autosave, with its take journal
+//!   beside it. The next start of the studio offers the copies back; Save as retires one.
+//!
+//! Takes in progress are journaled (`esk_io::project::Journal`) beside the file or the copy.
+//! Every write is atomic.
 
 use std::path::{Path, PathBuf};
+use std::time::SystemTime;
 
 use esk_core::{Project, Session};
+use esk_io::project;
 
 use crate::app::Studio;
 
 /// Seconds of unsaved edits between autosaves.
 pub const AUTOSAVE_INTERVAL_S: f64 = 30.0;
+
+/// Environment variable naming the recovery folder (overrides [`default_recovery_dir`]).
+pub const RECOVERY_DIR_ENV: &str = "ESK_RECOVERY_DIR";
 
 /// Where a project's autosave lives: `walk.esk.json` → `walk.esk.json.autosave`.
 pub fn autosave_path(project: &Path) -> PathBuf {
@@ -17,15 +29,69 @@ pub fn autosave_path(project: &Path) -> PathBuf {
     project.with_file_name(format!("{name}.autosave"))
 }
 
-/// The autosave timer of one project file.
+/// The folder for recovery copies of projects without a file: `$ESK_RECOVERY_DIR`, else the
+/// platform's per-user state folder (`$XDG_STATE_HOME/esk/recovery`, else
+/// `~/.local/state/esk/recovery`; `%LOCALAPPDATA%\esk\recovery` on Windows). `None` when the
+/// environment names no home at all.
+pub fn default_recovery_dir() -> Option<PathBuf> {
+    let var = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty()).map(PathBuf::from);
+    if let Some(dir) = var(RECOVERY_DIR_ENV) {
+        return Some(dir);
+    }
+    let state = if cfg!(windows) {
+        var("LOCALAPPDATA")
+    } else {
+        var("XDG_STATE_HOME").or_else(|| var("HOME").map(|home| home.join(".local/state")))
+    };
+    state.map(|dir| dir.join("esk").join("recovery"))
+}
+
+/// The recovery copies in `dir`, newest first (none if the folder does not exist).
+pub fn recovery_copies(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
+    let mut copies: Vec<(SystemTime, PathBuf)> = entries
+        .flatten()
+        .filter(|e| {
+            let name = e.file_name();
+            let name = name.to_str().unwrap_or_default();
+            name.ends_with(".esk.json") && !name.starts_with('.')
+        })
+        .map(|e| {
+            (e.metadata().and_then(|m| m.modified()).unwrap_or(SystemTime::UNIX_EPOCH), e.path())
+        })
+        .collect();
+    copies.sort_by(|a, b| b.cmp(a));
+    copies.into_iter().map(|(_, path)| path).collect()
+}
+
+/// Removes a recovery copy and its journal.
+fn remove_copy(copy: &Path) {
+    std::fs::remove_file(copy).ok();
+    std::fs::remove_file(project::journal_path(copy)).ok();
+}
+
+/// Where unsaved work goes.
+#[derive(Debug)]
+enum Target {
+    /// `<project>.autosave` beside the project file.
+    Beside(PathBuf),
+    /// A recovery copy in `dir`, named on first write.
+    Recovery { dir: PathBuf, copy: Option<PathBuf> },
+    /// Nowhere (an embedding without a recovery folder).
+    Nowhere,
+}
+
+/// The autosave timer of one document, and where it writes.
 #[derive(Debug)]
 pub struct Autosave {
-    path: Option<PathBuf>,
+    target: Target,
     /// Clock time of the last autosave (or of the first unsaved edit seen).
     since: Option<f64>,
     pub interval_s: f64,
     /// An autosave newer than the project, found on opening and not yet answered.
     pub offer: Option<PathBuf>,
+    /// Recovery copies left by earlier runs, found on start and not yet answered.
+    pub found: Vec<PathBuf>,
 }
 
 impl Autosave {
@@ -40,42 +106,129 @@ impl Autosave {
             };
             newer.then(|| autosave.clone())
         });
-        Self { path, since: None, interval_s: AUTOSAVE_INTERVAL_S, offer }
+        let target = path.map_or(Target::Nowhere, Target::Beside);
+        Self { target, since: None, interval_s: AUTOSAVE_INTERVAL_S, offer, found: Vec::new() }
     }
 
-    /// Writes the project if it has been unsaved for the interval; says so when it did.
-    pub fn tick(&mut self, now: f64, unsaved: bool, project: &Project) -> Option<String> {
-        self.path.as_ref()?;
-        if !unsaved || self.offer.is_some() {
+    /// Keeps a document without a file in a recovery copy in `dir` (`copy` to go on writing
+    /// one found there). A document with a file keeps its autosave beside it.
+    pub fn recover_into(&mut self, dir: PathBuf, copy: Option<PathBuf>) {
+        if !matches!(self.target, Target::Beside(_)) {
+            self.target = Target::Recovery { dir, copy };
+        }
+    }
+
+    /// The recovery folder, if unsaved work goes to one.
+    pub fn recovery_dir(&self) -> Option<&Path> {
+        match &self.target {
+            Target::Recovery { dir, .. } => Some(dir),
+            _ => None,
+        }
+    }
+
+    /// The recovery copy written so far, if any.
+    pub fn copy(&self) -> Option<&Path> {
+        match &self.target {
+            Target::Recovery { copy, .. } => copy.as_deref(),
+            _ => None,
+        }
+    }
+
+    /// Whether unsaved work has somewhere to go.
+    pub fn protects(&self) -> bool {
+        !matches!(self.target, Target::Nowhere)
+    }
+
+    /// Writes the document if it has been unsaved for the interval; the path written, or why
+    /// not. A recovery copy is not rewritten during a take (rewriting it retires the journal
+    /// that holds the take).
+    pub fn tick(
+        &mut self,
+        now: f64,
+        unsaved: bool,
+        recording: bool,
+        project: &Project,
+    ) -> Option<Result<PathBuf, String>> {
+        if !self.protects() || !unsaved || self.offer.is_some() {
             self.since = None;
             return None;
         }
         let since = *self.since.get_or_insert(now);
-        if now - since < self.interval_s {
+        if now - since < self.interval_s || recording && self.recovery_dir().is_some() {
             return None;
         }
         self.since = Some(now);
-        Some(match self.write(project) {
-            Ok(path) => format!("Autosaved to {}", path.display()),
-            Err(e) => format!("Autosave failed, save soon: {e}"),
-        })
+        Some(self.write(project))
     }
 
-    /// Writes the autosave now (atomically); `None` when the project has no file.
-    pub fn write(&self, project: &Project) -> Result<&Path, String> {
-        let path = self.path.as_deref().ok_or("no project file to autosave beside")?;
-        let json = esk_io::project::to_json(project);
-        esk_io::project::write_atomically(path, json.as_bytes())
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(path)
-    }
-
-    /// The project was saved: the autosave is stale.
-    pub fn saved(&mut self) {
-        if let Some(path) = &self.path {
-            let _ = std::fs::remove_file(path);
+    /// Writes the autosave or recovery copy now (atomically). Writing a recovery copy retires
+    /// its journal: the takes in it are layers of the document by now.
+    pub fn write(&mut self, project: &Project) -> Result<PathBuf, String> {
+        match &mut self.target {
+            Target::Beside(path) => {
+                let json = project::to_json(project);
+                project::write_atomically(path, json.as_bytes())
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                Ok(path.clone())
+            }
+            Target::Recovery { dir, copy } => {
+                std::fs::create_dir_all(&*dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                let path = copy.get_or_insert_with(|| new_copy_path(dir, project)).clone();
+                project::save(&path, project).map_err(|e| e.to_string())?;
+                Ok(path)
+            }
+            Target::Nowhere => Err("no file or recovery folder to autosave into".into()),
         }
+    }
+
+    /// The project was saved to a file: its autosave, or the recovery copy it replaces, is
+    /// stale; from now on the autosave goes beside `path`.
+    pub fn saved(&mut self, path: &Path) {
+        match &self.target {
+            Target::Beside(autosave) => {
+                std::fs::remove_file(autosave).ok();
+            }
+            Target::Recovery { copy: Some(copy), .. } => remove_copy(copy),
+            Target::Recovery { copy: None, .. } | Target::Nowhere => {}
+        }
+        self.target = Target::Beside(autosave_path(path));
         self.since = None;
+    }
+
+    /// The document is being dropped on purpose: its recovery copy goes with it.
+    pub fn discard_copy(&mut self) {
+        if let Target::Recovery { copy, .. } = &mut self.target
+            && let Some(copy) = copy.take()
+        {
+            remove_copy(&copy);
+        }
+    }
+}
+
+/// `<dir>/<character>-<unix seconds>-<process id>.esk.json`: unique per run and document.
+fn new_copy_path(dir: &Path, project: &Project) -> PathBuf {
+    let what = match &project.character {
+        esk_core::CharacterSource::Builtin { builtin, .. } => builtin.as_str(),
+        esk_core::CharacterSource::File { .. } => "untitled",
+    };
+    let seconds =
+        SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    dir.join(format!("{what}-{seconds}-{}.esk.json", std::process::id()))
+}
+
+/// How long ago `path` was written, for people: "12 s", "5 min", "3 h", "2 days".
+fn age(path: &Path) -> String {
+    let Some(elapsed) =
+        std::fs::metadata(path).and_then(|m| m.modified()).ok().and_then(|t| t.elapsed().ok())
+    else {
+        return "unknown time".into();
+    };
+    let s = elapsed.as_secs();
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min", s / 60),
+        3600..86_400 => format!("{} h", s / 3600),
+        _ => format!("{} days", s / 86_400),
     }
 }
 
@@ -85,16 +238,29 @@ impl Studio {
         self.autosave.interval_s = seconds.max(0.0);
     }
 
+    /// Keeps unsaved work of a document without a file in `dir`, and offers back the copies
+    /// earlier runs left there. `esk studio` uses [`default_recovery_dir`].
+    pub fn with_recovery_dir(mut self, dir: PathBuf) -> Self {
+        self.autosave.found = recovery_copies(&dir);
+        self.autosave.recover_into(dir, None);
+        self
+    }
+
     /// Whether an autosave newer than the project is waiting for an answer.
     pub fn autosave_offered(&self) -> bool {
         self.autosave.offer.is_some()
+    }
+
+    /// Recovery copies from earlier runs waiting for an answer, newest first.
+    pub fn recovery_offered(&self) -> &[PathBuf] {
+        &self.autosave.found
     }
 
     /// Replaces the document with the autosave (one undoable step is not possible across a
     /// document swap, so the history starts again; the file on disk is untouched until Save).
     fn recover(&mut self, path: &Path) -> Result<(), String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let (project, _, _) = esk_io::project::parse(&text, path).map_err(|e| e.to_string())?;
+        let (project, _, _) = project::parse(&text, path).map_err(|e| e.to_string())?;
         let character = self.session.character().clone();
         project.validate(&character).map_err(|e| format!("{}: {e}", path.display()))?;
         self.session = Session::new(project, character).map_err(|e| e.to_string())?;
@@ -104,23 +270,66 @@ impl Studio {
     }
 
     pub(crate) fn recovery_prompt(&mut self, ui: &mut egui::Ui) {
-        let Some(path) = self.autosave.offer.clone() else { return };
-        egui::Window::new("Recover autosave?").collapsible(false).show(ui.ctx(), |ui| {
-            ui.label(format!("{} holds edits newer than the project file.", path.display()));
-            ui.horizontal(|ui| {
-                if ui.button("Recover autosave").clicked() {
-                    self.status = match self.recover(&path) {
-                        Ok(()) => format!("Recovered {}; Save to keep it", path.display()),
-                        Err(e) => format!("Not recovered: {e}"),
-                    };
-                    self.autosave.offer = None;
-                }
-                if ui.button("Discard autosave").clicked() {
-                    let _ = std::fs::remove_file(&path);
-                    self.autosave.offer = None;
-                    self.status = "Autosave discarded".into();
-                }
+        if let Some(path) = self.autosave.offer.clone() {
+            egui::Window::new("Recover autosave?").collapsible(false).show(ui.ctx(), |ui| {
+                ui.label(format!("{} holds edits newer than the project file.", path.display()));
+                ui.horizontal(|ui| {
+                    if ui.button("Recover autosave").clicked() {
+                        self.status = match self.recover(&path) {
+                            Ok(()) => format!("Recovered {}; Save to keep it", path.display()),
+                            Err(e) => format!("Not recovered: {e}"),
+                        };
+                        self.autosave.offer = None;
+                    }
+                    if ui.button("Discard autosave").clicked() {
+                        let _ = std::fs::remove_file(&path);
+                        self.autosave.offer = None;
+                        self.status = "Autosave discarded".into();
+                    }
+                });
             });
-        });
+        }
+        if self.autosave.found.is_empty() {
+            return;
+        }
+        let mut open = None;
+        let mut discard = None;
+        egui::Window::new("Unsaved work from an earlier run").collapsible(false).show(
+            ui.ctx(),
+            |ui| {
+                ui.label("Projects never saved to a file, kept in the recovery folder:");
+                for (k, copy) in self.autosave.found.iter().enumerate() {
+                    let name = copy.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+                    let journaled = project::journal_path(copy).exists();
+                    ui.horizontal(|ui| {
+                        ui.label(format!(
+                            "{name} (written {} ago{})",
+                            age(copy),
+                            if journaled { ", with a take journal" } else { "" }
+                        ));
+                        if ui.button(format!("Open {name}")).clicked() {
+                            open = Some(k);
+                        }
+                        if ui.button(format!("Discard {name}")).clicked() {
+                            discard = Some(k);
+                        }
+                    });
+                }
+                if ui.button("Later").on_hover_text("Keep them for the next start").clicked() {
+                    discard = None;
+                    open = None;
+                    self.autosave.found.clear();
+                }
+            },
+        );
+        if let Some(k) = discard {
+            let copy = self.autosave.found.remove(k);
+            remove_copy(&copy);
+            self.status = format!("Discarded {}", copy.display());
+        }
+        if let Some(k) = open {
+            let copy = self.autosave.found.remove(k);
+            self.open_recovery_copy(copy);
+        }
     }
 }

@@ -19,7 +19,9 @@ pub mod view;
 use std::path::{Path, PathBuf};
 
 pub use app::{Mode, Studio};
-pub use autosave::{AUTOSAVE_INTERVAL_S, autosave_path};
+pub use autosave::{
+    AUTOSAVE_INTERVAL_S, RECOVERY_DIR_ENV, autosave_path, default_recovery_dir, recovery_copies,
+};
 pub use body::Body;
 use esk_core::creatures::{Creature, Demo, GENERATOR_VERSION};
 use esk_core::{CharacterSource, Performance, Project, Session, Setup, Timeline};
@@ -99,6 +101,26 @@ pub fn studio_for_demo(demo: Demo) -> Result<Studio, StudioError> {
     Ok(Studio::new(Session::new(project, character)?, None, body))
 }
 
+/// The studio on a recovery copy an earlier run left (its journaled takes folded in): still a
+/// document without a file, kept in the same copy until it is saved.
+pub fn studio_for_recovery(copy: &Path) -> Result<Studio, StudioError> {
+    let opened = esk_io::project::open(copy)?;
+    let body = Body::for_project(
+        &opened.project,
+        &project_dir(copy),
+        &opened.character.skeleton,
+        &opened.character.rest_model,
+    );
+    let mut session = Session::new(opened.project, opened.character)?;
+    for take in &opened.recovered {
+        session.add_take(take)?;
+    }
+    let mut studio = Studio::new(session, None, body);
+    studio.autosave.recover_into(project_dir(copy), Some(copy.to_owned()));
+    studio.mark_unsaved();
+    Ok(studio)
+}
+
 /// The studio on a built-in creature with its default manipulators and no sets: a blank
 /// page for rigging and set design.
 pub fn studio_for_creature(creature: Creature) -> Result<Studio, StudioError> {
@@ -124,9 +146,13 @@ fn project_dir(path: &Path) -> PathBuf {
     path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned()
 }
 
-/// Opens the studio window (blocking until it closes).
+/// Opens the studio window (blocking until it closes). Unsaved work of a document without a
+/// file is kept in [`default_recovery_dir`] and offered back on the next start.
 pub fn run(path: Option<&Path>) -> Result<(), StudioError> {
-    let studio = studio_for(path)?;
+    let mut studio = studio_for(path)?;
+    if let Some(dir) = default_recovery_dir() {
+        studio = studio.with_recovery_dir(dir);
+    }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1400.0, 860.0])

@@ -22,6 +22,8 @@ enum Request {
     File(PathBuf),
     Creature(Creature),
     Demo(Demo),
+    /// A recovery copy an earlier run left.
+    Recovery(PathBuf),
 }
 
 impl Studio {
@@ -30,6 +32,17 @@ impl Studio {
         match next {
             Ok(mut studio) => {
                 studio.gpu = self.gpu;
+                // The recovery folder and what is still offered from it carry over; the copy
+                // of the document given up goes (it was saved, discarded or never edited).
+                if let Some(dir) = self.autosave.recovery_dir()
+                    && studio.autosave.recovery_dir().is_none()
+                {
+                    studio.autosave.recover_into(dir.to_owned(), None);
+                }
+                studio.autosave.found = std::mem::take(&mut self.autosave.found);
+                if self.autosave.copy() != studio.autosave.copy() {
+                    self.autosave.discard_copy();
+                }
                 studio.status = format!("Opened {what}");
                 *self = studio;
             }
@@ -52,12 +65,22 @@ impl Studio {
             Request::Demo(demo) => {
                 self.adopt(crate::studio_for_demo(demo), &format!("the {} demo", demo.name()));
             }
+            Request::Recovery(copy) => {
+                let what = format!("{} (not saved to a file yet)", copy.display());
+                self.adopt(crate::studio_for_recovery(&copy), &what);
+            }
         }
+    }
+
+    /// Opens a recovery copy an earlier run left, asking first if the document is unsaved.
+    pub(crate) fn open_recovery_copy(&mut self, copy: PathBuf) {
+        self.request(Request::Recovery(copy));
     }
 
     fn request(&mut self, request: Request) {
         if self.unsaved() {
             self.open_dialog.pending = Some(request);
+            self.open_dialog.open = true;
         } else {
             self.fulfil(request);
         }

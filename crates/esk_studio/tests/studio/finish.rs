@@ -211,6 +211,41 @@ fn autosave_writes_unsaved_edits_and_offers_them_back() {
     assert!(reopened.project.performance.layers().any(|(_, l)| l.name == "gait" && l.muted));
 }
 
+/// Closing an edited demo keeps it in the recovery folder for the next start (the autosave
+/// writes it while editing too); discarding it there removes it.
+#[test]
+fn closing_an_edited_demo_keeps_a_recovery_copy_the_next_start_offers() {
+    let recovery = temp_dir("studio-recovery-close");
+    let mut studio = studio_for(None).expect("the demo opens").with_recovery_dir(recovery.clone());
+    studio.set_autosave_interval(0.5);
+    let mut harness = with_studio(studio);
+    harness.run_steps(2);
+    assert!(esk_studio::recovery_copies(&recovery).is_empty(), "an untouched demo writes nothing");
+    harness.get_by_label("Mute gait").click();
+    harness.run_steps((1.0 / FPS_STEP) as usize);
+    let copies = esk_studio::recovery_copies(&recovery);
+    assert_eq!(copies.len(), 1, "autosaved: {}", harness.state().status());
+    let muted = |path: &Path| {
+        let opened = esk_io::project::open(path).expect("the copy opens as a project");
+        opened.project.performance.layers().any(|(_, l)| l.name == "gait" && l.muted)
+    };
+    assert!(muted(&copies[0]));
+    harness.get_by_label("Mute gait").click();
+    harness.run_steps(1);
+    eframe::App::on_exit(harness.state_mut());
+    drop(harness);
+    assert!(!muted(&copies[0]), "closing wrote the last edit");
+
+    let mut harness =
+        with_studio(studio_for(None).expect("the demo opens").with_recovery_dir(recovery.clone()));
+    harness.run_steps(2);
+    let name = copies[0].file_name().and_then(|n| n.to_str()).expect("name").to_owned();
+    harness.get_by_label(&format!("Discard {name}")).click();
+    harness.run_steps(1);
+    assert!(esk_studio::recovery_copies(&recovery).is_empty());
+    assert!(harness.state().recovery_offered().is_empty());
+}
+
 #[test]
 fn keys_added_in_the_curves_panel_make_a_keyed_layer() {
     let mut harness = with_studio(studio_for_creature(Creature::Iguana).expect("iguana"));

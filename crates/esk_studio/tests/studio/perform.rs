@@ -1,7 +1,7 @@
 //! Perform mode: playback, live drags, recording layers, journaling and saving.
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{By, Queryable};
 use esk_core::LayerSource;
 use esk_studio::{Studio, studio_for};
 
@@ -251,4 +251,62 @@ fn record_is_refused_with_the_reason_when_the_journal_cannot_be_written() {
     assert!(status.starts_with("Cannot record: the take journal cannot be written"), "{status}");
     assert!(status.contains("crawl.esk.json.journal") && status.ends_with("nothing was recorded"));
     assert_eq!(harness.state().session().project().performance.layers().count(), layers);
+}
+
+/// A document without a file (the demo) journals its takes beside a recovery copy: a crash
+/// mid-take loses nothing, the next start offers the copy back, and Save as retires it.
+#[test]
+fn a_take_on_the_unsaved_demo_survives_a_crash_and_save_as_retires_the_copy() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-recovery-take");
+    std::fs::remove_dir_all(&dir).ok();
+    let recovery = dir.join("recovery");
+    let studio = studio_for(None).expect("the demo opens").with_recovery_dir(recovery.clone());
+    assert!(studio.recovery_offered().is_empty(), "nothing left from earlier runs");
+    let mut harness = crate::with_studio(studio);
+    harness.run_steps(2);
+    let start = arm_and_grab_mouth(&mut harness);
+    for k in 1..=40 {
+        harness.hover_at(start + egui::vec2(0.0, 1.5 * k as f32));
+        harness.step();
+    }
+    let copies = esk_studio::recovery_copies(&recovery);
+    assert_eq!(copies.len(), 1, "one recovery copy: {copies:?}");
+    let journal = esk_io::project::read_journal(&esk_io::project::journal_path(&copies[0]))
+        .expect("readable")
+        .expect("a journal beside the copy while recording");
+    let journaled = journal.takes.last().map_or(0, |t| t.samples.len());
+    assert!(journaled >= 30, "{journaled} samples journaled after 40 frames");
+    // The crash: mid-take, no save, no exit handler.
+    drop(harness);
+
+    let studio = studio_for(None).expect("the demo opens").with_recovery_dir(recovery.clone());
+    assert_eq!(studio.recovery_offered(), &copies[..]);
+    let mut harness = crate::with_studio(studio);
+    harness.run_steps(2);
+    let name = copies[0].file_name().and_then(|n| n.to_str()).expect("name").to_owned();
+    harness.get_by_label(&format!("Open {name}")).click();
+    harness.run_steps(2);
+    let performance = &harness.state().session().project().performance;
+    assert_eq!(performance.layers().count(), 6, "the demo's five and the recovered take");
+    let status = harness.state().status().to_owned();
+    assert!(status.contains("not saved to a file yet"), "{status}");
+    assert!(harness.state().unsaved() && harness.state().recovery_offered().is_empty());
+
+    let path = dir.join("mine.esk.json");
+    harness.get_by_label("Save").click();
+    harness.run_steps(2);
+    let field = || By::new().role(egui::accesskit::Role::TextInput).value("iguana.esk.json");
+    harness.get(field()).focus();
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    harness.get(field()).type_text(&path.display().to_string());
+    harness.run_steps(1);
+    harness.get_by_label("Save to file").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().status(), format!("Saved {}", path.display()));
+    assert!(!harness.state().unsaved());
+    assert!(esk_studio::recovery_copies(&recovery).is_empty(), "the copy is retired");
+    assert!(!esk_io::project::journal_path(&copies[0]).exists(), "and its journal");
+    let reopened = esk_io::project::open(&path).expect("the saved file opens");
+    assert_eq!(reopened.project.performance.layers().count(), 6);
+    assert!(reopened.recovered.is_empty());
 }
