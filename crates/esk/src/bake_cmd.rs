@@ -8,7 +8,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use esk_core::Session;
 use esk_core::bake::{Bake, bake};
-use esk_core::stats::{DEFAULT_RANGE_FRACTION, PAPER_IGUANA_KEY_GROUPS, Stats, statistics};
+use esk_core::paper::stats::{DEFAULT_RANGE_FRACTION, PAPER_IGUANA_KEY_GROUPS, Stats, statistics};
 use esk_io::export::{ExportOptions, Format, encode};
 use indicatif::{ProgressBar, ProgressStyle};
 

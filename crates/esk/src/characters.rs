@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
-use esk_core::creatures::{Creature, GENERATOR_VERSION};
+use esk_creatures::{Creature, GENERATOR_VERSION};
 use esk_io::write_scene_glb;
 
 use crate::convert::write_atomically;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 use esk_core::Character;
-use esk_core::imitate::{ImitateError, Imitation, imitate, map_roles};
+use esk_core::paper::imitate::{ImitateError, Imitation, imitate, map_roles};
 
 use crate::convert::{read_motion, write_atomically};
 use crate::inspect::print;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_core::creatures::{Creature, Demo, GENERATOR_VERSION, iguana_setup};
+use esk_creatures::{Creature, Demo, GENERATOR_VERSION, iguana_setup};
 use esk_core::{CharacterSource, Project, Session, Setup, Timeline};
 use esk_io::project::{self, Opened};
 

@@ -6,9 +6,9 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
 use esk_core::bake::bake;
-use esk_core::creatures::Demo;
+use esk_creatures::Demo;
 use esk_core::reduce::{JointTolerance, reduce_joints};
-use esk_core::stats::{KeyShape, reduce_channels};
+use esk_core::paper::stats::{KeyShape, reduce_channels};
 use esk_core::{Evaluator, LANES, Playback, Session};
 use esk_rig::Transform;
 

@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use esk_core::creatures::{IguanaScript, iguana_setup};
+use esk_creatures::{IguanaScript, iguana_setup};
 use esk_core::{EvalBuffers, Evaluator, LANES, LaneBuffers};
 use glam::{DAffine3, DVec3};
 

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use esk_core::Session;
 use esk_core::bake::bake;
-use esk_core::creatures::Demo;
+use esk_creatures::Demo;
 
 const FRAMES: usize = 700;
 

@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use esk_core::Evaluator;
-use esk_core::creatures::{IguanaScript, iguana_setup};
+use esk_creatures::{IguanaScript, iguana_setup};
 
 fn main() {
     let frames: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(200_000);

@@ -1,6 +1,7 @@
 //! Spatial keyframes (DESIGN §1–4): manipulators, individual and synchronizing sets, the
 //! controller hierarchy with its frames, and the evaluation of a character from its top
-//! controllers. Also the built-in creatures and the paper's iguana setup.
+//! controllers; the offline stages (bake, reduction) and the paper's experiments ([`paper`]).
+//! The built-in creatures live in `esk_creatures`.
 //!
 //! Raw, editable data ([`Setup`]) is separate from compiled runtime data ([`Evaluator`]): the
 //! evaluator factors each set once and then evaluates over caller-owned [`EvalBuffers`]
@@ -9,13 +10,11 @@
 pub mod bake;
 pub mod camera;
 mod character;
-pub mod creatures;
 mod evaluator;
 pub mod history;
-pub mod imitate;
 pub mod keys;
 mod manipulator;
-pub mod metrics;
+pub mod paper;
 pub mod performance;
 pub mod project;
 pub mod recorder;
@@ -23,7 +22,6 @@ pub mod reduce;
 pub mod rotation;
 pub mod session;
 mod setup;
-pub mod stats;
 
 pub use camera::Camera;
 pub use character::Character;

@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use esk_core::bake::Bake;
-use esk_core::creatures::Creature;
-use esk_core::creatures::mesh::CreatureMesh;
+use esk_creatures::Creature;
+use esk_creatures::mesh::CreatureMesh;
 use esk_core::reduce::{JointTolerance, Reduced, ReducedJoint, reduce_joints};
 use esk_core::{Character, CharacterSource};
 use esk_rig::{JointId, local_to_model};

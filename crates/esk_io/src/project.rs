@@ -6,7 +6,7 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use esk_core::creatures::{Creature, GENERATOR_VERSION};
+use esk_creatures::{Creature, GENERATOR_VERSION};
 use esk_core::project::ProjectError;
 use esk_core::recorder::{Take, TakeSample, TakeSettings};
 use esk_core::{Character, CharacterSource, Project, SOLVER_VERSION};

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use esk_core::creatures::Creature;
+use esk_creatures::Creature;
 use esk_core::{CharacterSource, Project};
 use esk_io::GltfScene;
 use esk_rig::{Influences, Skeleton, skin_vertices, skinning_matrices};

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use esk_core::creatures::{Creature, Demo};
+use esk_creatures::{Creature, Demo};
 
 use crate::StudioError;
 use crate::app::Studio;

@@ -4,7 +4,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use esk_core::Evaluator;
-use esk_core::creatures::iguana_setup;
+use esk_creatures::iguana_setup;
 use glam::DVec3;
 
 struct Counting;

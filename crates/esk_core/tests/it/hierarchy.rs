@@ -1,6 +1,6 @@
 //! Frames and the hierarchy (DESIGN §4) on the iguana setup.
 
-use esk_core::creatures::iguana_setup;
+use esk_creatures::iguana_setup;
 use esk_core::{
     EvalBuffers, Evaluator, Frame, ManipulatorKind, MarkerOutputs, SetId, SetKind, Setup, SpaceAxes,
 };

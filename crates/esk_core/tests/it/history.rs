@@ -1,7 +1,7 @@
 //! Commands and history: 20 mixed edits undo to a byte-identical document and redo to the
 //! final one; refused edits change nothing; history memory scales with the edits.
 
-use esk_core::creatures::{GENERATOR_VERSION, iguana_setup};
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::performance::RecordedPath;
 use esk_core::{
@@ -267,7 +267,7 @@ fn set_membership_edits_back_fill_markers_and_undo_exactly() {
 
 #[test]
 fn a_manipulators_channels_change_and_undo_exactly() {
-    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let (character, project) = esk_creatures::Demo::Iguana.build();
     let start = serde_json::to_string(&project).expect("json");
     let mut session = esk_core::Session::new(project, character).expect("session");
     let head = session.project().setup.manipulator_by_name("head").expect("head");
@@ -287,7 +287,7 @@ fn a_manipulators_channels_change_and_undo_exactly() {
 
 #[test]
 fn two_edits_joined_undo_and_redo_as_one() {
-    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let (character, project) = esk_creatures::Demo::Iguana.build();
     let start = serde_json::to_string(&project).expect("json");
     let mut session = esk_core::Session::new(project, character).expect("session");
     let (old, layer) = session.project().performance.layers().next().expect("a layer");
@@ -310,7 +310,7 @@ fn two_edits_joined_undo_and_redo_as_one() {
 
 #[test]
 fn an_ik_handles_axes_change_and_undo_exactly() {
-    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let (character, project) = esk_creatures::Demo::Iguana.build();
     let start = serde_json::to_string(&project).expect("json");
     let mut session = esk_core::Session::new(project, character).expect("session");
     let leg = session.project().setup.manipulator_by_name("l_rear_leg_ik").expect("leg");

@@ -1,7 +1,7 @@
 //! IK on the built-in iguana's legs (analytic two-bone) and tail (FABRIK), through the core's
 //! handle values: targets and orientations in the space joint, poles, reach, bone lengths.
 
-use esk_core::creatures::Creature;
+use esk_creatures::Creature;
 use esk_core::{
     Character, EvalBuffers, Evaluator, Manipulator, ManipulatorKind, ManipulatorValue, Pole, Setup,
 };
@@ -178,7 +178,7 @@ fn unreachable_targets_straighten_legs_and_tail_toward_them() {
 
 #[test]
 fn tail_follows_its_curls() {
-    let (character, setup) = esk_core::creatures::iguana_setup();
+    let (character, setup) = esk_creatures::iguana_setup();
     let evaluator = Evaluator::new(&character, &setup).expect("compile");
     let rig = Rig { character, setup };
     let (chain, space) = chain(&rig, "tail_ik");
@@ -236,7 +236,7 @@ fn tail_follows_its_curls() {
 /// a jump and playing through give the same tail.
 #[test]
 fn scrubbing_shows_the_same_pose_whatever_came_before() {
-    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let (character, project) = esk_creatures::Demo::Iguana.build();
     let tip = character.skeleton.find("tail7").expect("tail tip").index();
     let session = || esk_core::Session::new(project.clone(), character.clone()).expect("session");
     let mut direct = session();
@@ -262,7 +262,7 @@ fn scrubbing_shows_the_same_pose_whatever_came_before() {
 /// over 2°) never turn about opposite axes, and no joint bends much more than the others.
 #[test]
 fn the_crawling_tail_bends_smoothly_without_zigzag() {
-    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let (character, project) = esk_creatures::Demo::Iguana.build();
     let tail: Vec<usize> = (1..=7)
         .map(|i| character.skeleton.find(&format!("tail{i}")).expect("tail joint").index())
         .collect();
@@ -296,7 +296,7 @@ fn the_crawling_tail_bends_smoothly_without_zigzag() {
 /// poisons nothing: the next finite frame solves as in a fresh evaluator.
 #[test]
 fn a_non_finite_frame_leaves_no_trace() {
-    let (character, setup) = esk_core::creatures::iguana_setup();
+    let (character, setup) = esk_creatures::iguana_setup();
     let evaluator = Evaluator::new(&character, &setup).expect("compile");
     let tail = evaluator.slot(setup.set_by_name("Tail").expect("Tail")).expect("slot");
     let mut input = evaluator.rest_input();

@@ -3,7 +3,7 @@
 //! tail past its reach (FABRIK, straight chains), next to a non-finite lane, and on ropes with
 //! poles and Euler channels, short enough for the lanes' chain solver and too long for it.
 
-use esk_core::creatures::Demo;
+use esk_creatures::Demo;
 use esk_core::{
     ChannelMask, Character, EvalBuffers, Evaluator, LANES, LaneBuffers, Manipulator,
     ManipulatorKind, ManipulatorValue, Marker, MarkerOutputs, Playback, Pole, RotationMode,

@@ -1,7 +1,7 @@
 //! Layer arithmetic (DESIGN §5) against hand-computed values: hold, weight, replace,
 //! cross-fade, solo/mute, periodic δ, loop recording and driven controllers.
 
-use esk_core::creatures::iguana_setup;
+use esk_creatures::iguana_setup;
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::performance::{FrameRange, RecordedPath, Smoothing};
 use esk_core::recorder::TakeSettings;
@@ -131,7 +131,7 @@ fn project_of(performance: Performance) -> esk_core::Project {
     esk_core::Project {
         character: esk_core::CharacterSource::Builtin {
             builtin: "iguana".into(),
-            generator_version: esk_core::creatures::GENERATOR_VERSION,
+            generator_version: esk_creatures::GENERATOR_VERSION,
         },
         setup,
         performance,

@@ -2,19 +2,15 @@
 //! zero-allocation evaluation, and setup edits.
 
 mod alloc;
-mod demos;
 mod hierarchy;
 mod history;
-mod iguana;
 mod ik;
 mod lanes;
 mod layers;
-mod meshes;
 mod recorder;
 mod reduce;
 mod rotations;
 mod setup_edits;
-mod snapshots;
 
 use esk_core::{EvalBuffers, Evaluator};
 use esk_rig::rotation_angle_between;

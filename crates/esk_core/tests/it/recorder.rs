@@ -1,7 +1,7 @@
 //! The recorder: its state machine, and a scripted drag recorded through a camera while
 //! layer 1 plays back.
 
-use esk_core::creatures::{GENERATOR_VERSION, iguana_setup};
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::performance::Smoothing;
 use esk_core::recorder::{RecorderError, TakeSettings};

@@ -1,6 +1,6 @@
 //! Edits are validated, and marker edits refresh the solve.
 
-use esk_core::creatures::{Creature, iguana_setup};
+use esk_creatures::{Creature, iguana_setup};
 use esk_core::{
     Evaluator, Manipulator, ManipulatorKind, Marker, MarkerAdded, MarkerOutputs, SetupError,
 };

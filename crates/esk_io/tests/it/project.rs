@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use esk_core::creatures::{GENERATOR_VERSION, iguana_setup};
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_core::performance::{RecordedPath, Smoothing};
 use esk_core::recorder::{Take, TakeSample, TakeSettings};
 use esk_core::{CharacterSource, Layer, LayerMode, LayerSource, Project, SetId, Timeline};

@@ -3,7 +3,7 @@
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use esk_core::creatures::Creature;
+use esk_creatures::Creature;
 use esk_core::{MarkerOutputs, SetId, SpaceAxes};
 use esk_studio::{Mode, Studio, studio_for_creature};
 use glam::{DQuat, DVec3};
@@ -178,7 +178,7 @@ fn a_pose_comes_from_a_frame_of_an_imported_clip() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-clip");
     std::fs::create_dir_all(&dir).expect("dir");
     let clip = dir.join("crawl.bvh");
-    let (character, project) = esk_core::creatures::Demo::Iguana.build();
+    let (character, project) = esk_creatures::Demo::Iguana.build();
     let session = esk_core::Session::new(project, character).expect("session");
     let project = session.project();
     let (setup, timeline) = (&project.setup, &project.performance.timeline);

@@ -120,7 +120,7 @@ fn saved_demo(
     std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).expect("dir");
     let path = dir.join("crawl.esk.json");
-    let (_, project) = esk_core::creatures::Demo::Iguana.build();
+    let (_, project) = esk_creatures::Demo::Iguana.build();
     esk_io::project::save(&path, &project).expect("save the demo");
     let studio = studio_for(Some(&path)).expect("opens");
     after_open(&path);

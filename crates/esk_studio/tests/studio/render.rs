@@ -49,7 +49,7 @@ fn the_viewport_renders_the_skinned_body_and_a_drag_changes_it() {
     harness.run_steps(3);
     assert!(harness.state().renders_body(), "the wgpu viewport is installed");
     let colours = harness.state().body_colours().expect("a body");
-    assert_eq!(colours, [esk_core::creatures::Creature::Iguana.colour()], "the creature's colour");
+    assert_eq!(colours, [esk_creatures::Creature::Iguana.colour()], "the creature's colour");
     let before = viewport_pixels(&mut harness);
     let body = before.iter().filter(|p| is_body(**p, &colours)).count();
     save_shot(&mut harness, "perform");

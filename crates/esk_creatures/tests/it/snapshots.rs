@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 
 use esk_core::Session;
-use esk_core::creatures::Demo;
+use esk_creatures::Demo;
 use esk_rig::{JointId, local_to_model};
 use glam::DAffine3;
 

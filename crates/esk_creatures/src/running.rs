@@ -6,14 +6,14 @@ use glam::{DQuat, DVec3};
 
 use super::Creature;
 use super::demos::builtin_source;
-use crate::character::Character;
-use crate::history::Command;
-use crate::keys::{ControllerKey, Interpolation, KeyCurve};
-use crate::manipulator::{ManipulatorId, ManipulatorValue};
-use crate::performance::{Layer, LayerId, LayerMode, LayerSource, Timeline};
-use crate::project::Project;
-use crate::session::Session;
-use crate::setup::{Marker, MarkerOutputs, SetId, Setup};
+use esk_core::Character;
+use esk_core::history::Command;
+use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
+use esk_core::{ManipulatorId, ManipulatorValue};
+use esk_core::performance::{Layer, LayerId, LayerMode, LayerSource, Timeline};
+use esk_core::project::Project;
+use esk_core::session::Session;
+use esk_core::{Marker, MarkerOutputs, SetId, Setup};
 
 /// Frames per running cycle.
 pub const RUN_CYCLE_FRAMES: f64 = 25.0;

@@ -3,7 +3,7 @@
 use esk_rig::Skeleton;
 
 use super::{Bones, ik_pair, joint, joints, planted_pair};
-use crate::manipulator::Manipulator;
+use esk_core::Manipulator;
 
 pub(super) fn skeleton() -> Skeleton {
     let mut b = Bones::new("pelvis", [0.0, 0.25, 0.0]);

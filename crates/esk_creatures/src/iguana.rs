@@ -7,9 +7,9 @@ use esk_rig::Skeleton;
 use glam::{DQuat, DVec3};
 
 use super::{Bones, Creature, joint, joints, planted_pair};
-use crate::character::Character;
-use crate::manipulator::{Manipulator, ManipulatorId, ManipulatorValue};
-use crate::setup::{Marker, MarkerOutputs, SetId, Setup};
+use esk_core::Character;
+use esk_core::{Manipulator, ManipulatorId, ManipulatorValue};
+use esk_core::{Marker, MarkerOutputs, SetId, Setup};
 
 /// Names of the four top controllers of the crawling setup, in the paper's order.
 pub const IGUANA_TOP_CONTROLLERS: [&str; 4] = ["Crawling", "Head", "Mouth", "Tail"];

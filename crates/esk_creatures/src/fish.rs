@@ -3,7 +3,7 @@
 use esk_rig::Skeleton;
 
 use super::{Bones, joint, joints};
-use crate::manipulator::Manipulator;
+use esk_core::Manipulator;
 
 pub(super) fn skeleton() -> Skeleton {
     let mut b = Bones::new("body", [0.0, 0.0, 0.0]);

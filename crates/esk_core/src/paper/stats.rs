@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::bake::{Bake, bake, eq11_keyframes};
 use crate::evaluator::Evaluator;
-use crate::metrics::range;
+use crate::paper::metrics::range;
 use crate::performance::{Playback, Timeline};
 use crate::reduce::{ChannelGroup, HermiteGroup, hermite, reduce};
 use crate::setup::{SetKind, Setup};

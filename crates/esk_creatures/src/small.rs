@@ -7,12 +7,12 @@ use glam::{DQuat, DVec3};
 
 use super::Creature;
 use super::demos::{builtin_source, perform};
-use crate::character::Character;
-use crate::manipulator::ManipulatorValue;
-use crate::performance::{Smoothing, Timeline};
-use crate::project::Project;
-use crate::session::Session;
-use crate::setup::{Marker, MarkerOutputs, SetId, Setup};
+use esk_core::Character;
+use esk_core::ManipulatorValue;
+use esk_core::performance::{Smoothing, Timeline};
+use esk_core::project::Project;
+use esk_core::session::Session;
+use esk_core::{Marker, MarkerOutputs, SetId, Setup};
 
 /// Adds `creature`'s default manipulators to a fresh setup.
 fn setup_of(character: &Character, creature: Creature) -> Setup {
@@ -31,7 +31,7 @@ fn markers(
     set: SetId,
     entries: &[(DVec3, Vec<(DVec3, DQuat)>)],
 ) {
-    let crate::setup::SetKind::Individual { manipulators } =
+    let esk_core::SetKind::Individual { manipulators } =
         setup.set(set).expect("set").kind.clone()
     else {
         unreachable!("individual set")
@@ -124,7 +124,7 @@ pub(super) fn dancing_mouse() -> (Character, Project) {
     let character = Creature::Mouse.build().character;
     let mut setup = setup_of(&character, Creature::Mouse);
     let names: Vec<String> = setup.manipulators().map(|(_, m)| m.name.clone()).collect();
-    let pick = |setup: &Setup, keyword: &str| -> Vec<crate::manipulator::ManipulatorId> {
+    let pick = |setup: &Setup, keyword: &str| -> Vec<esk_core::ManipulatorId> {
         names
             .iter()
             .filter(|n| n.contains(keyword) && n.ends_with("_ik"))

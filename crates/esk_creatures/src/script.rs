@@ -5,8 +5,8 @@ use std::f64::consts::TAU;
 
 use glam::DVec3;
 
-use crate::evaluator::Evaluator;
-use crate::setup::{SetId, Setup};
+use esk_core::Evaluator;
+use esk_core::{SetId, Setup};
 
 /// Top-controller paths through the iguana's markers, as functions of scene time.
 #[derive(Debug, Clone)]

@@ -1,6 +1,6 @@
 //! The crawling setup matches the paper's Table 3.
 
-use esk_core::creatures::{Creature, GENERATOR_VERSION, IGUANA_TOP_CONTROLLERS, iguana_setup};
+use esk_creatures::{Creature, GENERATOR_VERSION, IGUANA_TOP_CONTROLLERS, iguana_setup};
 use esk_core::{Evaluator, SetKind};
 
 #[test]

@@ -3,7 +3,7 @@
 use esk_rig::Skeleton;
 
 use super::{Bones, ik_pair, joints, planted_pair};
-use crate::manipulator::Manipulator;
+use esk_core::Manipulator;
 
 pub(super) fn skeleton() -> Skeleton {
     let mut b = Bones::new("hips", [0.0, 1.0, 0.0]);

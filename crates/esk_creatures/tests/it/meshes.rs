@@ -2,8 +2,8 @@
 
 use std::collections::HashMap;
 
-use esk_core::creatures::Creature;
-use esk_core::creatures::mesh::CreatureMesh;
+use esk_creatures::Creature;
+use esk_creatures::mesh::CreatureMesh;
 
 fn edges_shared_by_two(mesh: &CreatureMesh) -> bool {
     let mut count: HashMap<(u32, u32), usize> = HashMap::new();
@@ -244,7 +244,7 @@ fn renders_of_every_creature_for_the_readme() {
 #[test]
 fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
     use esk_core::Session;
-    use esk_core::creatures::Demo;
+    use esk_creatures::Demo;
     use esk_rig::{local_to_model, skin_vertices, skinning_matrices};
     use glam::{DAffine3, DVec3, Vec3};
 

@@ -3,8 +3,8 @@
 
 use std::f64::consts::PI;
 
-use esk_core::creatures::demos::IGUANA_FRAMES;
-use esk_core::creatures::{Demo, GAIT_PERIOD_S};
+use esk_creatures::demos::IGUANA_FRAMES;
+use esk_creatures::{Demo, GAIT_PERIOD_S};
 use esk_core::{LayerSource, ManipulatorKind, Session};
 use esk_rig::{JointId, local_to_model};
 use glam::DAffine3;
@@ -261,7 +261,7 @@ fn the_running_man_is_a_cycle_of_at_most_16_keys_on_3_controllers() {
 #[test]
 fn the_exaggerated_run_edits_at_most_11_keys_and_no_spatial_keyframe() {
     let (_, natural) = Demo::RunningMan.build();
-    let edits = esk_core::creatures::running::exaggerate(&natural);
+    let edits = esk_creatures::running::exaggerate(&natural);
     assert!(edits.len() <= 11, "{} key edits", edits.len());
     readme("exaggerated run key edits", edits.len() as f64);
     let (_, exaggerated) = Demo::RunningManExaggerated.build();

@@ -15,8 +15,8 @@ mod small;
 use esk_rig::{Skeleton, SkeletonBuilder, Transform};
 use glam::DVec3;
 
-use crate::character::Character;
-use crate::manipulator::Manipulator;
+use esk_core::Character;
+use esk_core::Manipulator;
 
 pub use demos::Demo;
 pub use iguana::{IGUANA_TOP_CONTROLLERS, iguana_setup};
@@ -137,12 +137,12 @@ fn joints(skeleton: &Skeleton, names: &[&str]) -> Vec<Manipulator> {
 }
 
 /// [`ik_pair`] for legs: targets along model axes, so planted feet stay put while the pelvis
-/// turns above them (see [`crate::SpaceAxes::Model`]).
+/// turns above them (see [`esk_core::SpaceAxes::Model`]).
 fn planted_pair(skeleton: &Skeleton, label: &str, start: &str, end: &str) -> Vec<Manipulator> {
     let mut legs = ik_pair(skeleton, label, start, end);
     for leg in &mut legs {
-        if let crate::ManipulatorKind::Ik(ik) = &mut leg.kind {
-            ik.axes = crate::SpaceAxes::Model;
+        if let esk_core::ManipulatorKind::Ik(ik) = &mut leg.kind {
+            ik.axes = esk_core::SpaceAxes::Model;
         }
     }
     legs

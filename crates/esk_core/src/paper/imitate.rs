@@ -16,7 +16,7 @@ use crate::keys::{ControllerKey, Interpolation, KeyCurve};
 use crate::manipulator::{
     ChannelMask, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue,
 };
-use crate::metrics::{BodyPart, angle_mape, position_mape};
+use crate::paper::metrics::{BodyPart, angle_mape, position_mape};
 use crate::rotation::unwrap_near;
 use crate::setup::{Marker, MarkerOutputs, SetId, SetOptions, Setup};
 
@@ -657,7 +657,7 @@ fn run_variant(
                 (angle_mape(&o, &im, BodyPart::from_name(&m.name).ral()).percent, 0)
             };
             mape_sum += mape;
-            mae_sum += 100.0 * crate::metrics::range_normalised_mae(&o, &im);
+            mae_sum += 100.0 * crate::paper::metrics::range_normalised_mae(&o, &im);
             count += 1;
             let manipulator = m.name.clone();
             channels.push(ChannelResult {

@@ -7,15 +7,15 @@ use glam::{DAffine3, DVec3};
 use super::iguana::iguana_setup;
 use super::script::{GAIT_PERIOD_S, IguanaScript};
 use super::{Creature, GENERATOR_VERSION};
-use crate::character::Character;
-use crate::history::Command;
-use crate::keys::{ControllerKey, Interpolation, KeyCurve};
-use crate::manipulator::ManipulatorValue;
-use crate::performance::{Layer, LayerMode, LayerSource, Smoothing, Timeline};
-use crate::project::{CharacterSource, Project};
-use crate::recorder::TakeSettings;
-use crate::session::Session;
-use crate::setup::{Marker, MarkerOutputs, SetId, Setup};
+use esk_core::Character;
+use esk_core::history::Command;
+use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
+use esk_core::ManipulatorValue;
+use esk_core::performance::{Layer, LayerMode, LayerSource, Smoothing, Timeline};
+use esk_core::project::{CharacterSource, Project};
+use esk_core::recorder::TakeSettings;
+use esk_core::session::Session;
+use esk_core::{Marker, MarkerOutputs, SetId, Setup};
 
 /// A built-in demo project.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -93,7 +93,7 @@ pub(super) fn perform(
     frames: u32,
     smoothing: Smoothing,
     mut local: impl FnMut(f64) -> DVec3,
-) -> Vec<crate::performance::LayerId> {
+) -> Vec<esk_core::performance::LayerId> {
     let fps = session.project().performance.timeline.fps;
     let settings = TakeSettings {
         controller: set,
@@ -195,7 +195,7 @@ pub fn crawling_iguana() -> (Character, Project) {
     // Travel: an additive offset on the driven global controller, straight ahead at the
     // planted feet's ground speed, so they stay put while the body moves over them.
     let travel = ground_speed_travel(&mut session, frames as usize + 1);
-    let path = crate::performance::RecordedPath { start_frame: 0.0, positions: travel };
+    let path = esk_core::performance::RecordedPath { start_frame: 0.0, positions: travel };
     session
         .execute(Command::LayerAdd(Layer::new(
             "move",
@@ -218,7 +218,7 @@ fn ground_speed_travel(session: &mut Session, frames: usize) -> Vec<DVec3> {
         .map(|name| {
             let id = setup.manipulator_by_name(name).expect("iguana leg");
             match setup.manipulator(id).expect("exists").kind {
-                crate::manipulator::ManipulatorKind::Ik(ik) => ik.end.index(),
+                esk_core::ManipulatorKind::Ik(ik) => ik.end.index(),
                 _ => unreachable!("legs are IK handles"),
             }
         })
@@ -252,7 +252,7 @@ fn add_travel_marker(character: &Character, setup: &mut Setup) {
     let spine = setup.set_by_name("Spine").expect("iguana Spine set");
     let set = setup.set(spine).expect("exists");
     let centre = set.markers.iter().map(|m| m.position).sum::<DVec3>() / set.markers.len() as f64;
-    let crate::setup::SetKind::Individual { manipulators } = &set.kind else {
+    let esk_core::SetKind::Individual { manipulators } = &set.kind else {
         unreachable!("Spine is an individual set")
     };
     let pose: Vec<ManipulatorValue> = manipulators
