@@ -9,8 +9,8 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use esk_core::Session;
 use esk_core::bake::Bake;
-use esk_creatures::Demo;
 use esk_core::paper::stats::DEFAULT_RANGE_FRACTION;
+use esk_creatures::Demo;
 
 use crate::bake_cmd::{BakeOptions, bake_with_progress, export, format_stats, stats_with_progress};
 use crate::convert::write_atomically;

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_creatures::{Creature, Demo, GENERATOR_VERSION, iguana_setup};
 use esk_core::{CharacterSource, Project, Session, Setup, Timeline};
+use esk_creatures::{Creature, Demo, GENERATOR_VERSION, iguana_setup};
 use esk_io::project::{self, Opened};
 
 #[derive(Debug, Args)]

@@ -6,10 +6,10 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
 use esk_core::bake::bake;
-use esk_creatures::Demo;
-use esk_core::reduce::{JointTolerance, reduce_joints};
 use esk_core::paper::stats::{KeyShape, reduce_channels};
+use esk_core::reduce::{JointTolerance, reduce_joints};
 use esk_core::{Evaluator, LANES, Playback, Session};
+use esk_creatures::Demo;
 use esk_rig::Transform;
 
 const FRAMES: usize = 700;

@@ -8,8 +8,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use esk_creatures::{IguanaScript, iguana_setup};
 use esk_core::{EvalBuffers, Evaluator, LANES, LaneBuffers};
+use esk_creatures::{IguanaScript, iguana_setup};
 use glam::{DAffine3, DVec3};
 
 const CROWD: usize = 10_000;

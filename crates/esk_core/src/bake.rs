@@ -18,7 +18,9 @@ use crate::setup::Setup;
 /// locators), unwrapped frame to frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelCurves {
+    /// The manipulator's name.
     pub name: String,
+    /// The order the rotation channels compose in.
     pub order: EulerOrder,
     /// `[tx, ty, tz, rx, ry, rz]` per baked frame.
     pub values: Vec<[f64; 6]>,
@@ -27,9 +29,11 @@ pub struct ChannelCurves {
 /// A baked performance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bake {
+    /// Frame rate, fps.
     pub fps: u32,
     /// Frames of the dense timeline (`0..frames`).
     pub frames: usize,
+    /// Frames between evaluated frames (1: every frame).
     pub sample_interval: usize,
     /// The frames actually evaluated: every `sample_interval`-th, and always the last.
     pub sampled: Vec<usize>,

@@ -8,8 +8,11 @@ use serde::{Deserialize, Serialize};
 /// and down from the viewport's top-left corner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Camera {
+    /// Where the camera is, world space.
     pub eye: DVec3,
+    /// The point it looks at, world space.
     pub target: DVec3,
+    /// Which way is up on screen, world space (need not be orthogonal to the view).
     pub up: DVec3,
     /// Vertical field of view, degrees.
     pub fov_y_deg: f64,

@@ -20,138 +20,222 @@ use crate::setup::{
 /// One edit of a project.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
+    /// Adds a manipulator (a joint's rotation or an IK handle) the sets may drive.
     ManipulatorAdd(Manipulator),
+    /// Deletes a manipulator no set uses.
     ManipulatorRemove(ManipulatorId),
     /// Changes the channels a manipulator exposes (translation, rotation).
     ManipulatorMask {
+        /// The manipulator.
         manipulator: ManipulatorId,
+        /// The channels it exposes from now on.
         mask: ChannelMask,
     },
     /// Changes the axes an IK handle's target is measured along (marker values stay).
     IkAxes {
+        /// The IK handle.
         manipulator: ManipulatorId,
+        /// The axes from now on.
         axes: SpaceAxes,
     },
+    /// Adds an individual set: a controller blending poses of `manipulators`.
     SetAddIndividual {
+        /// The controller's name, unique in the setup.
         name: String,
+        /// The manipulators the set's markers pose.
         manipulators: Vec<ManipulatorId>,
+        /// The controller's position in the set's frame.
         controller: DVec3,
     },
+    /// Adds a synchronizing set: a controller whose markers place its children's controllers.
     SetAddSynchronizing {
+        /// The controller's name, unique in the setup.
         name: String,
+        /// The sets it drives; they stop being top controllers.
         children: Vec<SetId>,
+        /// The controller's position in the set's frame.
         controller: DVec3,
     },
     /// Deletes a set and its layers; a synchronizing set's children become top controllers.
     SetRemove(SetId),
     /// Adds a manipulator to an individual set, earlier markers back-filled with `value`.
     SetAddManipulator {
+        /// The individual set.
         set: SetId,
+        /// The manipulator to add.
         manipulator: ManipulatorId,
+        /// Its value in the markers registered before it joined.
         value: ManipulatorValue,
     },
     /// Takes a manipulator and its marker column out of an individual set.
     SetRemoveManipulator {
+        /// The individual set.
         set: SetId,
+        /// The manipulator to take out.
         manipulator: ManipulatorId,
     },
+    /// Replaces a set's interpolation options (kernel, width, tail).
     SetOptions {
+        /// The set.
         set: SetId,
+        /// The options from now on.
         options: SetOptions,
     },
+    /// Moves a set's controller (in the set's frame).
     SetController {
+        /// The set.
         set: SetId,
+        /// The controller's new position in the set's frame.
         position: DVec3,
     },
+    /// Renames a set's controller.
     ControllerRename {
+        /// The set.
         set: SetId,
+        /// The new name, unique in the setup.
         name: String,
     },
+    /// Registers a marker: a controller position with the pose it stands for.
     MarkerAdd {
+        /// The set.
         set: SetId,
+        /// The marker; refused if it coincides with one already there.
         marker: Marker,
     },
+    /// Moves a marker, keeping its pose.
     MarkerMove {
+        /// The set.
         set: SetId,
+        /// The marker's position in the set's markers.
         index: usize,
+        /// Where it goes, in the set's frame.
         position: DVec3,
     },
+    /// Gives a marker a new pose, keeping its position.
     MarkerRepose {
+        /// The set.
         set: SetId,
+        /// The marker's position in the set's markers.
         index: usize,
+        /// The pose it stands for from now on.
         outputs: MarkerOutputs,
     },
+    /// Deletes a marker.
     MarkerRemove {
+        /// The set.
         set: SetId,
+        /// The marker's position in the set's markers.
         index: usize,
     },
     /// Puts a marker at `index` as it is, without the coincidence check (undo of a deletion).
     MarkerInsert {
+        /// The set.
         set: SetId,
+        /// Where it goes in the set's markers.
         index: usize,
+        /// The marker, as it was.
         marker: Marker,
     },
     /// Adds a layer (a recorded take or a keyed curve) on top of its controller's stack.
     LayerAdd(Layer),
+    /// Deletes a layer.
     LayerRemove(LayerId),
     /// Moves a layer to stack position `index` (0 = bottom).
     LayerMove {
+        /// The layer.
         layer: LayerId,
+        /// Its stack position from now on.
         index: usize,
     },
+    /// Mutes or unmutes a layer (a muted layer adds nothing).
     LayerMute {
+        /// The layer.
         layer: LayerId,
+        /// Whether it is muted from now on.
         muted: bool,
     },
+    /// Solos a layer (while any layer is solo, only solo layers play).
     LayerSolo {
+        /// The layer.
         layer: LayerId,
+        /// Whether it is solo from now on.
         solo: bool,
     },
+    /// Scales what a layer contributes.
     LayerWeight {
+        /// The layer.
         layer: LayerId,
+        /// The weight from now on, finite.
         weight: f64,
     },
+    /// Makes a layer add to the ones below or replace them.
     LayerMode {
+        /// The layer.
         layer: LayerId,
+        /// The mode from now on.
         mode: LayerMode,
     },
+    /// Limits a layer to a frame range with fades, or lifts the limit.
     LayerRange {
+        /// The layer.
         layer: LayerId,
+        /// The range it plays in (`None`: everywhere).
         range: Option<FrameRange>,
+        /// Frames to fade in and out at the range's ends, ≥ 0.
         fade_frames: f64,
     },
+    /// Changes the smoothing of a recorded layer.
     LayerSmoothing {
+        /// The layer.
         layer: LayerId,
+        /// The smoothing from now on.
         smoothing: Smoothing,
     },
+    /// Renames a layer.
     LayerRename {
+        /// The layer.
         layer: LayerId,
+        /// The new name.
         name: String,
     },
     /// Replaces a layer's source (take → keys, or back).
     LayerSource {
+        /// The layer.
         layer: LayerId,
+        /// The new source.
         source: LayerSource,
     },
     /// Reduces a recorded layer to Catmull-Rom keys within `tolerance` scene units.
     LayerToKeys {
+        /// The recorded layer.
         layer: LayerId,
+        /// Largest distance allowed between the take and the keys, scene units, > 0.
         tolerance: f64,
     },
+    /// Adds a key to a keyed layer (in time order).
     KeyAdd {
+        /// The keyed layer.
         layer: LayerId,
+        /// The key.
         key: ControllerKey,
     },
     /// Replaces key `index` (it may move in time and reorder).
     KeyMove {
+        /// The keyed layer.
         layer: LayerId,
+        /// The key's position in the layer's keys.
         index: usize,
+        /// The key from now on.
         key: ControllerKey,
     },
+    /// Deletes a key (a keyed layer keeps at least one).
     KeyRemove {
+        /// The keyed layer.
         layer: LayerId,
+        /// The key's position in the layer's keys.
         index: usize,
     },
+    /// Replaces the timeline (frame rate, length, loop range).
     Timeline(Timeline),
     /// Several edits as one undo step; all or nothing.
     Batch(Vec<Command>),
@@ -223,14 +307,23 @@ impl Snapshot {
 /// A refused command; the project is unchanged.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CommandError {
+    /// The setup refused the edit.
     #[error(transparent)]
     Setup(#[from] SetupError),
+    /// The performance refused the edit.
     #[error(transparent)]
     Layer(#[from] LayerError),
+    /// A key refused the edit.
     #[error(transparent)]
     Key(#[from] KeyError),
+    /// One step of a batch was refused; nothing of the batch was applied.
     #[error("step {step} of the batch: {error}")]
-    Batch { step: usize, error: Box<CommandError> },
+    Batch {
+        /// The step's position in the batch.
+        step: usize,
+        /// Why it was refused.
+        error: Box<CommandError>,
+    },
 }
 
 impl From<KeyEditError> for CommandError {
@@ -604,6 +697,7 @@ pub struct History {
 }
 
 impl History {
+    /// An empty history.
     pub fn new() -> Self {
         Self::default()
     }
@@ -681,10 +775,12 @@ impl History {
         self.redo.iter().rev().map(|(l, _)| l.as_str())
     }
 
+    /// Whether there is an edit to undo.
     pub fn can_undo(&self) -> bool {
         !self.undo.is_empty()
     }
 
+    /// Whether there is an undone edit to redo.
     pub fn can_redo(&self) -> bool {
         !self.redo.is_empty()
     }

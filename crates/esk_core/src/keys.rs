@@ -38,7 +38,9 @@ pub enum Interpolation {
 /// holds; with a period it repeats (the key at `first + period` is implied by the first).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KeyCurve {
+    /// The keys, in strictly increasing frames.
     pub keys: Vec<ControllerKey>,
+    /// How the curve passes between them.
     pub interpolation: Interpolation,
     /// Cyclic curves repeat every `period` frames, measured from the first key.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -48,14 +50,25 @@ pub struct KeyCurve {
 /// Why a key edit was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum KeyError {
+    /// A key index beyond the curve's keys.
     #[error("no key {0}")]
     UnknownKey(usize),
+    /// A non-finite frame or position.
     #[error("key frame or position is not finite")]
     NonFinite,
+    /// Two keys on one frame.
     #[error("a key already sits at frame {0}")]
     Occupied(f64),
+    /// A key outside a cyclic curve's period.
     #[error("frame {frame} is outside the curve's period [{start}, {end})")]
-    OutsidePeriod { frame: f64, start: f64, end: f64 },
+    OutsidePeriod {
+        /// The key's frame.
+        frame: f64,
+        /// The period's first frame.
+        start: f64,
+        /// The frame after its last.
+        end: f64,
+    },
 }
 
 impl KeyCurve {

@@ -7,6 +7,8 @@
 //! evaluator factors each set once and then evaluates over caller-owned [`EvalBuffers`]
 //! without allocating.
 
+#![warn(missing_docs)]
+
 pub mod bake;
 pub mod camera;
 mod character;

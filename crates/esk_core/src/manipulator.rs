@@ -108,11 +108,21 @@ impl IkHandle {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum ManipulatorKind {
     /// A joint's local translation and rotation; Euler channels in `rotate_order`.
-    Joint { joint: JointId, rotate_order: EulerOrder },
+    Joint {
+        /// The joint.
+        joint: JointId,
+        /// The order its Euler channels compose in.
+        rotate_order: EulerOrder,
+    },
     /// An IK handle: translation = end target, rotation = end orientation, in the space joint.
     Ik(IkHandle),
     /// A free transform in a joint's frame (or model space): a pole target or a helper.
-    Locator { parent: Option<JointId>, rest: Transform },
+    Locator {
+        /// The joint whose frame it lives in (`None`: model space).
+        parent: Option<JointId>,
+        /// Its transform at rest, in that frame.
+        rest: Transform,
+    },
 }
 
 /// A named handle with the channels sets may drive.

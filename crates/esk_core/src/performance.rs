@@ -20,11 +20,14 @@ pub const DEFAULT_FADE_FRAMES: f64 = 3.0;
 /// A span of scene time in frames, half-open: `start <= t < end`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FrameRange {
+    /// First frame inside.
     pub start: f64,
+    /// First frame after.
     pub end: f64,
 }
 
 impl FrameRange {
+    /// The range `start..end` (checked where it is used: [`FrameRange::check`]).
     pub fn new(start: f64, end: f64) -> Self {
         Self { start, end }
     }
@@ -91,19 +94,32 @@ pub enum LayerMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Smoothing {
+    /// The path as recorded.
     #[default]
     None,
     /// Centred Gaussian over the frames, σ in frames (truncated at 3σ, renormalised at ends).
-    Gaussian { sigma_frames: f64 },
+    Gaussian {
+        /// σ in frames, > 0.
+        sigma_frames: f64,
+    },
     /// The One Euro filter (Casiez et al. 2012), run forward over the frames.
-    OneEuro { min_cutoff_hz: f64, beta: f64, derivative_cutoff_hz: f64 },
+    OneEuro {
+        /// The cut-off at rest, Hz, > 0 (lower: smoother when slow).
+        min_cutoff_hz: f64,
+        /// How fast the cut-off rises with speed, ≥ 0 (higher: less lag when fast).
+        beta: f64,
+        /// The cut-off of the speed estimate, Hz, > 0.
+        derivative_cutoff_hz: f64,
+    },
 }
 
 /// A recorded controller path on the frame grid: `positions[i]` at frame `start_frame + i`,
 /// in the controller's set frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RecordedPath {
+    /// The scene frame of `positions[0]`.
     pub start_frame: f64,
+    /// One position a frame, in the controller's set frame.
     pub positions: Vec<DVec3>,
 }
 
@@ -111,20 +127,26 @@ pub struct RecordedPath {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LayerSource {
+    /// A recorded take: one controller position a frame.
     Path(RecordedPath),
+    /// Keys interpolated in time.
     Keys(KeyCurve),
 }
 
 /// One pass on one controller.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Layer {
+    /// Shown in the layer list; need not be unique.
     pub name: String,
     /// The set whose controller this layer moves.
     pub controller: SetId,
+    /// What the layer plays.
     pub source: LayerSource,
+    /// Whether it adds to the layers below or replaces them.
     pub mode: LayerMode,
     /// Scales δ (additive) or the lerp toward the layer (replace).
     pub weight: f64,
+    /// A muted layer contributes nothing.
     #[serde(default)]
     pub muted: bool,
     /// When any layer of a controller is soloed, only its soloed layers play.
@@ -134,7 +156,9 @@ pub struct Layer {
     /// `None`: the whole timeline (an absolute layer holds its ends, δ holds after the pass).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub range: Option<FrameRange>,
+    /// Frames of fade in and out at the range's ends, ≥ 0.
     pub fade_frames: f64,
+    /// Smoothing of a recorded path (keys are not smoothed).
     pub smoothing: Smoothing,
     /// Made periodic (the drift of the pass spread linearly over it) for cyclic clips.
     #[serde(default)]
@@ -281,43 +305,93 @@ fn positive(value: f64, what: &'static str) -> Result<(), LayerError> {
 /// A layer, a performance or an edit of one that cannot be played. One variant per cause.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LayerError {
+    /// No layer has this id.
     #[error("no layer {0:?}")]
     Unknown(LayerId),
+    /// A layer with nothing to play.
     #[error("the layer has no samples or keys")]
     Empty,
+    /// A value that must be finite is not.
     #[error("{what} is not finite")]
-    NonFinite { what: &'static str },
+    NonFinite {
+        /// The value, as the message names it.
+        what: &'static str,
+    },
+    /// A sample of a recorded path is not finite.
     #[error("sample {sample} of the recorded path is not finite")]
-    NonFiniteSample { sample: usize },
+    NonFiniteSample {
+        /// The sample's index in the path.
+        sample: usize,
+    },
+    /// A key is not finite.
     #[error("key {index} is not finite")]
-    NonFiniteKey { index: usize },
+    NonFiniteKey {
+        /// The key's index in the curve.
+        index: usize,
+    },
+    /// Keys out of time order.
     #[error("key {index} is not after key {}: keys must be in strictly increasing frames", .index - 1)]
-    KeysOutOfOrder { index: usize },
+    KeysOutOfOrder {
+        /// The first key not after the one before it.
+        index: usize,
+    },
+    /// A cyclic curve's keys span more than its period.
     #[error(
         "a cyclic curve's keys must lie within one period: they span {span} frames, the period \
          is {period}"
     )]
-    KeysBeyondPeriod { period: f64, span: f64 },
+    KeysBeyondPeriod {
+        /// The curve's period, frames.
+        period: f64,
+        /// Frames from the first key to the last.
+        span: f64,
+    },
+    /// A negative fade, frames.
     #[error("the fade is {0} frames; it must be ≥ 0")]
     NegativeFade(f64),
+    /// A value that must be positive is not.
     #[error("{what} must be positive, got {value}")]
-    NotPositive { what: &'static str, value: f64 },
+    NotPositive {
+        /// The value, as the message names it.
+        what: &'static str,
+        /// What it was.
+        value: f64,
+    },
+    /// A negative One Euro β.
     #[error("the One Euro β is {0}; it must be finite and ≥ 0")]
     NegativeBeta(f64),
+    /// A range without frames.
     #[error("the range {}..{} holds no frames (it needs a finite end > start)", .0.start, .0.end)]
     EmptyRange(FrameRange),
+    /// A stack position beyond the top.
     #[error("stack position {index} is beyond the top of {len} layers")]
-    StackPosition { index: usize, len: usize },
+    StackPosition {
+        /// The position asked for.
+        index: usize,
+        /// Layers in the stack.
+        len: usize,
+    },
+    /// Two layers with one id.
     #[error("two layers share id {0:?}")]
     DuplicateId(LayerId),
+    /// A layer id at or above the file's id counter.
     #[error("layer id {id:?} is not below the file's id counter {next}")]
-    IdBeyondCounter { id: LayerId, next: u32 },
+    IdBeyondCounter {
+        /// The layer's id.
+        id: LayerId,
+        /// The id the file says comes next.
+        next: u32,
+    },
+    /// A frame rate other than 24, 25, 30 or 60 fps.
     #[error("frame rate {0} fps is not one of 24, 25, 30, 60")]
     FrameRate(u32),
+    /// A key edit on a recorded layer.
     #[error("the layer is not a keyed curve")]
     NotKeys,
+    /// A path edit on a keyed layer.
     #[error("the layer is not a recorded path")]
     NotPath,
+    /// Removing the last key of a keyed layer.
     #[error("a keyed curve keeps at least one key")]
     LastKey,
 }
@@ -325,8 +399,10 @@ pub enum LayerError {
 /// A refused key edit: the layer, or the key within it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum KeyEditError {
+    /// The layer refused the edit.
     #[error(transparent)]
     Layer(#[from] LayerError),
+    /// The key refused the edit.
     #[error(transparent)]
     Key(#[from] KeyError),
 }
@@ -334,13 +410,16 @@ pub enum KeyEditError {
 /// A layer with its id, in a performance's stacking order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LayerEntry {
+    /// The layer's id, stable across edits.
     pub id: LayerId,
+    /// The layer.
     pub layer: Layer,
 }
 
 /// Every layer of every controller, in stacking order (bottom first), and the clock.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Performance {
+    /// Frame rate, length and loop range.
     pub timeline: Timeline,
     layers: Vec<LayerEntry>,
     next_layer: u32,
@@ -368,6 +447,7 @@ impl Performance {
         self.layers.iter().position(|e| e.id == id).ok_or(LayerError::Unknown(id))
     }
 
+    /// The layer with id `id`.
     pub fn layer(&self, id: LayerId) -> Result<&Layer, LayerError> {
         Ok(&self.layers[self.index_of(id)?].layer)
     }

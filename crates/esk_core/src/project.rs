@@ -16,28 +16,59 @@ pub const SOLVER_VERSION: u32 = 2;
 #[serde(untagged, deny_unknown_fields)]
 pub enum CharacterSource {
     /// A built-in creature; generation is deterministic per generator version.
-    Builtin { builtin: String, generator_version: u32 },
+    Builtin {
+        /// The creature's name (`iguana`, `humanoid`, `fish`, `mouse`).
+        builtin: String,
+        /// The generator version it was made with.
+        generator_version: u32,
+    },
     /// A character file, relative to the project file, and its SHA-256 (lowercase hex).
-    File { file: String, sha256: String },
+    File {
+        /// The file's path relative to the project file.
+        file: String,
+        /// Its SHA-256 when the project was made.
+        sha256: String,
+    },
 }
 
 /// Everything a project file holds besides its header.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Project {
+    /// The character animated.
     pub character: CharacterSource,
+    /// Manipulators, sets and markers.
     pub setup: Setup,
+    /// Layers and the timeline.
     pub performance: Performance,
 }
 
 /// A project that does not fit its character, with where.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProjectError {
+    /// The setup does not fit the character.
     #[error("{at}: {error}")]
-    Setup { at: String, error: SetupError },
+    Setup {
+        /// Where: the manipulator, set or marker.
+        at: String,
+        /// What is wrong there.
+        error: SetupError,
+    },
+    /// A layer, or the timeline, cannot be played.
     #[error("{}: {error}", .layer.map_or("timeline".to_owned(), |l| format!("layer {}", l.0)))]
-    Layer { layer: Option<LayerId>, error: LayerError },
+    Layer {
+        /// The layer (`None`: the timeline).
+        layer: Option<LayerId>,
+        /// What is wrong with it.
+        error: LayerError,
+    },
+    /// A layer moves a set that does not exist.
     #[error("layer {layer} moves set {set}, which does not exist")]
-    LayerTarget { layer: u32, set: u32 },
+    LayerTarget {
+        /// The layer's id.
+        layer: u32,
+        /// The set id it names.
+        set: u32,
+    },
 }
 
 impl Project {

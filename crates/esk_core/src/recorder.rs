@@ -34,6 +34,7 @@ pub struct TakeSettings {
     /// additive otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mode: Option<LayerMode>,
+    /// Smoothing of the layers made from this take (re-editable later).
     #[serde(default)]
     pub smoothing: Smoothing,
     /// Project frame rate (the grid the take is resampled to).
@@ -56,31 +57,54 @@ pub struct TakeSample {
 /// A take: its settings and every sample so far. The journal writes exactly this.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Take {
+    /// How the take was recorded.
     pub settings: TakeSettings,
+    /// Every sample so far, in time order.
     pub samples: Vec<TakeSample>,
 }
 
 /// Where the recorder is.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RecorderState {
+    /// Nothing armed.
     Idle,
+    /// Armed: the take starts with the next start event.
     Armed(TakeSettings),
-    Recording { take: Take, wall_start_s: f64, last_wall_s: f64 },
+    /// Recording a take.
+    Recording {
+        /// The take so far.
+        take: Take,
+        /// Wall-clock time recording started, seconds.
+        wall_start_s: f64,
+        /// Wall-clock time of the latest event, seconds.
+        last_wall_s: f64,
+    },
 }
 
 /// A refused recorder event; the recorder's state is unchanged.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RecorderError {
+    /// An event the recorder's state does not allow (the state, named).
     #[error("the recorder is {0}, which this event needs it not to be")]
     WrongState(&'static str),
+    /// A speed outside 0.25–1×.
     #[error("playback speed {0} is outside 0.25–1×")]
     Speed(f64),
+    /// An event earlier than the one before it.
     #[error("event at wall time {at} s comes before the previous one at {previous} s")]
-    OutOfOrder { at: f64, previous: f64 },
+    OutOfOrder {
+        /// This event's wall time, seconds.
+        at: f64,
+        /// The previous event's, seconds.
+        previous: f64,
+    },
+    /// A non-finite sample or time stamp.
     #[error("a pointer sample or stamp is not finite")]
     NonFinite,
+    /// A loop range without frames.
     #[error("the loop range is empty")]
     EmptyLoop,
+    /// A frame rate other than 24, 25, 30 or 60 fps.
     #[error("frame rate {0} fps is not one of 24, 25, 30, 60")]
     FrameRate(u32),
 }
@@ -99,10 +123,12 @@ impl Default for Recorder {
 }
 
 impl Recorder {
+    /// An idle recorder.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Where the recorder is.
     pub fn state(&self) -> &RecorderState {
         &self.state
     }

@@ -122,7 +122,9 @@ pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
 /// that channel's scale (1 for channel units, its range for a fraction of the range).
 #[derive(Debug)]
 pub struct ChannelGroup<'a> {
+    /// The channels' values, one per frame each, all the same length.
     pub channels: Vec<&'a [f64]>,
+    /// What each channel's error is divided by, > 0.
     pub scales: Vec<f64>,
 }
 
@@ -146,7 +148,9 @@ impl Track for ChannelGroup<'_> {
 /// what a key with stored tangents plays back.
 #[derive(Debug)]
 pub struct HermiteGroup<'a> {
+    /// The channels' values, one per frame each, all the same length.
     pub channels: Vec<&'a [f64]>,
+    /// What each channel's error is divided by, > 0.
     pub scales: Vec<f64>,
 }
 
@@ -191,16 +195,27 @@ impl Track for HermiteGroup<'_> {
 pub enum JointTolerance {
     /// Translation distance (scene units) and rotation geodesic angle (degrees) of the local
     /// transform.
-    Value { translation: f64, rotation_deg: f64 },
+    Value {
+        /// Largest translation distance, scene units.
+        translation: f64,
+        /// Largest rotation angle, degrees.
+        rotation_deg: f64,
+    },
     /// World-space displacement (scene units) of the joint and of points `reach` out along its
     /// axes, with the parent's world transform taken from the original (the ACL measure, per
     /// bone).
-    Visual { displacement: f64, reach: f64 },
+    Visual {
+        /// Largest displacement in the world, scene units.
+        displacement: f64,
+        /// How far out along the joint's axes the measured points lie, scene units.
+        reach: f64,
+    },
 }
 
 /// A joint's translation track (LINEAR).
 #[derive(Debug)]
 pub struct TranslationTrack<'a> {
+    /// The local translation, one per frame.
     pub values: &'a [DVec3],
     /// For the visual measure: the parent's world scale per frame, by which a local
     /// translation error shows in the world (its rotation keeps lengths); `None` for value.
@@ -242,7 +257,9 @@ impl Track for TranslationTrack<'_> {
 /// local rotation error matters): `2 · reach · sin(θ/2)`.
 #[derive(Debug)]
 pub struct RotationTrack<'a> {
+    /// The local rotation, one per frame.
     pub values: &'a [DQuat],
+    /// For the visual measure: how far out the measured points lie; `None` for value.
     pub visual_reach: Option<f64>,
 }
 
@@ -311,7 +328,9 @@ impl Track for RotationTrack<'_> {
 /// A reduced joint: kept key frames of its translation and rotation tracks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReducedJoint {
+    /// The translation track's kept keys.
     pub translation: Reduced,
+    /// The rotation track's kept keys.
     pub rotation: Reduced,
 }
 

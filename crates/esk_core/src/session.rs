@@ -16,12 +16,16 @@ use crate::setup::SetId;
 /// Why a session could not start or an edit was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SessionError {
+    /// The setup does not compile.
     #[error(transparent)]
     Compile(#[from] CompileError),
+    /// An edit was refused.
     #[error(transparent)]
     Command(#[from] CommandError),
+    /// The recorder refused an event.
     #[error(transparent)]
     Recorder(#[from] RecorderError),
+    /// No set has this id.
     #[error("no set {0:?}")]
     UnknownSet(SetId),
 }
@@ -59,14 +63,17 @@ impl Session {
         })
     }
 
+    /// The document as edited so far.
     pub fn project(&self) -> &Project {
         &self.project
     }
 
+    /// The character the project animates.
     pub fn character(&self) -> &Character {
         &self.character
     }
 
+    /// The setup compiled: what evaluation reads.
     pub fn evaluator(&self) -> &Evaluator {
         &self.evaluator
     }
@@ -77,10 +84,12 @@ impl Session {
         &self.playback
     }
 
+    /// The undo and redo stacks.
     pub fn history(&self) -> &History {
         &self.history
     }
 
+    /// The take recorder.
     pub fn recorder(&self) -> &Recorder {
         &self.recorder
     }

@@ -23,9 +23,15 @@ pub struct SetId(pub u32);
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum SetKind {
     /// Markers → channels of these manipulators.
-    Individual { manipulators: Vec<ManipulatorId> },
+    Individual {
+        /// The manipulators every marker poses, in marker-output order.
+        manipulators: Vec<ManipulatorId>,
+    },
     /// Markers → positions of these sets' controllers (translation only).
-    Synchronizing { children: Vec<SetId> },
+    Synchronizing {
+        /// The sets whose controllers every marker places, in marker-output order.
+        children: Vec<SetId>,
+    },
 }
 
 /// What a marker stores besides its position.
@@ -91,51 +97,102 @@ pub enum Frame {
 /// A rejected edit, with what to do about it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SetupError {
+    /// No manipulator has this id.
     #[error("no manipulator {0:?}")]
     UnknownManipulator(ManipulatorId),
+    /// No set has this id.
     #[error("no set {0:?}")]
     UnknownSet(SetId),
+    /// A marker index beyond the set's markers.
     #[error("no marker {index} in set {set:?}")]
-    UnknownMarker { set: SetId, index: usize },
+    UnknownMarker {
+        /// The set.
+        set: SetId,
+        /// The index asked for.
+        index: usize,
+    },
+    /// A joint index beyond the skeleton.
     #[error("joint {joint} does not exist in the skeleton")]
-    UnknownJoint { joint: u32 },
+    UnknownJoint {
+        /// The joint index.
+        joint: u32,
+    },
+    /// A manipulator name already taken.
     #[error("a manipulator is already called {0:?}")]
     DuplicateName(String),
     /// DESIGN §1: a joint is a joint manipulator or inside one IK chain, never both.
     #[error(
         "joint {joint:?} is already driven by manipulator {by:?}; a joint is a joint manipulator or in one IK chain, never both"
     )]
-    JointConflict { joint: String, by: String },
+    JointConflict {
+        /// The joint's name.
+        joint: String,
+        /// The manipulator that drives it.
+        by: String,
+    },
+    /// An IK chain whose start is not a proper ancestor of its end.
     #[error(
         "IK chain {start:?} → {end:?} is invalid: the start must be a proper ancestor of the end"
     )]
-    BadChain { start: String, end: String },
+    BadChain {
+        /// The chain's start joint.
+        start: String,
+        /// The chain's end joint.
+        end: String,
+    },
+    /// Removing a manipulator a set still uses (its name, the set's).
     #[error("manipulator {0:?} is used by {1:?}; remove it there first")]
     ManipulatorInUse(String, String),
+    /// An IK edit on a manipulator that is not an IK handle.
     #[error("manipulator {0:?} is not an IK handle")]
     NotIk(String),
+    /// An IK pole that is not a locator.
     #[error("an IK pole must be a locator manipulator, and {0:?} is not")]
     NotALocator(String),
+    /// A set given a second synchronizing parent (its name, the parent's).
     #[error("set {0:?} is already driven by synchronizing set {1:?}")]
     AlreadyDriven(String, String),
+    /// A set with nothing to drive.
     #[error("a set needs at least one manipulator or child")]
     EmptySet,
+    /// A channel mask that exposes no channel.
     #[error("manipulator {0:?} would drive no channel")]
     EmptyMask(String),
+    /// A synchronizing set among its own children.
     #[error("set {0:?} cannot synchronize itself")]
     SelfReference(String),
     /// DESIGN §4: the evaluation graph (tree ∪ frame edges) must be acyclic.
     #[error("this would make a cycle: {0}; a set cannot move the frame of a set that drives it")]
     Cycle(String),
+    /// A marker's outputs that do not fit the set.
     #[error("marker outputs do not match set {set:?}: expected {expected} {what}, got {found}")]
-    OutputsMismatch { set: String, what: &'static str, expected: usize, found: usize },
+    OutputsMismatch {
+        /// The set's controller name.
+        set: String,
+        /// What was counted ("manipulator values", "child positions").
+        what: &'static str,
+        /// How many the set needs.
+        expected: usize,
+        /// How many the marker had.
+        found: usize,
+    },
+    /// A value that must be finite is not.
     #[error("{what} is not finite")]
-    NonFinite { what: &'static str },
+    NonFinite {
+        /// The value, as the message names it.
+        what: &'static str,
+    },
     /// Manipulators belong to individual sets; a synchronizing set drives controllers.
     #[error("set {0:?} synchronizes other sets' controllers; manipulators go in individual sets")]
     NotIndividual(String),
+    /// A manipulator that is not in the set.
     #[error("manipulator {manipulator:?} is not in set {set:?}")]
-    NotInSet { manipulator: String, set: String },
+    NotInSet {
+        /// The manipulator's name.
+        manipulator: String,
+        /// The set's controller name.
+        set: String,
+    },
 }
 
 /// The editable setup: manipulators and sets with stable ids.
@@ -652,11 +709,14 @@ impl Setup {
 /// circle say, still has thickness). Outside it the interpolation extrapolates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MarkerRegion {
+    /// Lower corner.
     pub min: DVec3,
+    /// Upper corner.
     pub max: DVec3,
 }
 
 impl MarkerRegion {
+    /// Whether `p` (in the set's frame) lies inside or on the box.
     pub fn contains(&self, p: DVec3) -> bool {
         p.cmpge(self.min).all() && p.cmple(self.max).all()
     }

@@ -4,13 +4,13 @@
 
 use glam::{DAffine3, DVec3};
 
-use super::iguana::iguana_setup;
-use super::script::{GAIT_PERIOD_S, IguanaScript};
-use super::{Creature, GENERATOR_VERSION};
+use crate::iguana::iguana_setup;
+use crate::script::{GAIT_PERIOD_S, IguanaScript};
+use crate::{Creature, GENERATOR_VERSION};
 use esk_core::Character;
+use esk_core::ManipulatorValue;
 use esk_core::history::Command;
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
-use esk_core::ManipulatorValue;
 use esk_core::performance::{Layer, LayerMode, LayerSource, Smoothing, Timeline};
 use esk_core::project::{CharacterSource, Project};
 use esk_core::recorder::TakeSettings;
@@ -33,6 +33,7 @@ pub enum Demo {
 }
 
 impl Demo {
+    /// Every demo, in the order `esk demo --help` lists them.
     pub const ALL: [Self; 5] =
         [Self::Iguana, Self::RunningMan, Self::RunningManExaggerated, Self::Fish, Self::Mouse];
 
@@ -47,6 +48,7 @@ impl Demo {
         }
     }
 
+    /// The demo called `name` on the command line.
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|d| d.name() == name)
     }
@@ -65,15 +67,15 @@ impl Demo {
     pub fn build(self) -> (Character, Project) {
         match self {
             Self::Iguana => crawling_iguana(),
-            Self::RunningMan => super::running::running_man(false),
-            Self::RunningManExaggerated => super::running::running_man(true),
-            Self::Fish => super::small::swimming_fish(),
-            Self::Mouse => super::small::dancing_mouse(),
+            Self::RunningMan => crate::running::running_man(false),
+            Self::RunningManExaggerated => crate::running::running_man(true),
+            Self::Fish => crate::small::swimming_fish(),
+            Self::Mouse => crate::small::dancing_mouse(),
         }
     }
 }
 
-pub(super) fn builtin_source(creature: Creature) -> CharacterSource {
+pub(crate) fn builtin_source(creature: Creature) -> CharacterSource {
     CharacterSource::Builtin {
         builtin: creature.name().to_owned(),
         generator_version: GENERATOR_VERSION,
@@ -86,7 +88,7 @@ pub const IGUANA_FRAMES: u32 = 700;
 /// Performs a take on `set` through the recorder: `local(t)` is the controller position in its
 /// set frame at scene time `t` seconds; the pointer is what a person would see, that position
 /// in world at the moment it is performed.
-pub(super) fn perform(
+pub(crate) fn perform(
     session: &mut Session,
     set: SetId,
     name: &str,

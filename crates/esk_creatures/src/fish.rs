@@ -2,10 +2,10 @@
 
 use esk_rig::Skeleton;
 
-use super::{Bones, joint, joints};
+use crate::{Bones, joint, joints};
 use esk_core::Manipulator;
 
-pub(super) fn skeleton() -> Skeleton {
+pub(crate) fn skeleton() -> Skeleton {
     let mut b = Bones::new("body", [0.0, 0.0, 0.0]);
     b.chain(&["head", "jaw"], "body", &[[0.0, 0.0, 0.1], [0.0, -0.012, 0.05]]);
     b.chain(
@@ -24,7 +24,7 @@ pub(super) fn skeleton() -> Skeleton {
     b.build()
 }
 
-pub(super) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
+pub(crate) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
     let mut m =
         joints(s, &["body", "head", "jaw", "dorsal_fin", "l_pectoral_fin", "r_pectoral_fin"]);
     m.push(Manipulator::ik(s, "tail_ik", joint(s, "spine1"), joint(s, "tail_fin")));

@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 use esk_rig::Skeleton;
 use glam::{DQuat, DVec3};
 
-use super::{Bones, Creature, joint, joints, planted_pair};
+use crate::{Bones, Creature, joint, joints, planted_pair};
 use esk_core::Character;
 use esk_core::{Manipulator, ManipulatorId, ManipulatorValue};
 use esk_core::{Marker, MarkerOutputs, SetId, Setup};
@@ -17,7 +17,7 @@ pub const IGUANA_TOP_CONTROLLERS: [&str; 4] = ["Crawling", "Head", "Mouth", "Tai
 const SPINE: [&str; 4] = ["spine1", "spine2", "spine3", "spine4"];
 const TAIL: [&str; 7] = ["tail1", "tail2", "tail3", "tail4", "tail5", "tail6", "tail7"];
 
-pub(super) fn skeleton() -> Skeleton {
+pub(crate) fn skeleton() -> Skeleton {
     let mut b = Bones::new("pelvis", [0.0, 0.13, 0.0]);
     b.chain(&SPINE, "pelvis", &[[0.0, 0.0, 0.08]; 4]);
     b.chain(&["neck", "head"], "spine4", &[[0.0, 0.01, 0.07], [0.0, 0.015, 0.05]]);
@@ -54,7 +54,7 @@ pub(super) fn skeleton() -> Skeleton {
 /// jaw, dewlap and a tail IK handle. The leg targets are measured along model axes from the
 /// pelvis: they follow its position but not its turn, so a planted foot stays put while the
 /// pelvis yaws with the gait (in the pelvis's own axes the feet slid sideways 0.14 m/s).
-pub(super) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
+pub(crate) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
     let mut m = joints(s, &["pelvis"]);
     m.extend(joints(s, &SPINE));
     m.extend(planted_pair(s, "front_leg", "upperarm", "hand"));

@@ -2,6 +2,8 @@
 //! humanoid, an iguana, a fish and a mouse, each with default manipulators. Y is up, the
 //! creature faces +Z, units are metres.
 
+#![warn(missing_docs)]
+
 pub mod demos;
 mod fish;
 mod humanoid;
@@ -28,9 +30,13 @@ pub const GENERATOR_VERSION: u32 = 1;
 /// A built-in creature.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Creature {
+    /// A 1.8 m humanoid: the paper's running man.
     Humanoid,
+    /// The paper's crawling iguana: four legs, a spine, a long tail.
     Iguana,
+    /// A 0.45 m fish: the paper's swimming example.
     Fish,
+    /// A 0.6 m cartoon mouse on two legs: the paper's dancing example.
     Mouse,
 }
 
@@ -79,7 +85,9 @@ impl Creature {
 /// A built-in character with the manipulators an animator would start from.
 #[derive(Debug, Clone)]
 pub struct Builtin {
+    /// The skeleton at rest, named after the creature.
     pub character: Character,
+    /// The default manipulators (joints, IK handles, poles), ready to add to a setup.
     pub manipulators: Vec<Manipulator>,
 }
 

@@ -12,8 +12,9 @@ use glam::{DAffine3, DVec3};
 pub struct Blob {
     /// The joint that moves this part (its skin influence).
     pub joint: JointId,
-    /// Start and end, model space at rest.
+    /// The start, model space at rest.
     pub start: DVec3,
+    /// The end, model space at rest.
     pub end: DVec3,
     /// Radii at the start and the end, metres.
     pub radius: (f64, f64),
@@ -30,8 +31,11 @@ pub struct Blob {
 /// A generated surface in the bind (rest) pose, model space.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CreatureMesh {
+    /// Vertex positions, model space.
     pub positions: Vec<DVec3>,
+    /// Unit vertex normals, model space.
     pub normals: Vec<DVec3>,
+    /// Counter-clockwise (outward-facing) triangles of vertex indices.
     pub triangles: Vec<[u32; 3]>,
     /// Up to four joints per vertex, weights summing to 1.
     pub influences: Vec<Influences>,
@@ -364,7 +368,7 @@ pub fn blobs_along_bones(
 /// A tip part: the joint it grows from, its offset (model space) and its end radius.
 type Tip = (&'static str, DVec3, f64);
 
-impl super::Creature {
+impl crate::Creature {
     /// The creature's body: 3–10k vertices, closed, connected and skinned.
     pub fn mesh(self) -> CreatureMesh {
         let built = self.build();
@@ -372,7 +376,7 @@ impl super::Creature {
         let z = DVec3::Z;
         let y = DVec3::Y;
         let (radius, tips): (fn(&str) -> f64, Vec<Tip>) = match self {
-            super::Creature::Iguana => (
+            crate::Creature::Iguana => (
                 iguana_radius,
                 vec![
                     ("head", z * 0.06, 0.012),
@@ -385,7 +389,7 @@ impl super::Creature {
                     ("r_finger", z * 0.025, 0.005),
                 ],
             ),
-            super::Creature::Humanoid => (
+            crate::Creature::Humanoid => (
                 humanoid_radius,
                 vec![
                     ("head", y * 0.2, 0.08),
@@ -395,7 +399,7 @@ impl super::Creature {
                     ("r_toe", z * 0.06, 0.03),
                 ],
             ),
-            super::Creature::Fish => (
+            crate::Creature::Fish => (
                 fish_radius,
                 vec![
                     ("jaw", z * 0.03, 0.01),
@@ -405,7 +409,7 @@ impl super::Creature {
                     ("r_pectoral_fin", DVec3::new(-0.05, -0.01, -0.02), 0.004),
                 ],
             ),
-            super::Creature::Mouse => (
+            crate::Creature::Mouse => (
                 mouse_radius,
                 vec![
                     ("head", z * 0.07, 0.02),

@@ -2,10 +2,10 @@
 
 use esk_rig::Skeleton;
 
-use super::{Bones, ik_pair, joint, joints, planted_pair};
+use crate::{Bones, ik_pair, joint, joints, planted_pair};
 use esk_core::Manipulator;
 
-pub(super) fn skeleton() -> Skeleton {
+pub(crate) fn skeleton() -> Skeleton {
     let mut b = Bones::new("pelvis", [0.0, 0.25, 0.0]);
     b.chain(
         &["spine1", "spine2", "neck", "head", "jaw"],
@@ -44,7 +44,7 @@ pub(super) fn skeleton() -> Skeleton {
     b.build()
 }
 
-pub(super) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
+pub(crate) fn manipulators(s: &Skeleton) -> Vec<Manipulator> {
     let mut m = joints(s, &["pelvis", "spine1", "spine2", "head", "l_ear", "r_ear"]);
     m.extend(ik_pair(s, "arm", "upperarm", "hand"));
     m.extend(planted_pair(s, "leg", "thigh", "foot"));

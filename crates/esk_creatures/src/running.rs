@@ -4,15 +4,15 @@
 
 use glam::{DQuat, DVec3};
 
-use super::Creature;
-use super::demos::builtin_source;
+use crate::Creature;
+use crate::demos::builtin_source;
 use esk_core::Character;
 use esk_core::history::Command;
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
-use esk_core::{ManipulatorId, ManipulatorValue};
 use esk_core::performance::{Layer, LayerId, LayerMode, LayerSource, Timeline};
 use esk_core::project::Project;
 use esk_core::session::Session;
+use esk_core::{ManipulatorId, ManipulatorValue};
 use esk_core::{Marker, MarkerOutputs, SetId, Setup};
 
 /// Frames per running cycle.
@@ -158,7 +158,7 @@ fn build_setup(character: &Character) -> (Setup, [SetId; 5]) {
 
 /// The running man; `exaggerated` edits only keys (Table 1). Returns the character and the
 /// project; the exaggerated project's history is not kept, but [`exaggerate`] is the edit.
-pub(super) fn running_man(exaggerated: bool) -> (Character, Project) {
+pub(crate) fn running_man(exaggerated: bool) -> (Character, Project) {
     let character = Creature::Humanoid.build().character;
     let (setup, [_, arms, _, head, run]) = build_setup(&character);
     let timeline =

@@ -5,8 +5,8 @@ use std::f64::consts::TAU;
 
 use glam::{DQuat, DVec3};
 
-use super::Creature;
-use super::demos::{builtin_source, perform};
+use crate::Creature;
+use crate::demos::{builtin_source, perform};
 use esk_core::Character;
 use esk_core::ManipulatorValue;
 use esk_core::performance::{Smoothing, Timeline};
@@ -31,8 +31,7 @@ fn markers(
     set: SetId,
     entries: &[(DVec3, Vec<(DVec3, DQuat)>)],
 ) {
-    let esk_core::SetKind::Individual { manipulators } =
-        setup.set(set).expect("set").kind.clone()
+    let esk_core::SetKind::Individual { manipulators } = setup.set(set).expect("set").kind.clone()
     else {
         unreachable!("individual set")
     };
@@ -65,7 +64,7 @@ fn session_on(creature: Creature, setup: Setup, character: Character, frames: u3
 
 /// The fish: a tail set (the tail IK target sweeping side to side) and a body set (yaw and
 /// pectoral fins), one take each, 4 s.
-pub(super) fn swimming_fish() -> (Character, Project) {
+pub(crate) fn swimming_fish() -> (Character, Project) {
     let character = Creature::Fish.build().character;
     let mut setup = setup_of(&character, Creature::Fish);
     let id = |setup: &Setup, n: &str| setup.manipulator_by_name(n).expect(n);
@@ -120,7 +119,7 @@ pub(super) fn swimming_fish() -> (Character, Project) {
 }
 
 /// The mouse: legs (IK), arms (IK) and head sets, a bouncing dance, 3 s.
-pub(super) fn dancing_mouse() -> (Character, Project) {
+pub(crate) fn dancing_mouse() -> (Character, Project) {
     let character = Creature::Mouse.build().character;
     let mut setup = setup_of(&character, Creature::Mouse);
     let names: Vec<String> = setup.manipulators().map(|(_, m)| m.name.clone()).collect();

@@ -5,10 +5,10 @@
 use std::path::Path;
 
 use esk_core::bake::Bake;
-use esk_creatures::Creature;
-use esk_creatures::mesh::CreatureMesh;
 use esk_core::reduce::{JointTolerance, Reduced, ReducedJoint, reduce_joints};
 use esk_core::{Character, CharacterSource};
+use esk_creatures::Creature;
+use esk_creatures::mesh::CreatureMesh;
 use esk_rig::{JointId, local_to_model};
 use glam::DAffine3;
 

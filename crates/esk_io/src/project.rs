@@ -6,10 +6,10 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use esk_creatures::{Creature, GENERATOR_VERSION};
 use esk_core::project::ProjectError;
 use esk_core::recorder::{Take, TakeSample, TakeSettings};
 use esk_core::{Character, CharacterSource, Project, SOLVER_VERSION};
+use esk_creatures::{Creature, GENERATOR_VERSION};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 

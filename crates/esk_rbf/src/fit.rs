@@ -88,16 +88,27 @@ pub enum FitError {
     NoCentres,
     /// The values matrix must have one row per centre.
     #[error("{centres} centres but {rows} rows of values")]
-    Shape { centres: usize, rows: usize },
+    Shape {
+        /// Centres given.
+        centres: usize,
+        /// Rows of values given.
+        rows: usize,
+    },
     /// A centre, value or option is NaN or infinite.
     #[error("{what} is not finite")]
-    NonFinite { what: String },
+    NonFinite {
+        /// The value, as the message names it.
+        what: String,
+    },
     /// An option is out of its valid range.
     #[error("invalid option: {0}")]
     InvalidOption(String),
     /// Even with the ridge the system could not be solved (should not happen for finite input).
     #[error("the interpolation system is singular (rcond {rcond:e}) even with a ridge")]
-    Singular { rcond: f64 },
+    Singular {
+        /// The reciprocal condition estimate reached.
+        rcond: f64,
+    },
 }
 
 /// A fitted interpolant: evaluates every channel at a point with no allocation.

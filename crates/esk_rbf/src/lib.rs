@@ -16,6 +16,8 @@
 //! assert!((out[0] - 0.25).abs() < 1e-12); // two centres with the affine tail: exactly linear
 //! ```
 
+#![warn(missing_docs)]
+
 mod fit;
 mod kernel;
 

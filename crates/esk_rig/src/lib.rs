@@ -1,6 +1,8 @@
 //! Character rig maths (f64): transforms and rotation maps, skeletons, forward kinematics,
 //! inverse kinematics and CPU skinning. Every stage is a function over caller-owned buffers.
 
+#![warn(missing_docs)]
+
 mod fk;
 mod ik;
 pub mod lanes;

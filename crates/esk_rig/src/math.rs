@@ -58,12 +58,18 @@ impl Transform {
 /// is `Rz · Ry · Rx`. A BVH `CHANNELS … Zrotation Xrotation Yrotation` line is `Yxz`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 pub enum EulerOrder {
+    /// X, then Y, then Z: `Rz · Ry · Rx`.
     #[default]
     Xyz,
+    /// X, then Z, then Y: `Ry · Rz · Rx`.
     Xzy,
+    /// Y, then X, then Z: `Rz · Rx · Ry`.
     Yxz,
+    /// Y, then Z, then X: `Rx · Rz · Ry`.
     Yzx,
+    /// Z, then X, then Y: `Ry · Rx · Rz`.
     Zxy,
+    /// Z, then Y, then X: `Rx · Ry · Rz`.
     Zyx,
 }
 

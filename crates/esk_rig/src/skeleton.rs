@@ -38,16 +38,32 @@ pub enum SkeletonError {
     Empty,
     /// Joint names identify joints in files and projects, so they must be unique and non-empty.
     #[error("joint {index}: name {name:?} is empty or used twice")]
-    BadName { index: usize, name: String },
+    BadName {
+        /// The joint's index.
+        index: usize,
+        /// Its name.
+        name: String,
+    },
     /// A parent name that no joint has.
     #[error("joint {name:?}: parent {parent:?} does not exist")]
-    MissingParent { name: String, parent: String },
+    MissingParent {
+        /// The joint's name.
+        name: String,
+        /// The parent name it gives.
+        parent: String,
+    },
     /// Parent links that loop.
     #[error("joint {name:?} is its own ancestor")]
-    Cycle { name: String },
+    Cycle {
+        /// A joint on the loop.
+        name: String,
+    },
     /// NaN or infinite rest values.
     #[error("joint {name:?}: rest transform is not finite")]
-    NonFinite { name: String },
+    NonFinite {
+        /// The joint's name.
+        name: String,
+    },
 }
 
 /// Collects joints in any order, then orders and validates them once.

@@ -6,8 +6,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use esk_creatures::{Creature, IguanaScript, iguana_setup};
 use esk_core::{EvalBuffers, Evaluator};
+use esk_creatures::{Creature, IguanaScript, iguana_setup};
 use esk_studio::Body;
 use glam::DVec3;
 

@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use esk_creatures::Creature;
 use esk_core::{CharacterSource, Project};
+use esk_creatures::Creature;
 use esk_io::GltfScene;
 use esk_rig::{Influences, Skeleton, skin_vertices, skinning_matrices};
 use glam::{Affine3A, DAffine3, Vec3};

@@ -23,8 +23,8 @@ pub use autosave::{
     AUTOSAVE_INTERVAL_S, RECOVERY_DIR_ENV, autosave_path, default_recovery_dir, recovery_copies,
 };
 pub use body::Body;
-use esk_creatures::{Creature, Demo, GENERATOR_VERSION};
 use esk_core::{CharacterSource, Performance, Project, Session, Setup, Timeline};
+use esk_creatures::{Creature, Demo, GENERATOR_VERSION};
 pub use gpu::clip_from_world;
 
 /// Why the studio could not start.

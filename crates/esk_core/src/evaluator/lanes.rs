@@ -21,7 +21,9 @@ pub use esk_rig::lanes::LANES;
 /// A manipulator's value per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LaneValue {
+    /// Translation per lane.
     pub translation: LVec3,
+    /// Rotation per lane.
     pub rotation: LQuat,
 }
 

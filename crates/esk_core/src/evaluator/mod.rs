@@ -77,8 +77,9 @@ struct CompiledSet {
 pub struct SetReport {
     /// Number of markers.
     pub markers: usize,
-    /// Channels interpolated by the RBF / copied because constant.
+    /// Channels interpolated by the RBF.
     pub interpolated_channels: usize,
+    /// Channels copied because every marker has the same value.
     pub constant_channels: usize,
     /// The RBF fit's conditioning report, when there is an interpolant.
     pub fit: Option<FitReport>,
@@ -130,10 +131,17 @@ struct CompiledIk {
 /// Why a setup could not be compiled.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompileError {
+    /// The setup is not valid.
     #[error(transparent)]
     Setup(#[from] SetupError),
+    /// A set's interpolant could not be fitted.
     #[error("set {set:?}: {error}")]
-    Fit { set: String, error: FitError },
+    Fit {
+        /// The set's controller name.
+        set: String,
+        /// Why its interpolant could not be fitted.
+        error: FitError,
+    },
 }
 
 /// A setup compiled against a character: immutable and shareable across a crowd.

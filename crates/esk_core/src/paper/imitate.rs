@@ -28,25 +28,42 @@ pub const EXAGGERATION: f64 = 1.5;
 /// Body roles the imitation needs, found by joint name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 pub enum Role {
+    /// The pelvis: the root of the legs and the spine.
     Hips,
+    /// The lower spine.
     Spine,
+    /// The upper spine, where the arms and neck join.
     Chest,
+    /// The head.
     Head,
+    /// The left thigh.
     LeftUpperLeg,
+    /// The left shin.
     LeftLowerLeg,
+    /// The left foot.
     LeftFoot,
+    /// The right thigh.
     RightUpperLeg,
+    /// The right shin.
     RightLowerLeg,
+    /// The right foot.
     RightFoot,
+    /// The left upper arm.
     LeftUpperArm,
+    /// The left forearm.
     LeftForearm,
+    /// The left hand.
     LeftHand,
+    /// The right upper arm.
     RightUpperArm,
+    /// The right forearm.
     RightForearm,
+    /// The right hand.
     RightHand,
 }
 
 impl Role {
+    /// Every role, in report order.
     pub const ALL: [Role; 16] = [
         Role::Hips,
         Role::Spine,
@@ -116,14 +133,32 @@ impl Role {
 pub enum ImitateError {
     /// No joint goes by any of the role's usual names; name one for it.
     #[error("no joint for {role} (looked for {looked})")]
-    MissingRole { role: &'static str, looked: String },
+    MissingRole {
+        /// The role.
+        role: &'static str,
+        /// The names looked for.
+        looked: String,
+    },
     /// The joint named for a role is not in the clip.
     #[error("no joint {joint:?} in the clip for {role}")]
-    UnknownJoint { role: &'static str, joint: String },
+    UnknownJoint {
+        /// The role.
+        role: &'static str,
+        /// The joint named for it.
+        joint: String,
+    },
+    /// Too few frames to find a gait cycle.
     #[error("the clip has {frames} frames, too few to find a cycle (need at least {needed})")]
-    TooShort { frames: usize, needed: usize },
+    TooShort {
+        /// Frames in the clip.
+        frames: usize,
+        /// Frames needed.
+        needed: usize,
+    },
+    /// The imitation setup could not be built.
     #[error("building the imitation setup: {0}")]
     Setup(#[from] crate::setup::SetupError),
+    /// The imitation setup could not be compiled.
     #[error("compiling the imitation setup: {0}")]
     Compile(#[from] crate::evaluator::CompileError),
 }
@@ -177,6 +212,7 @@ pub struct ImitationSets<T> {
     pub legs: T,
     /// Both arms, as the legs.
     pub arms: T,
+    /// The neck and head.
     pub head: T,
 }
 
@@ -377,7 +413,9 @@ pub struct VariantResult {
 pub struct ChannelCurve {
     /// `manipulator.channel`, e.g. `l_leg_ik.ty`.
     pub channel: String,
+    /// The clip's value at each frame of the cycle.
     pub clip: Vec<f64>,
+    /// The imitation's value at the same frames.
     pub imitation: Vec<f64>,
 }
 
@@ -386,6 +424,7 @@ pub struct ChannelCurve {
 pub struct Imitation {
     /// The cycle's first frame in the clip.
     pub cycle_start: usize,
+    /// The cycle's length, frames.
     pub cycle_frames: usize,
     /// The clip's frame rate, Hz.
     pub fps: f64,
@@ -393,6 +432,7 @@ pub struct Imitation {
     pub leg_length: f64,
     /// Per set: its manipulators and key poses.
     pub sets: ImitationSets<SetSummary>,
+    /// One result per kernel and tail variant, natural and exaggerated.
     pub variants: Vec<VariantResult>,
     /// The dense channel curves of the Hardy + tail natural run and the clip (for CSV/plots).
     pub curves: Vec<ChannelCurve>,

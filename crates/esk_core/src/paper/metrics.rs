@@ -58,7 +58,9 @@ pub fn angle_mape(original: &[f64], imitation: &[f64], ral: f64) -> Mape {
 /// The paper's range of allowed limits per body part (DESIGN §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BodyPart {
+    /// Spine joints: limit π/3.
     Spine,
+    /// Neck and head: limit π/2.
     Head,
     /// Limbs and tail.
     Limb,

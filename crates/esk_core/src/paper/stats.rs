@@ -23,40 +23,56 @@ pub const CHANNELS: [&str; 6] = ["tx", "ty", "tz", "rx", "ry", "rz"];
 /// Errors of one channel against the dense bake.
 #[derive(Debug, Clone, Serialize)]
 pub struct ChannelError {
+    /// The manipulator's name.
     pub manipulator: String,
+    /// The channel (`tx` … `rz`).
     pub channel: &'static str,
     /// Range of the dense channel (scene units or degrees).
     pub range: f64,
+    /// Largest error of the reduced keys, the channel's unit.
     pub reduced_max: f64,
+    /// RMS error of the reduced keys.
     pub reduced_rmse: f64,
+    /// Largest error of the sparse bake (every `interval`-th frame, linear between).
     pub sampled_max: f64,
+    /// RMS error of the sparse bake.
     pub sampled_rmse: f64,
 }
 
 /// Everything `esk stats` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct Stats {
+    /// Sets in the setup.
     pub sets: usize,
+    /// Of them, synchronizing.
     pub synchronizing_sets: usize,
+    /// Markers over all sets.
     pub markers: usize,
+    /// Manipulators.
     pub manipulators: usize,
+    /// Frames baked.
     pub frames: usize,
+    /// Frame rate, fps.
     pub fps: u32,
     /// Eq. 11 as the paper counts (6 DOF per manipulator), sample intervals 1 and `interval`.
     pub eq11_paper: [(usize, usize); 2],
     /// Eq. 11 with the channels actually animated.
     pub eq11_animated: [(usize, usize); 2],
+    /// Channels that change over the clip.
     pub animated_channels: usize,
     /// Reduction: key groups kept (translate and rotate of each manipulator), tolerance.
     pub key_groups: usize,
     /// Groups whose channels never change (one key each, included in `key_groups`).
     pub constant_groups: usize,
+    /// The reduction's tolerance as a fraction of each channel's range.
     pub range_fraction: f64,
+    /// How the reduced keys play back.
     pub key_shape: KeyShape,
     /// The same reduction with linear keys, for comparison.
     pub key_groups_linear: usize,
     /// Largest reduced error of any channel as a fraction of its range.
     pub reduced_max_fraction: f64,
+    /// Per channel: the errors of reduction and sparse baking.
     pub channels: Vec<ChannelError>,
 }
 
@@ -71,6 +87,7 @@ fn max_abs(a: &[f64], b: &[f64]) -> f64 {
 /// How reduced channel keys play back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum KeyShape {
+    /// Straight lines between keys.
     Linear,
     /// Cubic Hermite with each key's tangent the dense curve's slope there.
     Hermite,

@@ -1,9 +1,9 @@
 //! Frames and the hierarchy (DESIGN §4) on the iguana setup.
 
-use esk_creatures::iguana_setup;
 use esk_core::{
     EvalBuffers, Evaluator, Frame, ManipulatorKind, MarkerOutputs, SetId, SetKind, Setup, SpaceAxes,
 };
+use esk_creatures::iguana_setup;
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::{affine_error, value_error};

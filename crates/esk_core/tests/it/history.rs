@@ -1,7 +1,6 @@
 //! Commands and history: 20 mixed edits undo to a byte-identical document and redo to the
 //! final one; refused edits change nothing; history memory scales with the edits.
 
-use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::performance::RecordedPath;
 use esk_core::{
@@ -9,6 +8,7 @@ use esk_core::{
     Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Marker, MarkerOutputs, Project,
     RotationMode, SetId, SetOptions, Timeline,
 };
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_rig::Transform;
 use glam::{DQuat, DVec3};
 

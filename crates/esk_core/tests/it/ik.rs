@@ -1,10 +1,10 @@
 //! IK on the built-in iguana's legs (analytic two-bone) and tail (FABRIK), through the core's
 //! handle values: targets and orientations in the space joint, poles, reach, bone lengths.
 
-use esk_creatures::Creature;
 use esk_core::{
     Character, EvalBuffers, Evaluator, Manipulator, ManipulatorKind, ManipulatorValue, Pole, Setup,
 };
+use esk_creatures::Creature;
 use esk_rig::{JointId, Transform, rigid, rotation_angle_between};
 use glam::{DQuat, DVec3};
 

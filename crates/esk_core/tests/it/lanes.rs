@@ -3,12 +3,12 @@
 //! tail past its reach (FABRIK, straight chains), next to a non-finite lane, and on ropes with
 //! poles and Euler channels, short enough for the lanes' chain solver and too long for it.
 
-use esk_creatures::Demo;
 use esk_core::{
     ChannelMask, Character, EvalBuffers, Evaluator, LANES, LaneBuffers, Manipulator,
     ManipulatorKind, ManipulatorValue, Marker, MarkerOutputs, Playback, Pole, RotationMode,
     Session, SetOptions, Setup,
 };
+use esk_creatures::Demo;
 use esk_rig::{SkeletonBuilder, Transform};
 use glam::{DQuat, DVec3};
 

@@ -1,7 +1,6 @@
 //! Layer arithmetic (DESIGN §5) against hand-computed values: hold, weight, replace,
 //! cross-fade, solo/mute, periodic δ, loop recording and driven controllers.
 
-use esk_creatures::iguana_setup;
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::performance::{FrameRange, RecordedPath, Smoothing};
 use esk_core::recorder::TakeSettings;
@@ -9,6 +8,7 @@ use esk_core::{
     Command, Evaluator, Layer, LayerMode, LayerSource, Performance, Playback, Recorder, SetId,
     Timeline,
 };
+use esk_creatures::iguana_setup;
 use glam::{DAffine3, DVec3};
 
 fn path(start_frame: f64, positions: &[DVec3]) -> LayerSource {

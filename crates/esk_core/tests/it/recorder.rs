@@ -1,7 +1,6 @@
 //! The recorder: its state machine, and a scripted drag recorded through a camera while
 //! layer 1 plays back.
 
-use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::performance::Smoothing;
 use esk_core::recorder::{RecorderError, TakeSettings};
@@ -9,6 +8,7 @@ use esk_core::{
     Camera, CharacterSource, Command, Layer, LayerMode, LayerSource, Project, Recorder, Session,
     SetId, Timeline,
 };
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use glam::{DAffine3, DVec2, DVec3};
 
 fn settings(controller: SetId, speed: f64) -> TakeSettings {

@@ -1,9 +1,9 @@
 //! Edits are validated, and marker edits refresh the solve.
 
-use esk_creatures::{Creature, iguana_setup};
 use esk_core::{
     Evaluator, Manipulator, ManipulatorKind, Marker, MarkerAdded, MarkerOutputs, SetupError,
 };
+use esk_creatures::{Creature, iguana_setup};
 use glam::DVec3;
 
 #[test]

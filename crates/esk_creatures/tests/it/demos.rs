@@ -3,9 +3,9 @@
 
 use std::f64::consts::PI;
 
+use esk_core::{LayerSource, ManipulatorKind, Session};
 use esk_creatures::demos::IGUANA_FRAMES;
 use esk_creatures::{Demo, GAIT_PERIOD_S};
-use esk_core::{LayerSource, ManipulatorKind, Session};
 use esk_rig::{JointId, local_to_model};
 use glam::DAffine3;
 

@@ -1,7 +1,7 @@
 //! The crawling setup matches the paper's Table 3.
 
-use esk_creatures::{Creature, GENERATOR_VERSION, IGUANA_TOP_CONTROLLERS, iguana_setup};
 use esk_core::{Evaluator, SetKind};
+use esk_creatures::{Creature, GENERATOR_VERSION, IGUANA_TOP_CONTROLLERS, iguana_setup};
 
 #[test]
 fn crawling_setup_has_the_counts_of_table_3() {

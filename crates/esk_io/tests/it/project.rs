@@ -3,10 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_core::performance::{RecordedPath, Smoothing};
 use esk_core::recorder::{Take, TakeSample, TakeSettings};
 use esk_core::{CharacterSource, Layer, LayerMode, LayerSource, Project, SetId, Timeline};
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_io::project::{
     self, Journal, PROJECT_VERSION, ProjectFileError, journal_path, read_journal,
 };

@@ -14,10 +14,15 @@ use crate::{FabrikOptions, IkReport, JointId, Skeleton, rotation_of};
 /// An [`crate::IkGoal`] per lane; the options shared by all lanes.
 #[derive(Debug, Clone, Copy)]
 pub struct LIkGoal {
+    /// Where each lane's end joint should be, model space.
     pub target: LVec3,
+    /// Each lane's end orientation, model space, or `None` to keep it riding on its parent.
     pub end_rotation: Option<LQuat>,
+    /// Each lane's bend point (the knee's side), model space; `None` keeps the current bend plane.
     pub pole: Option<LVec3>,
+    /// Soft reach in [0, 1), shared by the lanes (see [`crate::IkGoal::softness`]).
     pub softness: f64,
+    /// Each lane's chain-parent rotation when the caller has it; `None` decomposes it.
     pub parent_rotation: Option<LQuat>,
 }
 

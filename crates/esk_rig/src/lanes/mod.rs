@@ -36,39 +36,48 @@ macro_rules! lanewise {
 }
 
 impl Lanes {
+    /// Zero in every lane.
     pub const ZERO: Self = Self([0.0; LANES]);
+    /// One in every lane.
     pub const ONE: Self = Self([1.0; LANES]);
 
+    /// `v` in every lane.
     #[inline(always)]
     pub const fn splat(v: f64) -> Self {
         Self([v; LANES])
     }
 
+    /// `f` applied lane by lane.
     #[inline(always)]
     pub fn map(self, f: impl Fn(f64) -> f64) -> Self {
         Self(self.0.map(f))
     }
 
+    /// `f` applied to the lanes of `self` and `other` pairwise.
     #[inline(always)]
     pub fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
         Self(std::array::from_fn(|i| f(self.0[i], other.0[i])))
     }
 
+    /// Square root per lane.
     #[inline(always)]
     pub fn sqrt(self) -> Self {
         self.map(f64::sqrt)
     }
 
+    /// Absolute value per lane.
     #[inline(always)]
     pub fn abs(self) -> Self {
         self.map(f64::abs)
     }
 
+    /// The smaller per lane (`f64::min`).
     #[inline(always)]
     pub fn min(self, other: Self) -> Self {
         self.zip(other, f64::min)
     }
 
+    /// The larger per lane (`f64::max`).
     #[inline(always)]
     pub fn max(self, other: Self) -> Self {
         self.zip(other, f64::max)
@@ -80,16 +89,19 @@ impl Lanes {
         Self(std::array::from_fn(|i| if mask[i] { a.0[i] } else { b.0[i] }))
     }
 
+    /// `self < other` per lane.
     #[inline(always)]
     pub fn lt(self, other: Self) -> Mask {
         std::array::from_fn(|i| self.0[i] < other.0[i])
     }
 
+    /// `self >= other` per lane.
     #[inline(always)]
     pub fn ge(self, other: Self) -> Mask {
         std::array::from_fn(|i| self.0[i] >= other.0[i])
     }
 
+    /// `self > other` per lane.
     #[inline(always)]
     pub fn gt(self, other: Self) -> Mask {
         std::array::from_fn(|i| self.0[i] > other.0[i])
@@ -146,44 +158,55 @@ impl Neg for Lanes {
 /// A 3-vector per lane.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LVec3 {
+    /// X per lane.
     pub x: Lanes,
+    /// Y per lane.
     pub y: Lanes,
+    /// Z per lane.
     pub z: Lanes,
 }
 
 impl LVec3 {
+    /// The zero vector in every lane.
     pub const ZERO: Self = Self { x: Lanes::ZERO, y: Lanes::ZERO, z: Lanes::ZERO };
 
+    /// A vector per lane from its components.
     #[inline(always)]
     pub fn new(x: Lanes, y: Lanes, z: Lanes) -> Self {
         Self { x, y, z }
     }
 
+    /// `v` in every lane.
     #[inline(always)]
     pub fn splat(v: DVec3) -> Self {
         Self::new(Lanes::splat(v.x), Lanes::splat(v.y), Lanes::splat(v.z))
     }
 
+    /// Lane `i` holds `v[i]`.
     #[inline(always)]
     pub fn from_lanes(v: [DVec3; LANES]) -> Self {
         Self::new(Lanes(v.map(|v| v.x)), Lanes(v.map(|v| v.y)), Lanes(v.map(|v| v.z)))
     }
 
+    /// Lane `i` as a glam vector.
     #[inline(always)]
     pub fn lane(&self, i: usize) -> DVec3 {
         DVec3::new(self.x.0[i], self.y.0[i], self.z.0[i])
     }
 
+    /// Sets lane `i` to `v`.
     #[inline(always)]
     pub fn set_lane(&mut self, i: usize, v: DVec3) {
         (self.x.0[i], self.y.0[i], self.z.0[i]) = (v.x, v.y, v.z);
     }
 
+    /// Dot product per lane.
     #[inline(always)]
     pub fn dot(self, rhs: Self) -> Lanes {
         self.x * rhs.x + self.y * rhs.y + self.z * rhs.z
     }
 
+    /// Cross product per lane.
     #[inline(always)]
     pub fn cross(self, rhs: Self) -> Self {
         Self::new(
@@ -193,16 +216,19 @@ impl LVec3 {
         )
     }
 
+    /// Squared length per lane.
     #[inline(always)]
     pub fn length_squared(self) -> Lanes {
         self.dot(self)
     }
 
+    /// Length per lane.
     #[inline(always)]
     pub fn length(self) -> Lanes {
         self.dot(self).sqrt()
     }
 
+    /// Distance per lane.
     #[inline(always)]
     pub fn distance(self, rhs: Self) -> Lanes {
         (self - rhs).length()
@@ -214,11 +240,13 @@ impl LVec3 {
         self * (Lanes::ONE / self.length())
     }
 
+    /// Times the scalar of each lane.
     #[inline(always)]
     pub fn scale(self, s: Lanes) -> Self {
         Self::new(self.x * s, self.y * s, self.z * s)
     }
 
+    /// `a` where `mask`, else `b`, per lane.
     #[inline(always)]
     pub fn select(mask: Mask, a: Self, b: Self) -> Self {
         Self::new(
@@ -271,16 +299,22 @@ impl Mul<LVec3> for Lanes {
 /// A quaternion per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LQuat {
+    /// X per lane.
     pub x: Lanes,
+    /// Y per lane.
     pub y: Lanes,
+    /// Z per lane.
     pub z: Lanes,
+    /// W (the real part) per lane.
     pub w: Lanes,
 }
 
 impl LQuat {
+    /// The identity rotation in every lane.
     pub const IDENTITY: Self =
         Self { x: Lanes::ZERO, y: Lanes::ZERO, z: Lanes::ZERO, w: Lanes::ONE };
 
+    /// `q` in every lane.
     #[inline(always)]
     pub fn splat(q: DQuat) -> Self {
         Self {
@@ -291,6 +325,7 @@ impl LQuat {
         }
     }
 
+    /// Lane `i` holds `q[i]`.
     #[inline(always)]
     pub fn from_lanes(q: [DQuat; LANES]) -> Self {
         Self {
@@ -301,21 +336,25 @@ impl LQuat {
         }
     }
 
+    /// Lane `i` as a glam quaternion.
     #[inline(always)]
     pub fn lane(&self, i: usize) -> DQuat {
         DQuat::from_xyzw(self.x.0[i], self.y.0[i], self.z.0[i], self.w.0[i])
     }
 
+    /// Sets lane `i` to `q`.
     #[inline(always)]
     pub fn set_lane(&mut self, i: usize, q: DQuat) {
         (self.x.0[i], self.y.0[i], self.z.0[i], self.w.0[i]) = (q.x, q.y, q.z, q.w);
     }
 
+    /// The conjugate per lane (the inverse of a unit quaternion).
     #[inline(always)]
     pub fn conjugate(self) -> Self {
         Self { x: -self.x, y: -self.y, z: -self.z, w: self.w }
     }
 
+    /// 4-D dot product per lane.
     #[inline(always)]
     pub fn dot(self, rhs: Self) -> Lanes {
         self.x * rhs.x + self.y * rhs.y + self.z * rhs.z + self.w * rhs.w
@@ -328,6 +367,7 @@ impl LQuat {
         Self { x: self.x * r, y: self.y * r, z: self.z * r, w: self.w * r }
     }
 
+    /// Hamilton product `self · rhs` per lane (glam's order of operations).
     #[inline(always)]
     pub fn mul_quat(self, rhs: Self) -> Self {
         let (x0, y0, z0, w0) = (self.x, self.y, self.z, self.w);
@@ -340,6 +380,7 @@ impl LQuat {
         }
     }
 
+    /// `rhs` rotated by `self` per lane (glam's formula).
     #[inline(always)]
     pub fn mul_vec3(self, rhs: LVec3) -> LVec3 {
         let w = self.w;
@@ -350,6 +391,7 @@ impl LQuat {
             + b.cross(rhs) * (w * Lanes::splat(2.0))
     }
 
+    /// `a` where `mask`, else `b`, per lane.
     #[inline(always)]
     pub fn select(mask: Mask, a: Self, b: Self) -> Self {
         Self {
@@ -380,8 +422,11 @@ impl Mul<LVec3> for LQuat {
 /// A 3×3 matrix per lane, by columns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LMat3 {
+    /// First column per lane.
     pub x_axis: LVec3,
+    /// Second column per lane.
     pub y_axis: LVec3,
+    /// Third column per lane.
     pub z_axis: LVec3,
 }
 
@@ -413,6 +458,7 @@ impl LMat3 {
         LVec3::new(self.x_axis.dot(v), self.y_axis.dot(v), self.z_axis.dot(v))
     }
 
+    /// Matrix product `self · rhs` per lane.
     #[inline(always)]
     pub fn mul_mat3(&self, rhs: &Self) -> Self {
         Self {
@@ -426,11 +472,14 @@ impl LMat3 {
 /// An affine map per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LAffine {
+    /// The linear part per lane.
     pub matrix3: LMat3,
+    /// The translation per lane.
     pub translation: LVec3,
 }
 
 impl LAffine {
+    /// The identity map in every lane.
     pub const IDENTITY: Self = Self {
         matrix3: LMat3 {
             x_axis: LVec3 { x: Lanes::ONE, y: Lanes::ZERO, z: Lanes::ZERO },
@@ -440,11 +489,13 @@ impl LAffine {
         translation: LVec3::ZERO,
     };
 
+    /// The rigid map of `rotation` then `translation`, per lane.
     #[inline(always)]
     pub fn from_rotation_translation(rotation: LQuat, translation: LVec3) -> Self {
         Self { matrix3: LMat3::from_quat(rotation), translation }
     }
 
+    /// `p` mapped per lane.
     #[inline(always)]
     pub fn transform_point3(&self, p: LVec3) -> LVec3 {
         self.matrix3.x_axis * p.x
@@ -453,6 +504,7 @@ impl LAffine {
             + self.translation
     }
 
+    /// The composition `self ∘ rhs` per lane (`rhs` first).
     #[inline(always)]
     pub fn mul_affine(&self, rhs: &Self) -> Self {
         Self {
@@ -461,6 +513,7 @@ impl LAffine {
         }
     }
 
+    /// Lane `i` as a glam affine map.
     #[inline(always)]
     pub fn lane(&self, i: usize) -> DAffine3 {
         DAffine3 {
@@ -473,6 +526,7 @@ impl LAffine {
         }
     }
 
+    /// Sets lane `i` to `a`.
     #[inline(always)]
     pub fn set_lane(&mut self, i: usize, a: &DAffine3) {
         self.matrix3.x_axis.set_lane(i, a.matrix3.x_axis);
@@ -485,12 +539,16 @@ impl LAffine {
 /// A joint's local TRS per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LTransform {
+    /// Translation per lane.
     pub translation: LVec3,
+    /// Rotation per lane.
     pub rotation: LQuat,
+    /// Scale per lane.
     pub scale: LVec3,
 }
 
 impl LTransform {
+    /// `t` in every lane.
     #[inline(always)]
     pub fn splat(t: &Transform) -> Self {
         Self {
@@ -500,6 +558,7 @@ impl LTransform {
         }
     }
 
+    /// Lane `i` as a scalar transform.
     #[inline(always)]
     pub fn lane(&self, i: usize) -> Transform {
         Transform {
@@ -509,6 +568,7 @@ impl LTransform {
         }
     }
 
+    /// Sets lane `i` to `t`.
     #[inline(always)]
     pub fn set_lane(&mut self, i: usize, t: &Transform) {
         self.translation.set_lane(i, t.translation);

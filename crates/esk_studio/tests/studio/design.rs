@@ -3,8 +3,8 @@
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use esk_creatures::Creature;
 use esk_core::{MarkerOutputs, SetId, SpaceAxes};
+use esk_creatures::Creature;
 use esk_studio::{Mode, Studio, studio_for_creature};
 use glam::{DQuat, DVec3};
 

@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use esk_creatures::{Creature, Demo};
 use esk_core::{LayerSource, Session};
+use esk_creatures::{Creature, Demo};
 use esk_io::{GltfScene, Path3};
 use esk_studio::{Mode, Studio, autosave_path, studio_for, studio_for_creature};
 use glam::{DAffine3, DQuat, DVec3};
