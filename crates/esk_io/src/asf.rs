@@ -240,6 +240,11 @@ impl Asf {
                     if done.name.is_empty() {
                         return Err(syntax(start, "bone without a name"));
                     }
+                    if !(done.direction * done.length).is_finite() {
+                        let message =
+                            format!("bone {:?}: direction × length is too large", done.name);
+                        return Err(syntax(start, message));
+                    }
                     asf.bones.push(done);
                 }
                 ("bonedata", key) => {

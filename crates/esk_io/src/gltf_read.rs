@@ -277,7 +277,7 @@ impl GltfScene {
             generator: asset.generator.clone(),
             version: asset.version.clone(),
             extensions_used: document.extensions_used().map(str::to_owned).collect(),
-            nodes: nodes(document),
+            nodes: nodes(document, path)?,
             skins: Vec::new(),
             meshes: Vec::new(),
             clips: Vec::new(),
@@ -345,7 +345,9 @@ impl GltfScene {
         for (i, node) in self.nodes.iter().enumerate() {
             builder.joint(&names[i], node.parent.map(|p| names[p].as_str()), node.rest);
         }
-        builder.build().expect("a validated glTF node tree is a forest")
+        builder
+            .build()
+            .expect("the reader checked the node tree: a non-empty forest of finite transforms")
     }
 
     /// Node names made unique (a repeated name gets `#<file index>`), by file index: the
@@ -362,7 +364,14 @@ impl GltfScene {
     }
 }
 
-fn nodes(document: &gltf::Document) -> Vec<GltfNode> {
+/// The node tree, checked to be what a skeleton needs: a non-empty forest (no node a child of
+/// two parents or of itself, no loop) of finite rest transforms.
+fn nodes(document: &gltf::Document, path: &Path) -> Result<Vec<GltfNode>, GltfError> {
+    let bad = |node: usize, message: String| GltfError::Data {
+        path: path.to_owned(),
+        place: format!("nodes[{node}]"),
+        message,
+    };
     let mut nodes: Vec<GltfNode> = document
         .nodes()
         .map(|n| {
@@ -388,10 +397,49 @@ fn nodes(document: &gltf::Document) -> Vec<GltfNode> {
         .collect();
     for n in document.nodes() {
         for child in n.children() {
-            nodes[child.index()].parent = Some(n.index());
+            match nodes[child.index()].parent.replace(n.index()) {
+                _ if child.index() == n.index() => {
+                    return Err(bad(n.index(), "lists itself as a child".into()));
+                }
+                Some(other) => {
+                    let message =
+                        format!("is a child of both nodes[{other}] and nodes[{}]", n.index());
+                    return Err(bad(child.index(), message));
+                }
+                None => {}
+            }
         }
     }
-    nodes
+    if nodes.is_empty() {
+        let message = "there are none, and a character needs a node tree".to_owned();
+        return Err(GltfError::Data { path: path.to_owned(), place: "nodes".into(), message });
+    }
+    for (i, node) in nodes.iter().enumerate() {
+        if !node.rest.is_finite() {
+            let message = "the rest transform is not finite (a zero rotation quaternion, a singular \
+                           matrix or a value beyond f32)";
+            return Err(bad(i, message.into()));
+        }
+    }
+    // One parent each, so walking up reaches a root, a node already known to, or a loop.
+    // `walk[i]`: 0 unseen, `start + 1` on the walk from `start`, `usize::MAX` reaches a root.
+    let mut walk = vec![0; nodes.len()];
+    for start in 0..nodes.len() {
+        let mut at = Some(start);
+        while let Some(i) = at.filter(|i| walk[*i] != usize::MAX) {
+            if walk[i] == start + 1 {
+                return Err(bad(i, "is its own ancestor (the children lists make a loop)".into()));
+            }
+            walk[i] = start + 1;
+            at = nodes[i].parent;
+        }
+        let mut at = Some(start);
+        while let Some(i) = at.filter(|i| walk[*i] == start + 1) {
+            walk[i] = usize::MAX;
+            at = nodes[i].parent;
+        }
+    }
+    Ok(nodes)
 }
 
 fn primitive<'a, 's, F>(p: &'a gltf::Primitive<'a>, data: F) -> GltfPrimitive
@@ -762,6 +810,16 @@ fn check_accessors(gltf: &gltf::Gltf, buffers: &[Vec<u8>], path: &Path) -> Resul
         let Some(view) = accessor.view() else { continue };
         let element = accessor.size();
         let stride = view.stride().unwrap_or(element);
+        if stride < element {
+            return Err(error(
+                place,
+                format!(
+                    "its {element}-byte elements do not fit the {stride}-byte stride of \
+                     bufferViews[{}]",
+                    view.index()
+                ),
+            ));
+        }
         let needed = match accessor.count() {
             0 => Some(0),
             n => (n - 1)

@@ -102,6 +102,12 @@ fn asf_and_amc_messages() {
             ASF.replace(":hierarchy\n begin\n root a\n end\n", ""),
             "02.asf: line 12: the file ends without a :hierarchy block",
         ),
+        // Found by fuzzing: each number finite, their product not.
+        (
+            ASF.replace("direction 1 0 0", "direction 1e300 0 0")
+                .replace("length 2", "length 1e300"),
+            "02.asf: line 6: bone \"a\": direction × length is too large",
+        ),
     ];
     for (text, expected) in cases {
         assert_eq!(asf_message(&text), expected);
@@ -139,6 +145,14 @@ fn gltf_messages() {
         (GLTF[..40].to_owned(), "robot.gltf: not glTF JSON at line 1 column 40: EOF while parsing a string"),
         (GLTF.replace(r#""nodes":[{"#, r#""buffers":[{"byteLength":8,"uri":"data:application/octet-stream;base64,AAAA"}],"nodes":[{"#), "robot.gltf: buffers[0]: holds 3 bytes, byteLength says 8"),
         (GLTF.replace(r#""nodes":[{"#, r#""buffers":[{"byteLength":3,"uri":"data:application/octet-stream;base64,AAAA"}],"bufferViews":[{"buffer":0,"byteLength":9}],"nodes":[{"#), "robot.gltf: bufferViews[0]: runs past the end of its buffer"),
+        // Found by fuzzing: node trees the gltf crate's validation lets through, and a stride
+        // its readers assert on.
+        (GLTF.replace(r#""children":[1]"#, r#""children":[0]"#), "robot.gltf: nodes[0]: lists itself as a child"),
+        (GLTF.replace(r#"{"name":"spine"}"#, r#"{"name":"spine"},{"name":"tail","children":[1]}"#), "robot.gltf: nodes[1]: is a child of both nodes[0] and nodes[2]"),
+        (GLTF.replace(r#"{"name":"spine"}"#, r#"{"name":"spine","children":[0]}"#), "robot.gltf: nodes[0]: is its own ancestor (the children lists make a loop)"),
+        (GLTF.replace(r#"{"name":"spine"}"#, r#"{"name":"spine","rotation":[0,0,0,0]}"#), "robot.gltf: nodes[1]: the rest transform is not finite (a zero rotation quaternion, a singular matrix or a value beyond f32)"),
+        (r#"{"asset":{"version":"2.0"}}"#.to_owned(), "robot.gltf: nodes: there are none, and a character needs a node tree"),
+        (GLTF.replace(r#""nodes":[{"#, r#""buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],"bufferViews":[{"buffer":0,"byteLength":12,"byteStride":8}],"accessors":[{"bufferView":0,"componentType":5126,"count":1,"type":"VEC3"}],"nodes":[{"#), "robot.gltf: accessors[0]: its 12-byte elements do not fit the 8-byte stride of bufferViews[0]"),
     ];
     for (text, expected) in cases {
         assert_eq!(gltf_message(&text), expected);
