@@ -260,6 +260,17 @@ impl GltfScene {
             };
             GltfError::Invalid { path: path.to_owned(), message }
         };
+        // The gltf crate subtracts the header from the GLB's declared length unchecked.
+        if let Some(length) = bytes.strip_prefix(b"glTF").and_then(|rest| rest.get(4..8)) {
+            let length = u32::from_le_bytes([length[0], length[1], length[2], length[3]]);
+            if length < 12 {
+                let message = format!(
+                    "GLB container (12-byte header at byte 0, then chunks): the header gives a \
+                     total length of {length} bytes, less than the header itself"
+                );
+                return Err(GltfError::Invalid { path: path.to_owned(), message });
+            }
+        }
         let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(invalid)?;
         check_before_validation(raw.document.as_json(), path)?;
         let gltf::Gltf { document, blob } = raw;
@@ -807,6 +818,10 @@ fn check_accessors(gltf: &gltf::Gltf, buffers: &[Vec<u8>], path: &Path) -> Resul
         if accessor.sparse().is_some() {
             return Err(error(place, "sparse accessors are not supported".into()));
         }
+        // glTF requires count ≥ 1, and the gltf crate's readers subtract one from it.
+        if accessor.count() == 0 {
+            return Err(error(place, "count is 0; an accessor holds at least one element".into()));
+        }
         let Some(view) = accessor.view() else { continue };
         let element = accessor.size();
         let stride = view.stride().unwrap_or(element);
@@ -820,13 +835,10 @@ fn check_accessors(gltf: &gltf::Gltf, buffers: &[Vec<u8>], path: &Path) -> Resul
                 ),
             ));
         }
-        let needed = match accessor.count() {
-            0 => Some(0),
-            n => (n - 1)
-                .checked_mul(stride)
-                .and_then(|b| b.checked_add(element))
-                .and_then(|b| b.checked_add(accessor.offset())),
-        };
+        let needed = (accessor.count() - 1)
+            .checked_mul(stride)
+            .and_then(|b| b.checked_add(element))
+            .and_then(|b| b.checked_add(accessor.offset()));
         if needed.is_none_or(|needed| needed > view.length()) {
             return Err(error(
                 place,

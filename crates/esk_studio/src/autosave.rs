@@ -154,7 +154,7 @@ impl Autosave {
             return None;
         }
         let since = *self.since.get_or_insert(now);
-        if now - since < self.interval_s || recording && self.recovery_dir().is_some() {
+        if now - since < self.interval_s || (recording && self.recovery_dir().is_some()) {
             return None;
         }
         self.since = Some(now);

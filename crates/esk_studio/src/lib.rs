@@ -76,17 +76,7 @@ pub fn studio_for(path: Option<&Path>) -> Result<Studio, StudioError> {
             Ok(Studio::new(Session::new(project, character)?, Some(save_as), body))
         }
         Some(path) => {
-            let opened = esk_io::project::open(path)?;
-            let body = Body::for_project(
-                &opened.project,
-                &project_dir(path),
-                &opened.character.skeleton,
-                &opened.character.rest_model,
-            );
-            let mut session = Session::new(opened.project, opened.character)?;
-            for take in &opened.recovered {
-                session.add_take(take)?;
-            }
+            let (session, body) = open_project(path)?;
             Ok(Studio::new(session, Some(path.to_owned()), body))
         }
         None => Ok(studio_for_demo(Demo::Iguana)?),
@@ -104,17 +94,7 @@ pub fn studio_for_demo(demo: Demo) -> Result<Studio, StudioError> {
 /// The studio on a recovery copy an earlier run left (its journaled takes folded in): still a
 /// document without a file, kept in the same copy until it is saved.
 pub fn studio_for_recovery(copy: &Path) -> Result<Studio, StudioError> {
-    let opened = esk_io::project::open(copy)?;
-    let body = Body::for_project(
-        &opened.project,
-        &project_dir(copy),
-        &opened.character.skeleton,
-        &opened.character.rest_model,
-    );
-    let mut session = Session::new(opened.project, opened.character)?;
-    for take in &opened.recovered {
-        session.add_take(take)?;
-    }
+    let (session, body) = open_project(copy)?;
     let mut studio = Studio::new(session, None, body);
     studio.autosave.recover_into(project_dir(copy), Some(copy.to_owned()));
     studio.mark_unsaved();
@@ -140,6 +120,22 @@ pub fn studio_for_creature(creature: Creature) -> Result<Studio, StudioError> {
     let character = built.character;
     let body = Some(Body::builtin(creature, &character.rest_model));
     Ok(Studio::new(Session::new(project, character)?, None, body))
+}
+
+/// A project file as a session (its journaled takes folded in) and its character's body.
+fn open_project(path: &Path) -> Result<(Session, Option<Body>), StudioError> {
+    let opened = esk_io::project::open(path)?;
+    let body = Body::for_project(
+        &opened.project,
+        &project_dir(path),
+        &opened.character.skeleton,
+        &opened.character.rest_model,
+    );
+    let mut session = Session::new(opened.project, opened.character)?;
+    for take in &opened.recovered {
+        session.add_take(take)?;
+    }
+    Ok((session, body))
 }
 
 fn project_dir(path: &Path) -> PathBuf {

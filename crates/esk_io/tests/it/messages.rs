@@ -153,10 +153,19 @@ fn gltf_messages() {
         (GLTF.replace(r#"{"name":"spine"}"#, r#"{"name":"spine","rotation":[0,0,0,0]}"#), "robot.gltf: nodes[1]: the rest transform is not finite (a zero rotation quaternion, a singular matrix or a value beyond f32)"),
         (r#"{"asset":{"version":"2.0"}}"#.to_owned(), "robot.gltf: nodes: there are none, and a character needs a node tree"),
         (GLTF.replace(r#""nodes":[{"#, r#""buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],"bufferViews":[{"buffer":0,"byteLength":12,"byteStride":8}],"accessors":[{"bufferView":0,"componentType":5126,"count":1,"type":"VEC3"}],"nodes":[{"#), "robot.gltf: accessors[0]: its 12-byte elements do not fit the 8-byte stride of bufferViews[0]"),
+        (GLTF.replace(r#""nodes":[{"#, r#""buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],"bufferViews":[{"buffer":0,"byteLength":12}],"accessors":[{"bufferView":0,"componentType":5126,"count":0,"type":"VEC3"}],"nodes":[{"#), "robot.gltf: accessors[0]: count is 0; an accessor holds at least one element"),
     ];
     for (text, expected) in cases {
         assert_eq!(gltf_message(&text), expected);
     }
+    // Found by AFL++: a GLB header whose total length is shorter than the header.
+    let glb = [b"glTF".as_slice(), &2u32.to_le_bytes(), &0u32.to_le_bytes()].concat();
+    let error = GltfScene::parse(&glb, Path::new("robot.glb")).expect_err("refused");
+    assert_eq!(
+        full(&error),
+        "robot.glb: GLB container (12-byte header at byte 0, then chunks): the header gives a \
+         total length of 0 bytes, less than the header itself"
+    );
 }
 
 const PROJECT: &str = r#"{"format":"esk-project","version":2,"solver_version":2,"character":{"builtin":"iguana","generator_version":1},"setup":{"manipulators":{},"sets":{},"next_manipulator":0,"next_set":0},"performance":{"timeline":{"fps":30,"frames":10},"layers":[],"next_layer":0}}"#;
