@@ -90,8 +90,9 @@ pub struct Autosave {
     pub interval_s: f64,
     /// An autosave newer than the project, found on opening and not yet answered.
     pub offer: Option<PathBuf>,
-    /// Recovery copies left by earlier runs, found on start and not yet answered.
-    pub found: Vec<PathBuf>,
+    /// Recovery copies left by earlier runs, found on start and not yet answered, each with
+    /// its label (read from disk once, not every frame the offer is drawn).
+    pub found: Vec<(PathBuf, String)>,
 }
 
 impl Autosave {
@@ -241,7 +242,19 @@ impl Studio {
     /// Keeps unsaved work of a document without a file in `dir`, and offers back the copies
     /// earlier runs left there. `esk studio` uses [`default_recovery_dir`].
     pub fn with_recovery_dir(mut self, dir: PathBuf) -> Self {
-        self.autosave.found = recovery_copies(&dir);
+        self.autosave.found = recovery_copies(&dir)
+            .into_iter()
+            .map(|copy| {
+                let name = copy.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+                let journaled = project::journal_path(&copy).exists();
+                let label = format!(
+                    "{name} (written {} ago{})",
+                    age(&copy),
+                    if journaled { ", with a take journal" } else { "" }
+                );
+                (copy, label)
+            })
+            .collect();
         self.autosave.recover_into(dir, None);
         self
     }
@@ -252,8 +265,8 @@ impl Studio {
     }
 
     /// Recovery copies from earlier runs waiting for an answer, newest first.
-    pub fn recovery_offered(&self) -> &[PathBuf] {
-        &self.autosave.found
+    pub fn recovery_offered(&self) -> Vec<&Path> {
+        self.autosave.found.iter().map(|(copy, _)| copy.as_path()).collect()
     }
 
     /// Replaces the document with the autosave (one undoable step is not possible across a
@@ -298,15 +311,10 @@ impl Studio {
             ui.ctx(),
             |ui| {
                 ui.label("Projects never saved to a file, kept in the recovery folder:");
-                for (k, copy) in self.autosave.found.iter().enumerate() {
+                for (k, (copy, label)) in self.autosave.found.iter().enumerate() {
                     let name = copy.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-                    let journaled = project::journal_path(copy).exists();
                     ui.horizontal(|ui| {
-                        ui.label(format!(
-                            "{name} (written {} ago{})",
-                            age(copy),
-                            if journaled { ", with a take journal" } else { "" }
-                        ));
+                        ui.label(label);
                         if ui.button(format!("Open {name}")).clicked() {
                             open = Some(k);
                         }
@@ -323,12 +331,12 @@ impl Studio {
             },
         );
         if let Some(k) = discard {
-            let copy = self.autosave.found.remove(k);
+            let (copy, _) = self.autosave.found.remove(k);
             remove_copy(&copy);
             self.status = format!("Discarded {}", copy.display());
         }
         if let Some(k) = open {
-            let copy = self.autosave.found.remove(k);
+            let (copy, _) = self.autosave.found.remove(k);
             self.open_recovery_copy(copy);
         }
     }

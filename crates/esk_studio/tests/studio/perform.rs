@@ -280,7 +280,8 @@ fn a_take_on_the_unsaved_demo_survives_a_crash_and_save_as_retires_the_copy() {
     drop(harness);
 
     let studio = studio_for(None).expect("the demo opens").with_recovery_dir(recovery.clone());
-    assert_eq!(studio.recovery_offered(), &copies[..]);
+    let offered: Vec<&std::path::Path> = copies.iter().map(std::path::PathBuf::as_path).collect();
+    assert_eq!(studio.recovery_offered(), offered);
     let mut harness = crate::with_studio(studio);
     harness.run_steps(2);
     let name = copies[0].file_name().and_then(|n| n.to_str()).expect("name").to_owned();
