@@ -65,7 +65,7 @@ pub fn recovery_copies(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// Removes a recovery copy and its journal.
-fn remove_copy(copy: &Path) {
+pub(crate) fn remove_copy(copy: &Path) {
     std::fs::remove_file(copy).ok();
     std::fs::remove_file(project::journal_path(copy)).ok();
 }
@@ -236,13 +236,13 @@ fn age(path: &Path) -> String {
 impl Studio {
     /// Seconds between autosaves of unsaved edits (tests shorten it).
     pub fn set_autosave_interval(&mut self, seconds: f64) {
-        self.autosave.interval_s = seconds.max(0.0);
+        self.document.autosave.interval_s = seconds.max(0.0);
     }
 
     /// Keeps unsaved work of a document without a file in `dir`, and offers back the copies
     /// earlier runs left there. `esk studio` uses [`default_recovery_dir`].
     pub fn with_recovery_dir(mut self, dir: PathBuf) -> Self {
-        self.autosave.found = recovery_copies(&dir)
+        self.document.autosave.found = recovery_copies(&dir)
             .into_iter()
             .map(|copy| {
                 let name = copy.file_name().and_then(|n| n.to_str()).unwrap_or_default();
@@ -255,89 +255,29 @@ impl Studio {
                 (copy, label)
             })
             .collect();
-        self.autosave.recover_into(dir, None);
+        self.document.autosave.recover_into(dir, None);
         self
     }
 
     /// Whether an autosave newer than the project is waiting for an answer.
     pub fn autosave_offered(&self) -> bool {
-        self.autosave.offer.is_some()
+        self.document.autosave.offer.is_some()
     }
 
     /// Recovery copies from earlier runs waiting for an answer, newest first.
     pub fn recovery_offered(&self) -> Vec<&Path> {
-        self.autosave.found.iter().map(|(copy, _)| copy.as_path()).collect()
+        self.document.autosave.found.iter().map(|(copy, _)| copy.as_path()).collect()
     }
 
     /// Replaces the document with the autosave (one undoable step is not possible across a
     /// document swap, so the history starts again; the file on disk is untouched until Save).
-    fn recover(&mut self, path: &Path) -> Result<(), String> {
+    pub(crate) fn recover(&mut self, path: &Path) -> Result<(), String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let (project, _, _) = project::parse(&text, path).map_err(|e| e.to_string())?;
         let character = self.session.character().clone();
         project.validate(&character).map_err(|e| format!("{}: {e}", path.display()))?;
         self.session = Session::new(project, character).map_err(|e| e.to_string())?;
-        self.forget_setup_snapshot();
         self.mark_unsaved();
         Ok(())
-    }
-
-    pub(crate) fn recovery_prompt(&mut self, ui: &mut egui::Ui) {
-        if let Some(path) = self.autosave.offer.clone() {
-            egui::Window::new("Recover autosave?").collapsible(false).show(ui.ctx(), |ui| {
-                ui.label(format!("{} holds edits newer than the project file.", path.display()));
-                ui.horizontal(|ui| {
-                    if ui.button("Recover autosave").clicked() {
-                        self.status = match self.recover(&path) {
-                            Ok(()) => format!("Recovered {}; Save to keep it", path.display()),
-                            Err(e) => format!("Not recovered: {e}"),
-                        };
-                        self.autosave.offer = None;
-                    }
-                    if ui.button("Discard autosave").clicked() {
-                        let _ = std::fs::remove_file(&path);
-                        self.autosave.offer = None;
-                        self.status = "Autosave discarded".into();
-                    }
-                });
-            });
-        }
-        if self.autosave.found.is_empty() {
-            return;
-        }
-        let mut open = None;
-        let mut discard = None;
-        egui::Window::new("Unsaved work from an earlier run").collapsible(false).show(
-            ui.ctx(),
-            |ui| {
-                ui.label("Projects never saved to a file, kept in the recovery folder:");
-                for (k, (copy, label)) in self.autosave.found.iter().enumerate() {
-                    let name = copy.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-                    ui.horizontal(|ui| {
-                        ui.label(label);
-                        if ui.button(format!("Open {name}")).clicked() {
-                            open = Some(k);
-                        }
-                        if ui.button(format!("Discard {name}")).clicked() {
-                            discard = Some(k);
-                        }
-                    });
-                }
-                if ui.button("Later").on_hover_text("Keep them for the next start").clicked() {
-                    discard = None;
-                    open = None;
-                    self.autosave.found.clear();
-                }
-            },
-        );
-        if let Some(k) = discard {
-            let (copy, _) = self.autosave.found.remove(k);
-            remove_copy(&copy);
-            self.status = format!("Discarded {}", copy.display());
-        }
-        if let Some(k) = open {
-            let (copy, _) = self.autosave.found.remove(k);
-            self.open_recovery_copy(copy);
-        }
     }
 }

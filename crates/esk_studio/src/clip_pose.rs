@@ -15,14 +15,14 @@ use crate::app::Studio;
 impl Studio {
     /// Types the clip path and frame of the "Pose from clip" row.
     pub fn set_clip(&mut self, path: &Path, frame: usize) {
-        self.design.clip_path = path.display().to_string();
-        self.design.clip_frame = frame;
+        self.panels.design.clip_path = path.display().to_string();
+        self.panels.design.clip_frame = frame;
     }
 
     /// Holds the selected set's manipulators at frame `frame` of the clip in `path`; says how
     /// many it matched by joint name.
     pub fn pose_from_clip(&mut self, path: &Path, frame: usize) -> Result<String, String> {
-        let set_id = self.selected.ok_or("select a set first")?;
+        let set_id = self.selection.set.ok_or("select a set first")?;
         let setup = &self.session.project().setup;
         let set = setup.set(set_id).map_err(|e| e.to_string())?;
         let SetKind::Individual { manipulators } = &set.kind else {
@@ -73,25 +73,5 @@ impl Studio {
             manipulators.len(),
             path.display()
         ))
-    }
-
-    pub(crate) fn clip_pose_controls(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal_wrapped(|ui| {
-            ui.label("Clip");
-            ui.add(egui::TextEdit::singleline(&mut self.design.clip_path).desired_width(150.0));
-            ui.add(egui::DragValue::new(&mut self.design.clip_frame).prefix("frame "));
-            if ui
-                .button("Pose from clip")
-                .on_hover_text(
-                    "Hold the set's manipulators at this frame of a .bvh, .glb or .amc clip",
-                )
-                .clicked()
-            {
-                let path = std::path::PathBuf::from(self.design.clip_path.trim());
-                self.status = match self.pose_from_clip(&path, self.design.clip_frame) {
-                    Ok(message) | Err(message) => message,
-                };
-            }
-        });
     }
 }

@@ -10,8 +10,6 @@ use esk_core::Session;
 use esk_core::bake::{bake, sample_frames};
 use esk_io::export::{ExportOptions, Format, encode};
 
-use crate::app::Studio;
-
 /// A bake and write in progress.
 #[derive(Debug)]
 struct Job {
@@ -59,9 +57,14 @@ impl ExportDialog {
         self.job.is_some()
     }
 
+    /// Frames baked so far and in all, while a job runs.
+    pub fn progress(&self) -> Option<(usize, usize)> {
+        self.job.as_ref().map(|job| (job.done.load(Ordering::Relaxed), job.total))
+    }
+
     /// Starts baking and writing on a worker with its own copy of the compiled evaluator and
     /// playback (the document and its history stay with the UI).
-    fn start(&mut self, session: &Session, project_dir: Option<PathBuf>) {
+    pub(crate) fn start(&mut self, session: &Session, project_dir: Option<PathBuf>) {
         let out = PathBuf::from(self.path.trim());
         let Some(format) = Format::of(&out) else {
             self.last = Some(Err(format!("{}: export writes .glb or .bvh", out.display())));
@@ -98,93 +101,12 @@ impl ExportDialog {
     }
 
     /// Collects a finished job's result.
-    fn poll(&mut self) -> Option<&Result<String, String>> {
+    pub(crate) fn poll(&mut self) -> Option<&Result<String, String>> {
         if self.job.as_ref().is_some_and(|j| j.handle.is_finished()) {
             let job = self.job.take()?;
             self.last = Some(job.handle.join().unwrap_or_else(|_| Err("the export failed".into())));
             return self.last.as_ref();
         }
         None
-    }
-}
-
-impl Studio {
-    /// Points the export dialog at a file (tests and scripts; the dialog has a text field).
-    pub fn set_export_path(&mut self, path: &Path) {
-        self.export.path = path.display().to_string();
-    }
-
-    /// Whether an export is running, and the last one's summary or error.
-    pub fn export_result(&self) -> (bool, Option<&Result<String, String>>) {
-        (self.export.running(), self.export.last.as_ref())
-    }
-
-    pub(crate) fn export_window(&mut self, ui: &mut egui::Ui) {
-        if let Some(result) = self.export.poll() {
-            self.status = match result {
-                Ok(summary) => summary.clone(),
-                Err(e) => format!("Export failed: {e}"),
-            };
-        }
-        let mut open = self.export.open;
-        let mut start = false;
-        egui::Window::new("Export").open(&mut open).resizable(false).show(ui.ctx(), |ui| {
-            let dialog = &mut self.export;
-            ui.horizontal(|ui| {
-                ui.label("File (.glb or .bvh)");
-                ui.text_edit_singleline(&mut dialog.path);
-            });
-            ui.add(egui::DragValue::new(&mut dialog.sample).range(1..=30).prefix("sample every "));
-            ui.checkbox(&mut dialog.options.reduce, "Reduce keys");
-            if dialog.options.reduce {
-                ui.add(
-                    egui::DragValue::new(&mut dialog.options.rotation_tol_deg)
-                        .range(0.001..=45.0)
-                        .speed(0.05)
-                        .prefix("rotation tolerance ")
-                        .suffix(" deg"),
-                );
-                let mut visual = dialog.options.visual_tol.is_some();
-                ui.checkbox(&mut visual, "Visual tolerance (world displacement)");
-                let extent = 1e-3;
-                match (visual, &mut dialog.options.visual_tol) {
-                    (true, Some(tol)) => {
-                        ui.add(egui::DragValue::new(tol).range(1e-6..=10.0).speed(1e-4));
-                    }
-                    (true, none) => *none = Some(extent),
-                    (false, tol) => *tol = None,
-                }
-            }
-            let running = dialog.running();
-            if ui.add_enabled(!running, egui::Button::new("Bake and export")).clicked() {
-                start = true;
-            }
-            if let Some(job) = &dialog.job {
-                let done = job.done.load(Ordering::Relaxed);
-                let fraction = done as f32 / job.total.max(1) as f32;
-                ui.add(
-                    egui::ProgressBar::new(fraction).text(format!("{done}/{} frames", job.total)),
-                );
-            }
-            match &dialog.last {
-                Some(Ok(summary)) => {
-                    ui.label(summary);
-                }
-                Some(Err(e)) => {
-                    ui.colored_label(egui::Color32::from_rgb(240, 120, 90), e);
-                }
-                None => {}
-            }
-        });
-        self.export.open = open;
-        if start {
-            let dir = self.path.as_ref().map(|p| {
-                p.parent()
-                    .filter(|d| !d.as_os_str().is_empty())
-                    .unwrap_or(Path::new("."))
-                    .to_owned()
-            });
-            self.export.start(&self.session, dir);
-        }
     }
 }

@@ -1,20 +1,26 @@
 //! `esk studio`: the interactive editor, a thin egui layer over [`esk_core::Session`] (DESIGN
-//! §5, §8). Every edit goes through the session's history. The viewport renders the skinned
-//! body through egui-wgpu (offscreen colour + depth, blitted into egui) under the painter's
-//! skeleton, controllers and handles; Perform mode drags controllers live or records layers,
-//! Design mode builds manipulators, sets and markers; curves, export and autosave sit beside.
+//! §5, §8). Every edit goes through the session's history. Panels (`panels/`) draw over a
+//! read-only context and write actions that [`Studio`] applies after drawing. The viewport
+//! (`viewport.rs`) renders the skinned body through egui-wgpu (offscreen colour + depth,
+//! blitted into egui) under the painter's skeleton, controllers and handles; Perform mode
+//! drags controllers live or records layers, Design mode builds manipulators, sets and
+//! markers; curves, export and autosave sit beside.
 
+mod action;
 mod app;
 mod autosave;
 pub mod body;
 mod clip_pose;
-mod curves;
-mod design;
+mod ctx;
+mod edits;
 mod export;
 mod gpu;
 mod look;
 mod open;
+mod panels;
+mod state;
 pub mod view;
+mod viewport;
 
 use std::path::{Path, PathBuf};
 
@@ -96,7 +102,7 @@ pub fn studio_for_demo(demo: Demo) -> Result<Studio, StudioError> {
 pub fn studio_for_recovery(copy: &Path) -> Result<Studio, StudioError> {
     let (session, body) = open_project(copy)?;
     let mut studio = Studio::new(session, None, body);
-    studio.autosave.recover_into(project_dir(copy), Some(copy.to_owned()));
+    studio.document.autosave.recover_into(project_dir(copy), Some(copy.to_owned()));
     studio.mark_unsaved();
     Ok(studio)
 }

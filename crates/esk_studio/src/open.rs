@@ -1,5 +1,6 @@
-//! The Open window: a project or character file by path, a blank built-in creature, or one of
-//! the paper's demos. Unsaved edits are never dropped without a second click.
+//! Opening another document: a project or character file by path, a blank built-in creature,
+//! one of the paper's demos, or a recovery copy. Unsaved edits are never dropped without a
+//! second click (the Open window is in `panels::dialogs`).
 
 use std::path::PathBuf;
 
@@ -10,15 +11,16 @@ use crate::app::Studio;
 
 /// What the Open window asks.
 #[derive(Debug, Default)]
-pub struct OpenDialog {
+pub(crate) struct OpenDialog {
     pub open: bool,
     pub path: String,
     /// A request waiting for "Discard edits" because the document is unsaved.
-    pending: Option<Request>,
+    pub pending: Option<Request>,
 }
 
+/// A document to open.
 #[derive(Debug, Clone)]
-enum Request {
+pub(crate) enum Request {
     File(PathBuf),
     Creature(Creature),
     Demo(Demo),
@@ -31,17 +33,17 @@ impl Studio {
     fn adopt(&mut self, next: Result<Studio, StudioError>, what: &str) {
         match next {
             Ok(mut studio) => {
-                studio.gpu = self.gpu;
+                studio.panels.viewport.gpu = self.panels.viewport.gpu;
                 // The recovery folder and what is still offered from it carry over; the copy
                 // of the document given up goes (it was saved, discarded or never edited).
-                if let Some(dir) = self.autosave.recovery_dir()
-                    && studio.autosave.recovery_dir().is_none()
+                if let Some(dir) = self.document.autosave.recovery_dir()
+                    && studio.document.autosave.recovery_dir().is_none()
                 {
-                    studio.autosave.recover_into(dir.to_owned(), None);
+                    studio.document.autosave.recover_into(dir.to_owned(), None);
                 }
-                studio.autosave.found = std::mem::take(&mut self.autosave.found);
-                if self.autosave.copy() != studio.autosave.copy() {
-                    self.autosave.discard_copy();
+                studio.document.autosave.found = std::mem::take(&mut self.document.autosave.found);
+                if self.document.autosave.copy() != studio.document.autosave.copy() {
+                    self.document.autosave.discard_copy();
                 }
                 studio.status = format!("Opened {what}");
                 *self = studio;
@@ -72,67 +74,14 @@ impl Studio {
         }
     }
 
-    /// Opens a recovery copy an earlier run left, asking first if the document is unsaved.
-    pub(crate) fn open_recovery_copy(&mut self, copy: PathBuf) {
-        self.request(Request::Recovery(copy));
-    }
-
-    fn request(&mut self, request: Request) {
-        if self.unsaved() {
-            self.open_dialog.pending = Some(request);
-            self.open_dialog.open = true;
+    /// Opens what `request` names; over unsaved edits only when `force`d, else the Open
+    /// window asks first.
+    pub(crate) fn open(&mut self, request: Request, force: bool) {
+        if self.unsaved() && !force {
+            self.panels.open.pending = Some(request);
+            self.panels.open.open = true;
         } else {
-            self.fulfil(request);
-        }
-    }
-
-    pub(crate) fn open_window(&mut self, ui: &mut egui::Ui) {
-        let mut open = self.open_dialog.open;
-        let mut chosen = None;
-        let mut discard = false;
-        egui::Window::new("Open").open(&mut open).resizable(false).show(ui.ctx(), |ui| {
-            let dialog = &mut self.open_dialog;
-            ui.horizontal(|ui| {
-                ui.label("File (.esk.json, .glb, .gltf, .bvh)");
-                ui.add(egui::TextEdit::singleline(&mut dialog.path).desired_width(220.0));
-                if ui.button("Open file").clicked() {
-                    chosen = Some(Request::File(PathBuf::from(dialog.path.trim())));
-                }
-            });
-            ui.horizontal_wrapped(|ui| {
-                ui.label("Blank:");
-                for creature in Creature::ALL {
-                    if ui.button(format!("New {}", creature.name())).clicked() {
-                        chosen = Some(Request::Creature(creature));
-                    }
-                }
-            });
-            ui.horizontal_wrapped(|ui| {
-                ui.label("Demos:");
-                for demo in Demo::ALL {
-                    if ui.button(format!("Demo {}", demo.name())).clicked() {
-                        chosen = Some(Request::Demo(demo));
-                    }
-                }
-            });
-            if dialog.pending.is_some() {
-                ui.colored_label(
-                    egui::Color32::from_rgb(240, 180, 80),
-                    "The document has unsaved edits.",
-                );
-                ui.horizontal(|ui| {
-                    discard = ui.button("Discard edits and open").clicked();
-                    if ui.button("Keep editing").clicked() {
-                        dialog.pending = None;
-                    }
-                });
-            }
-        });
-        self.open_dialog.open = open;
-        if let Some(request) = chosen {
-            self.request(request);
-        }
-        if discard && let Some(request) = self.open_dialog.pending.take() {
+            self.panels.open.pending = None;
             self.fulfil(request);
         }
     }

@@ -6,6 +6,7 @@
 #[allow(dead_code)] // the studio tests use its data lookup, not its validator
 mod testdata;
 
+mod alloc;
 mod design;
 mod finish;
 mod perform;

@@ -1,0 +1,107 @@
+//! What panels ask for. A panel draws over a read-only [`crate::ctx::StudioCtx`] and writes
+//! actions; [`crate::Studio::apply`] runs them after drawing, in order, and is the only code
+//! that changes the document or the studio's state (the egui demo's `run_cmd`, rerun's
+//! command sender).
+
+use std::path::PathBuf;
+
+use esk_core::{Command, LayerId, ManipulatorId, ManipulatorValue, SetId};
+use glam::DVec3;
+
+use crate::open::Request;
+use crate::state::{BottomPanel, Mode};
+use crate::view::OrbitCamera;
+
+/// One thing a panel asks the studio to do.
+#[derive(Debug, Clone)]
+pub(crate) enum Action {
+    /// A document edit through the history.
+    Edit(Command),
+    Undo,
+    Redo,
+    /// Selects a controller, or nothing.
+    Select(Option<SetId>),
+    /// Picks (or unpicks) a manipulator for a new individual set.
+    Pick(ManipulatorId, bool),
+    /// Picks (or unpicks) a top controller for a new synchronizing set.
+    PickChild(SetId, bool),
+    Mode(Mode),
+    /// Moves the playhead (scene frames, clamped to the timeline).
+    Seek(f64),
+    Play(bool),
+    /// Playback and recording speed (0.25–1×).
+    Speed(f64),
+    /// Arms (or disarms) recording: the next controller drag records a take.
+    Arm(bool),
+    /// Arms recording from a layer's start; the new take replaces the layer.
+    Rerecord(LayerId),
+    ShowSkeleton(bool),
+    /// How many onion-skin poses to draw.
+    Ghosts(usize),
+    Bottom(BottomPanel),
+    /// The person placed the camera.
+    Camera(OrbitCamera),
+    /// Centres the camera on the selected controller (or the character).
+    FrameSelection,
+    /// Opens a file, a blank creature, a demo or a recovery copy (`force`: even over unsaved
+    /// edits, the person said so).
+    Open {
+        request: Request,
+        force: bool,
+    },
+    ShowOpen,
+    Save,
+    ShowSaveAs,
+    SaveTo(PathBuf),
+    ShowExport,
+    /// Bakes and writes the export dialog's file on a worker.
+    Export,
+    /// Pose mode: holds a manipulator at a value.
+    Hold(ManipulatorId, ManipulatorValue),
+    /// Pose mode: holds a controller at a position in its set frame.
+    HoldController(SetId, DVec3),
+    /// Registers the held pose as a marker of the selected set.
+    AddMarker,
+    /// Drops what pose mode holds for the selected set.
+    CancelPose,
+    /// Drops what pose mode holds for one set (after a re-pose).
+    ClearHeld(SetId),
+    /// Removes a set and everything pose mode holds.
+    DeleteSet(SetId),
+    /// An individual set over the design panel's picked manipulators.
+    CreateSet,
+    /// A synchronizing set over the picked top controllers.
+    CreateSync,
+    /// Two-bone IK handles on every limb chain without one.
+    LimbPresets,
+    /// Holds the selected set's manipulators at a frame of a clip file.
+    PoseFromClip {
+        path: PathBuf,
+        frame: usize,
+    },
+    /// A controller key at the playhead, where the controller is now.
+    AddKey,
+    /// Starts a take on `set` (the wall clock `now`, seconds).
+    StartTake {
+        set: SetId,
+        now: f64,
+    },
+    /// A pointer sample of the take in progress (world position).
+    RecordPointer {
+        now: f64,
+        world: DVec3,
+    },
+    StopTake {
+        now: f64,
+    },
+    /// Replaces the document with the autosave found beside its file.
+    RecoverAutosave,
+    DiscardAutosave,
+    /// Opens recovery copy `k` of those found on start.
+    OpenRecovery(usize),
+    DiscardRecovery(usize),
+    /// Keeps the recovery copies for the next start.
+    RecoveryLater,
+    /// Says something on the status line.
+    Status(String),
+}

@@ -1,0 +1,191 @@
+//! What design and curve actions do to the document: sets made from what is picked, with their
+//! controller placed near what they drive; limb presets; controller keys at the playhead.
+
+use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
+use esk_core::{
+    Command, Layer, LayerMode, LayerSource, Manipulator, ManipulatorId, ManipulatorKind, SetKind,
+    SpaceAxes,
+};
+use esk_rig::rigid;
+use glam::DVec3;
+
+use crate::app::Studio;
+use crate::ctx;
+use crate::view;
+
+/// Names of limb chains' first joints, for the IK presets (ASF, Mixamo, cgspeed, ours).
+const LIMB_STARTS: [&str; 8] =
+    ["upperarm", "upper_arm", "humerus", "thigh", "femur", "upleg", "shoulder", "hip"];
+
+/// The legs among them, whose presets measure the foot target along model axes.
+const LEG_STARTS: [&str; 4] = ["thigh", "femur", "upleg", "hip"];
+
+impl Studio {
+    /// Types the name of the next individual set (the design panel's text field).
+    pub fn design_set_name(&mut self, name: &str) {
+        self.panels.design.set_name = name.to_owned();
+    }
+
+    /// Types the name of the next synchronizing set.
+    pub fn design_sync_name(&mut self, name: &str) {
+        self.panels.design.sync_name = name.to_owned();
+    }
+
+    /// Two-bone IK handles on every chain whose first joint is named like a limb's.
+    pub(crate) fn add_limb_presets(&mut self) {
+        let skeleton = &self.session.character().skeleton;
+        let setup = &self.session.project().setup;
+        let mut commands = Vec::new();
+        for start in skeleton.joints() {
+            let name = skeleton.name(start).to_ascii_lowercase();
+            if !LIMB_STARTS.iter().any(|s| name.contains(s)) {
+                continue;
+            }
+            let Some(middle) = skeleton.children(start).next() else { continue };
+            let Some(end) = skeleton.children(middle).next() else { continue };
+            let handle = format!("{}_ik", skeleton.name(end));
+            let covered = setup.manipulators().any(|(_, m)| {
+                matches!(m.kind, ManipulatorKind::Ik(ik) if ik.start == start && ik.end == end)
+            });
+            if !covered && setup.manipulator_by_name(&handle).is_none() {
+                let mut manipulator = Manipulator::ik(skeleton, &handle, start, end);
+                if let ManipulatorKind::Ik(ik) = &mut manipulator.kind
+                    && LEG_STARTS.iter().any(|s| name.contains(s))
+                {
+                    // Feet stay planted while the hips turn.
+                    ik.axes = SpaceAxes::Model;
+                }
+                commands.push(Command::ManipulatorAdd(manipulator));
+            }
+        }
+        if commands.is_empty() {
+            self.status = "IK presets: no limb chain without a handle".into();
+        } else {
+            self.execute(Command::Batch(commands));
+        }
+    }
+
+    /// The controller position, in the new set's frame, near `world`.
+    fn new_controller(&self, kind: &SetKind, world: DVec3) -> DVec3 {
+        let character = self.session.character();
+        let mut scratch = self.session.project().setup.clone();
+        let added = match kind {
+            SetKind::Individual { manipulators } => {
+                scratch.set_add_individual(character, "\u{0}new", manipulators.clone(), world)
+            }
+            SetKind::Synchronizing { children } => {
+                scratch.set_add_synchronizing(character, "\u{0}new", children.clone(), world)
+            }
+        };
+        let frame = added.and_then(|id| scratch.frame(&character.skeleton, id));
+        match frame {
+            Ok(esk_core::Frame::Joint(joint)) => {
+                let model = &self.session.buffers().model_from_joint;
+                rigid(&model[joint.index()]).inverse().transform_point3(world)
+            }
+            // World frame, or an error the real command will report.
+            _ => world,
+        }
+    }
+
+    /// An individual set over the picked manipulators, its controller a little above their
+    /// handles; selected, and the picks cleared.
+    pub(crate) fn create_individual_set(&mut self) {
+        let manipulators: Vec<ManipulatorId> = self.selection.picked.iter().copied().collect();
+        let handles: Vec<DVec3> =
+            manipulators.iter().filter_map(|m| ctx::handle_world(&self.session, *m)).collect();
+        let centre = handles.iter().sum::<DVec3>() / handles.len().max(1) as f64;
+        let lift = DVec3::Y * 0.1 * self.session.character().rest_extent();
+        let kind = SetKind::Individual { manipulators: manipulators.clone() };
+        let controller = self.new_controller(&kind, centre + lift);
+        let name = self.next_set_name(&self.panels.design.set_name);
+        if self.execute(Command::SetAddIndividual { name: name.clone(), manipulators, controller })
+        {
+            self.selection.set = self.session.project().setup.set_by_name(&name);
+            self.reframe_if_hidden();
+            self.selection.picked.clear();
+            self.panels.design.set_name.clear();
+        }
+    }
+
+    /// A synchronizing set over the picked top controllers, its controller above theirs.
+    pub(crate) fn create_synchronizing_set(&mut self) {
+        let children = self.selection.sync_children.clone();
+        let worlds: Vec<DVec3> =
+            view::controller_worlds(self.session.evaluator(), self.session.buffers())
+                .into_iter()
+                .filter(|(id, _)| children.contains(id))
+                .map(|(_, w)| w)
+                .collect();
+        let centre = worlds.iter().sum::<DVec3>() / worlds.len().max(1) as f64;
+        let lift = DVec3::Y * 0.12 * self.session.character().rest_extent();
+        let kind = SetKind::Synchronizing { children: children.clone() };
+        let controller = self.new_controller(&kind, centre + lift);
+        let name = self.next_set_name(&self.panels.design.sync_name);
+        if self.execute(Command::SetAddSynchronizing { name: name.clone(), children, controller }) {
+            self.selection.set = self.session.project().setup.set_by_name(&name);
+            self.reframe_if_hidden();
+            self.selection.sync_children.clear();
+            self.panels.design.sync_name.clear();
+        }
+    }
+
+    /// A new controller off screen: frame everything again (unless the person has placed the
+    /// camera, then it is theirs; "Frame" still finds the controller).
+    fn reframe_if_hidden(&mut self) {
+        let Some(set) = self.selection.set else { return };
+        // The evaluated state predates the new set; evaluate so it has a position.
+        self.session.evaluate_at(self.clock.frame);
+        let visible = self
+            .controller_screen(set)
+            .is_some_and(|p| self.viewport_rect().shrink(8.0).contains(p));
+        if !visible {
+            self.request_reframe();
+        }
+    }
+
+    /// The typed name, else the first free "Set N".
+    fn next_set_name(&self, typed: &str) -> String {
+        let setup = &self.session.project().setup;
+        if !typed.trim().is_empty() {
+            return typed.trim().to_owned();
+        }
+        (1..)
+            .map(|n| format!("Set {n}"))
+            .find(|n| setup.set_by_name(n).is_none())
+            .unwrap_or_default()
+    }
+
+    /// A key at the playhead with the selected controller where it is now: on its keyed first
+    /// layer, or on a new keyed layer when it has none.
+    pub(crate) fn add_key(&mut self) {
+        let Some(set) = self.selection.set else { return };
+        let Some(slot) = self.session.evaluator().slot(set) else { return };
+        let position = self.session.buffers().controllers[slot];
+        let key = ControllerKey { frame: self.clock.frame.round(), position, tangent: None };
+        let performance = &self.session.project().performance;
+        let first = performance.layers_of(set).next();
+        let keyed = first.filter(|(_, l)| matches!(l.source, LayerSource::Keys(_)));
+        // A key replaces what design mode holds: the controller follows its curve again.
+        self.posing.controllers.remove(&set);
+        match (keyed.map(|(id, _)| id), first.is_some()) {
+            (Some(layer), _) => {
+                self.execute(Command::KeyAdd { layer, key });
+            }
+            (None, false) => {
+                let setup = &self.session.project().setup;
+                let name = setup
+                    .set(set)
+                    .map_or("keys".to_owned(), |s| format!("{} keys", s.controller_name));
+                let curve = KeyCurve::new(vec![key], Interpolation::CatmullRom);
+                let mode = if setup.is_top(set) { LayerMode::Replace } else { LayerMode::Additive };
+                let layer = Layer::new(&name, set, LayerSource::Keys(curve), mode);
+                self.execute(Command::LayerAdd(layer));
+            }
+            (None, true) => {
+                self.status =
+                    "The first layer is a take: turn it into keys (Layers panel) to key it.".into();
+            }
+        }
+    }
+}

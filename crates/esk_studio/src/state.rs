@@ -1,0 +1,100 @@
+//! The studio's state besides the document, split by concern. Panels read it through
+//! [`crate::ctx::StudioCtx`]; only [`crate::Studio::apply`] and the frame's own clock and
+//! evaluation step change it.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+
+use esk_core::{LayerId, ManipulatorId, ManipulatorValue, SetId};
+use esk_io::project::Journal;
+use glam::DVec3;
+
+use crate::autosave::Autosave;
+use crate::view::OrbitCamera;
+
+/// Perform plays and records; Design builds manipulators, sets and markers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Perform,
+    Design,
+}
+
+/// The document's file and whether it matches it.
+#[derive(Debug)]
+pub(crate) struct Document {
+    pub path: Option<PathBuf>,
+    /// The session revision last saved (`u64::MAX`: never matches, a recovered document).
+    pub saved_revision: u64,
+    pub autosave: Autosave,
+}
+
+/// What is selected: a controller (its set), and what is picked to make a new set of.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Selection {
+    pub set: Option<SetId>,
+    /// Manipulators picked for a new individual set.
+    pub picked: BTreeSet<ManipulatorId>,
+    /// Top controllers picked for a new synchronizing set, in pick order.
+    pub sync_children: Vec<SetId>,
+}
+
+/// The playhead and how it moves.
+#[derive(Debug, Clone)]
+pub(crate) struct Clock {
+    /// Playhead, scene frames.
+    pub frame: f64,
+    pub playing: bool,
+    /// Playback and recording speed, 0.25–1×.
+    pub speed: f64,
+    /// The wall clock of the last frame (seconds).
+    pub last_time: Option<f64>,
+}
+
+/// Which bottom panel shows beside the timeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum BottomPanel {
+    Layers,
+    Curves,
+}
+
+/// How the viewport looks at the scene.
+#[derive(Debug, Clone)]
+pub(crate) struct View {
+    pub camera: OrbitCamera,
+    /// The person moved the camera: the view no longer re-frames when panels open or close.
+    pub camera_touched: bool,
+    /// Frame everything in the next frame (on opening and after a mode switch).
+    pub reframe: bool,
+    /// The viewport's rectangle in the last frame (points).
+    pub rect: egui::Rect,
+    pub show_skeleton: bool,
+    /// Onion skin: how many earlier poses to draw (0 = off).
+    pub ghosts: usize,
+    pub bottom: BottomPanel,
+}
+
+impl View {
+    /// The camera of the viewport as last laid out.
+    pub fn camera(&self) -> esk_core::Camera {
+        self.camera.camera(crate::viewport::rect_size(self.rect))
+    }
+}
+
+/// Recording: whether the next drag records, where takes are journaled, and what a new take
+/// replaces.
+#[derive(Debug, Default)]
+pub(crate) struct Recording {
+    pub armed: bool,
+    pub journal: Option<Journal>,
+    /// A layer being re-recorded: removed when the new take lands.
+    pub rerecord: Option<LayerId>,
+}
+
+/// Design mode's held state: controllers left where they were dropped and manipulator values
+/// typed or dragged, overriding what the sets compute until a marker registers them.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Posing {
+    /// Absolute controller positions in their set frames.
+    pub controllers: BTreeMap<SetId, DVec3>,
+    pub values: BTreeMap<ManipulatorId, ManipulatorValue>,
+}

@@ -1,0 +1,450 @@
+//! The viewport: camera moves, presses that grab controllers, handles and markers, drags that
+//! span frames (live, recorded, or held in pose mode), and what is painted — ground, the
+//! skinned body through wgpu, the onion skin, skeleton, controllers and design handles.
+
+use std::sync::Arc;
+
+use egui::{Color32, Pos2, Rect, Stroke};
+use esk_core::{
+    Camera, Command, EvalBuffers, ManipulatorId, ManipulatorKind, ManipulatorValue, SetId, SetKind,
+};
+use esk_rig::{JointId, rigid, rotation_of};
+use glam::{DAffine3, DQuat, DVec2, DVec3};
+
+use crate::action::Action;
+use crate::body::Body;
+use crate::ctx::StudioCtx;
+use crate::state::Mode;
+use crate::view;
+
+/// What a press in the viewport grabbed.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Grab {
+    /// A controller; the drag stays on the view plane through where it was grabbed. `record`:
+    /// a take was asked for at the press (if it did not start, the drag poses live).
+    Controller { set: SetId, grab_world: DVec3, local: Option<DVec3>, record: bool },
+    /// A manipulator handle in design mode: its value when grabbed, and the handle's point.
+    Manipulator { id: ManipulatorId, grab_world: DVec3, base: ManipulatorValue },
+    /// A marker of the selected set (design mode): moved on release.
+    Marker { set: SetId, index: usize, grab_world: DVec3, local: Option<DVec3> },
+}
+
+/// The viewport's own state: the drag in progress and what it renders with.
+#[derive(Debug)]
+pub(crate) struct ViewportState {
+    pub grab: Option<Grab>,
+    pub body: Option<Body>,
+    /// Whether egui's wgpu renderer carries our pipelines (else the skeleton is drawn alone).
+    pub gpu: bool,
+    vertices: Arc<Vec<crate::gpu::Vertex>>,
+    indices: Arc<Vec<u32>>,
+    /// The onion skin's evaluated poses, nearest first, and their input buffer.
+    ghost_poses: Vec<EvalBuffers>,
+    ghost_input: Vec<DVec3>,
+}
+
+impl ViewportState {
+    pub fn new(body: Option<Body>) -> Self {
+        let indices = Arc::new(body.as_ref().map(|b| b.indices.clone()).unwrap_or_default());
+        Self {
+            grab: None,
+            body,
+            gpu: false,
+            vertices: Arc::new(Vec::new()),
+            indices,
+            ghost_poses: Vec::new(),
+            ghost_input: Vec::new(),
+        }
+    }
+
+    /// A controller dragged live (not recording): it overrides what the layers say.
+    pub fn live(&self) -> Option<(SetId, DVec3)> {
+        match self.grab {
+            Some(Grab::Controller { set, local: Some(local), .. }) => Some((set, local)),
+            _ => None,
+        }
+    }
+
+    pub fn dragging(&self) -> bool {
+        self.grab.is_some()
+    }
+
+    pub fn renders_body(&self) -> bool {
+        self.gpu && self.body.is_some()
+    }
+
+    pub fn ghost_poses(&self) -> impl Iterator<Item = &[DAffine3]> {
+        self.ghost_poses.iter().map(|b| b.model_from_joint.as_slice())
+    }
+
+    /// Evaluates the onion-skin poses behind the playhead into their own buffers.
+    fn update_ghosts(&mut self, ctx: &StudioCtx<'_>) {
+        let count = ctx.view.ghosts;
+        let evaluator = ctx.session.evaluator();
+        self.ghost_poses.truncate(count);
+        if count == 0 {
+            return;
+        }
+        // Buffers and input sized for this evaluator (a setup edit recompiles it).
+        let sized = |b: &EvalBuffers| {
+            b.controllers.len() == evaluator.set_ids().len()
+                && b.model_from_joint.len() == evaluator.skeleton().len()
+        };
+        self.ghost_poses.retain(sized);
+        self.ghost_poses.resize_with(count, || evaluator.buffers());
+        self.ghost_input.resize(evaluator.set_ids().len(), DVec3::ZERO);
+        for (k, buffers) in self.ghost_poses.iter_mut().enumerate() {
+            let frame = (ctx.clock.frame - 4.0 * (k + 1) as f64).max(0.0);
+            ctx.session.evaluate_into(frame, &mut self.ghost_input, buffers);
+        }
+    }
+}
+
+/// A viewport rectangle's size in pixels (at least one).
+pub(crate) fn rect_size(rect: Rect) -> DVec2 {
+    DVec2::new(f64::from(rect.width().max(1.0)), f64::from(rect.height().max(1.0)))
+}
+
+/// Camera moves, and presses, drags and releases of what the pointer grabs.
+pub(crate) fn input(
+    ctx: &StudioCtx<'_>,
+    state: &mut ViewportState,
+    ui: &egui::Ui,
+    response: &egui::Response,
+    actions: &mut Vec<Action>,
+) {
+    let rect = ctx.view.rect;
+    let camera = ctx.camera();
+    let mut orbit = ctx.view.camera;
+    let secondary = response.dragged_by(egui::PointerButton::Secondary);
+    if secondary {
+        if ui.input(|i| i.modifiers.shift) {
+            orbit.pan(response.drag_delta(), rect.height());
+        } else {
+            orbit.orbit(response.drag_delta());
+        }
+    }
+    let middle = response.dragged_by(egui::PointerButton::Middle);
+    if middle {
+        orbit.pan(response.drag_delta(), rect.height());
+    }
+    let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+    let zoom = response.hovered() && scroll != 0.0;
+    if zoom {
+        orbit.zoom(scroll);
+    }
+    if secondary || middle || zoom {
+        actions.push(Action::Camera(orbit));
+    }
+    if response.hovered() && ui.input(|i| i.key_pressed(egui::Key::F)) {
+        actions.push(Action::FrameSelection);
+    }
+    // A performance starts at the press and samples every frame while the button is held,
+    // moving or not (egui's drag detection would start late, after a threshold).
+    let (pressed, down, released, pointer) = ui.input(|i| {
+        (
+            i.pointer.primary_pressed(),
+            i.pointer.primary_down(),
+            i.pointer.primary_released(),
+            i.pointer.interact_pos(),
+        )
+    });
+    let mut just_grabbed = false;
+    if let Some(at) = pointer
+        && pressed
+        && state.grab.is_none()
+        && rect.contains(at)
+    {
+        state.grab = begin_grab(ctx, &camera, at, actions);
+        just_grabbed = true;
+    }
+    if let (Some(grab), Some(at), true) = (state.grab, pointer, down) {
+        let px = DVec2::new(f64::from(at.x - rect.min.x), f64::from(at.y - rect.min.y));
+        state.grab = Some(drag_to(ctx, grab, &camera, px, just_grabbed, actions));
+    }
+    if released || (state.grab.is_some() && !down) {
+        end_grab(ctx, state.grab.take(), actions);
+    }
+}
+
+/// What a press grabs: in design mode a handle first, then a controller (drawn over the
+/// marker it sits on), then a marker; in perform mode a controller.
+fn begin_grab(
+    ctx: &StudioCtx<'_>,
+    camera: &Camera,
+    at: Pos2,
+    actions: &mut Vec<Action>,
+) -> Option<Grab> {
+    let design = ctx.mode == Mode::Design;
+    let rect = ctx.view.rect;
+    if design && let Some(grab) = pick_handle(ctx, camera, at) {
+        return Some(grab);
+    }
+    let worlds = view::controller_worlds(ctx.session.evaluator(), ctx.session.buffers());
+    let setup = &ctx.session.project().setup;
+    let Some((set, grab_world)) = view::pick(camera, rect, &worlds, setup, at, 14.0) else {
+        return if design { pick_marker(ctx, camera, at) } else { None };
+    };
+    // Posing a synchronizing set moves its children: the selection stays on the parent.
+    let posing_parent = design && setup.parent(set) == ctx.selected();
+    if !posing_parent {
+        actions.push(Action::Select(Some(set)));
+    }
+    let record = !design && ctx.recording.armed;
+    if record {
+        actions.push(Action::StartTake { set, now: ctx.now });
+    }
+    Some(Grab::Controller { set, grab_world, local: None, record })
+}
+
+fn drag_to(
+    ctx: &StudioCtx<'_>,
+    grab: Grab,
+    camera: &Camera,
+    px: DVec2,
+    just_grabbed: bool,
+    actions: &mut Vec<Action>,
+) -> Grab {
+    match grab {
+        Grab::Controller { set, grab_world, record, .. } => {
+            let world = camera.unproject_on_view_plane(px, grab_world);
+            // The press frame asks for the take: its first sample follows the request.
+            if record && (just_grabbed || ctx.take_live()) {
+                actions.push(Action::RecordPointer { now: ctx.now, world });
+                return grab;
+            }
+            // No take after all (it could not start, or it ended): the drag poses live.
+            let local = ctx.world_to_set_frame(set, world);
+            Grab::Controller { set, grab_world, local, record: false }
+        }
+        Grab::Manipulator { id, grab_world, base } => {
+            let world = camera.unproject_on_view_plane(px, grab_world);
+            if let Some(value) = dragged_value(ctx, id, base, grab_world, world) {
+                actions.push(Action::Hold(id, value));
+            }
+            grab
+        }
+        Grab::Marker { set, index, grab_world, .. } => {
+            let world = camera.unproject_on_view_plane(px, grab_world);
+            let local = ctx.world_to_set_frame(set, world);
+            Grab::Marker { set, index, grab_world, local }
+        }
+    }
+}
+
+fn end_grab(ctx: &StudioCtx<'_>, grab: Option<Grab>, actions: &mut Vec<Action>) {
+    let Some(grab) = grab else { return };
+    match grab {
+        Grab::Controller { record: true, .. } => actions.push(Action::StopTake { now: ctx.now }),
+        Grab::Controller { set, local: Some(local), .. } if ctx.mode == Mode::Design => {
+            // Design mode keeps a dropped controller where it is, to register a marker.
+            actions.push(Action::HoldController(set, local));
+        }
+        Grab::Controller { .. } | Grab::Manipulator { .. } => {}
+        Grab::Marker { set, index, local: Some(position), .. } => {
+            actions.push(Action::Edit(Command::MarkerMove { set, index, position }));
+        }
+        Grab::Marker { .. } => {}
+    }
+}
+
+/// The manipulators whose handles design mode shows: the selected individual set's, or the
+/// picked ones while a set is being made.
+fn shown_handles<'a>(ctx: &'a StudioCtx<'_>) -> Box<dyn Iterator<Item = ManipulatorId> + 'a> {
+    let setup = &ctx.session.project().setup;
+    let picked = &ctx.selection.picked;
+    match ctx.selected().and_then(|s| setup.set(s).ok()).map(|s| &s.kind) {
+        Some(SetKind::Individual { manipulators }) if picked.is_empty() => {
+            Box::new(manipulators.iter().copied())
+        }
+        _ => Box::new(picked.iter().copied()),
+    }
+}
+
+/// A manipulator handle under the pointer, in design mode.
+fn pick_handle(ctx: &StudioCtx<'_>, camera: &Camera, at: Pos2) -> Option<Grab> {
+    shown_handles(ctx).find_map(|id| {
+        let world = ctx.handle_world(id)?;
+        let p = view::to_screen(camera, ctx.view.rect, world)?;
+        let slot = ctx.session.evaluator().manipulator_slot(id)?;
+        let base = ctx.session.buffers().values[slot];
+        (p.distance(at) <= 9.0).then_some(Grab::Manipulator { id, grab_world: world, base })
+    })
+}
+
+/// A marker of the selected set under the pointer, in design mode.
+fn pick_marker(ctx: &StudioCtx<'_>, camera: &Camera, at: Pos2) -> Option<Grab> {
+    let set = ctx.selected()?;
+    let evaluator = ctx.session.evaluator();
+    let slot = evaluator.slot(set)?;
+    let frame = evaluator.world_from_frame(slot, &ctx.session.buffers().model_from_joint);
+    let markers = &ctx.session.project().setup.set(set).ok()?.markers;
+    markers.iter().enumerate().find_map(|(index, m)| {
+        let world = frame.transform_point3(m.position);
+        let p = view::to_screen(camera, ctx.view.rect, world)?;
+        (p.distance(at) <= 6.0).then_some(Grab::Marker {
+            set,
+            index,
+            grab_world: world,
+            local: None,
+        })
+    })
+}
+
+/// The value a manipulator takes when its handle, grabbed at `grab_world` with value `base`,
+/// is dragged to `world`: translated there, or a joint turned to aim its bone.
+fn dragged_value(
+    ctx: &StudioCtx<'_>,
+    id: ManipulatorId,
+    base: ManipulatorValue,
+    grab_world: DVec3,
+    world: DVec3,
+) -> Option<ManipulatorValue> {
+    let manipulator = ctx.session.project().setup.manipulator(id).ok()?;
+    let model = &ctx.session.buffers().model_from_joint;
+    let skeleton = ctx.session.evaluator().skeleton();
+    let parent_world = |parent: Option<JointId>, rigid_only: bool| {
+        parent.map_or(DAffine3::IDENTITY, |p| {
+            if rigid_only { rigid(&model[p.index()]) } else { model[p.index()] }
+        })
+    };
+    let mut value = base;
+    match manipulator.kind {
+        ManipulatorKind::Ik(ik) => {
+            value.translation = ik.space_frame(model).inverse().transform_point3(world);
+        }
+        ManipulatorKind::Locator { parent, .. } => {
+            value.translation = parent_world(parent, false).inverse().transform_point3(world);
+        }
+        ManipulatorKind::Joint { joint, .. } => {
+            let parent = parent_world(skeleton.parent(joint), false);
+            if manipulator.mask.any_translation() {
+                // The root's handle is the joint: its translation follows the pointer.
+                let offset = world - grab_world;
+                let moved = parent.transform_point3(base.translation) + offset;
+                value.translation = parent.inverse().transform_point3(moved);
+            } else {
+                // Aim the bone: turn it in world space from the grabbed tip to the pointer.
+                let pivot = model[joint.index()].translation;
+                let (from, to) =
+                    ((grab_world - pivot).normalize_or_zero(), (world - pivot).normalize_or_zero());
+                if from == DVec3::ZERO || to == DVec3::ZERO {
+                    return None;
+                }
+                let turn = DQuat::from_rotation_arc(from, to);
+                let parent_rotation = rotation_of(&parent);
+                value.rotation =
+                    (parent_rotation.inverse() * turn * parent_rotation * base.rotation)
+                        .normalize();
+            }
+        }
+    }
+    Some(value)
+}
+
+/// Paints the viewport over the state evaluated this frame.
+pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::Ui) {
+    let rect = ctx.view.rect;
+    let camera = ctx.camera();
+    state.update_ghosts(ctx);
+    let buffers = ctx.session.buffers();
+    let centre = buffers.model_from_joint.first().map_or(DVec3::ZERO, |m| m.translation);
+    let painter = ui.painter_at(rect);
+    view::paint_ground(&painter, rect, &camera, centre);
+    paint_body(ctx, state, &painter, &camera, ui.ctx().pixels_per_point());
+    let skeleton = ctx.session.evaluator().skeleton();
+    for (k, ghost) in state.ghost_poses.iter().enumerate() {
+        let alpha = (160 / (k + 2)) as u8;
+        let colour = Color32::from_rgba_unmultiplied(150, 190, 255, alpha);
+        view::paint_bones(&painter, rect, &camera, skeleton, &ghost.model_from_joint, colour);
+    }
+    view::paint_overlay(
+        &painter,
+        rect,
+        &camera,
+        &ctx.session.project().setup,
+        (ctx.session.evaluator(), buffers),
+        view::Highlight {
+            selected: ctx.selected(),
+            outside: ctx.outside,
+            skeleton: ctx.view.show_skeleton || !state.renders_body(),
+        },
+    );
+    if ctx.mode == Mode::Design {
+        paint_design(ctx, &painter, &camera);
+    }
+}
+
+fn paint_body(
+    ctx: &StudioCtx<'_>,
+    state: &mut ViewportState,
+    painter: &egui::Painter,
+    camera: &Camera,
+    pixels_per_point: f32,
+) {
+    let (Some(body), true) = (&mut state.body, state.gpu) else { return };
+    let rect = ctx.view.rect;
+    body.pose(&ctx.session.buffers().model_from_joint);
+    body.write_vertices(Arc::make_mut(&mut state.vertices));
+    let size_px = [
+        (rect.width() * pixels_per_point).round().max(1.0) as u32,
+        (rect.height() * pixels_per_point).round().max(1.0) as u32,
+    ];
+    painter.add(egui_wgpu::Callback::new_paint_callback(
+        rect,
+        crate::gpu::SceneCallback {
+            vertices: Arc::clone(&state.vertices),
+            indices: Arc::clone(&state.indices),
+            clip_from_world: crate::gpu::clip_from_world(camera),
+            size_px,
+        },
+    ));
+}
+
+/// Handles (white, held ones amber) and marker numbers over the viewport.
+fn paint_design(ctx: &StudioCtx<'_>, painter: &egui::Painter, camera: &Camera) {
+    let rect = ctx.view.rect;
+    let setup = &ctx.session.project().setup;
+    for id in shown_handles(ctx) {
+        let (Some(world), Ok(manipulator)) = (ctx.handle_world(id), setup.manipulator(id)) else {
+            continue;
+        };
+        let Some(p) = view::to_screen(camera, rect, world) else { continue };
+        let held = ctx.posing.values.contains_key(&id);
+        let colour = if held { Color32::from_rgb(240, 200, 80) } else { Color32::WHITE };
+        let d = 6.0;
+        let diamond = vec![
+            p + egui::vec2(0.0, -d),
+            p + egui::vec2(d, 0.0),
+            p + egui::vec2(0.0, d),
+            p + egui::vec2(-d, 0.0),
+        ];
+        painter.add(egui::Shape::convex_polygon(
+            diamond,
+            Color32::TRANSPARENT,
+            Stroke::new(2.0, colour),
+        ));
+        painter.text(
+            p + egui::vec2(8.0, -8.0),
+            egui::Align2::LEFT_BOTTOM,
+            &manipulator.name,
+            egui::FontId::proportional(11.0),
+            colour,
+        );
+    }
+    let Some(set) = ctx.selected() else { return };
+    let evaluator = ctx.session.evaluator();
+    let (Some(slot), Ok(set)) = (evaluator.slot(set), setup.set(set)) else { return };
+    let frame = evaluator.world_from_frame(slot, &ctx.session.buffers().model_from_joint);
+    for (index, marker) in set.markers.iter().enumerate() {
+        if let Some(p) = view::to_screen(camera, rect, frame.transform_point3(marker.position)) {
+            painter.text(
+                p + egui::vec2(6.0, 6.0),
+                egui::Align2::LEFT_TOP,
+                format!("{}", index + 1),
+                egui::FontId::proportional(11.0),
+                Color32::from_gray(220),
+            );
+        }
+    }
+}
