@@ -6,10 +6,11 @@
 use std::path::PathBuf;
 
 use esk_core::{Command, LayerId, ManipulatorId, ManipulatorValue, SetId};
+use esk_rig::JointId;
 use glam::DVec3;
 
 use crate::open::Request;
-use crate::state::{BottomPanel, Mode};
+use crate::state::{BottomPanel, Mode, NewManipulator, SelectHow};
 use crate::view::OrbitCamera;
 
 /// One thing a panel asks the studio to do.
@@ -25,6 +26,17 @@ pub(crate) enum Action {
     Pick(ManipulatorId, bool),
     /// Picks (or unpicks) a top controller for a new synchronizing set.
     PickChild(SetId, bool),
+    /// Selects joints (`from_viewport`: the joint list scrolls to the last).
+    SelectJoints {
+        joints: Vec<JointId>,
+        how: SelectHow,
+        from_viewport: bool,
+    },
+    /// A manipulator on each selected joint; the new ones are picked for a set.
+    MakeManipulators(NewManipulator),
+    /// An individual set over the free manipulators on the selected joints (and the picked
+    /// ones).
+    SetFromSelection,
     Mode(Mode),
     /// Moves the playhead (scene frames, clamped to the timeline).
     Seek(f64),

@@ -18,7 +18,7 @@ use crate::ctx::{self, StudioCtx};
 use crate::export::ExportDialog;
 use crate::panels::{self, Panels};
 pub use crate::state::Mode;
-use crate::state::{BottomPanel, Clock, Document, Posing, Recording, Selection, View};
+use crate::state::{BottomPanel, Clock, Document, Posing, Recording, SelectHow, Selection, View};
 use crate::view::{self, OrbitCamera};
 use crate::viewport;
 
@@ -160,6 +160,17 @@ impl Studio {
     /// Adds a key at the playhead with the selected controller where it is now.
     pub fn add_key_at_playhead(&mut self) {
         self.apply(Action::AddKey);
+    }
+
+    /// The viewport's camera as last laid out (its pixels are the viewport's points, from
+    /// [`Self::viewport_rect`]'s corner).
+    pub fn camera(&self) -> esk_core::Camera {
+        self.view.camera()
+    }
+
+    /// The joints selected in the viewport or the joint list, the active one last.
+    pub fn selected_joints(&self) -> &[esk_rig::JointId] {
+        &self.selection.joints
     }
 
     /// Where a world point appears on screen now (points), for scripted drags.
@@ -459,6 +470,30 @@ impl Studio {
                     self.selection.picked.remove(&id);
                 }
             }
+            Action::SelectJoints { joints, how, from_viewport } => {
+                let selected = &mut self.selection.joints;
+                match how {
+                    SelectHow::Replace => *selected = joints,
+                    SelectHow::Add => {
+                        selected.retain(|j| !joints.contains(j));
+                        selected.extend(joints);
+                    }
+                    SelectHow::Toggle => {
+                        for joint in joints {
+                            if selected.contains(&joint) {
+                                selected.retain(|j| *j != joint);
+                            } else {
+                                selected.push(joint);
+                            }
+                        }
+                    }
+                }
+                if from_viewport {
+                    self.panels.design.scroll_to = self.selection.joints.last().copied();
+                }
+            }
+            Action::MakeManipulators(kind) => self.make_manipulators(kind),
+            Action::SetFromSelection => self.set_from_selection(),
             Action::PickChild(set, picked) => {
                 let children = &mut self.selection.sync_children;
                 children.retain(|c| *c != set);

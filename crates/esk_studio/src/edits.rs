@@ -3,14 +3,15 @@
 
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::{
-    Command, Layer, LayerMode, LayerSource, Manipulator, ManipulatorId, ManipulatorKind, SetKind,
-    SpaceAxes,
+    ChannelMask, Command, Layer, LayerMode, LayerSource, Manipulator, ManipulatorId,
+    ManipulatorKind, SetKind, SpaceAxes,
 };
-use esk_rig::rigid;
+use esk_rig::{JointId, rigid};
 use glam::DVec3;
 
 use crate::app::Studio;
 use crate::ctx;
+use crate::state::NewManipulator;
 use crate::view;
 
 /// Names of limb chains' first joints, for the IK presets (ASF, Mixamo, cgspeed, ours).
@@ -63,6 +64,90 @@ impl Studio {
         } else {
             self.execute(Command::Batch(commands));
         }
+    }
+
+    /// A manipulator on each selected joint, in one undoable step; the new ones are picked for
+    /// a set. A joint that already has one of that name, or an IK end without two bones above
+    /// it, is skipped and named on the status line.
+    pub(crate) fn make_manipulators(&mut self, kind: NewManipulator) {
+        let skeleton = &self.session.character().skeleton;
+        let setup = &self.session.project().setup;
+        if self.selection.joints.is_empty() {
+            self.status =
+                "Select joints first: click them in the viewport or the joint list".into();
+            return;
+        }
+        let chain_start = self.panels.design.ik_start.map(|j| JointId(j as u32));
+        let mut made = Vec::new();
+        let mut skipped = Vec::new();
+        for &joint in &self.selection.joints {
+            let name = skeleton.name(joint);
+            let manipulator = match kind {
+                NewManipulator::Rotate => {
+                    Manipulator { mask: ChannelMask::R, ..Manipulator::joint(skeleton, joint) }
+                }
+                NewManipulator::RotateMove => {
+                    Manipulator { mask: ChannelMask::ALL, ..Manipulator::joint(skeleton, joint) }
+                }
+                NewManipulator::Ik => {
+                    let mut above = skeleton.ancestry(joint).skip(1);
+                    let grandparent = above.nth(1);
+                    // A chain back to the panel's IK start when it lies two or more bones up.
+                    let start = chain_start
+                        .filter(|s| skeleton.ancestry(joint).skip(2).any(|a| a == *s))
+                        .or(grandparent);
+                    let Some(start) = start else {
+                        skipped.push(format!("{name} has no two bones above it for IK"));
+                        continue;
+                    };
+                    Manipulator::ik(skeleton, &format!("{name}_ik"), start, joint)
+                }
+            };
+            if setup.manipulator_by_name(&manipulator.name).is_some() {
+                skipped.push(format!("{} exists", manipulator.name));
+                continue;
+            }
+            made.push(manipulator);
+        }
+        let names: Vec<String> = made.iter().map(|m| m.name.clone()).collect();
+        let done = !made.is_empty()
+            && self
+                .execute(Command::Batch(made.into_iter().map(Command::ManipulatorAdd).collect()));
+        if done {
+            let setup = &self.session.project().setup;
+            self.selection.picked.extend(names.iter().filter_map(|n| setup.manipulator_by_name(n)));
+            self.status = format!("Made {}", names.join(", "));
+        } else if names.is_empty() {
+            self.status = "No manipulator made".into();
+        }
+        if !skipped.is_empty() {
+            self.status = format!("{}; {}", self.status, skipped.join("; "));
+        }
+    }
+
+    /// An individual set over the free manipulators on the selected joints and the picked ones.
+    pub(crate) fn set_from_selection(&mut self) {
+        let setup = &self.session.project().setup;
+        let on_selected = |m: &Manipulator| {
+            let joint = match m.kind {
+                ManipulatorKind::Joint { joint, .. } => Some(joint),
+                ManipulatorKind::Ik(ik) => Some(ik.end),
+                ManipulatorKind::Locator { parent, .. } => parent,
+            };
+            joint.is_some_and(|j| self.selection.joints.contains(&j))
+        };
+        let free: Vec<ManipulatorId> = setup
+            .manipulators()
+            .filter(|(id, m)| setup.set_of_manipulator(*id).is_none() && on_selected(m))
+            .map(|(id, _)| id)
+            .collect();
+        self.selection.picked.extend(free);
+        if self.selection.picked.is_empty() {
+            self.status =
+                "No free manipulator on the selected joints: press R, T or I first".into();
+            return;
+        }
+        self.create_individual_set();
     }
 
     /// The controller position, in the new set's frame, near `world`.

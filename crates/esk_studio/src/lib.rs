@@ -15,6 +15,7 @@ mod ctx;
 mod edits;
 mod export;
 mod gpu;
+mod keymap;
 mod look;
 mod open;
 mod panels;

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use esk_core::{LayerId, ManipulatorId, ManipulatorValue, SetId};
 use esk_io::project::Journal;
+use esk_rig::JointId;
 use glam::DVec3;
 
 use crate::autosave::Autosave;
@@ -36,6 +37,31 @@ pub(crate) struct Selection {
     pub picked: BTreeSet<ManipulatorId>,
     /// Top controllers picked for a new synchronizing set, in pick order.
     pub sync_children: Vec<SetId>,
+    /// Joints selected in the viewport or the joint list, in selection order (the last is
+    /// the active one).
+    pub joints: Vec<JointId>,
+}
+
+/// How a joint pick combines with the selection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum SelectHow {
+    Replace,
+    /// Shift and a box: added.
+    Add,
+    /// Shift and a click: in if it was out, out if it was in.
+    Toggle,
+}
+
+/// A manipulator made from a selected joint in one action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum NewManipulator {
+    /// The joint turns (R channels).
+    Rotate,
+    /// The joint turns and moves (T and R).
+    RotateMove,
+    /// An IK handle ending at the joint: two bones from its grandparent, or a chain back to
+    /// the design panel's IK start when that is an ancestor.
+    Ik,
 }
 
 /// The playhead and how it moves.

@@ -273,3 +273,60 @@ pub fn pick(
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, id, world)| (id, world))
 }
+
+/// How much farther on screen (pixels) a joint nearer the camera may be and still win a pick:
+/// a joint drawn in front of another hides it.
+pub const OCCLUSION_PX: f32 = 2.0;
+
+/// A joint picked under the pointer, and how many joints project onto the same pixel as it
+/// (more than one: a coincident rig, to be picked in the joint list).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JointPick {
+    pub joint: esk_rig::JointId,
+    pub coincident: usize,
+}
+
+/// The joint under `pointer`: of the joints projecting within `radius` pixels, the nearest on
+/// screen, unless one at most [`OCCLUSION_PX`] farther is nearer the camera. Joints behind the
+/// camera are not pickable.
+pub fn pick_joint(
+    camera: &Camera,
+    rect: Rect,
+    model: &[DAffine3],
+    pointer: Pos2,
+    radius: f32,
+) -> Option<JointPick> {
+    let forward = camera.forward();
+    let candidates: Vec<(usize, f32, f64, Pos2)> = model
+        .iter()
+        .enumerate()
+        .filter_map(|(index, m)| {
+            let p = to_screen(camera, rect, m.translation)?;
+            let d = p.distance(pointer);
+            let depth = (m.translation - camera.eye).dot(forward);
+            (d <= radius && d.is_finite() && depth.is_finite()).then_some((index, d, depth, p))
+        })
+        .collect();
+    let nearest = candidates.iter().map(|c| c.1).fold(f32::INFINITY, f32::min);
+    let (index, _, _, at) = candidates
+        .iter()
+        .filter(|c| c.1 <= nearest + OCCLUSION_PX)
+        .min_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)))?;
+    let coincident = candidates.iter().filter(|c| c.3.distance(*at) < 1.0).count();
+    Some(JointPick { joint: esk_rig::JointId(*index as u32), coincident })
+}
+
+/// The joints whose projections lie inside `area` (a box drawn in the viewport).
+pub fn joints_in(
+    camera: &Camera,
+    rect: Rect,
+    model: &[DAffine3],
+    area: Rect,
+) -> Vec<esk_rig::JointId> {
+    model
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| to_screen(camera, rect, m.translation).is_some_and(|p| area.contains(p)))
+        .map(|(index, _)| esk_rig::JointId(index as u32))
+        .collect()
+}

@@ -14,7 +14,7 @@ use glam::{DAffine3, DQuat, DVec2, DVec3};
 use crate::action::Action;
 use crate::body::Body;
 use crate::ctx::StudioCtx;
-use crate::state::Mode;
+use crate::state::{Mode, SelectHow};
 use crate::view;
 
 /// What a press in the viewport grabbed.
@@ -27,12 +27,23 @@ pub(crate) enum Grab {
     Manipulator { id: ManipulatorId, grab_world: DVec3, base: ManipulatorValue },
     /// A marker of the selected set (design mode): moved on release.
     Marker { set: SetId, index: usize, grab_world: DVec3, local: Option<DVec3> },
+    /// A press on no handle (design mode): a click picks the joint under it, a drag draws a
+    /// box around joints. `how`: shift adds (a box) or toggles (a click).
+    Joints { from: Pos2, to: Pos2, how: SelectHow },
 }
+
+/// Pixels a press may move and still be a click, not a box.
+const CLICK_SLOP_PX: f32 = 4.0;
+
+/// How near (pixels) the pointer must be to a joint's projection to pick it.
+pub(crate) const JOINT_PICK_PX: f32 = 8.0;
 
 /// The viewport's own state: the drag in progress and what it renders with.
 #[derive(Debug)]
 pub(crate) struct ViewportState {
     pub grab: Option<Grab>,
+    /// The joint under the pointer (design mode, nothing grabbed).
+    pub hovered: Option<JointId>,
     pub body: Option<Body>,
     /// Whether egui's wgpu renderer carries our pipelines (else the skeleton is drawn alone).
     pub gpu: bool,
@@ -48,6 +59,7 @@ impl ViewportState {
         let indices = Arc::new(body.as_ref().map(|b| b.indices.clone()).unwrap_or_default());
         Self {
             grab: None,
+            hovered: None,
             body,
             gpu: false,
             vertices: Arc::new(Vec::new()),
@@ -136,9 +148,7 @@ pub(crate) fn input(
     if secondary || middle || zoom {
         actions.push(Action::Camera(orbit));
     }
-    if response.hovered() && ui.input(|i| i.key_pressed(egui::Key::F)) {
-        actions.push(Action::FrameSelection);
-    }
+    crate::keymap::pressed(ui, ctx.mode, actions);
     // A performance starts at the press and samples every frame while the button is held,
     // moving or not (egui's drag detection would start late, after a threshold).
     let (pressed, down, released, pointer) = ui.input(|i| {
@@ -155,9 +165,18 @@ pub(crate) fn input(
         && state.grab.is_none()
         && rect.contains(at)
     {
-        state.grab = begin_grab(ctx, &camera, at, actions);
+        let shift = ui.input(|i| i.modifiers.shift);
+        state.grab = begin_grab(ctx, &camera, at, shift, actions);
         just_grabbed = true;
     }
+    let hover = ui.input(|i| i.pointer.hover_pos()).filter(|p| rect.contains(*p));
+    state.hovered = match (ctx.mode, state.grab, hover) {
+        (Mode::Design, None, Some(at)) => {
+            let model = &ctx.session.buffers().model_from_joint;
+            view::pick_joint(&camera, rect, model, at, JOINT_PICK_PX).map(|p| p.joint)
+        }
+        _ => None,
+    };
     if let (Some(grab), Some(at), true) = (state.grab, pointer, down) {
         let px = DVec2::new(f64::from(at.x - rect.min.x), f64::from(at.y - rect.min.y));
         state.grab = Some(drag_to(ctx, grab, &camera, px, just_grabbed, actions));
@@ -173,6 +192,7 @@ fn begin_grab(
     ctx: &StudioCtx<'_>,
     camera: &Camera,
     at: Pos2,
+    shift: bool,
     actions: &mut Vec<Action>,
 ) -> Option<Grab> {
     let design = ctx.mode == Mode::Design;
@@ -183,7 +203,11 @@ fn begin_grab(
     let worlds = view::controller_worlds(ctx.session.evaluator(), ctx.session.buffers());
     let setup = &ctx.session.project().setup;
     let Some((set, grab_world)) = view::pick(camera, rect, &worlds, setup, at, 14.0) else {
-        return if design { pick_marker(ctx, camera, at) } else { None };
+        if !design {
+            return None;
+        }
+        let how = if shift { SelectHow::Toggle } else { SelectHow::Replace };
+        return pick_marker(ctx, camera, at).or(Some(Grab::Joints { from: at, to: at, how }));
     };
     // Posing a synchronizing set moves its children: the selection stays on the parent.
     let posing_parent = design && setup.parent(set) == ctx.selected();
@@ -229,6 +253,10 @@ fn drag_to(
             let local = ctx.world_to_set_frame(set, world);
             Grab::Marker { set, index, grab_world, local }
         }
+        Grab::Joints { from, how, .. } => {
+            let to = ctx.view.rect.min + egui::vec2(px.x as f32, px.y as f32);
+            Grab::Joints { from, to, how }
+        }
     }
 }
 
@@ -245,6 +273,28 @@ fn end_grab(ctx: &StudioCtx<'_>, grab: Option<Grab>, actions: &mut Vec<Action>) 
             actions.push(Action::Edit(Command::MarkerMove { set, index, position }));
         }
         Grab::Marker { .. } => {}
+        Grab::Joints { from, to, how } => {
+            let camera = ctx.camera();
+            let (rect, model) = (ctx.view.rect, &ctx.session.buffers().model_from_joint);
+            let joints = if from.distance(to) < CLICK_SLOP_PX {
+                let pick = view::pick_joint(&camera, rect, model, from, JOINT_PICK_PX);
+                if let Some(pick) = pick.filter(|p| p.coincident > 1) {
+                    let name = ctx.session.character().skeleton.name(pick.joint);
+                    actions.push(Action::Status(format!(
+                        "{} joints lie under the pointer; picked {name} (the joint list has them all)",
+                        pick.coincident
+                    )));
+                }
+                pick.map(|p| p.joint).into_iter().collect()
+            } else {
+                let how = if how == SelectHow::Replace { how } else { SelectHow::Add };
+                let joints = view::joints_in(&camera, rect, model, Rect::from_two_pos(from, to));
+                actions.push(Action::SelectJoints { joints, how, from_viewport: true });
+                return;
+            };
+            // A click on nothing clears the selection (a shift-click on nothing keeps it).
+            actions.push(Action::SelectJoints { joints, how, from_viewport: true });
+        }
     }
 }
 
@@ -371,9 +421,80 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
         },
     );
     if ctx.mode == Mode::Design {
+        paint_joints(ctx, state, ui, &painter, &camera);
         paint_design(ctx, &painter, &camera);
     }
 }
+
+/// Design mode's joints: manipulators as dots in their set's colour (grey when in no set),
+/// the selection ringed, the joint under the pointer lit with its bone and named, and the
+/// box being drawn.
+fn paint_joints(
+    ctx: &StudioCtx<'_>,
+    state: &ViewportState,
+    ui: &egui::Ui,
+    painter: &egui::Painter,
+    camera: &Camera,
+) {
+    let rect = ctx.view.rect;
+    let setup = &ctx.session.project().setup;
+    let skeleton = ctx.session.evaluator().skeleton();
+    let model = &ctx.session.buffers().model_from_joint;
+    let screen = |joint: JointId| view::to_screen(camera, rect, model[joint.index()].translation);
+    for (id, manipulator) in setup.manipulators() {
+        let world = match manipulator.kind {
+            ManipulatorKind::Joint { joint, .. } => model[joint.index()].translation,
+            ManipulatorKind::Ik(ik) => model[ik.end.index()].translation,
+            ManipulatorKind::Locator { .. } => match ctx.handle_world(id) {
+                Some(world) => world,
+                None => continue,
+            },
+        };
+        let Some(p) = view::to_screen(camera, rect, world) else { continue };
+        let colour = setup
+            .set_of_manipulator(id)
+            .and_then(|set| setup.sets().position(|(s, _)| s == set))
+            .map_or(UNASSIGNED, view::set_colour);
+        painter.circle(p, 4.5, colour, Stroke::new(1.0, Color32::from_gray(20)));
+    }
+    for &joint in &ctx.selection.joints {
+        if let Some(p) = screen(joint) {
+            painter.circle_stroke(p, 7.0, Stroke::new(2.0, SELECTED));
+        }
+    }
+    if let Some(joint) = state.hovered
+        && let Some(p) = screen(joint)
+    {
+        if let Some(parent) = skeleton.parent(joint).and_then(screen) {
+            painter.line_segment([parent, p], Stroke::new(3.0, HOVERED));
+        }
+        painter.circle_stroke(p, 8.0, Stroke::new(2.0, HOVERED));
+        // An area, not painted text: a label people and the test harness can read.
+        egui::Area::new(egui::Id::unique("hovered joint"))
+            .order(egui::Order::Tooltip)
+            .interactable(false)
+            .fixed_pos(p + egui::vec2(12.0, 10.0))
+            .show(ui.ctx(), |ui| {
+                egui::Frame::popup(ui.style()).show(ui, |ui| {
+                    ui.label(format!("Joint {}", skeleton.name(joint)));
+                });
+            });
+    }
+    if let Some(Grab::Joints { from, to, .. }) = state.grab
+        && from.distance(to) >= CLICK_SLOP_PX
+    {
+        let area = Rect::from_two_pos(from, to);
+        painter.rect_filled(area, 0.0, SELECTED.gamma_multiply(0.12));
+        painter.rect_stroke(area, 0.0, Stroke::new(1.0, SELECTED), egui::StrokeKind::Middle);
+    }
+}
+
+/// A manipulator in no set yet.
+const UNASSIGNED: Color32 = Color32::from_gray(140);
+/// Selected joints' rings and the selection box.
+const SELECTED: Color32 = Color32::from_rgb(90, 210, 255);
+/// The joint under the pointer.
+const HOVERED: Color32 = Color32::from_rgb(255, 230, 120);
 
 fn paint_body(
     ctx: &StudioCtx<'_>,

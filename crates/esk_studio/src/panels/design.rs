@@ -11,6 +11,8 @@ use esk_rig::{EulerOrder, JointId, Transform};
 
 use crate::action::Action;
 use crate::ctx::StudioCtx;
+use crate::keymap::{self, Shortcut};
+use crate::state::{Mode, NewManipulator, SelectHow};
 
 /// Design-panel inputs that are not part of the document yet.
 #[derive(Debug, Default)]
@@ -38,6 +40,8 @@ pub(crate) struct DesignState {
     /// A clip to take a pose from, and its frame.
     pub clip_path: String,
     pub clip_frame: usize,
+    /// A joint picked in the viewport: the joint list opens and scrolls to it once.
+    pub scroll_to: Option<JointId>,
 }
 
 /// The right-hand design panel.
@@ -347,10 +351,76 @@ fn marker_list(
     }
 }
 
-/// The rig: manipulators to pick for a new set, and new joints, locators and IK handles.
+/// The selected joints and what one action makes of them.
+fn selected_joints(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+    let skeleton = &ctx.session.character().skeleton;
+    let joints = &ctx.selection.joints;
+    if joints.is_empty() {
+        ui.label("Click a joint in the viewport (shift adds, drag a box for several).");
+    } else {
+        let names: Vec<&str> = joints.iter().map(|j| skeleton.name(*j)).collect();
+        ui.label(format!("Selected: {}", names.join(", ")));
+    }
+    ui.horizontal_wrapped(|ui| {
+        for (label, shortcut) in [
+            ("Rotate", Shortcut::Make(NewManipulator::Rotate)),
+            ("Rotate + move", Shortcut::Make(NewManipulator::RotateMove)),
+            ("IK to here", Shortcut::Make(NewManipulator::Ik)),
+            ("Set from selected", Shortcut::SetFromSelection),
+        ] {
+            let key = keymap::key_of(shortcut, Mode::Design).map(|k| k.name()).unwrap_or_default();
+            let button = egui::Button::new(format!("{label} ({key})"));
+            if ui
+                .add_enabled(!joints.is_empty(), button)
+                .on_hover_text(keymap::what(shortcut))
+                .clicked()
+            {
+                actions.push(shortcut.action());
+            }
+        }
+    });
+}
+
+/// Every joint as a tree, to pick from where the viewport cannot (coincident joints, a camera
+/// inside the character); it opens and scrolls to a joint picked in the viewport.
+fn joint_list(
+    ctx: &StudioCtx<'_>,
+    state: &mut DesignState,
+    ui: &mut egui::Ui,
+    actions: &mut Vec<Action>,
+) {
+    let skeleton = &ctx.session.character().skeleton;
+    let scroll_to = state.scroll_to.take();
+    egui::CollapsingHeader::new(format!("Joints ({})", skeleton.len()))
+        .open(scroll_to.map(|_| true))
+        .show(ui, |ui| {
+            for joint in skeleton.joints() {
+                ui.horizontal(|ui| {
+                    ui.add_space(10.0 * skeleton.depth(joint) as f32);
+                    let selected = ctx.selection.joints.contains(&joint);
+                    let row = ui.selectable_label(selected, skeleton.name(joint));
+                    if row.clicked() {
+                        let shift = ui.input(|i| i.modifiers.shift);
+                        let how = if shift { SelectHow::Toggle } else { SelectHow::Replace };
+                        let joints = vec![joint];
+                        actions.push(Action::SelectJoints { joints, how, from_viewport: false });
+                    }
+                    if scroll_to == Some(joint) {
+                        row.scroll_to_me(Some(egui::Align::Center));
+                    }
+                });
+            }
+        });
+}
+
+/// The rig: the selected joints, manipulators to pick for a new set, and new joints,
+/// locators and IK handles.
 fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
     let setup = &ctx.session.project().setup;
     let skeleton = &ctx.session.character().skeleton;
+    selected_joints(ctx, ui, actions);
+    joint_list(ctx, state, ui, actions);
+    ui.separator();
     ui.label("Manipulators (pick to make a set):");
     for (id, manipulator) in setup.manipulators() {
         let owner = setup.set_of_manipulator(id).and_then(|s| setup.set(s).ok());

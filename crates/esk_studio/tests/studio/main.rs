@@ -10,6 +10,7 @@ mod alloc;
 mod design;
 mod finish;
 mod perform;
+mod pick;
 mod render;
 
 use egui_kittest::Harness;

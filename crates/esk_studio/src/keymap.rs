@@ -1,0 +1,130 @@
+//! Every keyboard shortcut in one table, by mode. Keys act while no text field has focus.
+
+use egui::Key;
+
+use crate::action::Action;
+use crate::state::{Mode, NewManipulator};
+
+/// What a shortcut does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Shortcut {
+    FrameSelection,
+    Make(NewManipulator),
+    SetFromSelection,
+}
+
+impl Shortcut {
+    pub fn action(self) -> Action {
+        match self {
+            Self::FrameSelection => Action::FrameSelection,
+            Self::Make(kind) => Action::MakeManipulators(kind),
+            Self::SetFromSelection => Action::SetFromSelection,
+        }
+    }
+}
+
+/// One key of the keymap.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Binding {
+    pub key: Key,
+    pub shift: bool,
+    pub modes: &'static [Mode],
+    pub shortcut: Shortcut,
+    /// For people: what it does (tooltips, the README).
+    pub what: &'static str,
+}
+
+const BOTH: &[Mode] = &[Mode::Perform, Mode::Design];
+const DESIGN: &[Mode] = &[Mode::Design];
+
+/// The keymap.
+pub(crate) const KEYMAP: &[Binding] = &[
+    Binding {
+        key: Key::F,
+        shift: false,
+        modes: BOTH,
+        shortcut: Shortcut::FrameSelection,
+        what: "frame the selected controller",
+    },
+    Binding {
+        key: Key::R,
+        shift: false,
+        modes: DESIGN,
+        shortcut: Shortcut::Make(NewManipulator::Rotate),
+        what: "the selected joints rotate (joint manipulators, R channels)",
+    },
+    Binding {
+        key: Key::T,
+        shift: false,
+        modes: DESIGN,
+        shortcut: Shortcut::Make(NewManipulator::RotateMove),
+        what: "the selected joints rotate and move (T and R channels)",
+    },
+    Binding {
+        key: Key::I,
+        shift: false,
+        modes: DESIGN,
+        shortcut: Shortcut::Make(NewManipulator::Ik),
+        what: "an IK handle ending at each selected joint",
+    },
+    Binding {
+        key: Key::S,
+        shift: false,
+        modes: DESIGN,
+        shortcut: Shortcut::SetFromSelection,
+        what: "a set over the selected joints' manipulators",
+    },
+];
+
+/// The key of a shortcut in `mode`, for buttons that name it ("IK to here (I)").
+pub(crate) fn key_of(shortcut: Shortcut, mode: Mode) -> Option<Key> {
+    KEYMAP.iter().find(|b| b.shortcut == shortcut && b.modes.contains(&mode)).map(|b| b.key)
+}
+
+/// What a shortcut does, for its button's tooltip.
+pub(crate) fn what(shortcut: Shortcut) -> &'static str {
+    KEYMAP.iter().find(|b| b.shortcut == shortcut).map_or("", |b| b.what)
+}
+
+/// The actions of the shortcuts pressed this frame in `mode` (none while a text field has
+/// the keyboard).
+pub(crate) fn pressed(ui: &egui::Ui, mode: Mode, actions: &mut Vec<Action>) {
+    if ui.ctx().egui_wants_keyboard_input() {
+        return;
+    }
+    for binding in KEYMAP.iter().filter(|b| b.modes.contains(&mode)) {
+        let pressed =
+            ui.input(|i| i.modifiers.shift == binding.shift && i.key_pressed(binding.key));
+        if pressed {
+            actions.push(binding.shortcut.action());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_two_actions_share_a_key_in_a_mode() {
+        for mode in [Mode::Perform, Mode::Design] {
+            let keys: Vec<(Key, bool)> = KEYMAP
+                .iter()
+                .filter(|b| b.modes.contains(&mode))
+                .map(|b| (b.key, b.shift))
+                .collect();
+            for (k, key) in keys.iter().enumerate() {
+                assert!(!keys[..k].contains(key), "{key:?} is bound twice in {mode:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_shortcut_has_a_key() {
+        for binding in KEYMAP {
+            for mode in binding.modes {
+                assert_eq!(key_of(binding.shortcut, *mode), Some(binding.key));
+            }
+        }
+    }
+}
