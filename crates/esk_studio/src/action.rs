@@ -48,6 +48,9 @@ pub(crate) enum Action {
     /// Arms recording from a layer's start; the new take replaces the layer.
     Rerecord(LayerId),
     ShowSkeleton(bool),
+    Follow(bool),
+    /// Frames of the selected controller's trail either side of the playhead (0 = off).
+    Trail(u32),
     /// How many onion-skin poses to draw.
     Ghosts(usize),
     Bottom(BottomPanel),

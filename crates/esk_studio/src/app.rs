@@ -22,6 +22,9 @@ use crate::state::{BottomPanel, Clock, Document, Posing, Recording, SelectHow, S
 use crate::view::{self, OrbitCamera};
 use crate::viewport;
 
+/// Follow's time constant: the camera closes 63 % of the gap to the character in this long.
+const FOLLOW_SMOOTHING_S: f64 = 0.25;
+
 /// The studio: one project being animated.
 #[derive(Debug)]
 pub struct Studio {
@@ -57,7 +60,13 @@ impl Studio {
             session,
             mode: Mode::Perform,
             selection: Selection { set: selected, ..Selection::default() },
-            clock: Clock { frame: 0.0, playing: false, speed: 1.0, last_time: None },
+            clock: Clock {
+                frame: 0.0,
+                playing: false,
+                speed: 1.0,
+                last_time: None,
+                last_frame_time: None,
+            },
             view: View {
                 camera: OrbitCamera::framing(DVec3::ZERO, 1.0),
                 camera_touched: false,
@@ -66,6 +75,9 @@ impl Studio {
                 show_skeleton: true,
                 ghosts: 0,
                 bottom: BottomPanel::Layers,
+                follow: true,
+                follow_offset: None,
+                trail_frames: 30,
             },
             recording: Recording::default(),
             posing: Posing::default(),
@@ -273,6 +285,7 @@ impl Studio {
             self.apply(Action::Status(status));
         }
         self.evaluate();
+        self.follow(now);
         // Each panel sees what the ones before it asked for (a click shows in its frame).
         let mut actions = Vec::new();
         self.draw(now, &mut actions, |ctx, _, ui, actions| panels::top_bar(ctx, ui, actions), ui);
@@ -361,10 +374,42 @@ impl Studio {
         }
     }
 
+    /// Follow: the camera target moves with the character's ground position (the mean of its
+    /// joints on the ground plane: a root node can stay at the origin while the hips travel),
+    /// smoothed over about a quarter second. Perform mode only, and never while a controller
+    /// is dragged: the pointer is unprojected through the camera, so a moving camera would
+    /// feed back into the take. It catches up on release.
+    fn follow(&mut self, now: f64) {
+        let view = &mut self.view;
+        let dragging = self.panels.viewport.dragging() || self.session.recorder().take().is_some();
+        if !view.follow || self.mode != Mode::Perform || view.reframe {
+            view.follow_offset = None;
+            return;
+        }
+        let model = &self.session.buffers().model_from_joint;
+        let sum = model.iter().map(|m| m.translation).sum::<DVec3>();
+        let ground = sum / model.len().max(1) as f64 * DVec3::new(1.0, 0.0, 1.0);
+        if !ground.is_finite() {
+            return;
+        }
+        let Some(offset) = view.follow_offset else {
+            view.follow_offset = Some(view.camera.target - ground);
+            return;
+        };
+        if dragging {
+            return;
+        }
+        let dt = (now - self.clock.last_frame_time.unwrap_or(now)).clamp(0.0, 0.25);
+        let keep = (-dt / FOLLOW_SMOOTHING_S).exp();
+        let wanted = ground + offset;
+        view.camera.target = wanted + (view.camera.target - wanted) * keep;
+    }
+
     /// Advances the clock: the recorder's scene time while recording, else playback.
     fn tick(&mut self, now: f64) {
         let clock = &mut self.clock;
         let dt = clock.last_time.map_or(0.0, |t| (now - t).max(0.0));
+        clock.last_frame_time = clock.last_time;
         clock.last_time = Some(now);
         let frames = ctx::frames(&self.session);
         if let Some((frame, _)) = self.session.recorder().scene_time(now) {
@@ -534,13 +579,23 @@ impl Studio {
                 self.status = format!("Re-recording {name}: drag the controller");
             }
             Action::ShowSkeleton(show) => self.view.show_skeleton = show,
+            Action::Follow(follow) => {
+                self.view.follow = follow;
+                self.view.follow_offset = None;
+            }
+            Action::Trail(frames) => self.view.trail_frames = frames.min(500),
             Action::Ghosts(count) => self.view.ghosts = count,
             Action::Bottom(panel) => self.view.bottom = panel,
             Action::Camera(camera) => {
                 self.view.camera = camera;
                 self.view.camera_touched = true;
+                // Follow keeps the camera where the person put it, relative to the character.
+                self.view.follow_offset = None;
             }
-            Action::FrameSelection => self.frame_selection(),
+            Action::FrameSelection => {
+                self.frame_selection();
+                self.view.follow_offset = None;
+            }
             Action::Open { request, force } => self.open(request, force),
             Action::ShowOpen => self.panels.open.open = true,
             Action::Save => match self.document.path.clone() {

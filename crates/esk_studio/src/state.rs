@@ -72,8 +72,9 @@ pub(crate) struct Clock {
     pub playing: bool,
     /// Playback and recording speed, 0.25–1×.
     pub speed: f64,
-    /// The wall clock of the last frame (seconds).
+    /// The wall clock of this frame and of the one before (seconds).
     pub last_time: Option<f64>,
+    pub last_frame_time: Option<f64>,
 }
 
 /// Which bottom panel shows beside the timeline.
@@ -97,6 +98,14 @@ pub(crate) struct View {
     /// Onion skin: how many earlier poses to draw (0 = off).
     pub ghosts: usize,
     pub bottom: BottomPanel,
+    /// Follow: in Perform mode the camera keeps the character's ground position where it is
+    /// on screen, smoothed.
+    pub follow: bool,
+    /// The camera target's offset from the character's ground position that Follow keeps
+    /// (set when it engages and whenever the person moves the camera).
+    pub follow_offset: Option<DVec3>,
+    /// The selected controller's trail: frames either side of the playhead (0 = off).
+    pub trail_frames: u32,
 }
 
 impl View {

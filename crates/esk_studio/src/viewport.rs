@@ -52,7 +52,62 @@ pub(crate) struct ViewportState {
     /// The onion skin's evaluated poses, nearest first, and their input buffer.
     ghost_poses: Vec<EvalBuffers>,
     ghost_input: Vec<DVec3>,
+    trail: Trail,
 }
+
+/// The selected controller's path around the playhead, in world space: evaluated again only
+/// when the document, the controller, the playhead's frame or the window changes.
+#[derive(Debug, Default)]
+struct Trail {
+    /// Revision, set, first frame, last frame the points are for.
+    key: Option<(u64, SetId, i64, i64)>,
+    /// (frame, world position) for every frame of the window.
+    points: Vec<(i64, DVec3)>,
+    input: Vec<DVec3>,
+    buffers: Option<EvalBuffers>,
+}
+
+impl Trail {
+    fn update(&mut self, ctx: &StudioCtx<'_>) {
+        let (Some(set), true) = (ctx.selected(), ctx.view.trail_frames > 0) else {
+            self.points.clear();
+            self.key = None;
+            return;
+        };
+        let window = i64::from(ctx.view.trail_frames);
+        let at = ctx.clock.frame.floor() as i64;
+        let last = ctx.frames() as i64 - 1;
+        let (first, end) = ((at - window).max(0), (at + window).min(last));
+        let key = (ctx.session.revision(), set, first, end);
+        if self.key == Some(key) {
+            return;
+        }
+        self.key = Some(key);
+        self.points.clear();
+        let evaluator = ctx.session.evaluator();
+        let Some(slot) = evaluator.slot(set) else { return };
+        let sized = self.buffers.as_ref().is_some_and(|b| {
+            b.controllers.len() == evaluator.set_ids().len()
+                && b.model_from_joint.len() == evaluator.skeleton().len()
+                && b.values.len() == evaluator.buffers().values.len()
+        });
+        if !sized {
+            self.buffers = Some(evaluator.buffers());
+        }
+        let buffers = self.buffers.as_mut().expect("sized above");
+        self.input.resize(evaluator.set_ids().len(), DVec3::ZERO);
+        for frame in first..=end {
+            ctx.session.evaluate_into(frame as f64, &mut self.input, buffers);
+            let world = evaluator
+                .world_from_frame(slot, &buffers.model_from_joint)
+                .transform_point3(buffers.controllers[slot]);
+            self.points.push((frame, world));
+        }
+    }
+}
+
+/// Trail ticks fall on frames that are multiples of this.
+pub(crate) const TRAIL_TICK_FRAMES: i64 = 5;
 
 impl ViewportState {
     pub fn new(body: Option<Body>) -> Self {
@@ -66,6 +121,7 @@ impl ViewportState {
             indices,
             ghost_poses: Vec::new(),
             ghost_input: Vec::new(),
+            trail: Trail::default(),
         }
     }
 
@@ -397,6 +453,7 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
     let rect = ctx.view.rect;
     let camera = ctx.camera();
     state.update_ghosts(ctx);
+    state.trail.update(ctx);
     let buffers = ctx.session.buffers();
     let centre = buffers.model_from_joint.first().map_or(DVec3::ZERO, |m| m.translation);
     let painter = ui.painter_at(rect);
@@ -420,6 +477,7 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
             skeleton: ctx.view.show_skeleton || !state.renders_body(),
         },
     );
+    paint_trail(ctx, &state.trail, &painter, &camera);
     if ctx.mode == Mode::Design {
         paint_joints(ctx, state, ui, &painter, &camera);
         paint_design(ctx, &painter, &camera);
@@ -488,6 +546,39 @@ fn paint_joints(
         painter.rect_stroke(area, 0.0, Stroke::new(1.0, SELECTED), egui::StrokeKind::Middle);
     }
 }
+
+/// The selected controller's trail: its path as a line, a tick every
+/// [`TRAIL_TICK_FRAMES`] frames, and a ring where the controller is now.
+fn paint_trail(ctx: &StudioCtx<'_>, trail: &Trail, painter: &egui::Painter, camera: &Camera) {
+    let rect = ctx.view.rect;
+    let Some(set) = ctx.selected().filter(|_| !trail.points.is_empty()) else { return };
+    let colour = ctx
+        .session
+        .project()
+        .setup
+        .sets()
+        .position(|(s, _)| s == set)
+        .map_or(UNASSIGNED, view::set_colour);
+    let line: Vec<Pos2> =
+        trail.points.iter().filter_map(|(_, w)| view::to_screen(camera, rect, *w)).collect();
+    painter.add(egui::Shape::line(line, Stroke::new(1.5, colour.gamma_multiply(0.8))));
+    for (frame, world) in &trail.points {
+        if frame % TRAIL_TICK_FRAMES == 0
+            && let Some(p) = view::to_screen(camera, rect, *world)
+        {
+            painter.circle_filled(p, TRAIL_TICK_RADIUS, colour);
+        }
+    }
+    if let Some(p) = crate::ctx::controller_world(ctx.session, set)
+        .and_then(|w| view::to_screen(camera, rect, w))
+    {
+        painter.circle_stroke(p, TRAIL_NOW_RADIUS, Stroke::new(1.5, Color32::WHITE));
+    }
+}
+
+/// The radius of a trail tick and of the ring at the current frame (points).
+pub(crate) const TRAIL_TICK_RADIUS: f32 = 2.5;
+pub(crate) const TRAIL_NOW_RADIUS: f32 = 11.0;
 
 /// A manipulator in no set yet.
 const UNASSIGNED: Color32 = Color32::from_gray(140);

@@ -86,6 +86,29 @@ pub(crate) fn top_bar(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<
             if ui.checkbox(&mut skeleton, "Skeleton").changed() {
                 actions.push(Action::ShowSkeleton(skeleton));
             }
+            let mut follow = ctx.view.follow;
+            if ui
+                .checkbox(&mut follow, "Follow")
+                .on_hover_text("In Perform mode the camera travels with the character")
+                .changed()
+            {
+                actions.push(Action::Follow(follow));
+            }
+            let mut trail = ctx.view.trail_frames > 0;
+            if ui
+                .checkbox(&mut trail, "Trail")
+                .on_hover_text("The selected controller's path around the playhead")
+                .changed()
+            {
+                actions.push(Action::Trail(if trail { 30 } else { 0 }));
+            }
+            if trail {
+                let mut frames = ctx.view.trail_frames;
+                let field = egui::DragValue::new(&mut frames).range(1..=500).prefix("±");
+                if ui.add(field).on_hover_text("Frames either side").changed() {
+                    actions.push(Action::Trail(frames));
+                }
+            }
             if ui.button("Frame").on_hover_text("Frame the selected controller").clicked() {
                 actions.push(Action::FrameSelection);
             }

@@ -9,6 +9,7 @@ mod testdata;
 mod alloc;
 mod design;
 mod finish;
+mod follow;
 mod perform;
 mod pick;
 mod render;
