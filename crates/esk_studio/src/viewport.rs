@@ -32,6 +32,43 @@ pub(crate) enum Grab {
     Joints { from: Pos2, to: Pos2, how: SelectHow },
 }
 
+/// Depth while dragging: the wheel moves what is dragged along the view, a notch a step of
+/// [`DEPTH_NOTCH`] (shift: [`DEPTH_NOTCH_FINE`]) of the camera's distance when it was grabbed.
+#[derive(Debug, Clone, Copy, Default)]
+struct Depth {
+    /// The camera's distance to its target when the drag began (world units).
+    distance: f64,
+    /// How far the drag plane has moved along the view direction (world units, away from
+    /// the camera positive).
+    offset: f64,
+}
+
+/// A wheel notch moves a dragged controller or handle by this share of the camera distance.
+pub(crate) const DEPTH_NOTCH: f64 = 0.05;
+/// With shift held.
+pub(crate) const DEPTH_NOTCH_FINE: f64 = 0.01;
+
+/// Wheel notches this frame from the raw wheel events (not egui's smoothed scroll): a line is a
+/// notch, points count by egui's points per line, a page as three notches. Rolled away from the
+/// person is positive. Shift makes each notch fine (some systems turn a shifted wheel sideways).
+fn wheel_notches(ui: &egui::Ui) -> (f64, f64) {
+    let per_line = f64::from(ui.ctx().options(|o| o.input_options.line_scroll_speed).max(1.0));
+    ui.input(|i| {
+        i.raw.events.iter().fold((0.0, 0.0), |(coarse, fine), event| match event {
+            egui::Event::MouseWheel { unit, delta, modifiers, .. } => {
+                let along = if delta.y == 0.0 { delta.x } else { delta.y };
+                let notches = match unit {
+                    egui::MouseWheelUnit::Line => f64::from(along),
+                    egui::MouseWheelUnit::Point => f64::from(along) / per_line,
+                    egui::MouseWheelUnit::Page => 3.0 * f64::from(along),
+                };
+                if modifiers.shift { (coarse, fine + notches) } else { (coarse + notches, fine) }
+            }
+            _ => (coarse, fine),
+        })
+    })
+}
+
 /// Pixels a press may move and still be a click, not a box.
 const CLICK_SLOP_PX: f32 = 4.0;
 
@@ -44,6 +81,10 @@ pub(crate) struct ViewportState {
     pub grab: Option<Grab>,
     /// The joint under the pointer (design mode, nothing grabbed).
     pub hovered: Option<JointId>,
+    /// The wheel's push along the view while a controller or handle is dragged.
+    depth: Depth,
+    /// Where the dragged controller or handle is (world), for its drop line.
+    dragged_world: Option<DVec3>,
     pub body: Option<Body>,
     /// Whether egui's wgpu renderer carries our pipelines (else the skeleton is drawn alone).
     pub gpu: bool,
@@ -115,6 +156,8 @@ impl ViewportState {
         Self {
             grab: None,
             hovered: None,
+            depth: Depth::default(),
+            dragged_world: None,
             body,
             gpu: false,
             vertices: Arc::new(Vec::new()),
@@ -197,7 +240,9 @@ pub(crate) fn input(
         orbit.pan(response.drag_delta(), rect.height());
     }
     let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-    let zoom = response.hovered() && scroll != 0.0;
+    let holding = matches!(state.grab, Some(Grab::Controller { .. } | Grab::Manipulator { .. }));
+    // While a controller or handle is held the wheel is its depth, not the camera's zoom.
+    let zoom = response.hovered() && scroll != 0.0 && !holding;
     if zoom {
         orbit.zoom(scroll);
     }
@@ -223,7 +268,13 @@ pub(crate) fn input(
     {
         let shift = ui.input(|i| i.modifiers.shift);
         state.grab = begin_grab(ctx, &camera, at, shift, actions);
+        state.depth = Depth { distance: (camera.eye - camera.target).length(), offset: 0.0 };
         just_grabbed = true;
+    }
+    if state.grab.is_some() {
+        let (coarse, fine) = wheel_notches(ui);
+        let distance = state.depth.distance;
+        state.depth.offset += distance * (DEPTH_NOTCH * coarse + DEPTH_NOTCH_FINE * fine);
     }
     let hover = ui.input(|i| i.pointer.hover_pos()).filter(|p| rect.contains(*p));
     state.hovered = match (ctx.mode, state.grab, hover) {
@@ -235,10 +286,14 @@ pub(crate) fn input(
     };
     if let (Some(grab), Some(at), true) = (state.grab, pointer, down) {
         let px = DVec2::new(f64::from(at.x - rect.min.x), f64::from(at.y - rect.min.y));
-        state.grab = Some(drag_to(ctx, grab, &camera, px, just_grabbed, actions));
+        let push = camera.forward() * state.depth.offset;
+        let (grab, world) = drag_to(ctx, grab, &camera, px, push, just_grabbed, actions);
+        state.grab = Some(grab);
+        state.dragged_world = world;
     }
     if released || (state.grab.is_some() && !down) {
         end_grab(ctx, state.grab.take(), actions);
+        state.dragged_world = None;
     }
 }
 
@@ -277,41 +332,45 @@ fn begin_grab(
     Some(Grab::Controller { set, grab_world, local: None, record })
 }
 
+/// The grab after the pointer moved to `px` (viewport pixels), and the world point a
+/// controller or handle is dragged to. `push` moves the drag plane along the view (the
+/// wheel's depth), so the point stays under the pointer.
 fn drag_to(
     ctx: &StudioCtx<'_>,
     grab: Grab,
     camera: &Camera,
     px: DVec2,
+    push: DVec3,
     just_grabbed: bool,
     actions: &mut Vec<Action>,
-) -> Grab {
+) -> (Grab, Option<DVec3>) {
     match grab {
         Grab::Controller { set, grab_world, record, .. } => {
-            let world = camera.unproject_on_view_plane(px, grab_world);
+            let world = camera.unproject_on_view_plane(px, grab_world + push);
             // The press frame asks for the take: its first sample follows the request.
             if record && (just_grabbed || ctx.take_live()) {
                 actions.push(Action::RecordPointer { now: ctx.now, world });
-                return grab;
+                return (grab, Some(world));
             }
             // No take after all (it could not start, or it ended): the drag poses live.
             let local = ctx.world_to_set_frame(set, world);
-            Grab::Controller { set, grab_world, local, record: false }
+            (Grab::Controller { set, grab_world, local, record: false }, Some(world))
         }
         Grab::Manipulator { id, grab_world, base } => {
-            let world = camera.unproject_on_view_plane(px, grab_world);
+            let world = camera.unproject_on_view_plane(px, grab_world + push);
             if let Some(value) = dragged_value(ctx, id, base, grab_world, world) {
                 actions.push(Action::Hold(id, value));
             }
-            grab
+            (grab, Some(world))
         }
         Grab::Marker { set, index, grab_world, .. } => {
             let world = camera.unproject_on_view_plane(px, grab_world);
             let local = ctx.world_to_set_frame(set, world);
-            Grab::Marker { set, index, grab_world, local }
+            (Grab::Marker { set, index, grab_world, local }, None)
         }
         Grab::Joints { from, how, .. } => {
             let to = ctx.view.rect.min + egui::vec2(px.x as f32, px.y as f32);
-            Grab::Joints { from, to, how }
+            (Grab::Joints { from, to, how }, None)
         }
     }
 }
@@ -478,6 +537,9 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
         },
     );
     paint_trail(ctx, &state.trail, &painter, &camera);
+    if let Some(world) = state.dragged_world {
+        paint_drop_line(&painter, rect, &camera, world);
+    }
     if ctx.mode == Mode::Design {
         paint_joints(ctx, state, ui, &painter, &camera);
         paint_design(ctx, &painter, &camera);
@@ -575,6 +637,30 @@ fn paint_trail(ctx: &StudioCtx<'_>, trail: &Trail, painter: &egui::Painter, came
         painter.circle_stroke(p, TRAIL_NOW_RADIUS, Stroke::new(1.5, Color32::WHITE));
     }
 }
+
+/// Where a dragged point is in depth: a line down to the ground plane and a ring at its foot.
+fn paint_drop_line(painter: &egui::Painter, rect: Rect, camera: &Camera, world: DVec3) {
+    let foot = DVec3::new(world.x, 0.0, world.z);
+    let stroke = Stroke::new(1.0, DROP_LINE);
+    if let (Some(a), Some(b)) =
+        (view::to_screen(camera, rect, world), view::to_screen(camera, rect, foot))
+    {
+        painter.line_segment([a, b], stroke);
+    }
+    let radius = DROP_RING * (camera.eye - camera.target).length();
+    let ring: Vec<Pos2> = (0..=32)
+        .filter_map(|k| {
+            let angle = f64::from(k) * std::f64::consts::TAU / 32.0;
+            let (s, c) = angle.sin_cos();
+            view::to_screen(camera, rect, foot + radius * DVec3::new(c, 0.0, s))
+        })
+        .collect();
+    painter.add(egui::Shape::line(ring, stroke));
+}
+
+/// The drop line's colour, and its ring's radius as a share of the camera distance.
+const DROP_LINE: Color32 = Color32::from_rgb(255, 230, 120);
+pub(crate) const DROP_RING: f64 = 0.02;
 
 /// The radius of a trail tick and of the ring at the current frame (points).
 pub(crate) const TRAIL_TICK_RADIUS: f32 = 2.5;

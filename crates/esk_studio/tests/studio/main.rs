@@ -7,6 +7,7 @@
 mod testdata;
 
 mod alloc;
+mod depth;
 mod design;
 mod finish;
 mod follow;
