@@ -71,6 +71,14 @@ pub(crate) enum Action {
     ShowExport,
     /// Bakes and writes the export dialog's file on a worker.
     Export,
+    /// Shows the handles of this manipulator.
+    Activate(ManipulatorId),
+    /// Which axes the handles follow.
+    GizmoAxes(crate::gizmo::Axes),
+    /// A drag of pose mode begins: the held pose before it becomes an Undo step.
+    BeginPoseEdit,
+    /// It ended: a drag that changed nothing leaves no Undo step.
+    EndPoseEdit,
     /// Pose mode: holds a manipulator at a value.
     Hold(ManipulatorId, ManipulatorValue),
     /// Pose mode: holds a controller at a position in its set frame.

@@ -78,6 +78,7 @@ impl Studio {
                 follow: true,
                 follow_offset: None,
                 trail_frames: 30,
+                gizmo_axes: Default::default(),
             },
             recording: Recording::default(),
             posing: Posing::default(),
@@ -497,16 +498,59 @@ impl Studio {
             Action::Edit(command) => {
                 self.execute(command);
             }
-            Action::Undo => match self.session.undo() {
-                Ok(Some(label)) => self.status = format!("Undid {label}"),
-                Ok(None) => {}
-                Err(e) => self.status = format!("Undo failed: {e}"),
-            },
-            Action::Redo => match self.session.redo() {
-                Ok(Some(label)) => self.status = format!("Redid {label}"),
-                Ok(None) => {}
-                Err(e) => self.status = format!("Redo failed: {e}"),
-            },
+            Action::Undo => {
+                if self.end_drag() {
+                    return;
+                }
+                // A pose edit made since the document's last edit is undone first.
+                let edits = self.edits();
+                if self.posing.undo.last().is_some_and(|p| p.edits >= edits)
+                    && let Some(before) = self.posing.undo.pop()
+                {
+                    let now = self.posing.held(edits);
+                    self.posing.redo.push(now);
+                    self.posing.restore(before);
+                    self.status = "Undid a pose edit".into();
+                    return;
+                }
+                match self.session.undo() {
+                    Ok(Some(label)) => self.status = format!("Undid {label}"),
+                    Ok(None) => {}
+                    Err(e) => self.status = format!("Undo failed: {e}"),
+                }
+            }
+            Action::Redo => {
+                if self.end_drag() {
+                    return;
+                }
+                let edits = self.edits();
+                if self.posing.redo.last().is_some_and(|p| p.edits == edits)
+                    && let Some(after) = self.posing.redo.pop()
+                {
+                    let now = self.posing.held(edits);
+                    self.posing.undo.push(now);
+                    self.posing.restore(after);
+                    self.status = "Redid a pose edit".into();
+                    return;
+                }
+                match self.session.redo() {
+                    Ok(Some(label)) => self.status = format!("Redid {label}"),
+                    Ok(None) => {}
+                    Err(e) => self.status = format!("Redo failed: {e}"),
+                }
+            }
+            Action::Activate(id) => self.selection.manipulator = Some(id),
+            Action::GizmoAxes(axes) => self.view.gizmo_axes = axes,
+            Action::BeginPoseEdit => {
+                let now = self.posing.held(self.edits());
+                self.posing.undo.push(now);
+                self.posing.redo.clear();
+            }
+            Action::EndPoseEdit => {
+                if self.posing.undo.last() == Some(&self.posing.held(self.edits())) {
+                    self.posing.undo.pop();
+                }
+            }
             Action::Select(set) => self.selection.set = set,
             Action::Pick(id, picked) => {
                 if picked {
@@ -535,6 +579,12 @@ impl Studio {
                 }
                 if from_viewport {
                     self.panels.design.scroll_to = self.selection.joints.last().copied();
+                }
+                // A joint that carries a manipulator shows its handles.
+                if let Some(&joint) = self.selection.joints.last()
+                    && let Some(id) = ctx::manipulator_on(&self.session, joint)
+                {
+                    self.selection.manipulator = Some(id);
                 }
             }
             Action::MakeManipulators(kind) => self.make_manipulators(kind),
@@ -672,6 +722,38 @@ impl Studio {
             Action::RecoveryLater => self.document.autosave.found.clear(),
             Action::Status(status) => self.status = status,
         }
+    }
+
+    /// How deep the document's undo history is.
+    fn edits(&self) -> usize {
+        self.session.history().undo_labels().count()
+    }
+
+    /// Ends a drag in progress (Undo or Redo pressed mid-drag): a pose drag goes back to the
+    /// pose before it, a take stops and is kept, anything else is dropped. Whether there was
+    /// one.
+    fn end_drag(&mut self) -> bool {
+        let Some(grab) = self.panels.viewport.grab.take() else { return false };
+        self.panels.viewport.end_drag();
+        match grab {
+            viewport::Grab::Controller { record: true, .. } => {
+                if let Some(now) = self.clock.last_time {
+                    self.stop_take(now);
+                }
+            }
+            viewport::Grab::Controller { .. }
+            | viewport::Grab::Manipulator { .. }
+            | viewport::Grab::Gizmo(_)
+                if self.mode == Mode::Design =>
+            {
+                if let Some(before) = self.posing.undo.pop() {
+                    self.posing.restore(before);
+                }
+                self.status = "The drag was undone".into();
+            }
+            _ => self.status = "The drag was dropped".into(),
+        }
+        true
     }
 
     pub(crate) fn execute(&mut self, command: Command) -> bool {

@@ -60,11 +60,39 @@ impl StudioCtx<'_> {
         world_to_set_frame(self.session, set, world)
     }
 
+    /// The manipulator whose handles show: the one last activated, else the selected
+    /// individual set's first.
+    pub fn active_manipulator(&self) -> Option<ManipulatorId> {
+        let setup = &self.session.project().setup;
+        let chosen = self.selection.manipulator.filter(|id| setup.manipulator(*id).is_ok());
+        chosen.or_else(|| {
+            let set = setup.set(self.selected()?).ok()?;
+            match &set.kind {
+                esk_core::SetKind::Individual { manipulators } => manipulators.first().copied(),
+                esk_core::SetKind::Synchronizing { .. } => None,
+            }
+        })
+    }
+
     /// Where a manipulator's handle is: a rotating joint's bone tip (the mean of its
     /// children), else the joint, IK target or locator itself.
     pub fn handle_world(&self, id: ManipulatorId) -> Option<DVec3> {
         handle_world(self.session, id)
     }
+}
+
+/// The manipulator on `joint`: a joint manipulator of it, an IK handle ending at it, or a
+/// locator under it (in that order).
+pub(crate) fn manipulator_on(session: &Session, joint: esk_rig::JointId) -> Option<ManipulatorId> {
+    let setup = &session.project().setup;
+    let find = |wanted: fn(&ManipulatorKind, esk_rig::JointId) -> bool| {
+        setup.manipulators().find(|(_, m)| wanted(&m.kind, joint)).map(|(id, _)| id)
+    };
+    find(|k, j| matches!(k, ManipulatorKind::Joint { joint, .. } if *joint == j))
+        .or_else(|| find(|k, j| matches!(k, ManipulatorKind::Ik(ik) if ik.end == j)))
+        .or_else(|| {
+            find(|k, j| matches!(k, ManipulatorKind::Locator { parent: Some(p), .. } if *p == j))
+        })
 }
 
 /// Frames in the session's timeline (at least one).

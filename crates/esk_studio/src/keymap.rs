@@ -8,6 +8,8 @@ use crate::state::{Mode, NewManipulator};
 /// What a shortcut does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Shortcut {
+    Undo,
+    Redo,
     FrameSelection,
     Make(NewManipulator),
     SetFromSelection,
@@ -16,6 +18,8 @@ pub(crate) enum Shortcut {
 impl Shortcut {
     pub fn action(self) -> Action {
         match self {
+            Self::Undo => Action::Undo,
+            Self::Redo => Action::Redo,
             Self::FrameSelection => Action::FrameSelection,
             Self::Make(kind) => Action::MakeManipulators(kind),
             Self::SetFromSelection => Action::SetFromSelection,
@@ -27,6 +31,8 @@ impl Shortcut {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Binding {
     pub key: Key,
+    /// Ctrl (⌘ on a Mac) held.
+    pub command: bool,
     pub shift: bool,
     pub modes: &'static [Mode],
     pub shortcut: Shortcut,
@@ -40,7 +46,32 @@ const DESIGN: &[Mode] = &[Mode::Design];
 /// The keymap.
 pub(crate) const KEYMAP: &[Binding] = &[
     Binding {
+        key: Key::Z,
+        command: true,
+        shift: false,
+        modes: BOTH,
+        shortcut: Shortcut::Undo,
+        what: "undo: a pose edit first, then the document's last edit (mid-drag: the drag)",
+    },
+    Binding {
+        key: Key::Z,
+        command: true,
+        shift: true,
+        modes: BOTH,
+        shortcut: Shortcut::Redo,
+        what: "redo",
+    },
+    Binding {
+        key: Key::Y,
+        command: true,
+        shift: false,
+        modes: BOTH,
+        shortcut: Shortcut::Redo,
+        what: "redo",
+    },
+    Binding {
         key: Key::F,
+        command: false,
         shift: false,
         modes: BOTH,
         shortcut: Shortcut::FrameSelection,
@@ -48,6 +79,7 @@ pub(crate) const KEYMAP: &[Binding] = &[
     },
     Binding {
         key: Key::R,
+        command: false,
         shift: false,
         modes: DESIGN,
         shortcut: Shortcut::Make(NewManipulator::Rotate),
@@ -55,6 +87,7 @@ pub(crate) const KEYMAP: &[Binding] = &[
     },
     Binding {
         key: Key::T,
+        command: false,
         shift: false,
         modes: DESIGN,
         shortcut: Shortcut::Make(NewManipulator::RotateMove),
@@ -62,6 +95,7 @@ pub(crate) const KEYMAP: &[Binding] = &[
     },
     Binding {
         key: Key::I,
+        command: false,
         shift: false,
         modes: DESIGN,
         shortcut: Shortcut::Make(NewManipulator::Ik),
@@ -69,6 +103,7 @@ pub(crate) const KEYMAP: &[Binding] = &[
     },
     Binding {
         key: Key::S,
+        command: false,
         shift: false,
         modes: DESIGN,
         shortcut: Shortcut::SetFromSelection,
@@ -93,8 +128,11 @@ pub(crate) fn pressed(ui: &egui::Ui, mode: Mode, actions: &mut Vec<Action>) {
         return;
     }
     for binding in KEYMAP.iter().filter(|b| b.modes.contains(&mode)) {
-        let pressed =
-            ui.input(|i| i.modifiers.shift == binding.shift && i.key_pressed(binding.key));
+        let pressed = ui.input(|i| {
+            i.modifiers.command == binding.command
+                && i.modifiers.shift == binding.shift
+                && i.key_pressed(binding.key)
+        });
         if pressed {
             actions.push(binding.shortcut.action());
         }
@@ -108,10 +146,10 @@ mod tests {
     #[test]
     fn no_two_actions_share_a_key_in_a_mode() {
         for mode in [Mode::Perform, Mode::Design] {
-            let keys: Vec<(Key, bool)> = KEYMAP
+            let keys: Vec<(Key, bool, bool)> = KEYMAP
                 .iter()
                 .filter(|b| b.modes.contains(&mode))
-                .map(|b| (b.key, b.shift))
+                .map(|b| (b.key, b.command, b.shift))
                 .collect();
             for (k, key) in keys.iter().enumerate() {
                 assert!(!keys[..k].contains(key), "{key:?} is bound twice in {mode:?}");

@@ -14,6 +14,7 @@ mod clip_pose;
 mod ctx;
 mod edits;
 mod export;
+pub mod gizmo;
 mod gpu;
 mod keymap;
 mod look;

@@ -40,6 +40,8 @@ pub(crate) struct Selection {
     /// Joints selected in the viewport or the joint list, in selection order (the last is
     /// the active one).
     pub joints: Vec<JointId>,
+    /// The manipulator whose handles show (else the selected set's first).
+    pub manipulator: Option<ManipulatorId>,
 }
 
 /// How a joint pick combines with the selection.
@@ -106,6 +108,8 @@ pub(crate) struct View {
     pub follow_offset: Option<DVec3>,
     /// The selected controller's trail: frames either side of the playhead (0 = off).
     pub trail_frames: u32,
+    /// Which axes the handles follow.
+    pub gizmo_axes: crate::gizmo::Axes,
 }
 
 impl View {
@@ -132,4 +136,29 @@ pub(crate) struct Posing {
     /// Absolute controller positions in their set frames.
     pub controllers: BTreeMap<SetId, DVec3>,
     pub values: BTreeMap<ManipulatorId, ManipulatorValue>,
+    /// The held pose before each drag of pose mode (newest last), for Undo, and the poses
+    /// undone, for Redo. Undo steps back through these before the document's history.
+    pub undo: Vec<HeldPose>,
+    pub redo: Vec<HeldPose>,
+}
+
+/// What pose mode holds at one moment, and how deep the document's history was then (Undo
+/// takes whichever of a pose edit and a document edit is newer).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct HeldPose {
+    pub controllers: BTreeMap<SetId, DVec3>,
+    pub values: BTreeMap<ManipulatorId, ManipulatorValue>,
+    pub edits: usize,
+}
+
+impl Posing {
+    /// The held pose now, with the document's history `edits` deep.
+    pub fn held(&self, edits: usize) -> HeldPose {
+        HeldPose { controllers: self.controllers.clone(), values: self.values.clone(), edits }
+    }
+
+    pub fn restore(&mut self, pose: HeldPose) {
+        self.controllers = pose.controllers;
+        self.values = pose.values;
+    }
 }

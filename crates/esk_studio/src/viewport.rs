@@ -14,10 +14,13 @@ use glam::{DAffine3, DQuat, DVec2, DVec3};
 use crate::action::Action;
 use crate::body::Body;
 use crate::ctx::StudioCtx;
+use crate::gizmo::{self, Drag, Gizmo, Part, Readout};
 use crate::state::{Mode, SelectHow};
 use crate::view;
 
-/// What a press in the viewport grabbed.
+/// What a press in the viewport grabbed. One lives in the viewport at a time, so its size
+/// (a handle drag carries the handles it measures against) costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Grab {
     /// A controller; the drag stays on the view plane through where it was grabbed. `record`:
@@ -30,6 +33,8 @@ pub(crate) enum Grab {
     /// A press on no handle (design mode): a click picks the joint under it, a drag draws a
     /// box around joints. `how`: shift adds (a box) or toggles (a click).
     Joints { from: Pos2, to: Pos2, how: SelectHow },
+    /// A ring, arrow, square or centre of the active manipulator's handles (design mode).
+    Gizmo(Drag),
 }
 
 /// Depth while dragging: the wheel moves what is dragged along the view, a notch a step of
@@ -85,6 +90,9 @@ pub(crate) struct ViewportState {
     depth: Depth,
     /// Where the dragged controller or handle is (world), for its drop line.
     dragged_world: Option<DVec3>,
+    /// The handle part under the pointer, and what a handle drag shows beside it.
+    gizmo_hot: Option<Part>,
+    readout: Option<(Readout, Pos2)>,
     pub body: Option<Body>,
     /// Whether egui's wgpu renderer carries our pipelines (else the skeleton is drawn alone).
     pub gpu: bool,
@@ -158,6 +166,8 @@ impl ViewportState {
             hovered: None,
             depth: Depth::default(),
             dragged_world: None,
+            gizmo_hot: None,
+            readout: None,
             body,
             gpu: false,
             vertices: Arc::new(Vec::new()),
@@ -178,6 +188,13 @@ impl ViewportState {
 
     pub fn dragging(&self) -> bool {
         self.grab.is_some()
+    }
+
+    /// Forgets what a drag showed (the grab itself is taken by whoever ends it).
+    pub fn end_drag(&mut self) {
+        self.dragged_world = None;
+        self.readout = None;
+        self.depth = Depth::default();
     }
 
     pub fn renders_body(&self) -> bool {
@@ -260,6 +277,7 @@ pub(crate) fn input(
             i.pointer.interact_pos(),
         )
     });
+    let gizmo = active_gizmo(ctx, &camera);
     let mut just_grabbed = false;
     if let Some(at) = pointer
         && pressed
@@ -267,7 +285,7 @@ pub(crate) fn input(
         && rect.contains(at)
     {
         let shift = ui.input(|i| i.modifiers.shift);
-        state.grab = begin_grab(ctx, &camera, at, shift, actions);
+        state.grab = begin_grab(ctx, &camera, gizmo.as_ref(), at, shift, actions);
         state.depth = Depth { distance: (camera.eye - camera.target).length(), offset: 0.0 };
         just_grabbed = true;
     }
@@ -277,23 +295,40 @@ pub(crate) fn input(
         state.depth.offset += distance * (DEPTH_NOTCH * coarse + DEPTH_NOTCH_FINE * fine);
     }
     let hover = ui.input(|i| i.pointer.hover_pos()).filter(|p| rect.contains(*p));
-    state.hovered = match (ctx.mode, state.grab, hover) {
-        (Mode::Design, None, Some(at)) => {
+    let over_gizmo = gizmo.zip(hover).and_then(|(g, at)| g.hit(&camera, rect, at));
+    state.gizmo_hot = match state.grab {
+        Some(Grab::Gizmo(drag)) => Some(drag.part),
+        None => over_gizmo,
+        Some(_) => None,
+    };
+    state.hovered = match (ctx.mode, state.grab, hover, over_gizmo) {
+        (Mode::Design, None, Some(at), None) => {
             let model = &ctx.session.buffers().model_from_joint;
             view::pick_joint(&camera, rect, model, at, JOINT_PICK_PX).map(|p| p.joint)
         }
         _ => None,
     };
+    let snap = ui.input(|i| i.modifiers.ctrl || i.modifiers.command);
+    let snap_step = snap.then(|| gizmo::SNAP_SIZE * ctx.session.character().rest_extent());
     if let (Some(grab), Some(at), true) = (state.grab, pointer, down) {
         let px = DVec2::new(f64::from(at.x - rect.min.x), f64::from(at.y - rect.min.y));
         let push = camera.forward() * state.depth.offset;
-        let (grab, world) = drag_to(ctx, grab, &camera, px, push, just_grabbed, actions);
-        state.grab = Some(grab);
-        state.dragged_world = world;
+        let moved = Move { px, push, snap_step, just_grabbed };
+        let dragged = drag_to(ctx, grab, &camera, moved, actions);
+        state.grab = Some(dragged.grab);
+        state.dragged_world = dragged.world;
+        state.readout = dragged.readout.map(|r| (r, at));
     }
-    if released || (state.grab.is_some() && !down) {
+    // Focus lost or the pointer gone from the window end a drag as a release would.
+    let gone = ui.input(|i| {
+        i.raw
+            .events
+            .iter()
+            .any(|e| matches!(e, egui::Event::WindowFocused(false) | egui::Event::PointerGone))
+    });
+    if released || gone || (state.grab.is_some() && !down) {
         end_grab(ctx, state.grab.take(), actions);
-        state.dragged_world = None;
+        state.end_drag();
     }
 }
 
@@ -302,13 +337,29 @@ pub(crate) fn input(
 fn begin_grab(
     ctx: &StudioCtx<'_>,
     camera: &Camera,
+    gizmo: Option<&Gizmo>,
     at: Pos2,
     shift: bool,
     actions: &mut Vec<Action>,
 ) -> Option<Grab> {
     let design = ctx.mode == Mode::Design;
     let rect = ctx.view.rect;
+    let part = gizmo.and_then(|g| g.hit(camera, rect, at));
+    let grab_gizmo = |part: Part, actions: &mut Vec<Action>| {
+        let gizmo = gizmo?;
+        let slot = ctx.session.evaluator().manipulator_slot(gizmo.manipulator)?;
+        let base = ctx.session.buffers().values[slot];
+        let px = DVec2::new(f64::from(at.x - rect.min.x), f64::from(at.y - rect.min.y));
+        actions.push(Action::BeginPoseEdit);
+        Some(Grab::Gizmo(Drag::new(part, *gizmo, base, px)))
+    };
+    // The small targets first: a manipulator's diamond, a controller, a marker; then the
+    // handles (their rings pass through much of the view); then joints.
     if design && let Some(grab) = pick_handle(ctx, camera, at) {
+        if let Grab::Manipulator { id, .. } = grab {
+            actions.push(Action::Activate(id));
+        }
+        actions.push(Action::BeginPoseEdit);
         return Some(grab);
     }
     let worlds = view::controller_worlds(ctx.session.evaluator(), ctx.session.buffers());
@@ -317,8 +368,14 @@ fn begin_grab(
         if !design {
             return None;
         }
+        if let Some(grab) = pick_marker(ctx, camera, at) {
+            return Some(grab);
+        }
+        if let Some(part) = part {
+            return grab_gizmo(part, actions);
+        }
         let how = if shift { SelectHow::Toggle } else { SelectHow::Replace };
-        return pick_marker(ctx, camera, at).or(Some(Grab::Joints { from: at, to: at, how }));
+        return Some(Grab::Joints { from: at, to: at, how });
     };
     // Posing a synchronizing set moves its children: the selection stays on the parent.
     let posing_parent = design && setup.parent(set) == ctx.selected();
@@ -329,48 +386,77 @@ fn begin_grab(
     if record {
         actions.push(Action::StartTake { set, now: ctx.now });
     }
+    if design {
+        actions.push(Action::BeginPoseEdit);
+    }
     Some(Grab::Controller { set, grab_world, local: None, record })
 }
 
-/// The grab after the pointer moved to `px` (viewport pixels), and the world point a
-/// controller or handle is dragged to. `push` moves the drag plane along the view (the
-/// wheel's depth), so the point stays under the pointer.
+/// Where the pointer is in a frame of a drag.
+#[derive(Debug, Clone, Copy)]
+struct Move {
+    /// Viewport pixels.
+    px: DVec2,
+    /// Moves the drag plane along the view (the wheel's depth): the point stays under the
+    /// pointer.
+    push: DVec3,
+    /// Ctrl held: a move snaps to multiples of this (world units), a turn to 15°.
+    snap_step: Option<f64>,
+    just_grabbed: bool,
+}
+
+/// A grab after one frame of dragging: the grab, the world point a controller or handle is
+/// dragged to (its drop line), and what a handle drag reads.
+struct Dragged {
+    grab: Grab,
+    world: Option<DVec3>,
+    readout: Option<Readout>,
+}
+
 fn drag_to(
     ctx: &StudioCtx<'_>,
     grab: Grab,
     camera: &Camera,
-    px: DVec2,
-    push: DVec3,
-    just_grabbed: bool,
+    moved: Move,
     actions: &mut Vec<Action>,
-) -> (Grab, Option<DVec3>) {
+) -> Dragged {
+    let Move { px, push, snap_step, just_grabbed } = moved;
+    let done = |grab, world| Dragged { grab, world, readout: None };
     match grab {
+        Grab::Gizmo(mut drag) => {
+            let value = drag.value_at(camera, px, snap_step);
+            let readout = value.map(|(value, readout)| {
+                actions.push(Action::Hold(drag.gizmo.manipulator, value));
+                readout
+            });
+            Dragged { grab: Grab::Gizmo(drag), world: None, readout }
+        }
         Grab::Controller { set, grab_world, record, .. } => {
             let world = camera.unproject_on_view_plane(px, grab_world + push);
             // The press frame asks for the take: its first sample follows the request.
             if record && (just_grabbed || ctx.take_live()) {
                 actions.push(Action::RecordPointer { now: ctx.now, world });
-                return (grab, Some(world));
+                return done(grab, Some(world));
             }
             // No take after all (it could not start, or it ended): the drag poses live.
             let local = ctx.world_to_set_frame(set, world);
-            (Grab::Controller { set, grab_world, local, record: false }, Some(world))
+            done(Grab::Controller { set, grab_world, local, record: false }, Some(world))
         }
         Grab::Manipulator { id, grab_world, base } => {
             let world = camera.unproject_on_view_plane(px, grab_world + push);
             if let Some(value) = dragged_value(ctx, id, base, grab_world, world) {
                 actions.push(Action::Hold(id, value));
             }
-            (grab, Some(world))
+            done(grab, Some(world))
         }
         Grab::Marker { set, index, grab_world, .. } => {
             let world = camera.unproject_on_view_plane(px, grab_world);
             let local = ctx.world_to_set_frame(set, world);
-            (Grab::Marker { set, index, grab_world, local }, None)
+            done(Grab::Marker { set, index, grab_world, local }, None)
         }
         Grab::Joints { from, how, .. } => {
             let to = ctx.view.rect.min + egui::vec2(px.x as f32, px.y as f32);
-            (Grab::Joints { from, to, how }, None)
+            done(Grab::Joints { from, to, how }, None)
         }
     }
 }
@@ -382,8 +468,13 @@ fn end_grab(ctx: &StudioCtx<'_>, grab: Option<Grab>, actions: &mut Vec<Action>) 
         Grab::Controller { set, local: Some(local), .. } if ctx.mode == Mode::Design => {
             // Design mode keeps a dropped controller where it is, to register a marker.
             actions.push(Action::HoldController(set, local));
+            actions.push(Action::EndPoseEdit);
         }
-        Grab::Controller { .. } | Grab::Manipulator { .. } => {}
+        Grab::Controller { .. } | Grab::Manipulator { .. } | Grab::Gizmo(_) => {
+            if ctx.mode == Mode::Design {
+                actions.push(Action::EndPoseEdit);
+            }
+        }
         Grab::Marker { set, index, local: Some(position), .. } => {
             actions.push(Action::Edit(Command::MarkerMove { set, index, position }));
         }
@@ -537,6 +628,16 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
         },
     );
     paint_trail(ctx, &state.trail, &painter, &camera);
+    if let Some(gizmo) = active_gizmo(ctx, &camera) {
+        gizmo.paint(&painter, &camera, rect, state.gizmo_hot);
+    }
+    if let Some((readout, at)) = state.readout {
+        let text = match readout {
+            Readout::Degrees(degrees) => format!("{degrees:.1}°"),
+            Readout::Distance(distance) => format!("{distance:.4}"),
+        };
+        label_at(ui, "handle readout", at + egui::vec2(16.0, -24.0), &text);
+    }
     if let Some(world) = state.dragged_world {
         paint_drop_line(&painter, rect, &camera, world);
     }
@@ -589,16 +690,12 @@ fn paint_joints(
             painter.line_segment([parent, p], Stroke::new(3.0, HOVERED));
         }
         painter.circle_stroke(p, 8.0, Stroke::new(2.0, HOVERED));
-        // An area, not painted text: a label people and the test harness can read.
-        egui::Area::new(egui::Id::unique("hovered joint"))
-            .order(egui::Order::Tooltip)
-            .interactable(false)
-            .fixed_pos(p + egui::vec2(12.0, 10.0))
-            .show(ui.ctx(), |ui| {
-                egui::Frame::popup(ui.style()).show(ui, |ui| {
-                    ui.label(format!("Joint {}", skeleton.name(joint)));
-                });
-            });
+        label_at(
+            ui,
+            "hovered joint",
+            p + egui::vec2(12.0, 10.0),
+            &format!("Joint {}", skeleton.name(joint)),
+        );
     }
     if let Some(Grab::Joints { from, to, .. }) = state.grab
         && from.distance(to) >= CLICK_SLOP_PX
@@ -607,6 +704,26 @@ fn paint_joints(
         painter.rect_filled(area, 0.0, SELECTED.gamma_multiply(0.12));
         painter.rect_stroke(area, 0.0, Stroke::new(1.0, SELECTED), egui::StrokeKind::Middle);
     }
+}
+
+/// A small label over the viewport at `at`: an area, not painted text, so people and the test
+/// harness can read it.
+fn label_at(ui: &egui::Ui, id: &str, at: Pos2, text: &str) {
+    egui::Area::new(egui::Id::unique(id))
+        .order(egui::Order::Tooltip)
+        .interactable(false)
+        .fixed_pos(at)
+        .show(ui.ctx(), |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| ui.label(text));
+        });
+}
+
+/// The handles of the active manipulator, in design mode.
+fn active_gizmo(ctx: &StudioCtx<'_>, camera: &Camera) -> Option<Gizmo> {
+    if ctx.mode != Mode::Design {
+        return None;
+    }
+    Gizmo::of(ctx.session, ctx.active_manipulator()?, camera, ctx.view.gizmo_axes)
 }
 
 /// The selected controller's trail: its path as a line, a tick every

@@ -11,6 +11,7 @@ use esk_rig::{EulerOrder, JointId, Transform};
 
 use crate::action::Action;
 use crate::ctx::StudioCtx;
+use crate::gizmo::Axes;
 use crate::keymap::{self, Shortcut};
 use crate::state::{Mode, NewManipulator, SelectHow};
 
@@ -53,12 +54,28 @@ pub(crate) fn design_panel(
 ) {
     egui::Panel::right("design").resizable(true).default_size(380.0).show(ui, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
+            handle_axes(ctx, ui, actions);
             selected_set(ctx, state, ui, actions);
             ui.separator();
             egui::CollapsingHeader::new("Rig").default_open(true).show(ui, |ui| {
                 rig(ctx, state, ui, actions);
             });
         });
+    });
+}
+
+/// Which axes the handles follow, with Ctrl's snapping said.
+fn handle_axes(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Handle axes");
+        let mut axes = ctx.view.gizmo_axes;
+        ui.selectable_value(&mut axes, Axes::Local, "Local");
+        ui.selectable_value(&mut axes, Axes::Parent, "Parent");
+        ui.selectable_value(&mut axes, Axes::World, "World");
+        if axes != ctx.view.gizmo_axes {
+            actions.push(Action::GizmoAxes(axes));
+        }
+        ui.label(RichText::new("Ctrl snaps: 15°, 1 % of the size").color(Color32::from_gray(150)));
     });
 }
 
