@@ -22,6 +22,26 @@ use crate::state::{BottomPanel, Clock, Document, Posing, Recording, SelectHow, S
 use crate::view::{self, OrbitCamera};
 use crate::viewport;
 
+/// The context over a studio's fields, borrowed field by field (so the panels' state can be
+/// borrowed mutably beside it).
+macro_rules! studio_ctx {
+    ($studio:expr, $now:expr) => {
+        StudioCtx {
+            session: &$studio.session,
+            document: &$studio.document,
+            mode: $studio.mode,
+            selection: &$studio.selection,
+            clock: &$studio.clock,
+            view: &$studio.view,
+            recording: &$studio.recording,
+            posing: &$studio.posing,
+            outside: &$studio.outside,
+            status: &$studio.status,
+            now: $now,
+        }
+    };
+}
+
 /// Follow's time constant: the camera closes 63 % of the gap to the character in this long.
 const FOLLOW_SMOOTHING_S: f64 = 0.25;
 
@@ -181,6 +201,25 @@ impl Studio {
         self.view.camera()
     }
 
+    /// The handles shown on the active manipulator (design mode), where they are now.
+    pub fn gizmo(&self) -> Option<crate::gizmo::Gizmo> {
+        if self.mode != Mode::Design {
+            return None;
+        }
+        let id = self.ctx().active_manipulator()?;
+        crate::gizmo::Gizmo::of(&self.session, id, &self.view.camera(), self.view.gizmo_axes)
+    }
+
+    /// What pose mode holds: controllers (set frames) and manipulator values.
+    pub fn held(
+        &self,
+    ) -> (
+        &std::collections::BTreeMap<SetId, DVec3>,
+        &std::collections::BTreeMap<ManipulatorId, ManipulatorValue>,
+    ) {
+        (&self.posing.controllers, &self.posing.values)
+    }
+
     /// The joints selected in the viewport or the joint list, the active one last.
     pub fn selected_joints(&self) -> &[esk_rig::JointId] {
         &self.selection.joints
@@ -258,20 +297,12 @@ impl Studio {
 
     /// The frame's read-only context and the panels' own state, borrowed apart.
     fn split(&mut self, now: f64) -> (StudioCtx<'_>, &mut Panels) {
-        let ctx = StudioCtx {
-            session: &self.session,
-            document: &self.document,
-            mode: self.mode,
-            selection: &self.selection,
-            clock: &self.clock,
-            view: &self.view,
-            recording: &self.recording,
-            posing: &self.posing,
-            outside: &self.outside,
-            status: &self.status,
-            now,
-        };
-        (ctx, &mut self.panels)
+        (studio_ctx!(self, now), &mut self.panels)
+    }
+
+    /// The read-only context alone (the test API reads through it too).
+    fn ctx(&self) -> StudioCtx<'_> {
+        studio_ctx!(self, self.clock.last_time.unwrap_or(0.0))
     }
 
     /// The whole UI, one frame.

@@ -11,6 +11,7 @@ mod depth;
 mod design;
 mod finish;
 mod follow;
+mod handles;
 mod perform;
 mod pick;
 mod render;
