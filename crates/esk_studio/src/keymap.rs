@@ -158,11 +158,17 @@ mod tests {
     }
 
     #[test]
-    fn every_shortcut_has_a_key() {
+    fn a_buttons_key_is_its_shortcuts_first_binding() {
         for binding in KEYMAP {
             for mode in binding.modes {
-                assert_eq!(key_of(binding.shortcut, *mode), Some(binding.key));
+                let first = KEYMAP
+                    .iter()
+                    .find(|b| b.shortcut == binding.shortcut && b.modes.contains(mode))
+                    .map(|b| b.key);
+                assert_eq!(key_of(binding.shortcut, *mode), first);
             }
         }
+        assert_eq!(key_of(Shortcut::Make(NewManipulator::Ik), Mode::Design), Some(Key::I));
+        assert_eq!(key_of(Shortcut::Make(NewManipulator::Ik), Mode::Perform), None);
     }
 }
