@@ -207,7 +207,12 @@ impl Studio {
             return None;
         }
         let id = self.ctx().active_manipulator()?;
-        crate::gizmo::Gizmo::of(&self.session, id, &self.view.camera(), self.view.gizmo_axes)
+        crate::gizmo::Gizmo::of(&self.session, id, &self.view.camera(), self.view.gizmo_axes).ok()
+    }
+
+    /// Places the camera, as an orbit or pan would.
+    pub fn set_camera(&mut self, camera: OrbitCamera) {
+        self.apply(Action::Camera(camera));
     }
 
     /// What pose mode holds: controllers (set frames) and manipulator values.

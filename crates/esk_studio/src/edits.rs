@@ -115,7 +115,11 @@ impl Studio {
                 .execute(Command::Batch(made.into_iter().map(Command::ManipulatorAdd).collect()));
         if done {
             let setup = &self.session.project().setup;
-            self.selection.picked.extend(names.iter().filter_map(|n| setup.manipulator_by_name(n)));
+            let made: Vec<ManipulatorId> =
+                names.iter().filter_map(|n| setup.manipulator_by_name(n)).collect();
+            // The last one made shows its handles.
+            self.selection.manipulator = made.last().copied();
+            self.selection.picked.extend(made);
             self.status = format!("Made {}", names.join(", "));
         } else if names.is_empty() {
             self.status = "No manipulator made".into();

@@ -71,11 +71,29 @@ fn columns(rotation: DQuat) -> [DVec3; 3] {
     [rotation * DVec3::X, rotation * DVec3::Y, rotation * DVec3::Z]
 }
 
+/// Why a manipulator's handles cannot show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Unshown {
+    #[error("the manipulator is gone")]
+    Gone,
+    #[error("its joint is behind the camera")]
+    BehindCamera,
+    #[error("its pose is not finite")]
+    NotFinite,
+    #[error("it drives no channel")]
+    NoChannel,
+}
+
 impl Gizmo {
     /// The handles of manipulator `id` in the session's evaluated state, seen by `camera`, or
-    /// `None` when it cannot have any (a degenerate pose, a pivot behind the camera).
-    pub fn of(session: &Session, id: ManipulatorId, camera: &Camera, axes: Axes) -> Option<Self> {
-        let manipulator = session.project().setup.manipulator(id).ok()?;
+    /// why it cannot have any.
+    pub fn of(
+        session: &Session,
+        id: ManipulatorId,
+        camera: &Camera,
+        axes: Axes,
+    ) -> Result<Self, Unshown> {
+        let manipulator = session.project().setup.manipulator(id).map_err(|_| Unshown::Gone)?;
         let model = &session.buffers().model_from_joint;
         let skeleton = session.evaluator().skeleton();
         let parent_of =
@@ -89,22 +107,31 @@ impl Gizmo {
             }
             ManipulatorKind::Ik(ik) => {
                 let space = ik.space_frame(model);
-                let slot = session.evaluator().manipulator_slot(id)?;
+                let slot = session.evaluator().manipulator_slot(id).ok_or(Unshown::Gone)?;
                 let at = space.transform_point3(session.buffers().values[slot].translation);
                 let rotation = rotation_of(&space);
                 (at, rotation, rotation, space, false, true)
             }
             ManipulatorKind::Locator { parent, .. } => {
                 let space = parent.map_or(DAffine3::IDENTITY, |p| model[p.index()]);
-                let slot = session.evaluator().manipulator_slot(id)?;
+                let slot = session.evaluator().manipulator_slot(id).ok_or(Unshown::Gone)?;
                 let at = space.transform_point3(session.buffers().values[slot].translation);
                 let rotation = rotation_of(&space);
                 (at, rotation, rotation, space, false, true)
             }
         };
         let depth = (pivot - camera.eye).dot(camera.forward());
-        if !(pivot.is_finite() && depth > 1e-9) || !(rotates || moves) {
-            return None;
+        let finite =
+            pivot.is_finite() && space.is_finite() && own.is_finite() && parent.is_finite();
+        if !finite {
+            return Err(Unshown::NotFinite);
+        }
+        if !(rotates || moves) {
+            return Err(Unshown::NoChannel);
+        }
+        // A pivot at (or behind) the eye has no size on screen.
+        if depth <= 1e-6 * (camera.eye - camera.target).length() {
+            return Err(Unshown::BehindCamera);
         }
         let per_px =
             depth * 2.0 * (0.5 * camera.fov_y_deg.to_radians()).tan() / camera.viewport_px.y;
@@ -114,7 +141,7 @@ impl Gizmo {
             Axes::World => (columns(DQuat::IDENTITY), columns(DQuat::IDENTITY)),
         };
         let unit = |a: [DVec3; 3]| a.map(|v| v.normalize_or(DVec3::ZERO));
-        Some(Self {
+        Ok(Self {
             manipulator: id,
             pivot,
             ring_axes: unit(ring_axes),

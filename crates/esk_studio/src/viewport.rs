@@ -266,7 +266,6 @@ pub(crate) fn input(
     if secondary || middle || zoom {
         actions.push(Action::Camera(orbit));
     }
-    crate::keymap::pressed(ui, ctx.mode, actions);
     // A performance starts at the press and samples every frame while the button is held,
     // moving or not (egui's drag detection would start late, after a threshold).
     let (pressed, down, released, pointer) = ui.input(|i| {
@@ -330,6 +329,8 @@ pub(crate) fn input(
         end_grab(ctx, state.grab.take(), actions);
         state.end_drag();
     }
+    // Shortcuts last: an Undo mid-drag comes after this frame's drag and ends it.
+    crate::keymap::pressed(ui, ctx.mode, actions);
 }
 
 /// What a press grabs: in design mode a handle first, then a controller (drawn over the
@@ -491,6 +492,14 @@ fn end_grab(ctx: &StudioCtx<'_>, grab: Option<Grab>, actions: &mut Vec<Action>) 
                         pick.coincident
                     )));
                 }
+                let behind =
+                    model.iter().filter(|m| camera.project(m.translation).is_none()).count();
+                if pick.is_none() && behind > 0 {
+                    actions.push(Action::Status(format!(
+                        "{behind} joints are behind the camera: pick them in the joint list, or \
+                         frame the view (F)"
+                    )));
+                }
                 pick.map(|p| p.joint).into_iter().collect()
             } else {
                 let how = if how == SelectHow::Replace { how } else { SelectHow::Add };
@@ -631,6 +640,7 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
     if let Some(gizmo) = active_gizmo(ctx, &camera) {
         gizmo.paint(&painter, &camera, rect, state.gizmo_hot);
     }
+    paint_unshown(ctx, ui, &camera);
     if let Some((readout, at)) = state.readout {
         let text = match readout {
             Readout::Degrees(degrees) => format!("{degrees:.1}°"),
@@ -723,7 +733,19 @@ fn active_gizmo(ctx: &StudioCtx<'_>, camera: &Camera) -> Option<Gizmo> {
     if ctx.mode != Mode::Design {
         return None;
     }
-    Gizmo::of(ctx.session, ctx.active_manipulator()?, camera, ctx.view.gizmo_axes)
+    Gizmo::of(ctx.session, ctx.active_manipulator()?, camera, ctx.view.gizmo_axes).ok()
+}
+
+/// Says why the active manipulator shows no handles, and where to edit it instead.
+fn paint_unshown(ctx: &StudioCtx<'_>, ui: &egui::Ui, camera: &Camera) {
+    let Some(id) = ctx.active_manipulator().filter(|_| ctx.mode == Mode::Design) else { return };
+    let Err(why) = Gizmo::of(ctx.session, id, camera, ctx.view.gizmo_axes) else { return };
+    let Ok(manipulator) = ctx.session.project().setup.manipulator(id) else { return };
+    let text = format!(
+        "No handles on {}: {why}. Type its values in the set panel, or pick joints in the joint list.",
+        manipulator.name
+    );
+    label_at(ui, "unshown handles", ctx.view.rect.left_top() + egui::vec2(10.0, 10.0), &text);
 }
 
 /// The selected controller's trail: its path as a line, a tick every

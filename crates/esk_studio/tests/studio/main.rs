@@ -9,6 +9,7 @@ mod testdata;
 mod alloc;
 mod depth;
 mod design;
+mod edges;
 mod finish;
 mod follow;
 mod handles;
