@@ -643,8 +643,8 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
     paint_unshown(ctx, ui, &camera);
     if let Some((readout, at)) = state.readout {
         let text = match readout {
-            Readout::Degrees(degrees) => format!("{degrees:.1}°"),
-            Readout::Distance(distance) => format!("{distance:.4}"),
+            Readout::Degrees(degrees) => format!("turn {degrees:.1}°"),
+            Readout::Distance(distance) => format!("move {distance:.4}"),
         };
         label_at(ui, "handle readout", at + egui::vec2(16.0, -24.0), &text);
     }

@@ -134,3 +134,46 @@ fn the_selected_controllers_trail_spans_30_frames_either_side_with_ticks_every_5
         .count();
     assert_eq!(count, 0, "no trail when it is off");
 }
+
+#[test]
+fn follow_holds_still_while_a_take_is_dragged_and_catches_up_after() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Head").click();
+    harness.run_steps(1);
+    harness.get_by_label("Record").click();
+    harness.run_steps(1);
+    let ground = |h: &Harness<'_, Studio>| {
+        let model = &h.state().session().buffers().model_from_joint;
+        let mean = model.iter().map(|m| m.translation).sum::<glam::DVec3>() / model.len() as f64;
+        mean * glam::DVec3::new(1.0, 0.0, 1.0)
+    };
+    // Where a point is in the view, in half-heights from its centre (the viewport's size can
+    // change when the new layer's row appears below it).
+    let on_screen = |h: &Harness<'_, Studio>, world| {
+        let rect = h.state().viewport_rect();
+        let p = h.state().world_to_screen(world).expect("seen");
+        ((p - rect.center()) / (0.5 * rect.height())).to_pos2()
+    };
+    let head = harness.state().session().project().setup.set_by_controller("Head").expect("Head");
+    let at = harness.state().controller_screen(head).expect("on screen");
+    let start = on_screen(&harness, ground(&harness));
+    harness.hover_at(at);
+    harness.step();
+    harness.drag_at(at);
+    harness.step();
+    let held = harness.state().camera();
+    for k in 1..=45 {
+        harness.hover_at(at + egui::vec2(k as f32, 0.0));
+        harness.step();
+        let camera = harness.state().camera();
+        assert_eq!((camera.eye, camera.target), (held.eye, held.target), "still during the take");
+    }
+    let moved = on_screen(&harness, ground(&harness)).distance(start);
+    assert!(moved > 0.01, "the iguana crawled during the take ({moved} half-heights)");
+    harness.drop_at(at + egui::vec2(45.0, 0.0));
+    // Smoothed over a quarter second: three seconds bring it back.
+    harness.run_steps(90);
+    let back = on_screen(&harness, ground(&harness)).distance(start);
+    assert!(back < 1e-3, "after the take the view caught up: {back} half-heights off");
+}

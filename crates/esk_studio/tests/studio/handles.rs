@@ -133,7 +133,25 @@ fn the_local_x_ring_turns_the_joint_about_its_own_x_axis_and_ctrl_snaps_to_15_de
     let start = clear_start(&harness, &g, 0, 90.0, &avoid);
     let before = value(&harness, id).rotation;
     let path = arc(&harness, &g, 0, start, 90.0);
-    drag_through(&mut harness, &path, Modifiers::NONE);
+    // Halfway round, the turn so far shows beside the pointer.
+    harness.hover_at(path[0]);
+    harness.step();
+    harness.drag_at(path[0]);
+    harness.step();
+    for p in &path[1..=9] {
+        harness.hover_at(*p);
+        harness.step();
+    }
+    let shown = harness.get_by_label_contains("turn ").value().unwrap_or_default();
+    let degrees: f64 =
+        shown.trim_start_matches("turn ").trim_end_matches('°').parse().expect("degrees");
+    assert!((degrees - 45.0).abs() <= 1.0, "halfway the readout says {shown}");
+    for p in &path[10..] {
+        harness.hover_at(*p);
+        harness.step();
+    }
+    harness.drop_at(*path.last().expect("points"));
+    harness.run_steps(2);
     let after = value(&harness, id).rotation;
     assert!(harness.state().held().1.contains_key(&id), "the turn is held");
     // Local X, in the parent's frame, stays where it was; the turn is 90° about it.
