@@ -67,7 +67,10 @@ pub(crate) fn design_panel(
 /// Which axes the handles follow, with Ctrl's snapping said.
 fn handle_axes(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
     ui.horizontal_wrapped(|ui| {
-        ui.label("Handle axes");
+        ui.label("Handle axes").on_hover_text(
+            "Rings turn about these axes; arrows move along the value's own space unless World. \
+             Ctrl snaps turns to 15° and moves to 1 % of the character's size",
+        );
         let mut axes = ctx.view.gizmo_axes;
         ui.selectable_value(&mut axes, Axes::Local, "Local");
         ui.selectable_value(&mut axes, Axes::Parent, "Parent");
@@ -75,7 +78,6 @@ fn handle_axes(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<Action>
         if axes != ctx.view.gizmo_axes {
             actions.push(Action::GizmoAxes(axes));
         }
-        ui.label(RichText::new("Ctrl snaps: 15°, 1 % of the size").color(Color32::from_gray(150)));
     });
 }
 

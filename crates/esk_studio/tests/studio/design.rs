@@ -2,7 +2,7 @@
 //! registered with "Add marker", synchronizing sets over two sets.
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use esk_core::{MarkerOutputs, SetId, SpaceAxes};
 use esk_creatures::Creature;
 use esk_studio::{Mode, Studio, studio_for_creature};
@@ -121,9 +121,28 @@ fn a_set_made_in_pose_mode_reproduces_its_three_poses_at_its_markers() {
     }
 }
 
-/// The design screenshot comes from the render test harness; painter-only runs skip it.
+/// The design screenshot comes from the render test harness (painter-only runs skip it): the
+/// head joint picked in the joint list, its rotation rings out.
 fn save_shot_if_rendering(harness: &mut Harness<'static, Studio>) {
     if harness.state().renders_body() {
+        let joints = harness.state().session().character().skeleton.len();
+        harness.get_by_label(&format!("Joints ({joints})")).click();
+        harness.run_steps(2);
+        // The joint's row, not the manipulator's checkbox or value label of the same name.
+        let row = harness
+            .get_all_by_label("head")
+            .find(|n| {
+                let role = n.accesskit_node().role();
+                role != egui::accesskit::Role::CheckBox && role != egui::accesskit::Role::Label
+            })
+            .expect("the head joint's row");
+        row.click();
+        harness.run_steps(3);
+        let head = harness.state().session().character().skeleton.find("head").expect("head");
+        assert_eq!(harness.state().selected_joints(), &[head]);
+        harness.hover_at(egui::pos2(900.0, 150.0));
+        harness.run_steps(2);
+        assert!(harness.state().gizmo().is_some_and(|g| g.rotates), "rings on the head");
         save_shot(harness, "design");
     }
 }
