@@ -18,7 +18,9 @@ use crate::ctx::{self, StudioCtx};
 use crate::export::ExportDialog;
 use crate::panels::{self, Panels};
 pub use crate::state::Mode;
-use crate::state::{BottomPanel, Clock, Document, Posing, Recording, SelectHow, Selection, View};
+use crate::state::{
+    BottomPanel, Clock, Document, HeldPose, Posing, Recording, SelectHow, Selection, View,
+};
 use crate::view::{self, OrbitCamera};
 use crate::viewport;
 
@@ -534,47 +536,8 @@ impl Studio {
             Action::Edit(command) => {
                 self.execute(command);
             }
-            Action::Undo => {
-                if self.end_drag() {
-                    return;
-                }
-                // A pose edit made since the document's last edit is undone first.
-                let edits = self.edits();
-                if self.posing.undo.last().is_some_and(|p| p.edits >= edits)
-                    && let Some(before) = self.posing.undo.pop()
-                {
-                    let now = self.posing.held(edits);
-                    self.posing.redo.push(now);
-                    self.posing.restore(before);
-                    self.status = "Undid a pose edit".into();
-                    return;
-                }
-                match self.session.undo() {
-                    Ok(Some(label)) => self.status = format!("Undid {label}"),
-                    Ok(None) => {}
-                    Err(e) => self.status = format!("Undo failed: {e}"),
-                }
-            }
-            Action::Redo => {
-                if self.end_drag() {
-                    return;
-                }
-                let edits = self.edits();
-                if self.posing.redo.last().is_some_and(|p| p.edits == edits)
-                    && let Some(after) = self.posing.redo.pop()
-                {
-                    let now = self.posing.held(edits);
-                    self.posing.undo.push(now);
-                    self.posing.restore(after);
-                    self.status = "Redid a pose edit".into();
-                    return;
-                }
-                match self.session.redo() {
-                    Ok(Some(label)) => self.status = format!("Redid {label}"),
-                    Ok(None) => {}
-                    Err(e) => self.status = format!("Redo failed: {e}"),
-                }
-            }
+            Action::Undo => self.undo_or_redo(true),
+            Action::Redo => self.undo_or_redo(false),
             Action::Activate(id) => self.selection.manipulator = Some(id),
             Action::GizmoAxes(axes) => self.view.gizmo_axes = axes,
             Action::BeginPoseEdit => {
@@ -757,6 +720,40 @@ impl Studio {
             }
             Action::RecoveryLater => self.document.autosave.found.clear(),
             Action::Status(status) => self.status = status,
+        }
+    }
+
+    /// Undo (or Redo): mid-drag it ends the drag; else a pose edit newer than the document's
+    /// last edit goes first, then the document's history.
+    fn undo_or_redo(&mut self, undo: bool) {
+        if self.end_drag() {
+            return;
+        }
+        let edits = self.edits();
+        let (from, to) = if undo {
+            (&mut self.posing.undo, &mut self.posing.redo)
+        } else {
+            (&mut self.posing.redo, &mut self.posing.undo)
+        };
+        // An undone pose edit is redone only where it was made, in the document's history.
+        let newer =
+            from.last().is_some_and(|p| if undo { p.edits >= edits } else { p.edits == edits });
+        if newer && let Some(pose) = from.pop() {
+            let now = HeldPose {
+                controllers: std::mem::replace(&mut self.posing.controllers, pose.controllers),
+                values: std::mem::replace(&mut self.posing.values, pose.values),
+                edits,
+            };
+            to.push(now);
+            self.status = if undo { "Undid a pose edit" } else { "Redid a pose edit" }.into();
+            return;
+        }
+        let (done, result) =
+            if undo { ("Undid", self.session.undo()) } else { ("Redid", self.session.redo()) };
+        match result {
+            Ok(Some(label)) => self.status = format!("{done} {label}"),
+            Ok(None) => {}
+            Err(e) => self.status = format!("{} failed: {e}", if undo { "Undo" } else { "Redo" }),
         }
     }
 

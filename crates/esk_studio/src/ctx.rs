@@ -95,6 +95,19 @@ pub(crate) fn manipulator_on(session: &Session, joint: esk_rig::JointId) -> Opti
         })
 }
 
+/// Evaluation buffers of a panel's own, made again after any edit (a setup edit recompiles the
+/// evaluator, and its buffers' shape goes with it), keyed by the session's revision.
+pub(crate) fn own_buffers<'a>(
+    buffers: &'a mut Option<(u64, esk_core::EvalBuffers)>,
+    session: &Session,
+) -> &'a mut esk_core::EvalBuffers {
+    let revision = session.revision();
+    if buffers.as_ref().is_none_or(|(at, _)| *at != revision) {
+        *buffers = Some((revision, session.evaluator().buffers()));
+    }
+    &mut buffers.as_mut().expect("made above").1
+}
+
 /// Frames in the session's timeline (at least one).
 pub(crate) fn frames(session: &Session) -> f64 {
     f64::from(session.project().performance.timeline.frames.max(1))

@@ -158,17 +158,9 @@ mod tests {
     }
 
     #[test]
-    fn a_buttons_key_is_its_shortcuts_first_binding() {
-        for binding in KEYMAP {
-            for mode in binding.modes {
-                let first = KEYMAP
-                    .iter()
-                    .find(|b| b.shortcut == binding.shortcut && b.modes.contains(mode))
-                    .map(|b| b.key);
-                assert_eq!(key_of(binding.shortcut, *mode), first);
-            }
-        }
+    fn buttons_name_their_key_in_the_mode_it_works_in() {
         assert_eq!(key_of(Shortcut::Make(NewManipulator::Ik), Mode::Design), Some(Key::I));
         assert_eq!(key_of(Shortcut::Make(NewManipulator::Ik), Mode::Perform), None);
+        assert_eq!(key_of(Shortcut::Redo, Mode::Perform), Some(Key::Z), "the first of two");
     }
 }

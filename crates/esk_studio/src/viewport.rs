@@ -101,6 +101,8 @@ pub(crate) struct ViewportState {
     /// The onion skin's evaluated poses, nearest first, and their input buffer.
     ghost_poses: Vec<EvalBuffers>,
     ghost_input: Vec<DVec3>,
+    /// The session revision the ghost buffers were made for.
+    ghost_revision: Option<u64>,
     trail: Trail,
 }
 
@@ -113,7 +115,7 @@ struct Trail {
     /// (frame, world position) for every frame of the window.
     points: Vec<(i64, DVec3)>,
     input: Vec<DVec3>,
-    buffers: Option<EvalBuffers>,
+    buffers: Option<(u64, EvalBuffers)>,
 }
 
 impl Trail {
@@ -135,15 +137,7 @@ impl Trail {
         self.points.clear();
         let evaluator = ctx.session.evaluator();
         let Some(slot) = evaluator.slot(set) else { return };
-        let sized = self.buffers.as_ref().is_some_and(|b| {
-            b.controllers.len() == evaluator.set_ids().len()
-                && b.model_from_joint.len() == evaluator.skeleton().len()
-                && b.values.len() == evaluator.buffers().values.len()
-        });
-        if !sized {
-            self.buffers = Some(evaluator.buffers());
-        }
-        let buffers = self.buffers.as_mut().expect("sized above");
+        let buffers = crate::ctx::own_buffers(&mut self.buffers, ctx.session);
         self.input.resize(evaluator.set_ids().len(), DVec3::ZERO);
         for frame in first..=end {
             ctx.session.evaluate_into(frame as f64, &mut self.input, buffers);
@@ -174,6 +168,7 @@ impl ViewportState {
             indices,
             ghost_poses: Vec::new(),
             ghost_input: Vec::new(),
+            ghost_revision: None,
             trail: Trail::default(),
         }
     }
@@ -213,12 +208,13 @@ impl ViewportState {
         if count == 0 {
             return;
         }
-        // Buffers and input sized for this evaluator (a setup edit recompiles it).
-        let sized = |b: &EvalBuffers| {
-            b.controllers.len() == evaluator.set_ids().len()
-                && b.model_from_joint.len() == evaluator.skeleton().len()
-        };
-        self.ghost_poses.retain(sized);
+        // Buffers made again after an edit: a setup edit recompiles the evaluator, and the
+        // buffers' shape (IK scratch included) goes with it.
+        let revision = ctx.session.revision();
+        if self.ghost_revision != Some(revision) {
+            self.ghost_poses.clear();
+            self.ghost_revision = Some(revision);
+        }
         self.ghost_poses.resize_with(count, || evaluator.buffers());
         self.ghost_input.resize(evaluator.set_ids().len(), DVec3::ZERO);
         for (k, buffers) in self.ghost_poses.iter_mut().enumerate() {

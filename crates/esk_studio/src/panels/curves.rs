@@ -16,7 +16,7 @@ pub(crate) struct CurvesState {
     cache: Option<Sampled>,
     /// The sampler's own evaluation buffers (the session's hold what the viewport shows).
     input: Vec<DVec3>,
-    buffers: Option<EvalBuffers>,
+    buffers: Option<(u64, EvalBuffers)>,
     /// A key being dragged: layer, key index, axis, and where it is now (frame, value).
     drag: Option<(LayerId, usize, usize, PlotPoint)>,
     /// Where each key's dot was drawn last frame: layer, key index, axis, screen point.
@@ -96,15 +96,7 @@ impl CurvesState {
         }
         outputs.extend(channels.iter().map(|(n, _)| (n.clone(), Vec::with_capacity(frames))));
         // Buffers sized for this evaluator (a setup edit recompiles it).
-        let sized = self.buffers.as_ref().is_some_and(|b| {
-            b.controllers.len() == evaluator.set_ids().len()
-                && b.model_from_joint.len() == evaluator.skeleton().len()
-                && b.values.len() == evaluator.buffers().values.len()
-        });
-        if !sized {
-            self.buffers = Some(evaluator.buffers());
-        }
-        let buffers = self.buffers.as_mut().expect("sized above");
+        let buffers = crate::ctx::own_buffers(&mut self.buffers, ctx.session);
         self.input.resize(evaluator.set_ids().len(), DVec3::ZERO);
         for frame in 0..frames {
             ctx.session.evaluate_into(frame as f64, &mut self.input, buffers);

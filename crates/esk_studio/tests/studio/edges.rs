@@ -118,15 +118,7 @@ fn a_straight_chain_takes_an_ik_handle_and_its_arrows_keep_the_pose_finite() {
 
 #[test]
 fn a_camera_inside_the_character_says_where_its_handles_went() {
-    let mut harness =
-        with_studio(studio_for_creature(esk_creatures::Creature::Iguana).expect("iguana"));
-    harness.run_steps(2);
-    harness.get_by_label("Design").click();
-    harness.run_steps(2);
-    harness.get_by_label("head").click();
-    harness.run_steps(1);
-    harness.get_by_label("Create set").click();
-    harness.run_steps(3);
+    let mut harness = head_set();
     assert!(harness.state().gizmo().is_some(), "handles on head");
     // The eye inside the head, looking back along the body.
     let head = {
@@ -149,6 +141,20 @@ fn a_camera_inside_the_character_says_where_its_handles_went() {
     assert!(finite_pose(&harness));
     let status = harness.state().status();
     assert!(status.contains("behind the camera"), "{status}");
+}
+
+/// The blank iguana in Design mode with a set over its head joint (its handles show).
+fn head_set() -> Harness<'static, Studio> {
+    let mut harness =
+        with_studio(studio_for_creature(esk_creatures::Creature::Iguana).expect("iguana"));
+    harness.run_steps(2);
+    harness.get_by_label("Design").click();
+    harness.run_steps(2);
+    harness.get_by_label("head").click();
+    harness.run_steps(1);
+    harness.get_by_label("Create set").click();
+    harness.run_steps(3);
+    harness
 }
 
 /// The demo with Tail's controller grabbed and moved, recording when `record`.
@@ -202,15 +208,7 @@ fn undo_mid_drag_ends_the_drag_a_take_kept_a_pose_drag_dropped() {
     assert!(harness.state().session().recorder().take().is_none());
     assert_eq!(harness.state().session().history().undo_labels().count(), edits + 1);
     // Pose mode: ctrl+Z mid-drag puts the held pose back as it was; no edit.
-    let mut harness =
-        with_studio(studio_for_creature(esk_creatures::Creature::Iguana).expect("iguana"));
-    harness.run_steps(2);
-    harness.get_by_label("Design").click();
-    harness.run_steps(2);
-    harness.get_by_label("head").click();
-    harness.run_steps(1);
-    harness.get_by_label("Create set").click();
-    harness.run_steps(3);
+    let mut harness = head_set();
     let head = harness.state().session().project().setup.manipulator_by_name("head").expect("head");
     let document = esk_io::project::to_json(harness.state().session().project());
     let at = harness.state().handle_screen(head).expect("the head's handle");

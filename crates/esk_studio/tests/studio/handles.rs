@@ -263,27 +263,37 @@ fn the_view_ring_turns_about_the_view_and_the_trackball_about_the_screen_axes() 
     assert!(axis.dot(up) > 0.9999, "a drag to the right turns about the screen's up: {axis}");
 }
 
+/// A press on arrow `axis` where nothing else is near, then `steps` moves of 5 points along it
+/// on screen.
+fn along_arrow(
+    harness: &Harness<'_, Studio>,
+    set: SetId,
+    id: ManipulatorId,
+    axis: usize,
+    steps: usize,
+) -> Vec<Pos2> {
+    let g = gizmo(harness);
+    let avoid = other_targets(harness, set, id);
+    let along = |t: f64| g.pivot + g.move_axes[axis] * (t * g.radius);
+    let room = |t: f64| {
+        let p = screen(harness, along(t));
+        avoid.iter().map(|q| p.distance(*q)).fold(f32::MAX, f32::min)
+    };
+    let t = [0.4, 0.55, 0.7, 0.85, 1.0]
+        .into_iter()
+        .max_by(|a, b| room(*a).total_cmp(&room(*b)))
+        .expect("points");
+    let (from, ahead) = (screen(harness, along(t)), screen(harness, along(t + 0.1)));
+    let direction = (ahead - from).normalized();
+    (0..=steps).map(|k| from + direction * (5.0 * k as f32)).collect()
+}
+
 #[test]
 fn the_y_arrow_moves_an_ik_target_along_y_only_the_xz_square_keeps_y_and_ctrl_snaps_1_percent() {
     let (mut harness, set, id) = posing("l_front_leg_ik");
     let g = gizmo(&harness);
     assert!(g.moves && !g.rotates, "an IK target's handles move it");
-    let avoid = other_targets(&harness, set, id);
-    // Press on the Y arrow where nothing else is near, drag 30 points along it on screen.
-    let along = |t: f64| g.pivot + g.move_axes[1] * (t * g.radius);
-    let t = [0.4, 0.55, 0.7, 0.85, 1.0]
-        .into_iter()
-        .max_by(|a, b| {
-            let room = |t: f64| {
-                let p = screen(&harness, along(t));
-                avoid.iter().map(|q| p.distance(*q)).fold(f32::MAX, f32::min)
-            };
-            room(*a).total_cmp(&room(*b))
-        })
-        .expect("points");
-    let (from, ahead) = (screen(&harness, along(t)), screen(&harness, along(t + 0.1)));
-    let direction = (ahead - from).normalized();
-    let path: Vec<Pos2> = (0..=6).map(|k| from + direction * (5.0 * k as f32)).collect();
+    let path = along_arrow(&harness, set, id, 1, 6);
     let before = value(&harness, id).translation;
     drag_through(&mut harness, &path, Modifiers::NONE);
     let after = value(&harness, id).translation;
@@ -294,22 +304,7 @@ fn the_y_arrow_moves_an_ik_target_along_y_only_the_xz_square_keeps_y_and_ctrl_sn
     );
     // The X arrow with ctrl: tx moves by whole hundredths of the iguana's size.
     let size = harness.state().session().character().rest_extent();
-    let g = gizmo(&harness);
-    let along = |t: f64| g.pivot + g.move_axes[0] * (t * g.radius);
-    let avoid = other_targets(&harness, set, id);
-    let t = [0.4, 0.55, 0.7, 0.85, 1.0]
-        .into_iter()
-        .max_by(|a, b| {
-            let room = |t: f64| {
-                let p = screen(&harness, along(t));
-                avoid.iter().map(|q| p.distance(*q)).fold(f32::MAX, f32::min)
-            };
-            room(*a).total_cmp(&room(*b))
-        })
-        .expect("points");
-    let (from, ahead) = (screen(&harness, along(t)), screen(&harness, along(t + 0.1)));
-    let direction = (ahead - from).normalized();
-    let path: Vec<Pos2> = (0..=8).map(|k| from + direction * (5.0 * k as f32)).collect();
+    let path = along_arrow(&harness, set, id, 0, 8);
     drag_through(&mut harness, &path, Modifiers::CTRL);
     let snapped = value(&harness, id).translation;
     let steps = (snapped.x - after.x) / (0.01 * size);
