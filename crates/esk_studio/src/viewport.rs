@@ -253,7 +253,10 @@ pub(crate) fn input(
         orbit.pan(response.drag_delta(), rect.height());
     }
     let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-    let holding = matches!(state.grab, Some(Grab::Controller { .. } | Grab::Manipulator { .. }));
+    let holding = matches!(
+        state.grab,
+        Some(Grab::Controller { .. } | Grab::Manipulator { .. } | Grab::Gizmo(_))
+    );
     // While a controller or handle is held the wheel is its depth, not the camera's zoom.
     let zoom = response.hovered() && scroll != 0.0 && !holding;
     if zoom {
