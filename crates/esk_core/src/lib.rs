@@ -24,6 +24,7 @@ pub mod reduce;
 pub mod rotation;
 pub mod session;
 mod setup;
+pub mod suggest;
 
 pub use camera::Camera;
 pub use character::Character;

@@ -361,6 +361,40 @@ impl GltfScene {
             .expect("the reader checked the node tree: a non-empty forest of finite transforms")
     }
 
+    /// The skins' bind pose over [`Self::skeleton`]'s joints (which it orders depth-first, not
+    /// by file index), for measuring the rig (a rest pose can be posed asymmetrically): a skin
+    /// joint's `model_from_joint` is its skinned mesh node's rest transform times its inverse
+    /// bind matrix's inverse (the first skin holding it wins); every other node keeps
+    /// `rest_model`. With it, which joints are skin joints. `None` for a file without skins.
+    pub fn bind_pose(
+        &self,
+        skeleton: &Skeleton,
+        rest_model: &[DAffine3],
+    ) -> Option<(Vec<DAffine3>, Vec<bool>)> {
+        if self.skins.is_empty() || rest_model.len() != skeleton.len() {
+            return None;
+        }
+        let names = self.unique_names();
+        let joint_of =
+            |node: usize| names.get(node).and_then(|n| skeleton.find(n)).map(|j| j.index());
+        let mut pose = rest_model.to_vec();
+        let mut joints = vec![false; skeleton.len()];
+        for (s, skin) in self.skins.iter().enumerate() {
+            // The mesh node this skin deforms (bind poses are in its space).
+            let mesh = self.nodes.iter().position(|n| n.skin == Some(s)).and_then(joint_of);
+            let mesh_world = mesh.map_or(DAffine3::IDENTITY, |m| rest_model[m]);
+            for (node, inverse_bind) in skin.joints.iter().zip(&skin.inverse_bind) {
+                let Some(joint) = joint_of(*node) else { continue };
+                let bind = mesh_world * inverse_bind.inverse();
+                if !joints[joint] && bind.is_finite() {
+                    pose[joint] = bind;
+                    joints[joint] = true;
+                }
+            }
+        }
+        Some((pose, joints))
+    }
+
     /// Node names made unique (a repeated name gets `#<file index>`), by file index: the
     /// names [`Self::skeleton`] uses.
     pub fn unique_names(&self) -> Vec<String> {

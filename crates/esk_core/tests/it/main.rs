@@ -11,6 +11,7 @@ mod recorder;
 mod reduce;
 mod rotations;
 mod setup_edits;
+mod suggest;
 
 use esk_core::{EvalBuffers, Evaluator};
 use esk_rig::rotation_angle_between;

@@ -10,3 +10,4 @@ mod gltf;
 mod hierarchy;
 mod messages;
 mod project;
+mod suggest;

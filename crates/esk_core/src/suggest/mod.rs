@@ -1,0 +1,10 @@
+//! A setup proposed from a skeleton alone: which joints mirror which ([`symmetry`]: by the side
+//! words in their names, else by the geometry of the pose), and from that the limbs, spine,
+//! tails and fins a person would make manipulators and sets of. Recomputed when needed, never
+//! saved in a project.
+
+pub mod symmetry;
+
+pub use symmetry::{
+    Mirror, Plane, Rig, Side, mirror_plane, pairs_by_name, plane_of_pairs, side_of, swap_side,
+};

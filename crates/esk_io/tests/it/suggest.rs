@@ -1,0 +1,160 @@
+//! Symmetry on real rigs: the Fox and RobotExpressive pair by name (the pairs written by hand
+//! from the files' node names), CesiumMan's `nodeN` joints by geometry (its pairs by node index,
+//! read off its bind pose by hand); renamed to `n0…nK`, the named rigs give the same pairs and a
+//! plane within 1° and 1 % of their size from geometry alone. Measured on the skins' bind pose.
+
+use esk_core::Character;
+use esk_core::suggest::symmetry::pose_size;
+use esk_core::suggest::{Rig, mirror_plane, pairs_by_name, plane_of_pairs};
+use esk_io::GltfScene;
+use esk_rig::{JointId, Skeleton, SkeletonBuilder};
+
+/// A data file's node tree, its bind pose and which nodes are skin joints.
+fn rig(file: &str) -> Option<(Skeleton, Vec<glam::DAffine3>, Vec<bool>)> {
+    let data = crate::testdata::data_dir("suggestions on real rigs")?;
+    let scene = GltfScene::read(&data.join("gltf").join(file)).expect("reads");
+    let character = Character::new(file, scene.skeleton());
+    let (pose, joints) =
+        scene.bind_pose(&character.skeleton, &character.rest_model).expect("skinned");
+    Some((character.skeleton, pose, joints))
+}
+
+fn named(skeleton: &Skeleton, pairs: &[(JointId, JointId)]) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = pairs
+        .iter()
+        .map(|(a, b)| {
+            let (a, b) = (skeleton.name(*a).to_owned(), skeleton.name(*b).to_owned());
+            if a < b { (a, b) } else { (b, a) }
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// The skeleton with its nodes named `n<index>`, and the map back to the old names.
+fn anonymous(skeleton: &Skeleton) -> Skeleton {
+    let mut builder = SkeletonBuilder::new();
+    let name = |j: JointId| format!("n{}", j.0);
+    for j in skeleton.joints() {
+        let parent = skeleton.parent(j).map(name);
+        builder.joint(&name(j), parent.as_deref(), skeleton.rest()[j.index()]);
+    }
+    builder.build().expect("renamed")
+}
+
+/// Pairs as sorted (lower, higher) joint indices.
+fn by_index(pairs: &[(JointId, JointId)]) -> Vec<(u32, u32)> {
+    let mut out: Vec<(u32, u32)> =
+        pairs.iter().map(|(x, y)| (x.0.min(y.0), x.0.max(y.0))).collect();
+    out.sort_unstable();
+    out
+}
+
+fn pairs_of(list: &[(&str, &str)]) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> =
+        list.iter()
+            .map(|(a, b)| {
+                if a < b { (a.to_string(), b.to_string()) } else { (b.to_string(), a.to_string()) }
+            })
+            .collect();
+    out.sort();
+    out
+}
+
+fn check_named(file: &str, expected: &[(&str, &str)]) {
+    let Some((skeleton, pose, joints)) = rig(file) else { return };
+    let rig = Rig { skeleton: &skeleton, pose: &pose, joints: joints.clone() };
+    let by_name = pairs_by_name(&rig);
+    assert_eq!(named(&skeleton, &by_name), pairs_of(expected), "{file}: pairs by name");
+    let size = pose_size(&pose);
+    let named_plane = plane_of_pairs(&rig, &by_name).expect("a plane");
+    // Renamed: the same pairs and plane from geometry.
+    let renamed = anonymous(&skeleton);
+    let anonymous_rig = Rig { skeleton: &renamed, pose: &pose, joints };
+    assert!(pairs_by_name(&anonymous_rig).is_empty());
+    let mirror = mirror_plane(&anonymous_rig).expect("a mirror plane");
+    let (a, b) = (by_index(&mirror.pairs), by_index(&by_name));
+    assert_eq!(a, b, "{file}: geometry pairs what the names pair");
+    let angle = mirror.plane.angle_to(&named_plane.plane).to_degrees();
+    let offset = (mirror.plane.point - named_plane.plane.point).dot(named_plane.plane.normal).abs();
+    println!(
+        "{file}: {} pairs; plane {:.3}° and {:.4} of size from the names'; residual {:.4} of size",
+        a.len(),
+        angle,
+        offset / size,
+        mirror.residual / size
+    );
+    assert!(angle < 1.0, "{file}: planes {angle}° apart");
+    assert!(offset < 0.01 * size, "{file}: planes {offset} apart");
+}
+
+#[test]
+fn the_fox_pairs_its_legs_by_name_and_by_geometry() {
+    check_named(
+        "Fox.glb",
+        &[
+            ("b_LeftUpperArm_09", "b_RightUpperArm_06"),
+            ("b_LeftForeArm_010", "b_RightForeArm_07"),
+            ("b_LeftHand_011", "b_RightHand_08"),
+            ("b_LeftLeg01_015", "b_RightLeg01_019"),
+            ("b_LeftLeg02_016", "b_RightLeg02_020"),
+            ("b_LeftFoot01_017", "b_RightFoot01_021"),
+            ("b_LeftFoot02_018", "b_RightFoot02_022"),
+        ],
+    );
+}
+
+#[test]
+fn robot_expressive_pairs_its_limbs_fingers_and_ik_bones() {
+    let sides = [
+        "Foot",
+        "PoleTarget",
+        "Shoulder",
+        "UpperArm",
+        "LowerArm",
+        "Palm1",
+        "Palm2",
+        "Palm3",
+        "Index",
+        "Index2",
+        "Middle1",
+        "Middle2",
+        "Ring1",
+        "Ring2",
+        "Thumb",
+        "Thumb2",
+        "UpperLeg",
+        "LowerLeg",
+    ];
+    let names: Vec<(String, String)> =
+        sides.iter().map(|s| (format!("{s}.L"), format!("{s}.R"))).collect();
+    let pairs: Vec<(&str, &str)> = names.iter().map(|(l, r)| (l.as_str(), r.as_str())).collect();
+    check_named("RobotExpressive.glb", &pairs);
+}
+
+#[test]
+fn cesium_mans_unnamed_joints_pair_by_geometry() {
+    let Some((skeleton, pose, joints)) = rig("CesiumMan.glb") else { return };
+    let rig = Rig { skeleton: &skeleton, pose: &pose, joints };
+    assert!(pairs_by_name(&rig).is_empty(), "its nodes have no names");
+    let mirror = mirror_plane(&rig).expect("a plane");
+    // Read off the bind pose by hand: the legs (file nodes 3–6 and 7–10) and arms (13–15 and
+    // 16–18) mirror across y ≈ 0.005 in the mesh's z-up space.
+    let expected = pairs_of(&[
+        ("node3", "node7"),
+        ("node4", "node8"),
+        ("node5", "node9"),
+        ("node6", "node10"),
+        ("node13", "node16"),
+        ("node14", "node17"),
+        ("node15", "node18"),
+    ]);
+    assert_eq!(named(&skeleton, &mirror.pairs), expected);
+    let size = pose_size(&pose);
+    println!(
+        "CesiumMan: residual {:.4} of size, normal {}",
+        mirror.residual / size,
+        mirror.plane.normal
+    );
+    assert!(mirror.residual < 0.02 * size);
+}
