@@ -12,6 +12,7 @@ mod plot_cmd;
 mod project_cmd;
 mod record;
 mod setup_cmd;
+mod suggest_cmd;
 
 use std::process::ExitCode;
 
@@ -51,6 +52,8 @@ enum Command {
     Layers(layers::LayersArgs),
     /// List a project's sets and manipulators, or remove a manipulator.
     Setup(setup_cmd::SetupArgs),
+    /// Propose a setup from a character's skeleton: mirror pairs, manipulators and sets.
+    Suggest(suggest_cmd::SuggestArgs),
     /// Fold takes journaled before a crash into a project and save it.
     Recover(project_cmd::RecoverArgs),
     /// The interactive editor: perform layers, design sets in pose mode, key curves, export.
@@ -92,6 +95,7 @@ fn main() -> ExitCode {
         Command::Layers(args) => ("layers", layers::run(args)),
         Command::Recover(args) => ("recover", project_cmd::recover(args)),
         Command::Setup(args) => ("setup", setup_cmd::run(args)),
+        Command::Suggest(args) => ("suggest", suggest_cmd::run(args)),
         Command::Studio { file } => ("studio", studio(file.as_deref())),
     };
     // Every error is reported once, here, with its causes.

@@ -7,6 +7,7 @@ mod bake;
 mod corpus;
 mod imitate;
 mod record;
+mod suggest;
 
 use std::process::Command;
 

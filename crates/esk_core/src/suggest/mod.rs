@@ -3,8 +3,12 @@
 //! tails and fins a person would make manipulators and sets of. Recomputed when needed, never
 //! saved in a project.
 
+pub mod proposal;
 pub mod symmetry;
 
+pub use proposal::{
+    MirrorReport, ProposedManipulator, ProposedMembers, ProposedSet, Suggestion, set_name, suggest,
+};
 pub use symmetry::{
     Mirror, Plane, Rig, Side, mirror_plane, pairs_by_name, plane_of_pairs, side_of, swap_side,
 };

@@ -99,3 +99,201 @@ fn a_lopsided_rig_has_no_mirror_plane_that_pairs_everything() {
     let mirror = mirror_plane(&Rig::new(&character.skeleton, &character.rest_model));
     assert!(mirror.as_ref().is_none_or(|m| m.pairs.is_empty()), "{mirror:?}");
 }
+
+/// IK handles (start, end) and joint manipulators a proposal holds, by joint name.
+fn proposed(
+    skeleton: &Skeleton,
+    suggestion: &esk_core::suggest::Suggestion,
+) -> (Vec<(String, String)>, Vec<String>) {
+    let name = |j: esk_rig::JointId| skeleton.name(j).to_owned();
+    let mut iks = Vec::new();
+    let mut joints = Vec::new();
+    for p in &suggestion.manipulators {
+        match p.manipulator.kind {
+            esk_core::ManipulatorKind::Ik(ik) => iks.push((name(ik.start), name(ik.end))),
+            esk_core::ManipulatorKind::Joint { joint, .. } => joints.push(name(joint)),
+            esk_core::ManipulatorKind::Locator { .. } => {}
+        }
+    }
+    iks.sort();
+    joints.sort();
+    (iks, joints)
+}
+
+fn owned(list: &[&str]) -> Vec<String> {
+    let mut out: Vec<String> = list.iter().map(|s| s.to_string()).collect();
+    out.sort();
+    out
+}
+
+fn both(list: &[(&str, &str)]) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for (a, b) in list {
+        out.push((format!("l_{a}"), format!("l_{b}")));
+        out.push((format!("r_{a}"), format!("r_{b}")));
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn the_creatures_proposals_are_what_their_builders_made_by_hand() {
+    // (creature, limb IK (start, end) per side, tails' IK, joint manipulators, sets)
+    let humanoid = (
+        Creature::Humanoid,
+        both(&[("upperarm", "hand"), ("thigh", "foot")]),
+        vec![],
+        owned(&["hips", "l_clavicle", "r_clavicle", "spine", "chest", "neck", "head"]),
+        owned(&[
+            "Global",
+            "L hand",
+            "R hand",
+            "Hand pair",
+            "L foot",
+            "R foot",
+            "Foot pair",
+            "Spine",
+            "Head",
+        ]),
+    );
+    let iguana = (
+        Creature::Iguana,
+        both(&[("upperarm", "hand"), ("thigh", "foot")]),
+        vec![("tail1".to_owned(), "tail7".to_owned())],
+        owned(&["pelvis", "spine2", "spine3", "spine4", "head", "jaw", "dewlap"]),
+        owned(&[
+            "Global",
+            "L hand",
+            "R hand",
+            "Hand pair",
+            "L foot",
+            "R foot",
+            "Foot pair",
+            "Spine",
+            "Head",
+            "Tail",
+            "Jaw",
+            "Dewlap",
+        ]),
+    );
+    let fish = (
+        Creature::Fish,
+        vec![],
+        vec![("spine1".to_owned(), "tail_fin".to_owned())],
+        owned(&["body", "l_pectoral_fin", "r_pectoral_fin", "head", "dorsal_fin"]),
+        owned(&[
+            "Global",
+            "L pectoral fin",
+            "R pectoral fin",
+            "Pectoral fin pair",
+            "Head",
+            "Tail",
+            "Dorsal fin",
+        ]),
+    );
+    for (creature, limbs, tails, joints, sets) in [humanoid, iguana, fish] {
+        let character = creature.build().character;
+        let rig = Rig::new(&character.skeleton, &character.rest_model);
+        let suggestion = esk_core::suggest::suggest(&rig, &esk_core::Setup::new());
+        let (iks, got_joints) = proposed(&character.skeleton, &suggestion);
+        let mut wanted = limbs.clone();
+        wanted.extend(tails.clone());
+        wanted.sort();
+        assert_eq!(iks, wanted, "{creature:?}: IK handles ({:?})", suggestion.reasons);
+        assert_eq!(got_joints, joints, "{creature:?}: joint manipulators");
+        let mut names: Vec<String> = suggestion.sets.iter().map(|s| s.name.clone()).collect();
+        names.sort();
+        assert_eq!(names, sets, "{creature:?}: sets");
+        // Legs end on the ground: their targets are planted.
+        for p in &suggestion.manipulators {
+            if let esk_core::ManipulatorKind::Ik(ik) = p.manipulator.kind
+                && character.skeleton.name(ik.end).ends_with("foot")
+            {
+                assert_eq!(ik.axes, esk_core::SpaceAxes::Model, "{}: planted", p.manipulator.name);
+            }
+        }
+        // Every item says why.
+        assert!(suggestion.manipulators.iter().all(|p| !p.reason.is_empty()));
+        assert!(suggestion.sets.iter().all(|s| !s.reason.is_empty()));
+    }
+}
+
+#[test]
+fn a_blank_creature_is_proposed_only_what_its_manipulators_do_not_drive() {
+    let built = Creature::Iguana.build();
+    let mut setup = esk_core::Setup::new();
+    for m in built.manipulators {
+        setup.manipulator_add(&built.character.skeleton, m).expect("default manipulators");
+    }
+    let rig = Rig::new(&built.character.skeleton, &built.character.rest_model);
+    let suggestion = esk_core::suggest::suggest(&rig, &setup);
+    let skeleton = &built.character.skeleton;
+    for p in &suggestion.manipulators {
+        for joint in p.manipulator.driven_joints(skeleton) {
+            let driven =
+                setup.manipulators().any(|(_, m)| m.driven_joints(skeleton).contains(&joint));
+            assert!(
+                !driven,
+                "{} proposes {}, driven already",
+                p.manipulator.name,
+                skeleton.name(joint)
+            );
+        }
+    }
+    assert!(
+        suggestion.reasons.iter().any(|r| r.contains("driven already")),
+        "{:?}",
+        suggestion.reasons
+    );
+}
+
+#[test]
+fn odd_rigs_get_what_can_be_found_and_say_what_cannot() {
+    let here = esk_rig::Transform::IDENTITY;
+    let build = |joints: &[(&str, Option<&str>, esk_rig::Transform)]| {
+        let mut builder = SkeletonBuilder::new();
+        for (name, parent, rest) in joints {
+            builder.joint(name, *parent, *rest);
+        }
+        esk_core::Character::new("odd", builder.build().expect("valid"))
+    };
+    let single = build(&[("only", None, here)]);
+    let at_origin = build(&[
+        ("a", None, here),
+        ("b", Some("a"), here),
+        ("c", Some("a"), here),
+        ("d", Some("b"), here),
+    ]);
+    for character in [single, at_origin] {
+        let rig = Rig::new(&character.skeleton, &character.rest_model);
+        let suggestion = esk_core::suggest::suggest(&rig, &esk_core::Setup::new());
+        assert!(suggestion.sets.iter().any(|s| s.name == "Global"), "at least the global set");
+        assert!(suggestion.pairs.is_empty());
+        assert!(
+            suggestion
+                .reasons
+                .iter()
+                .any(|r| r.contains("no mirror plane") || r.contains("no joint pairs")),
+            "{:?}",
+            suggestion.reasons
+        );
+        let mut session = esk_core::Session::new(
+            esk_core::Project {
+                character: esk_core::CharacterSource::File {
+                    file: "odd.glb".into(),
+                    sha256: String::new(),
+                },
+                setup: esk_core::Setup::new(),
+                performance: esk_core::Performance::new(esk_core::Timeline::default())
+                    .expect("timeline"),
+            },
+            character,
+        )
+        .expect("compiles");
+        let batch = suggestion
+            .commands(session.character(), &session.project().setup, None)
+            .expect("commands");
+        session.execute(batch).expect("applies");
+        assert!(session.evaluate_at(0.0).model_from_joint.iter().all(|m| m.is_finite()));
+    }
+}

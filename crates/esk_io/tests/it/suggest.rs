@@ -158,3 +158,130 @@ fn cesium_mans_unnamed_joints_pair_by_geometry() {
     );
     assert!(mirror.residual < 0.02 * size);
 }
+
+/// What a proposal holds, by joint names: IK handles as (start, end), joint manipulators.
+fn proposed(
+    skeleton: &Skeleton,
+    suggestion: &esk_core::suggest::Suggestion,
+) -> (Vec<(String, String)>, Vec<String>) {
+    let name = |j: JointId| skeleton.name(j).to_owned();
+    let mut iks = Vec::new();
+    let mut joints = Vec::new();
+    for p in &suggestion.manipulators {
+        match p.manipulator.kind {
+            esk_core::ManipulatorKind::Ik(ik) => iks.push((name(ik.start), name(ik.end))),
+            esk_core::ManipulatorKind::Joint { joint, .. } => joints.push(name(joint)),
+            esk_core::ManipulatorKind::Locator { .. } => {}
+        }
+    }
+    iks.sort();
+    joints.sort();
+    (iks, joints)
+}
+
+fn sorted(list: &[&str]) -> Vec<String> {
+    let mut out: Vec<String> = list.iter().map(|s| s.to_string()).collect();
+    out.sort();
+    out
+}
+
+/// Applies the whole proposal to a new project: one undoable edit; it compiles and evaluates
+/// to a finite pose; Undo gives the byte-identical project back.
+fn applies(character: Character, suggestion: &esk_core::suggest::Suggestion) {
+    let project = esk_core::Project {
+        character: esk_core::CharacterSource::File { file: "x.glb".into(), sha256: String::new() },
+        setup: esk_core::Setup::new(),
+        performance: esk_core::Performance::new(esk_core::Timeline::default()).expect("timeline"),
+    };
+    let before = esk_io::project::to_json(&project);
+    let mut session = esk_core::Session::new(project, character).expect("compiles");
+    let batch = suggestion
+        .commands(session.character(), &session.project().setup, None)
+        .expect("the proposal's commands");
+    session.execute(batch).expect("applies");
+    assert_eq!(session.history().undo_labels().count(), 1, "one undoable edit");
+    let buffers = session.evaluate_at(0.0);
+    assert!(buffers.model_from_joint.iter().all(|m| m.is_finite()), "a finite pose");
+    session.undo().expect("undoes");
+    assert_eq!(esk_io::project::to_json(session.project()), before);
+}
+
+#[test]
+fn the_proposals_for_real_rigs_name_their_limbs_and_apply_in_one_step() {
+    // Written by hand from the files' node trees: the Fox's front legs end at its "hands", its
+    // hind legs have three bones (the IK's turn sets the foot); RobotExpressive's arms run from
+    // the upper arm to the palms (its shoulders turn on their own), its legs to the end nodes,
+    // following its own Foot bones with the knees aimed at its PoleTarget bones.
+    type Case<'a> = (&'a str, &'a [(&'a str, &'a str)], &'a [&'a str]);
+    let cases: [Case<'_>; 3] = [
+        (
+            "Fox.glb",
+            &[
+                ("b_LeftLeg01_015", "b_LeftFoot01_017"),
+                ("b_LeftUpperArm_09", "b_LeftHand_011"),
+                ("b_RightLeg01_019", "b_RightFoot01_021"),
+                ("b_RightUpperArm_06", "b_RightHand_08"),
+                // Its three-joint tail curls to one target.
+                ("b_Tail01_012", "b_Tail03_014"),
+            ],
+            &["_rootJoint", "b_Spine01_02", "b_Spine02_03", "b_Neck_04", "b_Head_05"],
+        ),
+        (
+            "RobotExpressive.glb",
+            &[
+                ("UpperArm.L", "Palm2.L"),
+                ("UpperArm.R", "Palm2.R"),
+                ("UpperLeg.L", "LowerLeg.L_end"),
+                ("UpperLeg.R", "LowerLeg.R_end"),
+            ],
+            &[
+                "Bone",
+                "Shoulder.L",
+                "Shoulder.R",
+                "Foot.L",
+                "Foot.R",
+                "PoleTarget.L",
+                "PoleTarget.R",
+                "Hips",
+                "Abdomen",
+                "Torso#10",
+                "Head",
+            ],
+        ),
+        (
+            "CesiumMan.glb",
+            &[("node13", "node15"), ("node16", "node18"), ("node3", "node5"), ("node7", "node9")],
+            &["node2", "node11", "node12", "node19", "node20"],
+        ),
+    ];
+    for (file, iks, joints) in cases {
+        let Some((skeleton, pose, mask)) = rig(file) else { return };
+        let rig = Rig { skeleton: &skeleton, pose: &pose, joints: mask };
+        let suggestion = esk_core::suggest::suggest(&rig, &esk_core::Setup::new());
+        let (got_iks, got_joints) = proposed(&skeleton, &suggestion);
+        let mut want: Vec<(String, String)> =
+            iks.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect();
+        want.sort();
+        assert_eq!(got_iks, want, "{file}: IK handles ({:?})", suggestion.reasons);
+        assert_eq!(got_joints, sorted(joints), "{file}: joint manipulators");
+        let again = esk_core::suggest::suggest(&rig, &esk_core::Setup::new());
+        assert_eq!(again, suggestion, "{file}: deterministic");
+        let character = Character::new(file, skeleton.clone());
+        applies(character, &suggestion);
+    }
+    // RobotExpressive's legs follow its own bones.
+    let Some((skeleton, pose, mask)) = rig("RobotExpressive.glb") else { return };
+    let rig = Rig { skeleton: &skeleton, pose: &pose, joints: mask };
+    let suggestion = esk_core::suggest::suggest(&rig, &esk_core::Setup::new());
+    let leg = suggestion
+        .manipulators
+        .iter()
+        .find(|p| p.manipulator.name == "LowerLeg.L_end_ik")
+        .expect("left leg");
+    let esk_core::ManipulatorKind::Ik(ik) = leg.manipulator.kind else { panic!() };
+    assert_eq!(ik.space, skeleton.find("Foot.L"), "the target follows Foot.L");
+    let pole = &suggestion.manipulators[leg.pole.expect("a pole locator")];
+    assert!(
+        matches!(pole.manipulator.kind, esk_core::ManipulatorKind::Locator { parent, .. } if parent == skeleton.find("PoleTarget.L"))
+    );
+}

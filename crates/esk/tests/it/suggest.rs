@@ -1,0 +1,55 @@
+//! `esk suggest`: the JSON fields, the same answer twice, and a plain reading.
+
+use crate::esk;
+
+fn suggest_json(what: &str) -> serde_json::Value {
+    let output = esk().args(["suggest", what, "--json"]).output().expect("run esk");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    serde_json::from_slice(&output.stdout).expect("JSON")
+}
+
+#[test]
+fn suggest_json_names_the_foxs_pairs_plane_manipulators_and_sets_and_repeats_itself() {
+    let Some(data) = crate::testdata::data_dir("esk suggest") else { return };
+    let fox = data.join("gltf/Fox.glb");
+    let fox = fox.to_str().expect("a path");
+    let json = suggest_json(fox);
+    let pairs = json["pairs"].as_array().expect("pairs");
+    assert_eq!(pairs.len(), 7);
+    assert!(pairs.contains(&serde_json::json!(["b_LeftHand_011", "b_RightHand_08"])));
+    let normal: Vec<f64> = json["plane"]["normal"]
+        .as_array()
+        .expect("normal")
+        .iter()
+        .filter_map(|v| v.as_f64())
+        .collect();
+    assert!(normal[0] > 0.9999, "the Fox mirrors across x: {normal:?}");
+    assert_eq!(json["plane"]["point"].as_array().map(Vec::len), Some(3));
+    assert_eq!(json["plane"]["from"], "names");
+    let manipulators = json["manipulators"].as_array().expect("manipulators");
+    let leg = manipulators.iter().find(|m| m["name"] == "b_LeftHand_011_ik").expect("a front leg");
+    assert_eq!(leg["kind"]["ik"]["start"], "b_LeftUpperArm_09");
+    assert_eq!(leg["kind"]["ik"]["planted"], true);
+    let sets = json["sets"].as_array().expect("sets");
+    let pair = sets.iter().find(|s| s["name"] == "Hand pair").expect("a synchronizing set");
+    assert_eq!(pair["kind"], "synchronizing");
+    assert_eq!(pair["members"], serde_json::json!(["Left Hand", "Right Hand"]));
+    assert!(
+        manipulators
+            .iter()
+            .chain(sets)
+            .all(|item| item["reason"].as_str().is_some_and(|r| !r.is_empty()))
+    );
+    // Deterministic: the same text again.
+    assert_eq!(suggest_json(fox), json);
+}
+
+#[test]
+fn suggest_reads_a_built_in_creature_and_prints_why() {
+    let output = esk().args(["suggest", "humanoid"]).output().expect("run esk");
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(text.contains("8 joint pairs by their side words"), "{text}");
+    assert!(text.contains("two-bone IK over l_upperarm → l_hand"), "{text}");
+    assert!(text.contains("Hand pair"), "{text}");
+}
