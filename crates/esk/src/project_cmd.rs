@@ -27,6 +27,10 @@ pub struct NewArgs {
     /// Start without the built-in setup's sets (manipulators only).
     #[arg(long)]
     pub empty: bool,
+    /// Set the character up as `esk suggest` proposes (instead of a built-in's own
+    /// manipulators and sets).
+    #[arg(long, conflicts_with = "demo")]
+    pub suggest: bool,
     /// Frames per second: 24, 25, 30 or 60.
     #[arg(long, default_value_t = 30)]
     pub fps: u32,
@@ -69,7 +73,9 @@ pub fn new(args: &NewArgs) -> Result<()> {
                 generator_version: GENERATOR_VERSION,
             };
             let built = creature.build();
-            let setup = if creature == Creature::Iguana && !args.empty {
+            let setup = if args.suggest {
+                Setup::new()
+            } else if creature == Creature::Iguana && !args.empty {
                 iguana_setup().1
             } else {
                 let mut setup = Setup::new();
@@ -95,7 +101,23 @@ pub fn new(args: &NewArgs) -> Result<()> {
         }
         _ => bail!("choose the character: --builtin NAME or --character FILE"),
     };
-    let project = Project::new(source, setup, timeline)?;
+    let mut project = Project::new(source, setup, timeline)?;
+    if args.suggest {
+        let what = match (&args.builtin, &args.character) {
+            (Some(name), _) => name.clone(),
+            (_, Some(file)) => file.display().to_string(),
+            _ => unreachable!("a character was chosen above"),
+        };
+        let measured = crate::suggest_cmd::Measured::read(&what)?;
+        let suggestion = esk_core::suggest::suggest(&measured.rig(), &project.setup);
+        let mut session = Session::new(project, measured.character)?;
+        let batch = suggestion.commands(session.character(), &session.project().setup, None)?;
+        session.execute(batch)?;
+        for reason in &suggestion.reasons {
+            println!("  {reason}");
+        }
+        project = session.project().clone();
+    }
     if args.force && args.project.exists() {
         std::fs::remove_file(&args.project)
             .with_context(|| format!("replacing {}", args.project.display()))?;

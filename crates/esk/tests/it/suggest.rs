@@ -53,3 +53,35 @@ fn suggest_reads_a_built_in_creature_and_prints_why() {
     assert!(text.contains("two-bone IK over l_upperarm → l_hand"), "{text}");
     assert!(text.contains("Hand pair"), "{text}");
 }
+
+#[test]
+fn new_with_suggest_sets_the_fox_up_in_one_go() {
+    let Some(data) = crate::testdata::data_dir("esk new --suggest") else { return };
+    let dir = std::env::temp_dir().join(format!("esk-suggest-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::copy(data.join("gltf/Fox.glb"), dir.join("Fox.glb")).expect("copied");
+    let project = dir.join("fox.esk.json");
+    let output = esk()
+        .args(["new"])
+        .arg(&project)
+        .arg("--character")
+        .arg(dir.join("Fox.glb"))
+        .arg("--suggest")
+        .output()
+        .expect("run esk");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let opened = esk_io::project::open(&project).expect("opens");
+    let setup = &opened.project.setup;
+    let names: Vec<&str> = setup.sets().map(|(_, s)| s.name.as_str()).collect();
+    let proposed = suggest_json(dir.join("Fox.glb").to_str().expect("a path"));
+    let wanted: Vec<&str> = proposed["sets"]
+        .as_array()
+        .expect("sets")
+        .iter()
+        .filter_map(|s| s["name"].as_str())
+        .collect();
+    assert_eq!(names, wanted, "the project holds the proposal's sets");
+    let pair = setup.set_by_name("Foot pair").expect("the hind legs' pair");
+    assert!(setup.is_top(pair));
+    std::fs::remove_dir_all(&dir).ok();
+}
