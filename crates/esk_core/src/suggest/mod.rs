@@ -3,9 +3,11 @@
 //! tails and fins a person would make manipulators and sets of. Recomputed when needed, never
 //! saved in a project.
 
+pub mod mirror;
 pub mod proposal;
 pub mod symmetry;
 
+pub use mirror::{MirrorError, MirrorMap, mirror_set, mirrored_name, reflect_rotation};
 pub use proposal::{
     MirrorReport, ProposedManipulator, ProposedMembers, ProposedSet, Suggestion, set_name, suggest,
 };

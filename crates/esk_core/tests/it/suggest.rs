@@ -297,3 +297,168 @@ fn odd_rigs_get_what_can_be_found_and_say_what_cannot() {
         assert!(session.evaluate_at(0.0).model_from_joint.iter().all(|m| m.is_finite()));
     }
 }
+
+/// A session on the blank humanoid with a "Left leg" set over its left leg's IK handle and
+/// three markers of different poses.
+fn left_leg_session() -> (esk_core::Session, esk_core::SetId) {
+    let built = Creature::Humanoid.build();
+    let mut setup = esk_core::Setup::new();
+    for m in built.manipulators {
+        setup.manipulator_add(&built.character.skeleton, m).expect("defaults");
+    }
+    let project = esk_core::Project {
+        character: esk_core::CharacterSource::Builtin {
+            builtin: "humanoid".into(),
+            generator_version: esk_creatures::GENERATOR_VERSION,
+        },
+        setup,
+        performance: esk_core::Performance::new(esk_core::Timeline::default()).expect("timeline"),
+    };
+    let mut session = esk_core::Session::new(project, built.character).expect("compiles");
+    let leg = session.project().setup.manipulator_by_name("l_leg_ik").expect("the left leg");
+    let at = glam::DVec3::new(0.3, 0.5, 0.2);
+    session
+        .execute(esk_core::Command::SetAddIndividual {
+            name: "Left leg".into(),
+            manipulators: vec![leg],
+            controller: at,
+        })
+        .expect("a set");
+    let set = session.project().setup.set_by_name("Left leg").expect("made");
+    let rest = {
+        let setup = &session.project().setup;
+        setup
+            .manipulator(leg)
+            .expect("leg")
+            .rest_value(&session.character().skeleton, &session.character().rest_model)
+    };
+    for k in 0..3 {
+        let f = k as f64;
+        let value = esk_core::ManipulatorValue {
+            translation: rest.translation
+                + glam::DVec3::new(0.05 * f - 0.03, 0.1 * f, 0.08 - 0.06 * f),
+            rotation: (glam::DQuat::from_euler(
+                glam::EulerRot::XYZ,
+                0.3 * f,
+                -0.2 + 0.15 * f,
+                0.1 * f,
+            ) * rest.rotation)
+                .normalize(),
+        };
+        let marker = esk_core::Marker {
+            position: at + glam::DVec3::new(0.1 * f, -0.05 * f, 0.07 * f),
+            outputs: esk_core::MarkerOutputs::Pose(vec![value]),
+        };
+        session.execute(esk_core::Command::MarkerAdd { set, marker }).expect("a marker");
+    }
+    (session, set)
+}
+
+#[test]
+fn mirroring_the_humanoids_left_leg_set_reflects_every_marker_and_undoes() {
+    use esk_core::suggest::{MirrorMap, mirror_set};
+    let (mut session, left) = left_leg_session();
+    let character = session.character().clone();
+    let size = character.rest_extent();
+    let map = MirrorMap::new(&Rig::new(&character.skeleton, &character.rest_model)).expect("pairs");
+    let before = serde_json::to_string(session.project()).expect("json");
+    let batch = mirror_set(&session.project().setup, &character, &map, left).expect("mirrors");
+    session.execute(batch).expect("applies");
+    let setup = &session.project().setup;
+    let right = setup.set_by_name("Right leg").expect("the side word swapped");
+    let r_leg = setup.manipulator_by_name("r_leg_ik").expect("the existing right leg handle");
+    let (l_set, r_set) =
+        (setup.set(left).expect("left").clone(), setup.set(right).expect("right").clone());
+    assert_eq!(r_set.kind, esk_core::SetKind::Individual { manipulators: vec![r_leg] });
+    assert_eq!(r_set.markers.len(), 3);
+    // By hand: the humanoid is built symmetric about x = 0 with rest rotations of identity, and
+    // its leg targets are planted (model axes at the hips, on the plane): a target at (x, y, z)
+    // mirrors to (−x, y, z), a rotation (x, y, z, w) to (x, −y, −z, w).
+    for (l, r) in l_set.markers.iter().zip(&r_set.markers) {
+        let (esk_core::MarkerOutputs::Pose(lv), esk_core::MarkerOutputs::Pose(rv)) =
+            (&l.outputs, &r.outputs)
+        else {
+            panic!("poses")
+        };
+        let (t, q) = (lv[0].translation, lv[0].rotation);
+        let wanted_t = glam::DVec3::new(-t.x, t.y, t.z);
+        let wanted_q = glam::DQuat::from_xyzw(q.x, -q.y, -q.z, q.w);
+        assert!(
+            rv[0].translation.distance(wanted_t) < 1e-9 * size,
+            "{} vs {wanted_t}",
+            rv[0].translation
+        );
+        assert!(
+            rv[0].rotation.dot(wanted_q).abs() > 1.0 - 1e-12,
+            "{} vs {wanted_q}",
+            rv[0].rotation
+        );
+    }
+    // Posed at each marker, the right leg's joints are the left leg's reflected.
+    let joints = |side: &str| {
+        ["thigh", "shin", "foot"]
+            .map(|j| character.skeleton.find(&format!("{side}_{j}")).expect("joint"))
+    };
+    for (l, r) in l_set.markers.iter().zip(&r_set.markers) {
+        let left_pose: Vec<glam::DVec3> = {
+            let b = session.evaluate_with(0.0, &[(left, l.position)]);
+            joints("l").iter().map(|j| b.model_from_joint[j.index()].translation).collect()
+        };
+        let b = session.evaluate_with(0.0, &[(right, r.position)]);
+        for (lp, rj) in left_pose.iter().zip(joints("r")) {
+            let rp = b.model_from_joint[rj.index()].translation;
+            let reflected = glam::DVec3::new(-lp.x, lp.y, lp.z);
+            assert!(rp.distance(reflected) < 1e-9 * size, "{rp} vs {reflected}");
+        }
+    }
+    // With the left set gone, the right one mirrored gives its controller and markers back.
+    let mut scratch = session.project().setup.clone();
+    scratch.set_remove(left).expect("removes");
+    let again = mirror_set(&scratch, &character, &map, right).expect("mirrors back");
+    let esk_core::Command::Batch(commands) = again else { panic!("a batch") };
+    let mut markers = Vec::new();
+    for c in commands {
+        match c {
+            esk_core::Command::SetAddIndividual { controller, manipulators, .. } => {
+                assert!(controller.distance(l_set.controller) < 1e-9 * size);
+                assert_eq!(manipulators.len(), 1);
+            }
+            esk_core::Command::MarkerAdd { marker, .. } => markers.push(marker),
+            other => panic!("nothing else to add: {other:?}"),
+        }
+    }
+    for (back, original) in markers.iter().zip(&l_set.markers) {
+        assert!(back.position.distance(original.position) < 1e-9 * size);
+        let (esk_core::MarkerOutputs::Pose(b), esk_core::MarkerOutputs::Pose(o)) =
+            (&back.outputs, &original.outputs)
+        else {
+            panic!()
+        };
+        assert!(b[0].translation.distance(o[0].translation) < 1e-9 * size);
+        assert!(b[0].rotation.dot(o[0].rotation).abs() > 1.0 - 1e-12);
+    }
+    // One Undo: the document as it was, byte for byte.
+    session.undo().expect("undoes");
+    assert_eq!(serde_json::to_string(session.project()).expect("json"), before);
+}
+
+#[test]
+fn a_set_with_a_midline_joint_cannot_be_mirrored_and_nothing_changes() {
+    use esk_core::suggest::{MirrorError, MirrorMap, mirror_set};
+    let (mut session, _) = left_leg_session();
+    let character = session.character().clone();
+    let spine = session.project().setup.manipulator_by_name("spine").expect("spine");
+    session
+        .execute(esk_core::Command::SetAddIndividual {
+            name: "Spine".into(),
+            manipulators: vec![spine],
+            controller: glam::DVec3::ZERO,
+        })
+        .expect("a set");
+    let set = session.project().setup.set_by_name("Spine").expect("made");
+    let map = MirrorMap::new(&Rig::new(&character.skeleton, &character.rest_model)).expect("pairs");
+    let error =
+        mirror_set(&session.project().setup, &character, &map, set).expect_err("no partner");
+    assert_eq!(error.to_string(), "spine has no mirror: spine has no partner on the other side");
+    assert!(matches!(error, MirrorError::NoPartner { .. }));
+}

@@ -1,0 +1,257 @@
+//! Mirroring a set to the other side: the paired manipulators (made when missing), the
+//! controller at the mirrored place, and every marker with its pose mirrored.
+//!
+//! A pose is mirrored as its change from the rest pose, in world axes: a joint's turn `d`
+//! (relative to its parent, rest frames) becomes the world turn `D = P d P⁻¹`, reflected
+//! across the plane (for a unit normal n a quaternion (w, v) becomes (w, −v + 2(v·n)n)), and
+//! is taken back into the partner's parent frame. Moves reflect as vectors; IK targets and
+//! locators as points in their space frames. On a rig whose rest pose is symmetric this is the
+//! exact mirror, whatever the bones' axis conventions.
+
+use esk_rig::{JointId, rigid, rotation_of};
+use glam::{DAffine3, DQuat, DVec3};
+
+use super::symmetry::{self, Plane, Rig};
+use crate::{
+    Character, Command, Frame, IkHandle, Manipulator, ManipulatorId, ManipulatorKind,
+    ManipulatorValue, Marker, MarkerOutputs, Pole, SetId, SetKind, Setup, SetupError,
+};
+
+/// Why a set cannot be mirrored.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MirrorError {
+    /// The rig has no pairs, so no plane.
+    #[error("no joint pairs: the rig has no mirror image to map onto")]
+    NoPairs,
+    /// A manipulator drives a joint with no partner (on the midline, or unpaired).
+    #[error("{manipulator} has no mirror: {joint} has no partner on the other side")]
+    NoPartner {
+        /// The manipulator's name.
+        manipulator: String,
+        /// The joint without a partner.
+        joint: String,
+    },
+    /// Only individual sets are mirrored to the other side.
+    #[error("{0} is a synchronizing set: mirror its children, or mirror a pose within it")]
+    Synchronizing(String),
+    /// The document refused an edit.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+}
+
+/// Which joint mirrors which, and across what plane.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MirrorMap {
+    /// The plane.
+    pub plane: Plane,
+    /// Per joint: its partner, or `None`.
+    pub partner: Vec<Option<JointId>>,
+}
+
+impl MirrorMap {
+    /// Pairs by name, else by geometry, and the plane they make.
+    pub fn new(rig: &Rig<'_>) -> Result<Self, MirrorError> {
+        let mut pairs = symmetry::pairs_by_name(rig);
+        let mirror = if pairs.is_empty() {
+            let found = symmetry::mirror_plane(rig).ok_or(MirrorError::NoPairs)?;
+            pairs = found.pairs.clone();
+            found
+        } else {
+            symmetry::plane_of_pairs(rig, &pairs).ok_or(MirrorError::NoPairs)?
+        };
+        if pairs.is_empty() {
+            return Err(MirrorError::NoPairs);
+        }
+        let mut partner = vec![None; rig.skeleton.len()];
+        for (a, b) in pairs {
+            partner[a.index()] = Some(b);
+            partner[b.index()] = Some(a);
+        }
+        Ok(Self { plane: mirror.plane, partner })
+    }
+
+    fn of(&self, joint: JointId) -> Option<JointId> {
+        self.partner.get(joint.index()).copied().flatten()
+    }
+}
+
+/// A world rotation reflected across the plane with unit normal `n`: (w, v) → (w, −v + 2(v·n)n).
+pub fn reflect_rotation(q: DQuat, n: DVec3) -> DQuat {
+    let v = DVec3::new(q.x, q.y, q.z);
+    let r = -v + 2.0 * v.dot(n) * n;
+    DQuat::from_xyzw(r.x, r.y, r.z, q.w)
+}
+
+/// The mirror of one manipulator's value, given both manipulators and the rest pose.
+fn mirror_value(
+    character: &Character,
+    plane: &Plane,
+    (from, to): (&Manipulator, &Manipulator),
+    value: ManipulatorValue,
+) -> ManipulatorValue {
+    let skeleton = &character.skeleton;
+    let rest = &character.rest_model;
+    let (rest_from, rest_to) = (from.rest_value(skeleton, rest), to.rest_value(skeleton, rest));
+    // The frames the values live in, at rest.
+    let frame = |m: &Manipulator| -> DAffine3 {
+        match m.kind {
+            ManipulatorKind::Joint { joint, .. } => {
+                skeleton.parent(joint).map_or(DAffine3::IDENTITY, |p| rest[p.index()])
+            }
+            ManipulatorKind::Ik(ik) => ik.space_frame(rest),
+            ManipulatorKind::Locator { parent, .. } => {
+                parent.map_or(DAffine3::IDENTITY, |p| rest[p.index()])
+            }
+        }
+    };
+    let (f, g) = (frame(from), frame(to));
+    let (fr, gr) = (rotation_of(&f), rotation_of(&g));
+    // The turn from rest, in world axes, reflected, and back in the partner's frame.
+    let turn = fr * (value.rotation * rest_from.rotation.inverse()) * fr.inverse();
+    let mirrored = reflect_rotation(turn, plane.normal);
+    let rotation = (gr.inverse() * mirrored * gr * rest_to.rotation).normalize();
+    let translation = match from.kind {
+        // A joint's move from rest, as a world vector.
+        ManipulatorKind::Joint { .. } => {
+            let moved = f.matrix3 * (value.translation - rest_from.translation);
+            rest_to.translation + g.matrix3.inverse() * plane.reflect_vector(moved)
+        }
+        // Targets and locators are places.
+        ManipulatorKind::Ik(_) | ManipulatorKind::Locator { .. } => {
+            let world = f.transform_point3(value.translation);
+            g.inverse().transform_point3(plane.reflect(world))
+        }
+    };
+    ManipulatorValue { translation, rotation }
+}
+
+/// A place in `set`'s frame (at rest) reflected into `mirror`'s frame.
+fn mirror_point(
+    character: &Character,
+    plane: &Plane,
+    (set_frame, mirror_frame): (Frame, Frame),
+    point: DVec3,
+) -> DVec3 {
+    let world = |frame: Frame| match frame {
+        Frame::World => DAffine3::IDENTITY,
+        Frame::Joint(j) => rigid(&character.rest_model[j.index()]),
+    };
+    let reflected = plane.reflect(world(set_frame).transform_point3(point));
+    world(mirror_frame).inverse().transform_point3(reflected)
+}
+
+/// The partner of manipulator `m`: an existing manipulator on the partner joints, or a new one
+/// (named with the side word swapped).
+fn partner(
+    setup: &Setup,
+    skeleton: &esk_rig::Skeleton,
+    map: &MirrorMap,
+    m: &Manipulator,
+) -> Result<(Option<ManipulatorId>, Manipulator), MirrorError> {
+    let across = |joint: JointId| {
+        map.of(joint).ok_or_else(|| MirrorError::NoPartner {
+            manipulator: m.name.clone(),
+            joint: skeleton.name(joint).to_owned(),
+        })
+    };
+    // A space or parent on the midline stays itself.
+    let across_or_same = |joint: JointId| map.of(joint).unwrap_or(joint);
+    let kind = match m.kind {
+        ManipulatorKind::Joint { joint, rotate_order } => {
+            ManipulatorKind::Joint { joint: across(joint)?, rotate_order }
+        }
+        ManipulatorKind::Ik(ik) => {
+            let pole = match ik.pole {
+                Pole::Locator(locator) => {
+                    let l = setup.manipulator(locator)?;
+                    let (existing, _) = partner(setup, skeleton, map, l)?;
+                    existing.map_or(Pole::Rest, Pole::Locator)
+                }
+                other => other,
+            };
+            ManipulatorKind::Ik(IkHandle {
+                start: across(ik.start)?,
+                end: across(ik.end)?,
+                space: ik.space.map(across_or_same),
+                pole,
+                ..ik
+            })
+        }
+        ManipulatorKind::Locator { parent, rest } => {
+            ManipulatorKind::Locator { parent: parent.map(across_or_same), rest }
+        }
+    };
+    let same_place = |other: &Manipulator| match (other.kind, kind) {
+        (ManipulatorKind::Joint { joint: a, .. }, ManipulatorKind::Joint { joint: b, .. }) => {
+            a == b
+        }
+        (ManipulatorKind::Ik(a), ManipulatorKind::Ik(b)) => a.start == b.start && a.end == b.end,
+        (
+            ManipulatorKind::Locator { parent: a, .. },
+            ManipulatorKind::Locator { parent: b, .. },
+        ) => a == b && other.name == mirrored_name(&m.name),
+        _ => false,
+    };
+    if let Some((id, existing)) = setup.manipulators().find(|(_, o)| same_place(o)) {
+        return Ok((Some(id), existing.clone()));
+    }
+    Ok((None, Manipulator { name: mirrored_name(&m.name), kind, mask: m.mask }))
+}
+
+/// A name with its side word swapped, else marked as a mirror.
+pub fn mirrored_name(name: &str) -> String {
+    symmetry::swap_side(name).unwrap_or_else(|| format!("{name} (mirror)"))
+}
+
+/// The commands that make `set`'s mirror image on the other side, as one batch: the partner
+/// manipulators that do not exist yet, the mirrored set (its name's side word swapped) with its
+/// controller at the mirrored place, and each marker mirrored, in order.
+pub fn mirror_set(
+    setup: &Setup,
+    character: &Character,
+    map: &MirrorMap,
+    set: SetId,
+) -> Result<Command, MirrorError> {
+    let skeleton = &character.skeleton;
+    let source = setup.set(set)?;
+    let SetKind::Individual { manipulators } = &source.kind else {
+        return Err(MirrorError::Synchronizing(source.name.clone()));
+    };
+    let mut scratch = setup.clone();
+    let mut commands = Vec::new();
+    let mut ids = Vec::new();
+    let mut pairs = Vec::new();
+    for id in manipulators {
+        let m = setup.manipulator(*id)?;
+        let (existing, mirrored) = partner(setup, skeleton, map, m)?;
+        let partner_id = match existing {
+            Some(id) => id,
+            None => {
+                commands.push(Command::ManipulatorAdd(mirrored.clone()));
+                scratch.manipulator_add(skeleton, mirrored.clone())?
+            }
+        };
+        ids.push(partner_id);
+        pairs.push((m.clone(), mirrored));
+    }
+    let name = mirrored_name(&source.name);
+    let frame = setup.frame(skeleton, set)?;
+    let provisional =
+        scratch.set_add_individual(character, &name, ids.clone(), source.controller)?;
+    let mirror_frame = scratch.frame(skeleton, provisional)?;
+    let frames = (frame, mirror_frame);
+    let controller = mirror_point(character, &map.plane, frames, source.controller);
+    commands.push(Command::SetAddIndividual { name, manipulators: ids, controller });
+    for marker in &source.markers {
+        let MarkerOutputs::Pose(values) = &marker.outputs else { continue };
+        let outputs = values
+            .iter()
+            .zip(&pairs)
+            .map(|(value, (from, to))| mirror_value(character, &map.plane, (from, to), *value))
+            .collect();
+        let position = mirror_point(character, &map.plane, frames, marker.position);
+        let marker = Marker { position, outputs: MarkerOutputs::Pose(outputs) };
+        commands.push(Command::MarkerAdd { set: provisional, marker });
+    }
+    Ok(Command::Batch(commands))
+}
