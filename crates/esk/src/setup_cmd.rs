@@ -24,10 +24,35 @@ pub struct SetupArgs {
 pub enum SetupAction {
     /// Remove a manipulator: from its set (with its column of every marker), then the rig.
     RemoveManipulator { name: String },
+    /// Make a set's mirror image on the other side: the paired manipulators (made when
+    /// missing), the controller and every marker reflected across the character's mirror plane;
+    /// the new set's name swaps the side word. One undoable edit, saved atomically.
+    Mirror { set: String },
 }
 
 pub fn run(args: &SetupArgs) -> Result<()> {
     let project_cmd::Opening { mut session, .. } = project_cmd::open(&args.project)?;
+    if let Some(SetupAction::Mirror { set }) = &args.action {
+        let setup = &session.project().setup;
+        let Some(id) = setup.set_by_name(set) else {
+            let names: Vec<String> = setup.sets().map(|(_, s)| s.name.clone()).collect();
+            bail!("no set {set:?} (sets: {})", names.join(", "));
+        };
+        let character = session.character();
+        let rig = esk_core::suggest::Rig::new(&character.skeleton, &character.rest_model);
+        let mirrored = esk_core::suggest::MirrorMap::new(&rig)
+            .and_then(|map| esk_core::suggest::mirror_set(setup, character, &map, id));
+        let batch = match mirrored {
+            Ok(batch) => batch,
+            Err(e) => bail!("{}: mirroring {set:?}: {e}", args.project.display()),
+        };
+        if let Err(e) = session.execute(batch) {
+            bail!("{}: mirroring {set:?}: {e}", args.project.display());
+        }
+        project::save(&args.project, session.project())?;
+        let name = esk_core::suggest::mirrored_name(set);
+        eprintln!("{}: mirrored {set:?} as {name:?}; saved", args.project.display());
+    }
     if let Some(SetupAction::RemoveManipulator { name }) = &args.action {
         let setup = &session.project().setup;
         let Some(id) = setup.manipulator_by_name(name) else {

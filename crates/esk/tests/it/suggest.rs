@@ -85,3 +85,58 @@ fn new_with_suggest_sets_the_fox_up_in_one_go() {
     assert!(setup.is_top(pair));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn setup_mirror_makes_the_right_leg_from_the_left_and_saves() {
+    let dir = std::env::temp_dir().join(format!("esk-mirror-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("legs.esk.json");
+    // A humanoid project with a left-leg set of two markers.
+    let built = esk_creatures::Creature::Humanoid.build();
+    let mut setup = esk_core::Setup::new();
+    for m in built.manipulators {
+        setup.manipulator_add(&built.character.skeleton, m).expect("defaults");
+    }
+    let leg = setup.manipulator_by_name("l_leg_ik").expect("left leg");
+    let at = glam::DVec3::new(0.3, 0.5, 0.2);
+    let set = setup.set_add_individual(&built.character, "Left leg", vec![leg], at).expect("set");
+    let rest = setup
+        .manipulator(leg)
+        .expect("leg")
+        .rest_value(&built.character.skeleton, &built.character.rest_model);
+    for k in 0..2 {
+        let mut value = rest;
+        value.translation.z += 0.1 * k as f64;
+        let marker = esk_core::Marker {
+            position: at + glam::DVec3::X * 0.1 * k as f64,
+            outputs: esk_core::MarkerOutputs::Pose(vec![value]),
+        };
+        setup.marker_add(set, marker).expect("marker");
+    }
+    let project = esk_core::Project::new(
+        esk_core::CharacterSource::Builtin {
+            builtin: "humanoid".into(),
+            generator_version: esk_creatures::GENERATOR_VERSION,
+        },
+        setup,
+        esk_core::Timeline::default(),
+    )
+    .expect("project");
+    esk_io::project::save(&path, &project).expect("saved");
+    let output =
+        esk().args(["setup"]).arg(&path).args(["mirror", "Left leg"]).output().expect("run esk");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("mirrored \"Left leg\" as \"Right leg\"; saved"), "{stderr}");
+    let opened = esk_io::project::open(&path).expect("opens");
+    let right = opened.project.setup.set_by_name("Right leg").expect("the mirrored set");
+    assert_eq!(opened.project.setup.set(right).expect("set").markers.len(), 2);
+    // A set that is not there is refused by name, and the file stays as it was.
+    let saved = std::fs::read(&path).expect("read");
+    let output =
+        esk().args(["setup"]).arg(&path).args(["mirror", "No such set"]).output().expect("run esk");
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("no set \"No such set\""));
+    assert_eq!(std::fs::read(&path).expect("read"), saved);
+    std::fs::remove_dir_all(&dir).ok();
+}
