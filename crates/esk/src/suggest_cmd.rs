@@ -42,34 +42,16 @@ impl Measured {
             return Ok(Self { character, pose, joints });
         }
         let path = Path::new(what);
-        let gltf = matches!(
-            path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
-            Some("glb" | "gltf")
-        );
-        if gltf {
-            let scene = esk_io::GltfScene::read(path)?;
-            let character = Character::new(&file_name(path), scene.skeleton());
-            let (pose, joints) =
-                scene.bind_pose(&character.skeleton, &character.rest_model).unwrap_or_else(|| {
-                    (character.rest_model.clone(), vec![true; character.skeleton.len()])
-                });
-            return Ok(Self { character, pose, joints });
-        }
         let bytes =
             std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
         let character = esk_io::project::character_from_file(path, &bytes)?;
-        let pose = character.rest_model.clone();
-        let joints = vec![true; pose.len()];
+        let (pose, joints) = esk_io::project::rig_pose(Some(path), &character);
         Ok(Self { character, pose, joints })
     }
 
     pub fn rig(&self) -> Rig<'_> {
         Rig { skeleton: &self.character.skeleton, pose: &self.pose, joints: self.joints.clone() }
     }
-}
-
-fn file_name(path: &Path) -> String {
-    path.file_name().and_then(|n| n.to_str()).unwrap_or("character").to_owned()
 }
 
 pub fn run(args: &SuggestArgs) -> Result<()> {

@@ -320,6 +320,27 @@ pub fn character_from_file(path: &Path, bytes: &[u8]) -> Result<Character, Chara
     Ok(Character::new(name, skeleton))
 }
 
+/// The pose a character's rig is measured in (mirror pairs, suggestions), and which of its
+/// nodes are joints: a glTF file's skin bind pose and skin joints (its rest pose can be posed
+/// asymmetrically, and its mesh and end nodes are no joints); else the rest pose, every node a
+/// joint. A file that cannot be read again falls back to the rest pose.
+pub fn rig_pose(file: Option<&Path>, character: &Character) -> (Vec<glam::DAffine3>, Vec<bool>) {
+    let rest = || (character.rest_model.clone(), vec![true; character.skeleton.len()]);
+    let gltf = file.is_some_and(|f| {
+        matches!(
+            f.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+            Some("glb" | "gltf")
+        )
+    });
+    match file {
+        Some(file) if gltf => GltfScene::read(file)
+            .ok()
+            .and_then(|scene| scene.bind_pose(&character.skeleton, &character.rest_model))
+            .unwrap_or_else(rest),
+        _ => rest(),
+    }
+}
+
 /// Opens a project: parses (migrating older versions), resolves and checks the character,
 /// validates the setup and performance against it, and collects journaled takes.
 pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {

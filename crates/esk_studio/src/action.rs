@@ -37,6 +37,19 @@ pub(crate) enum Action {
     /// An individual set over the free manipulators on the selected joints (and the picked
     /// ones).
     SetFromSelection,
+    /// Proposes a setup from the skeleton (shown on the character, items ticked).
+    Suggest,
+    /// Ticks or unticks item `set` of the proposal's manipulators (or, not `manipulator`, sets).
+    Tick {
+        manipulator: bool,
+        set: usize,
+        on: bool,
+    },
+    /// Applies the proposal's ticked items as one undoable edit.
+    ApplySuggestion,
+    DismissSuggestion,
+    /// Makes the set's mirror image on the other side.
+    MirrorSet(SetId),
     Mode(Mode),
     /// Moves the playhead (scene frames, clamped to the timeline).
     Seek(f64),

@@ -78,7 +78,15 @@ impl Studio {
         let panels = Panels::new(path.as_deref(), body);
         let autosave = Autosave::new(path.as_deref());
         Self {
-            document: Document { saved_revision: session.revision(), path, autosave },
+            document: Document {
+                saved_revision: session.revision(),
+                path,
+                autosave,
+                rig: (
+                    session.character().rest_model.clone(),
+                    vec![true; session.character().skeleton.len()],
+                ),
+            },
             session,
             mode: Mode::Perform,
             selection: Selection { set: selected, ..Selection::default() },
@@ -368,7 +376,8 @@ impl Studio {
             self.apply_all(&mut actions);
             self.evaluate();
             let (ctx, panels) = self.split(now);
-            viewport::paint(&ctx, &mut panels.viewport, ui);
+            let proposal = panels.design.suggestion.as_ref();
+            viewport::paint(&ctx, &mut panels.viewport, proposal, ui);
         });
         let recording = self.session.recorder().take().is_some();
         let autosave =
@@ -587,6 +596,19 @@ impl Studio {
                 }
             }
             Action::MakeManipulators(kind) => self.make_manipulators(kind),
+            Action::Suggest => self.propose(),
+            Action::Tick { manipulator, set, on } => {
+                if let Some(pending) = &mut self.panels.design.suggestion {
+                    let list =
+                        if manipulator { &mut pending.manipulators } else { &mut pending.sets };
+                    if let Some(tick) = list.get_mut(set) {
+                        *tick = on;
+                    }
+                }
+            }
+            Action::ApplySuggestion => self.apply_suggestion(),
+            Action::DismissSuggestion => self.panels.design.suggestion = None,
+            Action::MirrorSet(set) => self.mirror(set),
             Action::SetFromSelection => self.set_from_selection(),
             Action::PickChild(set, picked) => {
                 let children = &mut self.selection.sync_children;

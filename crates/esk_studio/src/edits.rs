@@ -4,7 +4,7 @@
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::{
     ChannelMask, Command, Layer, LayerMode, LayerSource, Manipulator, ManipulatorId,
-    ManipulatorKind, SetKind, SpaceAxes,
+    ManipulatorKind, SetId, SetKind, SpaceAxes,
 };
 use esk_rig::{JointId, rigid};
 use glam::DVec3;
@@ -152,6 +152,73 @@ impl Studio {
             return;
         }
         self.create_individual_set();
+    }
+
+    /// Proposes a setup from the skeleton (what the document drives already left out), shown
+    /// on the character with every item ticked.
+    pub(crate) fn propose(&mut self) {
+        let (pose, joints) = &self.document.rig;
+        let character = self.session.character();
+        let rig =
+            esk_core::suggest::Rig { skeleton: &character.skeleton, pose, joints: joints.clone() };
+        let suggestion = esk_core::suggest::suggest(&rig, &self.session.project().setup);
+        self.status = format!(
+            "Suggested {} manipulators and {} sets: {}",
+            suggestion.manipulators.len(),
+            suggestion.sets.len(),
+            suggestion.reasons.join("; ")
+        );
+        let (m, s) = (suggestion.manipulators.len(), suggestion.sets.len());
+        self.panels.design.suggestion = Some(crate::panels::design::Pending {
+            suggestion,
+            manipulators: vec![true; m],
+            sets: vec![true; s],
+        });
+    }
+
+    /// Applies the proposal's ticked items as one undoable edit.
+    pub(crate) fn apply_suggestion(&mut self) {
+        let Some(pending) = self.panels.design.suggestion.take() else { return };
+        let ticked = Some((pending.manipulators.as_slice(), pending.sets.as_slice()));
+        let character = self.session.character();
+        let batch = pending.suggestion.commands(character, &self.session.project().setup, ticked);
+        match batch {
+            Ok(Command::Batch(commands)) if commands.is_empty() => {
+                self.status = "Nothing ticked: nothing applied".into();
+            }
+            Ok(batch) => {
+                if self.execute(batch) {
+                    self.status = "Applied the suggested setup (one Undo takes it back)".into();
+                    self.request_reframe();
+                }
+            }
+            Err(e) => {
+                self.status = format!("Not applied: {e}");
+                self.panels.design.suggestion = Some(pending);
+            }
+        }
+    }
+
+    /// Makes `set`'s mirror image on the other side, as one undoable edit.
+    pub(crate) fn mirror(&mut self, set: SetId) {
+        let (pose, joints) = &self.document.rig;
+        let character = self.session.character();
+        let rig =
+            esk_core::suggest::Rig { skeleton: &character.skeleton, pose, joints: joints.clone() };
+        let setup = &self.session.project().setup;
+        let name = setup.set(set).map(|s| esk_core::suggest::mirrored_name(&s.name));
+        let mirrored = esk_core::suggest::MirrorMap::new(&rig)
+            .and_then(|map| esk_core::suggest::mirror_set(setup, character, &map, set));
+        match (mirrored, name) {
+            (Ok(batch), Ok(name)) => {
+                if self.execute(batch) {
+                    self.selection.set = self.session.project().setup.set_by_name(&name);
+                    self.status = format!("Mirrored as {name}");
+                }
+            }
+            (Err(e), _) => self.status = format!("Not mirrored: {e}"),
+            (_, Err(e)) => self.status = format!("Not mirrored: {e}"),
+        }
     }
 
     /// The controller position, in the new set's frame, near `world`.

@@ -81,11 +81,16 @@ pub fn studio_for(path: Option<&Path>) -> Result<Studio, StudioError> {
             let save_as: PathBuf = dir.join(format!("{stem}.esk.json"));
             let body =
                 Body::for_project(&project, &dir, &character.skeleton, &character.rest_model);
-            Ok(Studio::new(Session::new(project, character)?, Some(save_as), body))
+            let rig = esk_io::project::rig_pose(Some(path), &character);
+            let mut studio = Studio::new(Session::new(project, character)?, Some(save_as), body);
+            studio.document.rig = rig;
+            Ok(studio)
         }
         Some(path) => {
-            let (session, body) = open_project(path)?;
-            Ok(Studio::new(session, Some(path.to_owned()), body))
+            let (session, body, rig) = open_project(path)?;
+            let mut studio = Studio::new(session, Some(path.to_owned()), body);
+            studio.document.rig = rig;
+            Ok(studio)
         }
         None => Ok(studio_for_demo(Demo::Iguana)?),
     }
@@ -102,8 +107,9 @@ pub fn studio_for_demo(demo: Demo) -> Result<Studio, StudioError> {
 /// The studio on a recovery copy an earlier run left (its journaled takes folded in): still a
 /// document without a file, kept in the same copy until it is saved.
 pub fn studio_for_recovery(copy: &Path) -> Result<Studio, StudioError> {
-    let (session, body) = open_project(copy)?;
+    let (session, body, rig) = open_project(copy)?;
     let mut studio = Studio::new(session, None, body);
+    studio.document.rig = rig;
     studio.document.autosave.recover_into(project_dir(copy), Some(copy.to_owned()));
     studio.mark_unsaved();
     Ok(studio)
@@ -130,8 +136,12 @@ pub fn studio_for_creature(creature: Creature) -> Result<Studio, StudioError> {
     Ok(Studio::new(Session::new(project, character)?, None, body))
 }
 
-/// A project file as a session (its journaled takes folded in) and its character's body.
-fn open_project(path: &Path) -> Result<(Session, Option<Body>), StudioError> {
+/// The pose a project's rig is measured in, and its joints.
+type RigPose = (Vec<glam::DAffine3>, Vec<bool>);
+
+/// A project file as a session (its journaled takes folded in), its character's body, and the
+/// pose its rig is measured in (a character file's bind pose).
+fn open_project(path: &Path) -> Result<(Session, Option<Body>, RigPose), StudioError> {
     let opened = esk_io::project::open(path)?;
     let body = Body::for_project(
         &opened.project,
@@ -139,11 +149,16 @@ fn open_project(path: &Path) -> Result<(Session, Option<Body>), StudioError> {
         &opened.character.skeleton,
         &opened.character.rest_model,
     );
+    let file = match &opened.project.character {
+        CharacterSource::File { file, .. } => Some(project_dir(path).join(file)),
+        CharacterSource::Builtin { .. } => None,
+    };
+    let rig = esk_io::project::rig_pose(file.as_deref(), &opened.character);
     let mut session = Session::new(opened.project, opened.character)?;
     for take in &opened.recovered {
         session.add_take(take)?;
     }
-    Ok((session, body))
+    Ok((session, body, rig))
 }
 
 fn project_dir(path: &Path) -> PathBuf {

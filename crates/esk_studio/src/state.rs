@@ -27,6 +27,9 @@ pub(crate) struct Document {
     /// The session revision last saved (`u64::MAX`: never matches, a recovered document).
     pub saved_revision: u64,
     pub autosave: Autosave,
+    /// The pose the rig is measured in for suggestions and mirroring (a glTF's bind pose),
+    /// and which nodes are joints.
+    pub rig: (Vec<glam::DAffine3>, Vec<bool>),
 }
 
 /// What is selected: a controller (its set), and what is picked to make a new set of.

@@ -15,6 +15,7 @@ use crate::action::Action;
 use crate::body::Body;
 use crate::ctx::StudioCtx;
 use crate::gizmo::{self, Drag, Gizmo, Part, Readout};
+use crate::panels::design::Pending;
 use crate::state::{Mode, SelectHow};
 use crate::view;
 
@@ -607,7 +608,12 @@ fn dragged_value(
 }
 
 /// Paints the viewport over the state evaluated this frame.
-pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::Ui) {
+pub(crate) fn paint(
+    ctx: &StudioCtx<'_>,
+    state: &mut ViewportState,
+    proposal: Option<&Pending>,
+    ui: &egui::Ui,
+) {
     let rect = ctx.view.rect;
     let camera = ctx.camera();
     state.update_ghosts(ctx);
@@ -649,6 +655,9 @@ pub(crate) fn paint(ctx: &StudioCtx<'_>, state: &mut ViewportState, ui: &egui::U
     }
     if let Some(world) = state.dragged_world {
         paint_drop_line(&painter, rect, &camera, world);
+    }
+    if let (Mode::Design, Some(proposal)) = (ctx.mode, proposal) {
+        paint_proposal(ctx, proposal, &painter, &camera);
     }
     if ctx.mode == Mode::Design {
         paint_joints(ctx, state, ui, &painter, &camera);
@@ -803,6 +812,47 @@ pub(crate) const DROP_RING: f64 = 0.02;
 /// The radius of a trail tick and of the ring at the current frame (points).
 pub(crate) const TRAIL_TICK_RADIUS: f32 = 2.5;
 pub(crate) const TRAIL_NOW_RADIUS: f32 = 11.0;
+
+/// A proposed setup on the character: each pair joined across the mirror plane, each ticked
+/// manipulator a ring in the colour its proposed set will have (grey when in none).
+fn paint_proposal(
+    ctx: &StudioCtx<'_>,
+    proposal: &Pending,
+    painter: &egui::Painter,
+    camera: &Camera,
+) {
+    let rect = ctx.view.rect;
+    let model = &ctx.session.buffers().model_from_joint;
+    let at = |j: JointId| view::to_screen(camera, rect, model[j.index()].translation);
+    let suggestion = &proposal.suggestion;
+    for (l, r) in &suggestion.pairs {
+        if let (Some(a), Some(b)) = (at(*l), at(*r)) {
+            painter.line_segment([a, b], Stroke::new(1.0, PAIR_LINE));
+        }
+    }
+    let existing = ctx.session.project().setup.sets().count();
+    for (k, item) in suggestion.manipulators.iter().enumerate() {
+        if !proposal.manipulators[k] {
+            continue;
+        }
+        let set = suggestion.sets.iter().position(|s| {
+            matches!(&s.members, esk_core::suggest::ProposedMembers::Manipulators(m) if m.contains(&k))
+        });
+        let colour = set.map_or(UNASSIGNED, |s| view::set_colour(existing + s));
+        let joint = match item.manipulator.kind {
+            ManipulatorKind::Joint { joint, .. } => Some(joint),
+            ManipulatorKind::Ik(ik) => Some(ik.end),
+            ManipulatorKind::Locator { parent, .. } => parent,
+        };
+        if let Some(p) = joint.and_then(at) {
+            painter.circle_stroke(p, PROPOSED_RADIUS, Stroke::new(2.5, colour));
+        }
+    }
+}
+
+/// Lines joining proposed pairs, and the rings on proposed manipulators (points).
+const PAIR_LINE: Color32 = Color32::from_rgba_premultiplied(120, 200, 255, 150);
+pub(crate) const PROPOSED_RADIUS: f32 = 9.0;
 
 /// A manipulator in no set yet.
 const UNASSIGNED: Color32 = Color32::from_gray(140);

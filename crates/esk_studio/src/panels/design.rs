@@ -43,6 +43,16 @@ pub(crate) struct DesignState {
     pub clip_frame: usize,
     /// A joint picked in the viewport: the joint list opens and scrolls to it once.
     pub scroll_to: Option<JointId>,
+    /// A proposed setup waiting for Apply, with a tick per item.
+    pub suggestion: Option<Pending>,
+}
+
+/// A proposal on show: the items and whether each is ticked.
+#[derive(Debug, Clone)]
+pub(crate) struct Pending {
+    pub suggestion: esk_core::suggest::Suggestion,
+    pub manipulators: Vec<bool>,
+    pub sets: Vec<bool>,
 }
 
 /// The right-hand design panel.
@@ -125,6 +135,14 @@ fn selected_set(
         ui.heading(format!("Set {}", set.name));
         if ui.button(format!("Delete set {}", set.name)).clicked() {
             actions.push(Action::DeleteSet(id));
+        }
+        if matches!(set.kind, SetKind::Individual { .. })
+            && ui
+                .button("Mirror set")
+                .on_hover_text("Make this set's mirror image on the other side, markers and all")
+                .clicked()
+        {
+            actions.push(Action::MirrorSet(id));
         }
     });
     let held = held_for(ctx, setup, id);
@@ -370,6 +388,48 @@ fn marker_list(
     }
 }
 
+/// "Suggest setup", and a proposal on show: a tick per manipulator and set, Apply, Dismiss.
+fn suggestion(state: &mut DesignState, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+    let Some(pending) = &state.suggestion else {
+        if ui
+            .button("Suggest setup")
+            .on_hover_text(
+                "Propose manipulators and sets from the skeleton: limbs, spine, tails, fins",
+            )
+            .clicked()
+        {
+            actions.push(Action::Suggest);
+        }
+        return;
+    };
+    let suggestion = &pending.suggestion;
+    ui.label(RichText::new("Suggested setup (untick what you do not want)").strong());
+    for reason in &suggestion.reasons {
+        ui.label(RichText::new(reason).color(Color32::from_gray(150)));
+    }
+    for (k, item) in suggestion.manipulators.iter().enumerate() {
+        let mut on = pending.manipulators[k];
+        if ui.checkbox(&mut on, &item.manipulator.name).on_hover_text(&item.reason).changed() {
+            actions.push(Action::Tick { manipulator: true, set: k, on });
+        }
+    }
+    for (k, set) in suggestion.sets.iter().enumerate() {
+        let mut on = pending.sets[k];
+        if ui.checkbox(&mut on, format!("Set {}", set.name)).on_hover_text(&set.reason).changed() {
+            actions.push(Action::Tick { manipulator: false, set: k, on });
+        }
+    }
+    ui.horizontal(|ui| {
+        if ui.button("Apply suggestion").clicked() {
+            actions.push(Action::ApplySuggestion);
+        }
+        if ui.button("Dismiss suggestion").clicked() {
+            actions.push(Action::DismissSuggestion);
+        }
+    });
+    ui.separator();
+}
+
 /// The selected joints and what one action makes of them.
 fn selected_joints(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
     let skeleton = &ctx.session.character().skeleton;
@@ -437,6 +497,7 @@ fn joint_list(
 fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
     let setup = &ctx.session.project().setup;
     let skeleton = &ctx.session.character().skeleton;
+    suggestion(state, ui, actions);
     selected_joints(ctx, ui, actions);
     joint_list(ctx, state, ui, actions);
     ui.separator();

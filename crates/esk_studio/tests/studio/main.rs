@@ -16,6 +16,7 @@ mod handles;
 mod perform;
 mod pick;
 mod render;
+mod suggest;
 
 use egui_kittest::Harness;
 use esk_studio::{Studio, studio_for};
