@@ -50,6 +50,19 @@ pub(crate) enum Action {
     DismissSuggestion,
     /// Makes the set's mirror image on the other side.
     MirrorSet(SetId),
+    /// Pose mode holds the mirror of marker `index`'s pose (sides swapped).
+    MirrorPose {
+        set: SetId,
+        index: usize,
+    },
+    /// Re-poses marker `index` with the pose as it is now; with symmetric editing, the mirror
+    /// set's marker of the same number takes its mirror (one Undo step).
+    Repose {
+        set: SetId,
+        index: usize,
+    },
+    /// Symmetric editing on or off.
+    Symmetric(bool),
     Mode(Mode),
     /// Moves the playhead (scene frames, clamped to the timeline).
     Seek(f64),
@@ -100,8 +113,6 @@ pub(crate) enum Action {
     AddMarker,
     /// Drops what pose mode holds for the selected set.
     CancelPose,
-    /// Drops what pose mode holds for one set (after a re-pose).
-    ClearHeld(SetId),
     /// Removes a set and everything pose mode holds.
     DeleteSet(SetId),
     /// An individual set over the design panel's picked manipulators.

@@ -609,6 +609,9 @@ impl Studio {
             Action::ApplySuggestion => self.apply_suggestion(),
             Action::DismissSuggestion => self.panels.design.suggestion = None,
             Action::MirrorSet(set) => self.mirror(set),
+            Action::MirrorPose { set, index } => self.hold_mirrored_pose(set, index),
+            Action::Repose { set, index } => self.repose(set, index),
+            Action::Symmetric(on) => self.selection.symmetric = on,
             Action::SetFromSelection => self.set_from_selection(),
             Action::PickChild(set, picked) => {
                 let children = &mut self.selection.sync_children;
@@ -695,7 +698,6 @@ impl Studio {
                 self.clear_held(id);
                 self.status = "Pose cancelled".into();
             }
-            Action::ClearHeld(set) => self.clear_held(set),
             Action::DeleteSet(set) => {
                 self.posing = Posing::default();
                 if self.execute(Command::SetRemove(set)) {
@@ -907,7 +909,7 @@ impl Studio {
 
     /// Drops what pose mode holds for `id`: its manipulators' values, or its children's
     /// controllers.
-    fn clear_held(&mut self, id: SetId) {
+    pub(crate) fn clear_held(&mut self, id: SetId) {
         let setup = &self.session.project().setup;
         match setup.set(id).map(|s| &s.kind) {
             Ok(SetKind::Individual { manipulators }) => {

@@ -4,7 +4,7 @@
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::{
     ChannelMask, Command, Layer, LayerMode, LayerSource, Manipulator, ManipulatorId,
-    ManipulatorKind, SetId, SetKind, SpaceAxes,
+    ManipulatorKind, MarkerOutputs, SetId, SetKind, SpaceAxes,
 };
 use esk_rig::{JointId, rigid};
 use glam::DVec3;
@@ -218,6 +218,86 @@ impl Studio {
             }
             (Err(e), _) => self.status = format!("Not mirrored: {e}"),
             (_, Err(e)) => self.status = format!("Not mirrored: {e}"),
+        }
+    }
+
+    /// The character's mirror map, measured in the rig's pose.
+    fn mirror_map(&self) -> Result<esk_core::suggest::MirrorMap, esk_core::suggest::MirrorError> {
+        let (pose, joints) = &self.document.rig;
+        let skeleton = &self.session.character().skeleton;
+        let rig = esk_core::suggest::Rig { skeleton, pose, joints: joints.clone() };
+        esk_core::suggest::MirrorMap::new(&rig)
+    }
+
+    /// Pose mode holds the mirror of marker `index`'s pose: its manipulators' values (or its
+    /// children's controllers), sides swapped, ready for Add marker or Re-pose.
+    pub(crate) fn hold_mirrored_pose(&mut self, set: SetId, index: usize) {
+        let outputs = self.mirror_map().and_then(|map| {
+            let (setup, character) = (&self.session.project().setup, self.session.character());
+            esk_core::suggest::mirrored_outputs(setup, character, &map, set, index)
+        });
+        let setup = &self.session.project().setup;
+        match (outputs, setup.set(set).map(|s| &s.kind)) {
+            (Ok(MarkerOutputs::Pose(values)), Ok(SetKind::Individual { manipulators })) => {
+                self.posing.values.extend(manipulators.iter().copied().zip(values));
+                self.status = format!("Holding the mirror of marker {}", index + 1);
+            }
+            (Ok(MarkerOutputs::Controllers(at)), Ok(SetKind::Synchronizing { children })) => {
+                self.posing.controllers.extend(children.iter().copied().zip(at));
+                self.status = format!("Holding the mirror of marker {}", index + 1);
+            }
+            (Err(e), _) => self.status = format!("No mirror pose: {e}"),
+            _ => self.status = "No mirror pose: the set changed".into(),
+        }
+    }
+
+    /// Re-poses marker `index` with the pose as it is now; with symmetric editing on, the
+    /// mirror set's marker of the same number takes the mirrored pose in the same edit.
+    pub(crate) fn repose(&mut self, set: SetId, index: usize) {
+        let setup = &self.session.project().setup;
+        let captured = self.session.evaluator().capture(setup, set, self.session.buffers());
+        let outputs = match captured {
+            Ok(outputs) => outputs,
+            Err(e) => {
+                self.status = format!("Re-pose: {e}");
+                return;
+            }
+        };
+        let mut commands = Vec::new();
+        let mirror = setup
+            .set(set)
+            .ok()
+            .and_then(|s| setup.set_by_name(&esk_core::suggest::mirrored_name(&s.name)))
+            .filter(|m| {
+                self.selection.symmetric && setup.set(*m).is_ok_and(|s| s.markers.len() > index)
+            });
+        if let Some(other) = mirror {
+            let mirrored = self.mirror_map().and_then(|map| {
+                let character = self.session.character();
+                esk_core::suggest::mirror_outputs_onto(
+                    setup,
+                    character,
+                    &map,
+                    (set, other),
+                    &outputs,
+                )
+            });
+            match mirrored {
+                Ok(outputs) => commands.push(Command::MarkerRepose { set: other, index, outputs }),
+                Err(e) => {
+                    self.status = format!("Re-pose not mirrored: {e}");
+                    return;
+                }
+            }
+        }
+        commands.insert(0, Command::MarkerRepose { set, index, outputs });
+        let done = if commands.len() == 1 {
+            self.execute(commands.remove(0))
+        } else {
+            self.execute(Command::Batch(commands))
+        };
+        if done {
+            self.clear_held(set);
         }
     }
 

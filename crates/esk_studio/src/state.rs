@@ -45,6 +45,8 @@ pub(crate) struct Selection {
     pub joints: Vec<JointId>,
     /// The manipulator whose handles show (else the selected set's first).
     pub manipulator: Option<ManipulatorId>,
+    /// Symmetric editing: a re-pose edits the mirror set's marker too.
+    pub symmetric: bool,
 }
 
 /// How a joint pick combines with the selection.

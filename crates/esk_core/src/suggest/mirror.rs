@@ -255,3 +255,132 @@ pub fn mirror_set(
     }
     Ok(Command::Batch(commands))
 }
+
+/// The mirror of marker `from`'s outputs for a set spanning both sides: each manipulator takes
+/// its partner's value mirrored (one on the midline, its own), each child controller its
+/// partner child's position reflected into its own frame. An error names a member with no
+/// partner in the set.
+pub fn mirrored_outputs(
+    setup: &Setup,
+    character: &Character,
+    map: &MirrorMap,
+    set: SetId,
+    from: usize,
+) -> Result<MarkerOutputs, MirrorError> {
+    let skeleton = &character.skeleton;
+    let source = setup.set(set)?;
+    let marker = source.markers.get(from).ok_or(SetupError::UnknownMarker { set, index: from })?;
+    match (&source.kind, &marker.outputs) {
+        (SetKind::Individual { manipulators }, MarkerOutputs::Pose(values)) => {
+            let members: Vec<&Manipulator> =
+                manipulators.iter().map(|m| setup.manipulator(*m)).collect::<Result<_, _>>()?;
+            let mut out = Vec::with_capacity(values.len());
+            for to in &members {
+                // The member whose mirror `to` is: its partner in the set, or itself on the midline.
+                let (_, wanted) =
+                    partner(setup, skeleton, map, to).or_else(|e| match on_midline(map, to) {
+                        true => Ok((None, (*to).clone())),
+                        false => Err(e),
+                    })?;
+                let k = members.iter().position(|m| same_joints(m, &wanted)).ok_or_else(|| {
+                    MirrorError::NoPartner {
+                        manipulator: to.name.clone(),
+                        joint: format!("its mirror {} is not in {}", wanted.name, source.name),
+                    }
+                })?;
+                out.push(mirror_value(character, &map.plane, (members[k], to), values[k]));
+            }
+            Ok(MarkerOutputs::Pose(out))
+        }
+        (SetKind::Synchronizing { children }, MarkerOutputs::Controllers(positions)) => {
+            let mut out = Vec::with_capacity(positions.len());
+            for child in children {
+                let name = mirrored_name(&setup.set(*child)?.name);
+                let k = children
+                    .iter()
+                    .position(|c| setup.set(*c).is_ok_and(|s| s.name == name))
+                    .ok_or_else(|| MirrorError::NoPartner {
+                    manipulator: setup.set(*child).map(|s| s.name.clone()).unwrap_or_default(),
+                    joint: format!("no set {name} beside it"),
+                })?;
+                let frames = (setup.frame(skeleton, children[k])?, setup.frame(skeleton, *child)?);
+                out.push(mirror_point(character, &map.plane, frames, positions[k]));
+            }
+            Ok(MarkerOutputs::Controllers(out))
+        }
+        // Outputs of the other kind cannot be in a validated document.
+        _ => Err(MirrorError::Setup(SetupError::UnknownMarker { set, index: from })),
+    }
+}
+
+/// `mirror_pose`: marker `to` of `set` takes the mirror of marker `from`'s pose (sides
+/// swapped), as one re-pose.
+pub fn mirror_pose(
+    setup: &Setup,
+    character: &Character,
+    map: &MirrorMap,
+    set: SetId,
+    (from, to): (usize, usize),
+) -> Result<Command, MirrorError> {
+    let outputs = mirrored_outputs(setup, character, map, set, from)?;
+    Ok(Command::MarkerRepose { set, index: to, outputs })
+}
+
+/// Whether every joint a manipulator drives lies on the midline (has no partner).
+fn on_midline(map: &MirrorMap, m: &Manipulator) -> bool {
+    match m.kind {
+        ManipulatorKind::Joint { joint, .. } => map.of(joint).is_none(),
+        ManipulatorKind::Ik(ik) => map.of(ik.start).is_none() && map.of(ik.end).is_none(),
+        ManipulatorKind::Locator { parent, .. } => parent.is_none_or(|p| map.of(p).is_none()),
+    }
+}
+
+fn same_joints(a: &Manipulator, b: &Manipulator) -> bool {
+    match (a.kind, b.kind) {
+        (ManipulatorKind::Joint { joint: x, .. }, ManipulatorKind::Joint { joint: y, .. }) => {
+            x == y
+        }
+        (ManipulatorKind::Ik(x), ManipulatorKind::Ik(y)) => x.start == y.start && x.end == y.end,
+        (
+            ManipulatorKind::Locator { parent: x, .. },
+            ManipulatorKind::Locator { parent: y, .. },
+        ) => x == y,
+        _ => false,
+    }
+}
+
+/// A pose of individual set `from` mirrored onto its mirror set `to` (member by member: each
+/// manipulator of `to` takes its partner's value in `from`, mirrored).
+pub fn mirror_outputs_onto(
+    setup: &Setup,
+    character: &Character,
+    map: &MirrorMap,
+    (from, to): (SetId, SetId),
+    outputs: &MarkerOutputs,
+) -> Result<MarkerOutputs, MirrorError> {
+    let skeleton = &character.skeleton;
+    let (source, target) = (setup.set(from)?, setup.set(to)?);
+    let (
+        SetKind::Individual { manipulators: ours },
+        SetKind::Individual { manipulators: theirs },
+        MarkerOutputs::Pose(values),
+    ) = (&source.kind, &target.kind, outputs)
+    else {
+        return Err(MirrorError::Synchronizing(source.name.clone()));
+    };
+    let mut out = Vec::with_capacity(theirs.len());
+    for id in theirs {
+        let to_m = setup.manipulator(*id)?;
+        let (_, wanted) = partner(setup, skeleton, map, to_m)?;
+        let k = ours
+            .iter()
+            .position(|m| setup.manipulator(*m).is_ok_and(|m| same_joints(m, &wanted)))
+            .ok_or_else(|| MirrorError::NoPartner {
+                manipulator: to_m.name.clone(),
+                joint: format!("its mirror {} is not in {}", wanted.name, source.name),
+            })?;
+        let from_m = setup.manipulator(ours[k])?;
+        out.push(mirror_value(character, &map.plane, (from_m, to_m), values[k]));
+    }
+    Ok(MarkerOutputs::Pose(out))
+}

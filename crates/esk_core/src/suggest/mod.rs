@@ -7,7 +7,10 @@ pub mod mirror;
 pub mod proposal;
 pub mod symmetry;
 
-pub use mirror::{MirrorError, MirrorMap, mirror_set, mirrored_name, reflect_rotation};
+pub use mirror::{
+    MirrorError, MirrorMap, mirror_outputs_onto, mirror_pose, mirror_set, mirrored_name,
+    mirrored_outputs, reflect_rotation,
+};
 pub use proposal::{
     MirrorReport, ProposedManipulator, ProposedMembers, ProposedSet, Suggestion, set_name, suggest,
 };

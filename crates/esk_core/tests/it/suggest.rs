@@ -462,3 +462,61 @@ fn a_set_with_a_midline_joint_cannot_be_mirrored_and_nothing_changes() {
     assert_eq!(error.to_string(), "spine has no mirror: spine has no partner on the other side");
     assert!(matches!(error, MirrorError::NoPartner { .. }));
 }
+
+#[test]
+fn mirror_pose_swaps_the_sides_of_a_legs_set() {
+    use esk_core::suggest::{MirrorMap, mirror_pose};
+    let built = Creature::Humanoid.build();
+    let character = built.character.clone();
+    let mut setup = esk_core::Setup::new();
+    for m in built.manipulators {
+        setup.manipulator_add(&character.skeleton, m).expect("defaults");
+    }
+    let (l, r) = (
+        setup.manipulator_by_name("l_leg_ik").expect("l"),
+        setup.manipulator_by_name("r_leg_ik").expect("r"),
+    );
+    let hips = setup.manipulator_by_name("hips").expect("hips");
+    let set = setup
+        .set_add_individual(&character, "Legs", vec![l, r, hips], glam::DVec3::new(0.0, 0.6, 0.3))
+        .expect("a legs set");
+    let rest = |id| {
+        setup.manipulator(id).expect("m").rest_value(&character.skeleton, &character.rest_model)
+    };
+    let (rl, rr, rh) = (rest(l), rest(r), rest(hips));
+    let stride = |v: esk_core::ManipulatorValue, dz: f64, turn: f64| esk_core::ManipulatorValue {
+        translation: v.translation + glam::DVec3::new(0.02, 0.05 * dz.abs(), dz),
+        rotation: (glam::DQuat::from_rotation_y(turn) * v.rotation).normalize(),
+    };
+    let pose = vec![stride(rl, 0.2, 0.1), stride(rr, -0.15, -0.05), stride(rh, 0.03, 0.2)];
+    for (k, x) in [0.0, 0.2].into_iter().enumerate() {
+        let outputs = if k == 0 { pose.clone() } else { vec![rl, rr, rh] };
+        let marker = esk_core::Marker {
+            position: glam::DVec3::new(x, 0.6, 0.3),
+            outputs: esk_core::MarkerOutputs::Pose(outputs),
+        };
+        setup.marker_add(set, marker).expect("marker");
+    }
+    let map = MirrorMap::new(&Rig::new(&character.skeleton, &character.rest_model)).expect("pairs");
+    let command = mirror_pose(&setup, &character, &map, set, (0, 1)).expect("mirrors");
+    let esk_core::Command::MarkerRepose {
+        index: 1,
+        outputs: esk_core::MarkerOutputs::Pose(values),
+        ..
+    } = command
+    else {
+        panic!("a re-pose of marker 2: {command:?}")
+    };
+    // By hand (x = 0 plane, identity rest rotations): the left leg takes the right's pose
+    // reflected and the other way round; the hips (on the midline) its own, reflected.
+    let reflect = |v: esk_core::ManipulatorValue| {
+        let (t, q) = (v.translation, v.rotation);
+        (glam::DVec3::new(-t.x, t.y, t.z), glam::DQuat::from_xyzw(q.x, -q.y, -q.z, q.w))
+    };
+    let size = character.rest_extent();
+    for (got, from) in values.iter().zip([pose[1], pose[0], pose[2]]) {
+        let (t, q) = reflect(from);
+        assert!(got.translation.distance(t) < 1e-9 * size, "{} vs {t}", got.translation);
+        assert!(got.rotation.dot(q).abs() > 1.0 - 1e-12, "{} vs {q}", got.rotation);
+    }
+}

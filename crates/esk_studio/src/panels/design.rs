@@ -348,7 +348,19 @@ fn marker_list(
 ) {
     let setup = &ctx.session.project().setup;
     let Ok(set) = setup.set(id) else { return };
-    ui.label(format!("{} markers", set.markers.len()));
+    ui.horizontal(|ui| {
+        ui.label(format!("{} markers", set.markers.len()));
+        let mut symmetric = ctx.selection.symmetric;
+        if ui
+            .checkbox(&mut symmetric, "Symmetric editing")
+            .on_hover_text(
+                "A re-pose also re-poses the mirror set's marker of the same number, mirrored",
+            )
+            .changed()
+        {
+            actions.push(Action::Symmetric(symmetric));
+        }
+    });
     let evaluator = ctx.session.evaluator();
     let controller = evaluator.slot(id).map(|slot| ctx.session.buffers().controllers[slot]);
     // The cardinal functions change only with the document: fitted once per revision.
@@ -375,11 +387,17 @@ fn marker_list(
             if ui.small_button(format!("Go to {n}")).clicked() {
                 actions.push(Action::HoldController(id, marker.position));
             }
-            if ui.small_button(format!("Re-pose {n}")).clicked()
-                && let Ok(outputs) = evaluator.capture(setup, id, ctx.session.buffers())
+            if ui.small_button(format!("Re-pose {n}")).clicked() {
+                actions.push(Action::Repose { set: id, index });
+            }
+            if ui
+                .small_button(format!("Mirror pose {n}"))
+                .on_hover_text(
+                    "Hold this marker's pose mirrored, sides swapped (then Add marker or Re-pose)",
+                )
+                .clicked()
             {
-                actions.push(Action::Edit(Command::MarkerRepose { set: id, index, outputs }));
-                actions.push(Action::ClearHeld(id));
+                actions.push(Action::MirrorPose { set: id, index });
             }
             if ui.small_button(format!("Delete marker {n}")).clicked() {
                 actions.push(Action::Edit(Command::MarkerRemove { set: id, index }));

@@ -113,3 +113,97 @@ fn mirror_set_makes_the_right_leg_from_the_left_in_one_undo_step() {
     harness.run_steps(2);
     assert!(harness.state().session().project().setup.set_by_name("Right leg").is_none());
 }
+
+/// (−x, y, z) and (x, −y, −z, w): the humanoid's mirror across x = 0 with identity rest
+/// rotations, by hand.
+fn reflected(v: esk_core::ManipulatorValue) -> (glam::DVec3, glam::DQuat) {
+    let (t, q) = (v.translation, v.rotation);
+    (glam::DVec3::new(-t.x, t.y, t.z), glam::DQuat::from_xyzw(q.x, -q.y, -q.z, q.w))
+}
+
+fn pose_of(
+    harness: &Harness<'_, Studio>,
+    set: &str,
+    marker: usize,
+) -> Vec<esk_core::ManipulatorValue> {
+    let setup = &harness.state().session().project().setup;
+    let set = setup.set(setup.set_by_name(set).expect("set")).expect("set");
+    match &set.markers[marker].outputs {
+        esk_core::MarkerOutputs::Pose(values) => values.clone(),
+        esk_core::MarkerOutputs::Controllers(_) => panic!("an individual set"),
+    }
+}
+
+#[test]
+fn symmetric_editing_re_poses_the_mirror_sets_marker_and_mirror_pose_holds_the_swap() {
+    let mut harness =
+        with_studio(studio_for_creature(esk_creatures::Creature::Humanoid).expect("humanoid"));
+    harness.run_steps(2);
+    harness.get_by_label("Design").click();
+    harness.run_steps(2);
+    harness.get_by_label("l_leg_ik").click();
+    harness.run_steps(1);
+    harness.state_mut().design_set_name("Left leg");
+    harness.get_by_label("Create set").click();
+    harness.run_steps(2);
+    harness.get_by_label("Add marker").click();
+    harness.run_steps(2);
+    harness.get_by_label("Mirror set").click();
+    harness.run_steps(2);
+    harness.get_by_label("Left leg").click();
+    harness.run_steps(2);
+    harness.get_by_label("Symmetric editing").click();
+    harness.run_steps(1);
+    // A new pose for the left leg: its target dragged, then Re-pose 1.
+    let leg =
+        harness.state().session().project().setup.manipulator_by_name("l_leg_ik").expect("leg");
+    let at = harness.state().handle_screen(leg).expect("the leg's handle");
+    crate::drag(&mut harness, at, at + egui::vec2(30.0, -25.0), 6);
+    let edits = harness.state().session().history().undo_labels().count();
+    harness.get_by_label("Re-pose 1").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().session().history().undo_labels().count(), edits + 1, "one edit");
+    let (left, right) = (pose_of(&harness, "Left leg", 0), pose_of(&harness, "Right leg", 0));
+    let size = harness.state().session().character().rest_extent();
+    let (t, q) = reflected(left[0]);
+    assert!(right[0].translation.distance(t) < 1e-9 * size, "{} vs {t}", right[0].translation);
+    assert!(right[0].rotation.dot(q).abs() > 1.0 - 1e-12);
+    assert!(left[0].translation.distance(t) > 1e-3, "the pose moved off the plane");
+}
+
+#[test]
+fn mirror_pose_holds_a_legs_sets_pose_with_the_sides_swapped() {
+    let mut harness =
+        with_studio(studio_for_creature(esk_creatures::Creature::Humanoid).expect("humanoid"));
+    harness.run_steps(2);
+    harness.get_by_label("Design").click();
+    harness.run_steps(2);
+    harness.get_by_label("l_leg_ik").click();
+    harness.get_by_label("r_leg_ik").click();
+    harness.run_steps(1);
+    harness.state_mut().design_set_name("Legs");
+    harness.get_by_label("Create set").click();
+    harness.run_steps(2);
+    let leg =
+        harness.state().session().project().setup.manipulator_by_name("l_leg_ik").expect("leg");
+    let at = harness.state().handle_screen(leg).expect("the left leg's handle");
+    crate::drag(&mut harness, at, at + egui::vec2(25.0, -30.0), 6);
+    harness.get_by_label("Add marker").click();
+    harness.run_steps(2);
+    let marker = pose_of(&harness, "Legs", 0);
+    harness.get_by_label("Mirror pose 1").click();
+    harness.run_steps(2);
+    let setup = &harness.state().session().project().setup;
+    let (l, r) = (
+        setup.manipulator_by_name("l_leg_ik").expect("l"),
+        setup.manipulator_by_name("r_leg_ik").expect("r"),
+    );
+    let held = harness.state().held().1.clone();
+    let size = harness.state().session().character().rest_extent();
+    for (id, from) in [(l, marker[1]), (r, marker[0])] {
+        let (t, q) = reflected(from);
+        let value = held.get(&id).expect("held");
+        assert!(value.translation.distance(t) < 1e-9 * size, "{} vs {t}", value.translation);
+        assert!(value.rotation.dot(q).abs() > 1.0 - 1e-12);
+    }
+}
