@@ -285,3 +285,85 @@ fn the_proposals_for_real_rigs_name_their_limbs_and_apply_in_one_step() {
         matches!(pole.manipulator.kind, esk_core::ManipulatorKind::Locator { parent, .. } if parent == skeleton.find("PoleTarget.L"))
     );
 }
+
+#[test]
+fn the_foxs_left_hind_leg_set_mirrors_onto_its_right_within_its_own_asymmetry() {
+    use esk_core::suggest::{MirrorMap, mirror_set};
+    let Some((skeleton, pose, mask)) = rig("Fox.glb") else { return };
+    let character = Character::new("Fox", skeleton.clone());
+    let rig = Rig { skeleton: &skeleton, pose: &pose, joints: mask };
+    let map = MirrorMap::new(&rig).expect("pairs");
+    let find = |n: &str| skeleton.find(n).expect(n);
+    let (start, end) = (find("b_LeftLeg01_015"), find("b_LeftFoot01_017"));
+    let mut setup = esk_core::Setup::new();
+    let handle = esk_core::Manipulator::ik(&skeleton, "left_hind_ik", start, end);
+    let rest = handle.rest_value(&skeleton, &character.rest_model);
+    let leg = setup.manipulator_add(&skeleton, handle).expect("a handle");
+    let size = character.rest_extent();
+    let at = glam::DVec3::new(10.0, 20.0, -30.0);
+    let set = setup.set_add_individual(&character, "Left hind", vec![leg], at).expect("a set");
+    for k in 0..3 {
+        let f = k as f64;
+        let value = esk_core::ManipulatorValue {
+            translation: rest.translation + glam::DVec3::new(0.02 * f, 0.05 * f, -0.04 * f) * size,
+            rotation: (glam::DQuat::from_rotation_x(0.2 * f) * rest.rotation).normalize(),
+        };
+        let marker = esk_core::Marker {
+            position: at + glam::DVec3::X * 5.0 * f,
+            outputs: esk_core::MarkerOutputs::Pose(vec![value]),
+        };
+        setup.marker_add(set, marker).expect("a marker");
+    }
+    let project = esk_core::Project {
+        character: esk_core::CharacterSource::File {
+            file: "Fox.glb".into(),
+            sha256: String::new(),
+        },
+        setup,
+        performance: esk_core::Performance::new(esk_core::Timeline::default()).expect("timeline"),
+    };
+    let mut session = esk_core::Session::new(project, character.clone()).expect("compiles");
+    let batch = mirror_set(&session.project().setup, &character, &map, set).expect("mirrors");
+    session.execute(batch).expect("applies");
+    let right = session.project().setup.set_by_name("Right hind").expect("the side word swapped");
+    // The rig's own rest asymmetry: how far each left leg joint's mirror is from its partner.
+    let legs = ["Leg01_015", "Leg02_016", "Foot01_017", "Foot02_018"];
+    let pairs: Vec<(JointId, JointId)> = legs
+        .iter()
+        .map(|j| {
+            (
+                find(&format!("b_Left{j}")),
+                map.partner[find(&format!("b_Left{j}")).index()].expect("a partner"),
+            )
+        })
+        .collect();
+    let reflect = |p: glam::DVec3| map.plane.reflect(p);
+    let rest_model = &character.rest_model;
+    let asymmetry = pairs
+        .iter()
+        .map(|(l, r)| {
+            reflect(rest_model[l.index()].translation).distance(rest_model[r.index()].translation)
+        })
+        .fold(0.0, f64::max);
+    println!("Fox hind legs: rest asymmetry {:.2e} of its size", asymmetry / size);
+    let (l_markers, r_markers) = {
+        let setup = &session.project().setup;
+        (
+            setup.set(set).expect("left").markers.clone(),
+            setup.set(right).expect("right").markers.clone(),
+        )
+    };
+    let mut worst = 0.0_f64;
+    for (l, r) in l_markers.iter().zip(&r_markers) {
+        let left_pose: Vec<glam::DVec3> = {
+            let b = session.evaluate_with(0.0, &[(set, l.position)]);
+            pairs.iter().map(|(j, _)| b.model_from_joint[j.index()].translation).collect()
+        };
+        let b = session.evaluate_with(0.0, &[(right, r.position)]);
+        for (lp, (_, rj)) in left_pose.iter().zip(&pairs) {
+            worst = worst.max(reflect(*lp).distance(b.model_from_joint[rj.index()].translation));
+        }
+    }
+    println!("Fox hind legs: mirrored pose off by {:.2e} of its size", worst / size);
+    assert!(worst <= asymmetry + 1e-9 * size, "{worst} vs the rig's own {asymmetry}");
+}
