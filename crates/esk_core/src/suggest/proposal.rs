@@ -121,8 +121,8 @@ pub fn suggest(rig: &Rig<'_>, existing: &Setup) -> Suggestion {
     // joint the head); other midline chains from it are tails or, short, jaws.
     let spine = p.spine_path(root);
     let branches = p.branches();
-    // Limbs and fins, a pair at a time.
-    // Limbs first: a rig's own IK target and pole bones are theirs, not fins of their own.
+    // Limbs and fins, a pair at a time, limbs first: a rig's own IK target and pole bones are
+    // theirs, not fins of their own.
     let limbs = |b: &&Branch| p.reach(&b.left) >= 3 || p.reach(&b.right) >= 3;
     let (long, short): (Vec<&Branch>, Vec<&Branch>) = branches.iter().partition(limbs);
     for (k, branch) in long.into_iter().chain(short).enumerate() {
