@@ -23,6 +23,18 @@ pub enum MirrorError {
     /// The rig has no pairs, so no plane.
     #[error("no joint pairs: the rig has no mirror image to map onto")]
     NoPairs,
+    /// The best plane explains too little of the rig to mirror across.
+    #[error(
+        "no mirror plane fits: {mapped} of {joints} joints map onto a joint (residual {residual:.1} % of the size)"
+    )]
+    DoesNotFit {
+        /// Joints that map onto a joint.
+        mapped: usize,
+        /// Joints measured.
+        joints: usize,
+        /// RMS residual, percent of the size.
+        residual: f64,
+    },
     /// A manipulator drives a joint with no partner (on the midline, or unpaired).
     #[error("{manipulator} has no mirror: {joint} has no partner on the other side")]
     NoPartner {
@@ -54,6 +66,20 @@ impl MirrorMap {
         let mut pairs = symmetry::pairs_by_name(rig);
         let mirror = if pairs.is_empty() {
             let found = symmetry::mirror_plane(rig).ok_or(MirrorError::NoPairs)?;
+            let measured: Vec<DAffine3> = rig
+                .skeleton
+                .joints()
+                .filter(|j| rig.is_joint(*j))
+                .map(|j| rig.pose[j.index()])
+                .collect();
+            let size = symmetry::pose_size(&measured);
+            if !found.fits(size) {
+                return Err(MirrorError::DoesNotFit {
+                    mapped: found.mapped,
+                    joints: found.joints,
+                    residual: 100.0 * found.residual / size.max(f64::MIN_POSITIVE),
+                });
+            }
             pairs = found.pairs.clone();
             found
         } else {

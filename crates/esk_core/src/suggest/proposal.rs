@@ -149,7 +149,7 @@ fn pairs_and_mirror(
         point: m.plane.point.to_array(),
         normal: m.plane.normal.to_array(),
         residual: if size > 0.0 { m.residual / size } else { 0.0 },
-        fits: m.residual <= PAIR_TOLERANCE * size,
+        fits: m.fits(size),
         from_names,
     };
     let named = symmetry::pairs_by_name(rig);
@@ -162,10 +162,12 @@ fn pairs_and_mirror(
         reasons.push("no mirror plane: the joints are too few or all at one place".to_owned());
         return (Vec::new(), None);
     };
-    let fits = mirror.residual <= PAIR_TOLERANCE * size && !mirror.pairs.is_empty();
-    if !fits {
+    if !mirror.fits(size) {
         reasons.push(format!(
-            "no mirror plane fits (residual {:.1} % of the size): no pairs",
+            "no mirror plane fits ({} of {} joints map onto a joint, residual {:.1} % of the \
+             size): no pairs",
+            mirror.mapped,
+            mirror.joints,
             100.0 * mirror.residual / size.max(f64::MIN_POSITIVE)
         ));
         return (Vec::new(), Some(report(&mirror, false)));

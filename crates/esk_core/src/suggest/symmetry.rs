@@ -191,6 +191,17 @@ pub struct Plane {
     pub normal: DVec3,
 }
 
+impl Mirror {
+    /// Whether the plane explains the rig: its pairs' residual within [`PAIR_TOLERANCE`] of
+    /// `size`, and at least half the joints mapping onto a joint (a lopsided rig where a plane
+    /// happens to bisect one like pair does not have a mirror plane).
+    pub fn fits(&self, size: f64) -> bool {
+        !self.pairs.is_empty()
+            && self.residual <= PAIR_TOLERANCE * size
+            && 2 * self.mapped >= self.joints
+    }
+}
+
 impl Plane {
     /// `p` reflected across the plane.
     pub fn reflect(&self, p: DVec3) -> DVec3 {
@@ -226,6 +237,8 @@ pub struct Mirror {
     pub residual: f64,
     /// How many joints map onto a joint (themselves included, for joints on the plane).
     pub mapped: usize,
+    /// How many joints were measured.
+    pub joints: usize,
     /// Pairs of distinct joints that map onto each other, each once, lower index first.
     pub pairs: Vec<(JointId, JointId)>,
 }
@@ -365,10 +378,13 @@ pub fn plane_of_pairs(rig: &Rig<'_>, pairs: &[(JointId, JointId)]) -> Option<Mir
     let squares: f64 =
         pairs.iter().map(|(a, b)| plane.reflect(at(*a)).distance_squared(at(*b))).sum();
     let residual = (squares / pairs.len() as f64).sqrt();
+    // The names say which joints mirror: only the paired ones are measured.
+    let joints = 2 * pairs.len();
     Some(Mirror {
         plane: plane.canonical(),
         residual,
-        mapped: 2 * pairs.len(),
+        mapped: joints,
+        joints,
         pairs: pairs.to_vec(),
     })
 }
@@ -438,7 +454,13 @@ pub fn mirror_plane(rig: &Rig<'_>) -> Option<Mirror> {
             pairs.push((joints[j], joints[k]));
         }
     }
-    Some(Mirror { plane: plane.canonical(), residual: s.1, mapped: s.0, pairs })
+    Some(Mirror {
+        plane: plane.canonical(),
+        residual: s.1,
+        mapped: s.0,
+        joints: joints.len(),
+        pairs,
+    })
 }
 
 #[cfg(test)]

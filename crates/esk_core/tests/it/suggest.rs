@@ -520,3 +520,34 @@ fn mirror_pose_swaps_the_sides_of_a_legs_set() {
         assert!(got.rotation.dot(q).abs() > 1.0 - 1e-12, "{} vs {q}", got.rotation);
     }
 }
+
+#[test]
+fn a_plane_that_bisects_one_pair_of_a_lopsided_rig_does_not_fit_and_is_said_so() {
+    use esk_core::suggest::{MirrorError, MirrorMap};
+    let mut builder = SkeletonBuilder::new();
+    let at =
+        |x: f64, y: f64, z: f64| esk_rig::Transform::from_translation(glam::DVec3::new(x, y, z));
+    builder.joint("root", None, esk_rig::Transform::IDENTITY);
+    builder.joint("a", Some("root"), at(0.1, 0.0, 0.0));
+    builder.joint("b", Some("root"), at(-0.1, 0.0, 0.0));
+    let mut parent = "root".to_owned();
+    for k in 1..9 {
+        let name = format!("c{k}");
+        builder.joint(
+            &name,
+            Some(&parent),
+            at(0.03 * k as f64, 0.07 * (k % 3) as f64 + 0.02, 0.05 * k as f64),
+        );
+        parent = name;
+    }
+    let character = esk_core::Character::new("lopsided", builder.build().expect("valid"));
+    let rig = Rig::new(&character.skeleton, &character.rest_model);
+    let suggestion = esk_core::suggest::suggest(&rig, &esk_core::Setup::new());
+    assert!(suggestion.pairs.is_empty(), "no pairs from a plane that does not fit");
+    let said =
+        suggestion.reasons.iter().find(|r| r.starts_with("no mirror plane fits")).expect("said");
+    assert!(said.contains("of 11 joints map onto a joint"), "{said}");
+    assert_eq!(suggestion.mirror.as_ref().map(|m| m.fits), Some(false), "reported, not used");
+    let error = MirrorMap::new(&rig).expect_err("refused");
+    assert!(matches!(error, MirrorError::DoesNotFit { joints: 11, .. }), "{error}");
+}
