@@ -86,8 +86,8 @@ fn the_suggestion_screenshot() {
     }
 }
 
-#[test]
-fn mirror_set_makes_the_right_leg_from_the_left_in_one_undo_step() {
+/// A blank humanoid in Design mode with a "Left leg" set over `l_leg_ik` and one marker.
+fn left_leg_set() -> Harness<'static, Studio> {
     let mut harness =
         with_studio(studio_for_creature(esk_creatures::Creature::Humanoid).expect("humanoid"));
     harness.run_steps(2);
@@ -100,6 +100,12 @@ fn mirror_set_makes_the_right_leg_from_the_left_in_one_undo_step() {
     harness.run_steps(2);
     harness.get_by_label("Add marker").click();
     harness.run_steps(2);
+    harness
+}
+
+#[test]
+fn mirror_set_makes_the_right_leg_from_the_left_in_one_undo_step() {
+    let mut harness = left_leg_set();
     let edits = harness.state().session().history().undo_labels().count();
     harness.get_by_label("Mirror set").click();
     harness.run_steps(2);
@@ -136,18 +142,7 @@ fn pose_of(
 
 #[test]
 fn symmetric_editing_re_poses_the_mirror_sets_marker_and_mirror_pose_holds_the_swap() {
-    let mut harness =
-        with_studio(studio_for_creature(esk_creatures::Creature::Humanoid).expect("humanoid"));
-    harness.run_steps(2);
-    harness.get_by_label("Design").click();
-    harness.run_steps(2);
-    harness.get_by_label("l_leg_ik").click();
-    harness.run_steps(1);
-    harness.state_mut().design_set_name("Left leg");
-    harness.get_by_label("Create set").click();
-    harness.run_steps(2);
-    harness.get_by_label("Add marker").click();
-    harness.run_steps(2);
+    let mut harness = left_leg_set();
     harness.get_by_label("Mirror set").click();
     harness.run_steps(2);
     harness.get_by_label("Left leg").click();
