@@ -7,7 +7,7 @@ use esk_core::Character;
 use esk_core::suggest::symmetry::pose_size;
 use esk_core::suggest::{Rig, mirror_plane, pairs_by_name, plane_of_pairs};
 use esk_io::GltfScene;
-use esk_rig::{JointId, Skeleton, SkeletonBuilder};
+use esk_rig::{JointId, Skeleton, SkeletonBuilder, rigid};
 
 /// A data file's node tree, its bind pose and which nodes are skin joints.
 fn rig(file: &str) -> Option<(Skeleton, Vec<glam::DAffine3>, Vec<bool>)> {
@@ -353,6 +353,23 @@ fn the_foxs_left_hind_leg_set_mirrors_onto_its_right_within_its_own_asymmetry() 
             setup.set(right).expect("right").markers.clone(),
         )
     };
+    // By hand, each target place: into the world through the space joint (the root, on the
+    // midline, at rest), across the plane, and back.
+    let root = rigid(&rest_model[skeleton.ancestry(start).last().expect("a root").index()]);
+    for (l, r) in l_markers.iter().zip(&r_markers) {
+        let (esk_core::MarkerOutputs::Pose(lv), esk_core::MarkerOutputs::Pose(rv)) =
+            (&l.outputs, &r.outputs)
+        else {
+            panic!("poses")
+        };
+        let wanted =
+            root.inverse().transform_point3(reflect(root.transform_point3(lv[0].translation)));
+        assert!(
+            rv[0].translation.distance(wanted) < 1e-9 * size,
+            "{} vs {wanted}",
+            rv[0].translation
+        );
+    }
     let mut worst = 0.0_f64;
     for (l, r) in l_markers.iter().zip(&r_markers) {
         let left_pose: Vec<glam::DVec3> = {
