@@ -213,11 +213,7 @@ impl Studio {
 
     /// The handles shown on the active manipulator (design mode), where they are now.
     pub fn gizmo(&self) -> Option<crate::gizmo::Gizmo> {
-        if self.mode != Mode::Design {
-            return None;
-        }
-        let id = self.ctx().active_manipulator()?;
-        crate::gizmo::Gizmo::of(&self.session, id, &self.view.camera(), self.view.gizmo_axes).ok()
+        viewport::active_gizmo(&self.ctx(), &self.view.camera())
     }
 
     /// Places the camera, as an orbit or pan would.

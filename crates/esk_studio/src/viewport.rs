@@ -642,10 +642,7 @@ pub(crate) fn paint(
         },
     );
     paint_trail(ctx, &state.trail, &painter, &camera);
-    if let Some(gizmo) = active_gizmo(ctx, &camera) {
-        gizmo.paint(&painter, &camera, rect, state.gizmo_hot);
-    }
-    paint_unshown(ctx, ui, &camera);
+    paint_handles(ctx, state.gizmo_hot, ui, &painter, &camera);
     if let Some((readout, at)) = state.readout {
         let text = match readout {
             Readout::Degrees(degrees) => format!("turn {degrees:.1}°"),
@@ -736,24 +733,44 @@ fn label_at(ui: &egui::Ui, id: &str, at: Pos2, text: &str) {
         });
 }
 
-/// The handles of the active manipulator, in design mode.
-fn active_gizmo(ctx: &StudioCtx<'_>, camera: &Camera) -> Option<Gizmo> {
-    if ctx.mode != Mode::Design {
-        return None;
-    }
-    Gizmo::of(ctx.session, ctx.active_manipulator()?, camera, ctx.view.gizmo_axes).ok()
+/// The handles of the active manipulator in design mode, or why it has none (`None`: no
+/// active manipulator, or not design mode).
+pub(crate) fn active_handles(
+    ctx: &StudioCtx<'_>,
+    camera: &Camera,
+) -> Option<(ManipulatorId, Result<Gizmo, gizmo::Unshown>)> {
+    let id = ctx.active_manipulator().filter(|_| ctx.mode == Mode::Design)?;
+    Some((id, Gizmo::of(ctx.session, id, camera, ctx.view.gizmo_axes)))
 }
 
-/// Says why the active manipulator shows no handles, and where to edit it instead.
-fn paint_unshown(ctx: &StudioCtx<'_>, ui: &egui::Ui, camera: &Camera) {
-    let Some(id) = ctx.active_manipulator().filter(|_| ctx.mode == Mode::Design) else { return };
-    let Err(why) = Gizmo::of(ctx.session, id, camera, ctx.view.gizmo_axes) else { return };
-    let Ok(manipulator) = ctx.session.project().setup.manipulator(id) else { return };
-    let text = format!(
-        "No handles on {}: {why}. Type its values in the set panel, or pick joints in the joint list.",
-        manipulator.name
-    );
-    label_at(ui, "unshown handles", ctx.view.rect.left_top() + egui::vec2(10.0, 10.0), &text);
+/// The handles of the active manipulator, when it shows them.
+pub(crate) fn active_gizmo(ctx: &StudioCtx<'_>, camera: &Camera) -> Option<Gizmo> {
+    active_handles(ctx, camera)?.1.ok()
+}
+
+/// Draws the active manipulator's handles, or says why it has none and where to edit it
+/// instead.
+fn paint_handles(
+    ctx: &StudioCtx<'_>,
+    hot: Option<Part>,
+    ui: &egui::Ui,
+    painter: &egui::Painter,
+    camera: &Camera,
+) {
+    match active_handles(ctx, camera) {
+        Some((_, Ok(gizmo))) => gizmo.paint(painter, camera, ctx.view.rect, hot),
+        Some((id, Err(why))) => {
+            let Ok(manipulator) = ctx.session.project().setup.manipulator(id) else { return };
+            let text = format!(
+                "No handles on {}: {why}. Type its values in the set panel, or pick joints in \
+                 the joint list.",
+                manipulator.name
+            );
+            let at = ctx.view.rect.left_top() + egui::vec2(10.0, 10.0);
+            label_at(ui, "unshown handles", at, &text);
+        }
+        None => {}
+    }
 }
 
 /// The selected controller's trail: its path as a line, a tick every

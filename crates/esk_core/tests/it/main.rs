@@ -7,6 +7,8 @@ mod history;
 mod ik;
 mod lanes;
 mod layers;
+#[path = "../../../../support/proposals.rs"]
+mod proposals;
 mod recorder;
 mod reduce;
 mod rotations;

@@ -2,6 +2,7 @@
 //! by hand from their builders), and the same pairs from geometry alone once every joint is
 //! renamed `n0…nK`.
 
+use crate::proposals::{proposed, sorted};
 use esk_core::suggest::{Rig, mirror_plane, pairs_by_name};
 use esk_creatures::Creature;
 use esk_rig::{Skeleton, SkeletonBuilder};
@@ -100,32 +101,6 @@ fn a_lopsided_rig_has_no_mirror_plane_that_pairs_everything() {
     assert!(mirror.as_ref().is_none_or(|m| m.pairs.is_empty()), "{mirror:?}");
 }
 
-/// IK handles (start, end) and joint manipulators a proposal holds, by joint name.
-fn proposed(
-    skeleton: &Skeleton,
-    suggestion: &esk_core::suggest::Suggestion,
-) -> (Vec<(String, String)>, Vec<String>) {
-    let name = |j: esk_rig::JointId| skeleton.name(j).to_owned();
-    let mut iks = Vec::new();
-    let mut joints = Vec::new();
-    for p in &suggestion.manipulators {
-        match p.manipulator.kind {
-            esk_core::ManipulatorKind::Ik(ik) => iks.push((name(ik.start), name(ik.end))),
-            esk_core::ManipulatorKind::Joint { joint, .. } => joints.push(name(joint)),
-            esk_core::ManipulatorKind::Locator { .. } => {}
-        }
-    }
-    iks.sort();
-    joints.sort();
-    (iks, joints)
-}
-
-fn owned(list: &[&str]) -> Vec<String> {
-    let mut out: Vec<String> = list.iter().map(|s| s.to_string()).collect();
-    out.sort();
-    out
-}
-
 fn both(list: &[(&str, &str)]) -> Vec<(String, String)> {
     let mut out = Vec::new();
     for (a, b) in list {
@@ -143,8 +118,8 @@ fn the_creatures_proposals_are_what_their_builders_made_by_hand() {
         Creature::Humanoid,
         both(&[("upperarm", "hand"), ("thigh", "foot")]),
         vec![],
-        owned(&["hips", "l_clavicle", "r_clavicle", "spine", "chest", "neck", "head"]),
-        owned(&[
+        sorted(&["hips", "l_clavicle", "r_clavicle", "spine", "chest", "neck", "head"]),
+        sorted(&[
             "Global",
             "L hand",
             "R hand",
@@ -160,8 +135,8 @@ fn the_creatures_proposals_are_what_their_builders_made_by_hand() {
         Creature::Iguana,
         both(&[("upperarm", "hand"), ("thigh", "foot")]),
         vec![("tail1".to_owned(), "tail7".to_owned())],
-        owned(&["pelvis", "spine2", "spine3", "spine4", "head", "jaw", "dewlap"]),
-        owned(&[
+        sorted(&["pelvis", "spine2", "spine3", "spine4", "head", "jaw", "dewlap"]),
+        sorted(&[
             "Global",
             "L hand",
             "R hand",
@@ -180,8 +155,8 @@ fn the_creatures_proposals_are_what_their_builders_made_by_hand() {
         Creature::Fish,
         vec![],
         vec![("spine1".to_owned(), "tail_fin".to_owned())],
-        owned(&["body", "l_pectoral_fin", "r_pectoral_fin", "head", "dorsal_fin"]),
-        owned(&[
+        sorted(&["body", "l_pectoral_fin", "r_pectoral_fin", "head", "dorsal_fin"]),
+        sorted(&[
             "Global",
             "L pectoral fin",
             "R pectoral fin",

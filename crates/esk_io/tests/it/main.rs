@@ -10,4 +10,6 @@ mod gltf;
 mod hierarchy;
 mod messages;
 mod project;
+#[path = "../../../../support/proposals.rs"]
+mod proposals;
 mod suggest;

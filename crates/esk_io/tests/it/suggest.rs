@@ -3,6 +3,7 @@
 //! read off its bind pose by hand); renamed to `n0…nK`, the named rigs give the same pairs and a
 //! plane within 1° and 1 % of their size from geometry alone. Measured on the skins' bind pose.
 
+use crate::proposals::{proposed, sorted};
 use esk_core::Character;
 use esk_core::suggest::symmetry::pose_size;
 use esk_core::suggest::{Rig, mirror_plane, pairs_by_name, plane_of_pairs};
@@ -157,32 +158,6 @@ fn cesium_mans_unnamed_joints_pair_by_geometry() {
         mirror.plane.normal
     );
     assert!(mirror.residual < 0.02 * size);
-}
-
-/// What a proposal holds, by joint names: IK handles as (start, end), joint manipulators.
-fn proposed(
-    skeleton: &Skeleton,
-    suggestion: &esk_core::suggest::Suggestion,
-) -> (Vec<(String, String)>, Vec<String>) {
-    let name = |j: JointId| skeleton.name(j).to_owned();
-    let mut iks = Vec::new();
-    let mut joints = Vec::new();
-    for p in &suggestion.manipulators {
-        match p.manipulator.kind {
-            esk_core::ManipulatorKind::Ik(ik) => iks.push((name(ik.start), name(ik.end))),
-            esk_core::ManipulatorKind::Joint { joint, .. } => joints.push(name(joint)),
-            esk_core::ManipulatorKind::Locator { .. } => {}
-        }
-    }
-    iks.sort();
-    joints.sort();
-    (iks, joints)
-}
-
-fn sorted(list: &[&str]) -> Vec<String> {
-    let mut out: Vec<String> = list.iter().map(|s| s.to_string()).collect();
-    out.sort();
-    out
 }
 
 /// Applies the whole proposal to a new project: one undoable edit; it compiles and evaluates

@@ -84,6 +84,8 @@ fn coincident_joints_pick_one_say_so_and_the_joint_list_has_them_all() {
     let from = harness.state().world_to_screen(g.ring_point(2, 0.3)).expect("ring");
     let to = harness.state().world_to_screen(g.ring_point(2, 1.2)).expect("ring");
     crate::drag(&mut harness, from, to, 8);
+    let c_id = harness.state().session().project().setup.manipulator_by_name("c").expect("c");
+    assert!(harness.state().held().1.contains_key(&c_id), "the ring drag turned c");
     assert!(finite_pose(&harness), "no NaN after turning a zero-length bone");
 }
 
@@ -106,12 +108,15 @@ fn a_straight_chain_takes_an_ik_handle_and_its_arrows_keep_the_pose_finite() {
     assert!(setup.manipulator_by_name("end_ik").is_some(), "{}", harness.state().status());
     // Pull the target up the line (toward the chain's root, through the straight knee) and
     // sideways: the solver bends or reaches, never NaN.
-    let g = harness.state().gizmo().expect("arrows on the target");
     for (axis, sign) in [(1, 1.0), (0, 1.0), (1, -1.0)] {
+        // The handles where the target is now.
+        let g = harness.state().gizmo().expect("arrows on the target");
         let a = harness.state().world_to_screen(g.pivot + g.move_axes[axis] * 0.6 * g.radius);
         let b = harness.state().world_to_screen(g.pivot + g.move_axes[axis] * 0.9 * g.radius);
         let (a, b) = (a.expect("arrow"), b.expect("arrow"));
+        let before = harness.state().held().1.clone();
         crate::drag(&mut harness, a, a + (b - a).normalized() * 60.0 * sign, 10);
+        assert_ne!(harness.state().held().1, &before, "axis {axis}: the arrow moved the target");
         assert!(finite_pose(&harness), "axis {axis}: the pose stays finite");
     }
 }

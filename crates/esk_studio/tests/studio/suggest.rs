@@ -86,21 +86,36 @@ fn the_suggestion_screenshot() {
     }
 }
 
-/// A blank humanoid in Design mode with a "Left leg" set over `l_leg_ik` and one marker.
-fn left_leg_set() -> Harness<'static, Studio> {
+/// A blank humanoid in Design mode with a set `name` over its manipulators `members`.
+fn humanoid_set(members: &[&str], name: &str) -> Harness<'static, Studio> {
     let mut harness =
         with_studio(studio_for_creature(esk_creatures::Creature::Humanoid).expect("humanoid"));
     harness.run_steps(2);
     harness.get_by_label("Design").click();
     harness.run_steps(2);
-    harness.get_by_label("l_leg_ik").click();
+    for member in members {
+        harness.get_by_label(member).click();
+    }
     harness.run_steps(1);
-    harness.state_mut().design_set_name("Left leg");
+    harness.state_mut().design_set_name(name);
     harness.get_by_label("Create set").click();
     harness.run_steps(2);
+    harness
+}
+
+/// A blank humanoid in Design mode with a "Left leg" set over `l_leg_ik` and one marker.
+fn left_leg_set() -> Harness<'static, Studio> {
+    let mut harness = humanoid_set(&["l_leg_ik"], "Left leg");
     harness.get_by_label("Add marker").click();
     harness.run_steps(2);
     harness
+}
+
+/// Drags manipulator `name`'s handle by `by` points (pose mode holds the new value).
+fn drag_handle(harness: &mut Harness<'static, Studio>, name: &str, by: egui::Vec2) {
+    let id = harness.state().session().project().setup.manipulator_by_name(name).expect(name);
+    let at = harness.state().handle_screen(id).expect("its handle on screen");
+    crate::drag(harness, at, at + by, 6);
 }
 
 #[test]
@@ -141,7 +156,7 @@ fn pose_of(
 }
 
 #[test]
-fn symmetric_editing_re_poses_the_mirror_sets_marker_and_mirror_pose_holds_the_swap() {
+fn symmetric_editing_re_poses_the_mirror_sets_marker_in_the_same_edit() {
     let mut harness = left_leg_set();
     harness.get_by_label("Mirror set").click();
     harness.run_steps(2);
@@ -150,10 +165,7 @@ fn symmetric_editing_re_poses_the_mirror_sets_marker_and_mirror_pose_holds_the_s
     harness.get_by_label("Symmetric editing").click();
     harness.run_steps(1);
     // A new pose for the left leg: its target dragged, then Re-pose 1.
-    let leg =
-        harness.state().session().project().setup.manipulator_by_name("l_leg_ik").expect("leg");
-    let at = harness.state().handle_screen(leg).expect("the leg's handle");
-    crate::drag(&mut harness, at, at + egui::vec2(30.0, -25.0), 6);
+    drag_handle(&mut harness, "l_leg_ik", egui::vec2(30.0, -25.0));
     let edits = harness.state().session().history().undo_labels().count();
     harness.get_by_label("Re-pose 1").click();
     harness.run_steps(2);
@@ -168,21 +180,8 @@ fn symmetric_editing_re_poses_the_mirror_sets_marker_and_mirror_pose_holds_the_s
 
 #[test]
 fn mirror_pose_holds_a_legs_sets_pose_with_the_sides_swapped() {
-    let mut harness =
-        with_studio(studio_for_creature(esk_creatures::Creature::Humanoid).expect("humanoid"));
-    harness.run_steps(2);
-    harness.get_by_label("Design").click();
-    harness.run_steps(2);
-    harness.get_by_label("l_leg_ik").click();
-    harness.get_by_label("r_leg_ik").click();
-    harness.run_steps(1);
-    harness.state_mut().design_set_name("Legs");
-    harness.get_by_label("Create set").click();
-    harness.run_steps(2);
-    let leg =
-        harness.state().session().project().setup.manipulator_by_name("l_leg_ik").expect("leg");
-    let at = harness.state().handle_screen(leg).expect("the left leg's handle");
-    crate::drag(&mut harness, at, at + egui::vec2(25.0, -30.0), 6);
+    let mut harness = humanoid_set(&["l_leg_ik", "r_leg_ik"], "Legs");
+    drag_handle(&mut harness, "l_leg_ik", egui::vec2(25.0, -30.0));
     harness.get_by_label("Add marker").click();
     harness.run_steps(2);
     let marker = pose_of(&harness, "Legs", 0);
