@@ -12,6 +12,7 @@
 pub mod bake;
 pub mod camera;
 mod character;
+pub mod cycle;
 mod evaluator;
 pub mod history;
 pub mod keys;

@@ -63,6 +63,19 @@ pub(crate) enum Action {
     },
     /// Symmetric editing on or off.
     Symmetric(bool),
+    /// A synchronizing set's markers made from its children's, phase by phase (a mirrored
+    /// child half a cycle later when `alternate`).
+    PhaseMarkers {
+        set: SetId,
+        alternate: bool,
+    },
+    /// A looping key layer through the set's markers over the timeline.
+    KeyCycle(SetId),
+    /// The camera turned to look from a direction (yaw and pitch, radians), same target.
+    ViewFrom {
+        yaw: f64,
+        pitch: f64,
+    },
     Mode(Mode),
     /// Moves the playhead (scene frames, clamped to the timeline).
     Seek(f64),

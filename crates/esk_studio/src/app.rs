@@ -605,6 +605,12 @@ impl Studio {
             Action::ApplySuggestion => self.apply_suggestion(),
             Action::DismissSuggestion => self.panels.design.suggestion = None,
             Action::MirrorSet(set) => self.mirror(set),
+            Action::PhaseMarkers { set, alternate } => self.phase_markers(set, alternate),
+            Action::KeyCycle(set) => self.key_cycle(set),
+            Action::ViewFrom { yaw, pitch } => {
+                let camera = OrbitCamera { yaw, pitch, ..self.view.camera };
+                self.apply(Action::Camera(camera));
+            }
             Action::MirrorPose { set, index } => self.hold_mirrored_pose(set, index),
             Action::Repose { set, index } => self.repose(set, index),
             Action::Symmetric(on) => self.selection.symmetric = on,

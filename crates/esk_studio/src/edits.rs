@@ -221,6 +221,46 @@ impl Studio {
         }
     }
 
+    /// Synchronizing set `set`'s markers from its children's, one per phase.
+    pub(crate) fn phase_markers(&mut self, set: SetId, alternate: bool) {
+        match esk_core::cycle::phase_markers(&self.session.project().setup, set, alternate) {
+            Ok(batch) => {
+                let count = match &batch {
+                    Command::Batch(commands) => commands.len(),
+                    _ => 1,
+                };
+                self.posing.controllers.clear();
+                if self.execute(batch) {
+                    self.status = format!("{count} markers from the children's");
+                }
+            }
+            Err(e) => self.status = format!("No markers made: {e}"),
+        }
+    }
+
+    /// A new looping key layer on top set `set` through its markers over the timeline.
+    pub(crate) fn key_cycle(&mut self, set: SetId) {
+        let project = self.session.project();
+        let frames = f64::from(project.performance.timeline.frames);
+        let Ok(source) = project.setup.set(set) else { return };
+        if !project.setup.is_top(set) {
+            self.status = format!(
+                "{} is driven by a synchronizing set: key a cycle on the top controller",
+                source.controller_name
+            );
+            return;
+        }
+        match esk_core::cycle::marker_cycle(&project.setup, set, frames) {
+            Ok(curve) => {
+                let name = format!("{} cycle", source.controller_name);
+                let layer = Layer::new(&name, set, LayerSource::Keys(curve), LayerMode::Replace);
+                self.posing.controllers.remove(&set);
+                self.execute(Command::LayerAdd(layer));
+            }
+            Err(e) => self.status = format!("No cycle keyed: {e}"),
+        }
+    }
+
     /// The character's mirror map, measured in the rig's pose.
     fn mirror_map(&self) -> Result<esk_core::suggest::MirrorMap, esk_core::suggest::MirrorError> {
         let (pose, joints) = &self.document.rig;

@@ -46,6 +46,9 @@ pub enum MirrorError {
     /// Only individual sets are mirrored to the other side.
     #[error("{0} is a synchronizing set: mirror its children, or mirror a pose within it")]
     Synchronizing(String),
+    /// A set of the mirror's name exists and is not this set's empty mirror.
+    #[error("a set named {0} exists and is not an empty mirror of this one: rename or delete it")]
+    Taken(String),
     /// The document refused an edit.
     #[error(transparent)]
     Setup(#[from] SetupError),
@@ -262,22 +265,50 @@ pub fn mirror_set(
     }
     let name = mirrored_name(&source.name);
     let frame = setup.frame(skeleton, set)?;
-    let provisional =
-        scratch.set_add_individual(character, &name, ids.clone(), source.controller)?;
-    let mirror_frame = scratch.frame(skeleton, provisional)?;
+    // The mirror set: made, or one of that name already there with the partners and no
+    // markers (a suggested side awaiting its poses), filled; `order[k]` is the source member
+    // whose mirror is its k-th member.
+    let (target, order, filled): (SetId, Vec<usize>, bool) = match setup.set_by_name(&name) {
+        None => {
+            let made =
+                scratch.set_add_individual(character, &name, ids.clone(), source.controller)?;
+            (made, (0..ids.len()).collect(), false)
+        }
+        Some(existing) => {
+            let taken = || MirrorError::Taken(name.clone());
+            let theirs = match &setup.set(existing)?.kind {
+                SetKind::Individual { manipulators } => manipulators,
+                SetKind::Synchronizing { .. } => return Err(taken()),
+            };
+            let order: Option<Vec<usize>> =
+                theirs.iter().map(|m| ids.iter().position(|i| i == m)).collect();
+            match order {
+                Some(order)
+                    if theirs.len() == ids.len() && setup.set(existing)?.markers.is_empty() =>
+                {
+                    (existing, order, true)
+                }
+                _ => return Err(taken()),
+            }
+        }
+    };
+    let mirror_frame = scratch.frame(skeleton, target)?;
     let frames = (frame, mirror_frame);
     let controller = mirror_point(character, &map.plane, frames, source.controller);
-    commands.push(Command::SetAddIndividual { name, manipulators: ids, controller });
+    if filled {
+        commands.push(Command::SetController { set: target, position: controller });
+    } else {
+        commands.push(Command::SetAddIndividual { name, manipulators: ids, controller });
+    }
     for marker in &source.markers {
         let MarkerOutputs::Pose(values) = &marker.outputs else { continue };
-        let outputs = values
+        let outputs = order
             .iter()
-            .zip(&pairs)
-            .map(|(value, (from, to))| mirror_value(character, &map.plane, (from, to), *value))
+            .map(|&k| mirror_value(character, &map.plane, (&pairs[k].0, &pairs[k].1), values[k]))
             .collect();
         let position = mirror_point(character, &map.plane, frames, marker.position);
         let marker = Marker { position, outputs: MarkerOutputs::Pose(outputs) };
-        commands.push(Command::MarkerAdd { set: provisional, marker });
+        commands.push(Command::MarkerAdd { set: target, marker });
     }
     Ok(Command::Batch(commands))
 }

@@ -418,6 +418,56 @@ fn mirroring_the_humanoids_left_leg_set_reflects_every_marker_and_undoes() {
 }
 
 #[test]
+fn mirroring_into_an_empty_set_of_the_mirrors_name_fills_it_and_a_posed_one_is_refused() {
+    use esk_core::suggest::{MirrorError, MirrorMap, mirror_set};
+    let (mut session, left) = left_leg_session();
+    let character = session.character().clone();
+    let size = character.rest_extent();
+    let map = MirrorMap::new(&Rig::new(&character.skeleton, &character.rest_model)).expect("pairs");
+    // What mirroring makes with no right set yet: the expected markers, checked by hand above.
+    let made = {
+        let mut scratch = session.clone();
+        scratch
+            .execute(mirror_set(&session.project().setup, &character, &map, left).unwrap())
+            .unwrap();
+        let setup = &scratch.project().setup;
+        setup.set(setup.set_by_name("Right leg").expect("made")).expect("set").clone()
+    };
+    // A suggested "Right leg" waiting for its poses, its controller elsewhere.
+    let r_leg = session.project().setup.manipulator_by_name("r_leg_ik").expect("r");
+    session
+        .execute(esk_core::Command::SetAddIndividual {
+            name: "Right leg".into(),
+            manipulators: vec![r_leg],
+            controller: glam::DVec3::new(-1.0, 2.0, 0.0),
+        })
+        .expect("an empty right set");
+    let right = session.project().setup.set_by_name("Right leg").expect("made");
+    let sets = session.project().setup.sets().count();
+    let before = serde_json::to_string(session.project()).expect("json");
+    let batch = mirror_set(&session.project().setup, &character, &map, left).expect("fills it");
+    session.execute(batch).expect("applies");
+    let setup = &session.project().setup;
+    assert_eq!(setup.sets().count(), sets, "no new set");
+    let filled = setup.set(right).expect("right");
+    assert!(filled.controller.distance(made.controller) < 1e-9 * size, "the mirrored place");
+    assert_eq!(filled.markers.len(), 3);
+    for (a, b) in filled.markers.iter().zip(&made.markers) {
+        assert!(a.position.distance(b.position) < 1e-9 * size);
+        assert_eq!(a.outputs, b.outputs);
+    }
+    // Now posed, it is no longer an empty mirror: refused, nothing changed.
+    let error = mirror_set(setup, &character, &map, left).expect_err("taken");
+    assert_eq!(
+        error.to_string(),
+        "a set named Right leg exists and is not an empty mirror of this one: rename or delete it"
+    );
+    assert!(matches!(error, MirrorError::Taken(_)));
+    session.undo().expect("undoes");
+    assert_eq!(serde_json::to_string(session.project()).expect("json"), before);
+}
+
+#[test]
 fn a_set_with_a_midline_joint_cannot_be_mirrored_and_nothing_changes() {
     use esk_core::suggest::{MirrorError, MirrorMap, mirror_set};
     let (mut session, _) = left_leg_session();

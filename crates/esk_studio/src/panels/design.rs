@@ -45,6 +45,8 @@ pub(crate) struct DesignState {
     pub scroll_to: Option<JointId>,
     /// A proposed setup waiting for Apply, with a tick per item.
     pub suggestion: Option<Pending>,
+    /// Markers from children keep mirrored sides in step (a hop) rather than alternating.
+    pub phases_in_step: bool,
 }
 
 /// A proposal on show: the items and whether each is ticked.
@@ -63,10 +65,15 @@ pub(crate) fn design_panel(
     actions: &mut Vec<Action>,
 ) {
     egui::Panel::right("design").resizable(true).default_size(380.0).show(ui, |ui| {
-        egui::ScrollArea::vertical().show(ui, |ui| {
-            handle_axes(ctx, ui, actions);
+        handle_axes(ctx, ui, actions);
+        // The selected set and the rig scroll apart: a pick that scrolls the joint list to
+        // its row never scrolls the set's buttons out of view.
+        let half = 0.5 * ui.available_height();
+        egui::ScrollArea::vertical().id_salt("selected set").max_height(half).show(ui, |ui| {
             selected_set(ctx, state, ui, actions);
-            ui.separator();
+        });
+        ui.separator();
+        egui::ScrollArea::vertical().id_salt("rig").show(ui, |ui| {
             egui::CollapsingHeader::new("Rig").default_open(true).show(ui, |ui| {
                 rig(ctx, state, ui, actions);
             });
@@ -111,8 +118,9 @@ pub(crate) fn sync_controls(
         format!("Picked: {}", names.join(", "))
     });
     ui.horizontal_wrapped(|ui| {
-        ui.label("Name");
-        ui.add(egui::TextEdit::singleline(&mut state.sync_name).desired_width(120.0));
+        let label = ui.label("Synchronizing set name");
+        ui.add(egui::TextEdit::singleline(&mut state.sync_name).desired_width(120.0))
+            .labelled_by(label.id);
     });
     if ui.add_enabled(!names.is_empty(), egui::Button::new("Create synchronizing set")).clicked() {
         actions.push(Action::CreateSync);
@@ -159,6 +167,17 @@ fn selected_set(
         if ui.add_enabled(held, egui::Button::new("Cancel pose")).clicked() {
             actions.push(Action::CancelPose);
         }
+        if setup.is_top(id)
+            && ui
+                .add_enabled(set.markers.len() >= 2, egui::Button::new("Key a cycle"))
+                .on_hover_text(
+                    "A new layer keying the controller at each marker in turn over the \
+                     timeline, looping",
+                )
+                .clicked()
+        {
+            actions.push(Action::KeyCycle(id));
+        }
     });
     match &set.kind {
         SetKind::Individual { manipulators } => {
@@ -170,6 +189,24 @@ fn selected_set(
         }
         SetKind::Synchronizing { children } => {
             ui.label("Drag the children's controllers to make a pose.");
+            ui.horizontal_wrapped(|ui| {
+                let mut alternate = !state.phases_in_step;
+                ui.checkbox(&mut alternate, "Alternate sides").on_hover_text(
+                    "A mirrored child (R after L) takes the marker half a cycle later: a walk, \
+                     not a hop",
+                );
+                state.phases_in_step = !alternate;
+                let button = egui::Button::new("Markers from children");
+                if ui
+                    .add_enabled(set.markers.is_empty(), button)
+                    .on_hover_text(
+                        "One marker per phase: each child at its own marker of that number",
+                    )
+                    .clicked()
+                {
+                    actions.push(Action::PhaseMarkers { set: id, alternate });
+                }
+            });
             for child in children {
                 if let Ok(c) = setup.set(*child) {
                     let at = ctx.posing.controllers.contains_key(child);
@@ -540,8 +577,9 @@ fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions:
         });
     }
     ui.horizontal_wrapped(|ui| {
-        ui.label("Set name");
-        ui.add(egui::TextEdit::singleline(&mut state.set_name).desired_width(160.0));
+        let label = ui.label("Set name");
+        ui.add(egui::TextEdit::singleline(&mut state.set_name).desired_width(160.0))
+            .labelled_by(label.id);
     });
     let picked = !ctx.selection.picked.is_empty();
     if ui.add_enabled(picked, egui::Button::new("Create set")).clicked() {

@@ -5,6 +5,7 @@ pub(crate) mod curves;
 pub(crate) mod design;
 pub(crate) mod dialogs;
 
+use std::f64::consts::FRAC_PI_2;
 use std::path::Path;
 
 use egui::{Color32, RichText, Sense};
@@ -112,6 +113,18 @@ pub(crate) fn top_bar(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<
             if ui.button("Frame").on_hover_text("Frame the selected controller").clicked() {
                 actions.push(Action::FrameSelection);
             }
+            // Characters face +Z: the front from +Z, the side from their left (+X).
+            for (label, yaw, pitch) in
+                [("Front", 0.0, 0.0), ("Side", FRAC_PI_2, 0.0), ("Top", 0.0, 1.45)]
+            {
+                if ui
+                    .button(label)
+                    .on_hover_text(format!("Look from the {}", label.to_lowercase()))
+                    .clicked()
+                {
+                    actions.push(Action::ViewFrom { yaw, pitch });
+                }
+            }
             ui.separator();
             let unsaved = if ctx.unsaved() { " (unsaved)" } else { "" };
             match &ctx.document.path {
@@ -144,7 +157,7 @@ pub(crate) fn timeline(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec
             if ui.add(egui::Slider::new(&mut speed, 0.25..=1.0).text("Speed")).changed() {
                 actions.push(Action::Speed(speed));
             }
-            loop_range(ctx, ui, actions);
+            timeline_fields(ctx, ui, actions);
             let mut ghosts = ctx.view.ghosts > 0;
             if ui
                 .checkbox(&mut ghosts, "Ghosts")
@@ -171,20 +184,34 @@ pub(crate) fn timeline(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec
     });
 }
 
-/// Loop range: on/off and its ends, a timeline command.
-fn loop_range(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+/// The timeline's length, whether it is cyclic, and the loop range: one timeline command.
+fn timeline_fields(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
     let timeline = ctx.session.project().performance.timeline;
     let mut looping = timeline.loop_range.is_some();
     let last = ctx.frames();
     let (mut start, mut end) = timeline.loop_range.map_or((0.0, last), |r| (r.start, r.end));
-    let mut changed = ui.checkbox(&mut looping, "Loop").changed();
+    let mut frames = timeline.frames;
+    let length = ui.label("Length");
+    let mut changed = ui
+        .add(egui::DragValue::new(&mut frames).range(2..=1_000_000).suffix(" frames"))
+        .labelled_by(length.id)
+        .on_hover_text("The timeline's length")
+        .changed();
+    let mut cyclic = timeline.cyclic;
+    changed |= ui
+        .checkbox(&mut cyclic, "Cyclic")
+        .on_hover_text(
+            "The clip loops: recorded takes are made periodic so the last frame meets the first",
+        )
+        .changed();
+    changed |= ui.checkbox(&mut looping, "Loop").changed();
     if looping {
         changed |=
             ui.add(egui::DragValue::new(&mut start).range(0.0..=last).prefix("from ")).changed();
         changed |= ui.add(egui::DragValue::new(&mut end).range(0.0..=last).prefix("to ")).changed();
     }
     if changed {
-        let mut next = timeline;
+        let mut next = esk_core::Timeline { frames, cyclic, ..timeline };
         next.loop_range =
             looping.then(|| esk_core::performance::FrameRange::new(start.min(end), start.max(end)));
         actions.push(Action::Edit(Command::Timeline(next)));

@@ -13,6 +13,7 @@ mod edges;
 mod finish;
 mod follow;
 mod handles;
+mod novice;
 mod perform;
 mod pick;
 mod render;
