@@ -100,7 +100,8 @@ pub fn marker_cycle(setup: &Setup, set: SetId, frames: f64) -> Result<KeyCurve, 
         return Err(CycleError::TooFew(source.name.clone()));
     }
     let step = frames / n as f64;
-    if !(step >= 1.0) {
+    // NaN fails too.
+    if step.is_nan() || step < 1.0 {
         return Err(CycleError::Short { frames, markers: n });
     }
     let keys = source

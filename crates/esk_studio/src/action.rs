@@ -71,7 +71,7 @@ pub(crate) enum Action {
     },
     /// A looping key layer through the set's markers over the timeline.
     KeyCycle(SetId),
-    /// The camera turned to look from a direction (yaw and pitch, radians), same target.
+    /// The camera looks from a direction (yaw and pitch, radians), everything framed.
     ViewFrom {
         yaw: f64,
         pitch: f64,

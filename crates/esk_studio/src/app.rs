@@ -101,6 +101,7 @@ impl Studio {
                 camera: OrbitCamera::framing(DVec3::ZERO, 1.0),
                 camera_touched: false,
                 reframe: true,
+                direction: OrbitCamera::THREE_QUARTER,
                 rect: egui::Rect::NOTHING,
                 show_skeleton: true,
                 ghosts: 0,
@@ -530,7 +531,8 @@ impl Studio {
             points.extend(
                 view::controller_worlds(self.session.evaluator(), buffers).into_iter().map(|c| c.1),
             );
-            self.view.camera = OrbitCamera::framing_points(&points, f64::from(rect.aspect_ratio()));
+            let aspect = f64::from(rect.aspect_ratio());
+            self.view.camera = OrbitCamera::framing_points(&points, aspect, self.view.direction);
         }
         self.view.reframe = false;
     }
@@ -608,8 +610,11 @@ impl Studio {
             Action::PhaseMarkers { set, alternate } => self.phase_markers(set, alternate),
             Action::KeyCycle(set) => self.key_cycle(set),
             Action::ViewFrom { yaw, pitch } => {
-                let camera = OrbitCamera { yaw, pitch, ..self.view.camera };
-                self.apply(Action::Camera(camera));
+                // Everything framed from there, as on opening; an orbit later takes over.
+                self.view.direction = (yaw, pitch);
+                self.view.camera_touched = false;
+                self.view.reframe = true;
+                self.view.follow_offset = None;
             }
             Action::MirrorPose { set, index } => self.hold_mirrored_pose(set, index),
             Action::Repose { set, index } => self.repose(set, index),

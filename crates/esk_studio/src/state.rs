@@ -99,6 +99,8 @@ pub(crate) struct View {
     pub camera_touched: bool,
     /// Frame everything in the next frame (on opening and after a mode switch).
     pub reframe: bool,
+    /// Where framing looks from: (yaw, pitch) in radians (the Front, Side and Top buttons).
+    pub direction: (f64, f64),
     /// The viewport's rectangle in the last frame (points).
     pub rect: egui::Rect,
     pub show_skeleton: bool,

@@ -16,20 +16,23 @@ pub struct OrbitCamera {
 }
 
 impl OrbitCamera {
+    /// The three-quarter view the studio opens with: (yaw, pitch) in radians.
+    pub const THREE_QUARTER: (f64, f64) = (1.1, 0.5);
+
     /// A three-quarter view framing a character of `size` around `centre`.
     pub fn framing(centre: DVec3, size: f64) -> Self {
         Self {
             target: centre,
-            yaw: 1.1,
-            pitch: 0.5,
+            yaw: Self::THREE_QUARTER.0,
+            pitch: Self::THREE_QUARTER.1,
             distance: 0.8 * size.max(1e-3),
             fov_y_deg: 40.0,
         }
     }
 
-    /// A three-quarter view as close as it can be with every finite point of `points` in
-    /// the middle 94 % of a viewport `aspect` times as wide as it is tall.
-    pub fn framing_points(points: &[DVec3], aspect: f64) -> Self {
+    /// A view from `(yaw, pitch)` as close as it can be with every finite point of `points`
+    /// in the middle 94 % of a viewport `aspect` times as wide as it is tall.
+    pub fn framing_points(points: &[DVec3], aspect: f64, (yaw, pitch): (f64, f64)) -> Self {
         let finite: Vec<DVec3> = points.iter().copied().filter(|p| p.is_finite()).collect();
         let (lo, hi) = finite
             .iter()
@@ -39,7 +42,7 @@ impl OrbitCamera {
         if finite.is_empty() {
             return Self::framing(DVec3::ZERO, 1.0);
         }
-        let mut camera = Self::framing(0.5 * (lo + hi), (hi - lo).length());
+        let mut camera = Self { yaw, pitch, ..Self::framing(0.5 * (lo + hi), (hi - lo).length()) };
         let view = camera.camera(DVec2::ONE);
         let forward = view.forward();
         let right = forward.cross(DVec3::Y).normalize();
