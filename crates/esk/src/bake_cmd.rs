@@ -209,11 +209,12 @@ pub fn format_stats(name: &str, s: &Stats) -> String {
     let _ = writeln!(t, "  {label:<38} {:>10} {:>11}", thousands(a1), thousands(a4));
     let _ = writeln!(
         t,
-        "\nKey groups after reduction (Hermite keys, ≤ {:.1} % of each channel's range): {} \
-         ({} constant; linear keys: {})",
+        "\nKey groups after reduction (Hermite keys, tangents fitted per segment, ≤ {:.1} % of \
+         each channel's range): {} ({} constant; tangents the curve's slope: {}; linear keys: {})",
         100.0 * s.range_fraction,
         thousands(s.key_groups),
         s.constant_groups,
+        thousands(s.key_groups_slope_tangents),
         thousands(s.key_groups_linear)
     );
     let verdict = if s.key_groups < PAPER_IGUANA_KEY_GROUPS {
@@ -232,6 +233,11 @@ pub fn format_stats(name: &str, s: &Stats) -> String {
         "  against Table 4's {} for the iguana: {verdict}; largest error {:.2} % of a channel's range",
         thousands(PAPER_IGUANA_KEY_GROUPS),
         100.0 * s.reduced_max_fraction
+    );
+    let _ = writeln!(
+        t,
+        "  at Maya's value tolerance 0.5 read as 0.5° and 0.5 cm (no time tolerance): {}",
+        thousands(s.key_groups_maya_like)
     );
     let interval = s.eq11_paper[1].0;
     let _ = writeln!(

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
 use esk_core::bake::bake;
-use esk_core::paper::stats::{KeyShape, reduce_channels};
+use esk_core::paper::stats::{GroupTolerance, KeyShape, reduce_channels};
 use esk_core::reduce::{JointTolerance, reduce_joints};
 use esk_core::{Evaluator, LANES, Playback, Session};
 use esk_creatures::Demo;
@@ -45,7 +45,13 @@ fn single(c: &mut Criterion) {
         b.iter(|| black_box(reduce_joints(&joints, tolerance, Some(&parents))));
     });
     group.bench_function("reduce_channel_groups_hermite", |b| {
-        b.iter(|| black_box(reduce_channels(&dense, 0.01, KeyShape::Hermite)));
+        b.iter(|| {
+            black_box(reduce_channels(
+                &dense,
+                GroupTolerance::RangeFraction(0.01),
+                KeyShape::FittedHermite,
+            ))
+        });
     });
     group.finish();
 }

@@ -190,6 +190,93 @@ impl Track for HermiteGroup<'_> {
     }
 }
 
+/// The end slopes (per frame: out of `a`, into `b`) of the cubic Hermite segment from
+/// `(a, c[a])` to `(b, c[b])` that fits the frames between by least squares. Key values stay
+/// the curve's; each segment has its own tangents (broken at the keys, as glTF's CUBICSPLINE
+/// keys store an in- and an out-tangent). One frame between: the smallest slopes through it;
+/// none: the chord's slope.
+pub fn fitted_slopes(c: &[f64], a: usize, b: usize) -> (f64, f64) {
+    let h = (b - a) as f64;
+    let (va, vb) = (c[a], c[b]);
+    // Normal equations in (p, q) = h·(slope a, slope b) for the basis H10 = s³ − 2s² + s and
+    // H11 = s³ − s² against what H00·c[a] + H01·c[b] leaves.
+    let (mut s11, mut s12, mut s22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for f in (a + 1)..b {
+        let s = (f - a) as f64 / h;
+        let (s2, s3) = (s * s, s * s * s);
+        let rest = c[f] - va * (2.0 * s3 - 3.0 * s2 + 1.0) - vb * (3.0 * s2 - 2.0 * s3);
+        let (h10, h11) = (s3 - 2.0 * s2 + s, s3 - s2);
+        s11 += h10 * h10;
+        s12 += h10 * h11;
+        s22 += h11 * h11;
+        r1 += h10 * rest;
+        r2 += h11 * rest;
+    }
+    let det = s11 * s22 - s12 * s12;
+    let (p, q) = if det > 1e-12 * (s11 * s22).max(f64::MIN_POSITIVE) {
+        ((r1 * s22 - r2 * s12) / det, (r2 * s11 - r1 * s12) / det)
+    } else if s11 + s22 > 0.0 {
+        // One frame between (rank one, (r1, r2) = rest · (H10, H11)): the least-norm slopes
+        // through it.
+        (r1 / (s11 + s22), r2 / (s11 + s22))
+    } else {
+        (vb - va, vb - va)
+    };
+    (p / h, q / h)
+}
+
+/// The fitted segment's value at `frame` (`a ≤ frame ≤ b`), slopes from [`fitted_slopes`].
+pub fn fitted_hermite(c: &[f64], a: usize, b: usize, slopes: (f64, f64), frame: usize) -> f64 {
+    let h = (b - a) as f64;
+    let s = (frame - a) as f64 / h;
+    let (s2, s3) = (s * s, s * s * s);
+    c[a] * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + slopes.0 * h * (s3 - 2.0 * s2 + s)
+        + c[b] * (-2.0 * s3 + 3.0 * s2)
+        + slopes.1 * h * (s3 - s2)
+}
+
+/// Like [`HermiteGroup`] but each segment's tangents fitted to the frames it spans
+/// ([`fitted_slopes`]), per channel: what keys with broken tangents play back.
+#[derive(Debug)]
+pub struct FittedHermiteGroup<'a> {
+    /// The channels' values, one per frame each, all the same length.
+    pub channels: Vec<&'a [f64]>,
+    /// What each channel's error is divided by, > 0.
+    pub scales: Vec<f64>,
+}
+
+impl Track for FittedHermiteGroup<'_> {
+    fn frames(&self) -> usize {
+        self.channels.first().map_or(0, |c| c.len())
+    }
+
+    fn segment_error(&self, a: usize, b: usize, tolerance: f64) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (c, scale) in self.channels.iter().zip(&self.scales) {
+            let slopes = fitted_slopes(c, a, b);
+            for f in (a + 1)..b {
+                let e = (fitted_hermite(c, a, b, slopes, f) - c[f]).abs() / scale;
+                if e > tolerance || e.is_nan() {
+                    return f64::INFINITY;
+                }
+                worst = worst.max(e);
+            }
+        }
+        worst
+    }
+
+    fn error(&self, a: usize, b: usize, frame: usize) -> f64 {
+        self.channels
+            .iter()
+            .zip(&self.scales)
+            .map(|(c, scale)| {
+                (fitted_hermite(c, a, b, fitted_slopes(c, a, b), frame) - c[frame]).abs() / scale
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
 /// How joint-track error is measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum JointTolerance {

@@ -122,7 +122,9 @@ pub const IGUANA_STATS: &[Figure] = &[
     rel("Eq. 11 animated, interval 1", "/eq11_animated/0/1", 6_066.0),
     rel("Eq. 11 animated, interval 4", "/eq11_animated/1/1", 1_516.0),
     rel("animated channels", "/animated_channels", 26.0),
-    rel("Hermite key groups", "/key_groups", 1_978.0),
+    rel("fitted Hermite key groups", "/key_groups", 1_238.0),
+    rel("Hermite key groups, slope tangents", "/key_groups_slope_tangents", 1_978.0),
+    rel("key groups at Maya's 0.5 (0.5°, 0.5 cm)", "/key_groups_maya_like", 1_906.0),
     Figure {
         name: "constant groups",
         at: "/constant_groups",
@@ -130,7 +132,7 @@ pub const IGUANA_STATS: &[Figure] = &[
         slack: Slack::Absolute(0.5),
     },
     rel("linear keys", "/key_groups_linear", 5_351.0),
-    rel("largest reduced error, % of range", "/reduced_max_percent", 0.98),
+    rel("largest reduced error, % of range", "/reduced_max_percent", 0.94),
 ];
 
 /// The figure's value in `output`.

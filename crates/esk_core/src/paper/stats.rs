@@ -8,7 +8,9 @@ use crate::bake::{Bake, bake, eq11_keyframes};
 use crate::evaluator::Evaluator;
 use crate::paper::metrics::range;
 use crate::performance::{Playback, Timeline};
-use crate::reduce::{ChannelGroup, HermiteGroup, hermite, reduce};
+use crate::reduce::{
+    ChannelGroup, FittedHermiteGroup, HermiteGroup, fitted_hermite, fitted_slopes, hermite, reduce,
+};
 use crate::setup::{SetKind, Setup};
 
 /// Table 4's key-group count for the paper's iguana, the figure to beat.
@@ -16,6 +18,12 @@ pub const PAPER_IGUANA_KEY_GROUPS: usize = 1314;
 
 /// Default reduction tolerance: a fraction of each channel's range.
 pub const DEFAULT_RANGE_FRACTION: f64 = 0.01;
+
+/// Maya's simplify value tolerance of Table 4 (0.5) in our units: 0.5° on rotation channels,
+/// 0.5 cm on translations (Maya's default unit is the centimetre; our scenes are in metres).
+/// Its time tolerance (4.0) has no counterpart: our keys stay on frames.
+pub const MAYA_LIKE: GroupTolerance =
+    GroupTolerance::Absolute { translation: 0.005, rotation_deg: 0.5 };
 
 /// Channel names in bake order.
 pub const CHANNELS: [&str; 6] = ["tx", "ty", "tz", "rx", "ry", "rz"];
@@ -70,6 +78,10 @@ pub struct Stats {
     pub key_shape: KeyShape,
     /// The same reduction with linear keys, for comparison.
     pub key_groups_linear: usize,
+    /// With Hermite keys whose tangents are the curve's slope at the key (no fitting).
+    pub key_groups_slope_tangents: usize,
+    /// At [`MAYA_LIKE`] absolute tolerances instead of the range fraction, fitted keys.
+    pub key_groups_maya_like: usize,
     /// Largest reduced error of any channel as a fraction of its range.
     pub reduced_max_fraction: f64,
     /// Per channel: the errors of reduction and sparse baking.
@@ -91,6 +103,9 @@ pub enum KeyShape {
     Linear,
     /// Cubic Hermite with each key's tangent the dense curve's slope there.
     Hermite,
+    /// Cubic Hermite with each segment's tangents fitted to the frames it spans by least
+    /// squares (broken at the keys).
+    FittedHermite,
 }
 
 /// Reconstruction of `values` from the kept key frames.
@@ -104,6 +119,9 @@ pub fn reconstruct(values: &[f64], keys: &[usize], shape: KeyShape) -> Vec<f64> 
                     values[a] + (values[b] - values[a]) * (f - a) as f64 / (b - a) as f64
                 }
                 KeyShape::Hermite => hermite(values, a, b, f),
+                KeyShape::FittedHermite => {
+                    fitted_hermite(values, a, b, fitted_slopes(values, a, b), f)
+                }
             });
         }
     }
@@ -113,42 +131,62 @@ pub fn reconstruct(values: &[f64], keys: &[usize], shape: KeyShape) -> Vec<f64> 
     out
 }
 
-/// Reduces a dense bake's manipulator channel groups within `range_fraction` of each channel's
-/// range; returns per manipulator the kept keys of its translate and rotate groups (`None` for
-/// a constant group).
+/// What one key group's error is measured against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GroupTolerance {
+    /// A share of each channel's range over the clip.
+    RangeFraction(f64),
+    /// Absolute: scene units for translations, degrees for rotations (Maya's simplify value
+    /// tolerance, one number for both).
+    Absolute {
+        /// Largest translation error, scene units.
+        translation: f64,
+        /// Largest rotation error, degrees (of an Euler channel).
+        rotation_deg: f64,
+    },
+}
+
+/// Reduces a dense bake's manipulator channel groups within `tolerance`; returns per
+/// manipulator the kept keys of its translate and rotate groups (`None` for a constant group).
 pub fn reduce_channels(
     dense: &Bake,
-    range_fraction: f64,
+    tolerance: GroupTolerance,
     shape: KeyShape,
 ) -> Vec<[Option<Vec<usize>>; 2]> {
     (0..dense.channels.len())
         .map(|m| {
             let columns: Vec<Vec<f64>> = (0..6).map(|c| dense.dense_channel(m, c)).collect();
             [0, 3].map(|first| {
-                let group: Vec<usize> = (first..first + 3).collect();
-                let ranges: Vec<f64> = group.iter().map(|&c| range(&columns[c])).collect();
-                let animated: Vec<usize> = group
-                    .iter()
-                    .zip(&ranges)
-                    .filter(|(_, r)| **r > 1e-9)
-                    .map(|(c, _)| *c)
-                    .collect();
+                let animated: Vec<usize> =
+                    (first..first + 3).filter(|&c| range(&columns[c]) > 1e-9).collect();
                 if animated.is_empty() {
                     return None;
                 }
                 let channels = animated.iter().map(|&c| columns[c].as_slice()).collect();
-                let scales = animated.iter().map(|&c| range(&columns[c])).collect();
+                // Errors divided by these are compared with 1.
+                let scales = animated
+                    .iter()
+                    .map(|&c| match tolerance {
+                        GroupTolerance::RangeFraction(f) => f * range(&columns[c]),
+                        GroupTolerance::Absolute { translation, .. } if c < 3 => translation,
+                        GroupTolerance::Absolute { rotation_deg, .. } => rotation_deg.to_radians(),
+                    })
+                    .collect();
                 Some(match shape {
-                    KeyShape::Linear => {
-                        reduce(&ChannelGroup { channels, scales }, range_fraction).keys
-                    }
-                    KeyShape::Hermite => {
-                        reduce(&HermiteGroup { channels, scales }, range_fraction).keys
+                    KeyShape::Linear => reduce(&ChannelGroup { channels, scales }, 1.0).keys,
+                    KeyShape::Hermite => reduce(&HermiteGroup { channels, scales }, 1.0).keys,
+                    KeyShape::FittedHermite => {
+                        reduce(&FittedHermiteGroup { channels, scales }, 1.0).keys
                     }
                 })
             })
         })
         .collect()
+}
+
+/// Key groups of a reduction: its keys, and one for each constant group.
+pub fn count_key_groups(reduced: &[[Option<Vec<usize>>; 2]]) -> usize {
+    reduced.iter().flatten().map(|keys| keys.as_ref().map_or(1, Vec::len)).sum()
 }
 
 /// Computes the statistics of a performance over its timeline, from the same compiled inputs
@@ -175,12 +213,13 @@ pub fn statistics(
     let sampled = bake(evaluator, playback, setup, timeline, interval, |done| {
         progress("sample bake", done, sampled_frames)
     });
-    let reduced = reduce_channels(&dense, range_fraction, KeyShape::Hermite);
-    let key_groups_linear = reduce_channels(&dense, range_fraction, KeyShape::Linear)
-        .iter()
-        .flatten()
-        .map(|keys| keys.as_ref().map_or(1, Vec::len))
-        .sum();
+    let by_range = GroupTolerance::RangeFraction(range_fraction);
+    let reduced = reduce_channels(&dense, by_range, KeyShape::FittedHermite);
+    let key_groups_linear = count_key_groups(&reduce_channels(&dense, by_range, KeyShape::Linear));
+    let key_groups_slope_tangents =
+        count_key_groups(&reduce_channels(&dense, by_range, KeyShape::Hermite));
+    let key_groups_maya_like =
+        count_key_groups(&reduce_channels(&dense, MAYA_LIKE, KeyShape::FittedHermite));
     let animated_channels = dense.animated_channels(1e-9);
     let mut channels = Vec::new();
     let mut reduced_max_fraction: f64 = 0.0;
@@ -197,7 +236,7 @@ pub fn statistics(
             for (c, channel) in CHANNELS.iter().enumerate().skip(3 * g).take(3) {
                 let original = dense.dense_channel(m, c);
                 let reduced_curve = match keys {
-                    Some(keys) => reconstruct(&original, keys, KeyShape::Hermite),
+                    Some(keys) => reconstruct(&original, keys, KeyShape::FittedHermite),
                     None => original.clone(),
                 };
                 let sparse = sampled.dense_channel(m, c);
@@ -231,8 +270,10 @@ pub fn statistics(
         key_groups,
         constant_groups,
         range_fraction,
-        key_shape: KeyShape::Hermite,
+        key_shape: KeyShape::FittedHermite,
         key_groups_linear,
+        key_groups_slope_tangents,
+        key_groups_maya_like,
         reduced_max_fraction,
         channels,
     }

@@ -1,7 +1,9 @@
 //! Key reduction: within tolerance on every frame under the same metric, key count monotone in
 //! the tolerance (property tests), and joint tracks by geodesic angle.
 
-use esk_core::reduce::{ChannelGroup, JointTolerance, Reduced, reduce, reduce_joints};
+use esk_core::reduce::{
+    ChannelGroup, FittedHermiteGroup, JointTolerance, Reduced, fitted_slopes, reduce, reduce_joints,
+};
 use esk_rig::Transform;
 use glam::{DQuat, DVec3};
 use proptest::prelude::*;
@@ -73,6 +75,81 @@ proptest! {
             previous = reduced.keys.len();
         }
     }
+}
+
+/// A cubic Hermite segment from (a, va, slope ma) to (b, vb, slope mb) at `f`, slopes per
+/// frame (the textbook basis, written here apart from the reducer's).
+fn hermite_at(a: usize, b: usize, (va, ma): (f64, f64), (vb, mb): (f64, f64), f: usize) -> f64 {
+    let h = (b - a) as f64;
+    let t = (f - a) as f64 / h;
+    let (h00, h10) = (2.0 * t.powi(3) - 3.0 * t * t + 1.0, t.powi(3) - 2.0 * t * t + t);
+    let (h01, h11) = (-2.0 * t.powi(3) + 3.0 * t * t, t.powi(3) - t * t);
+    h00 * va + h10 * h * ma + h01 * vb + h11 * h * mb
+}
+
+/// The channel rebuilt from fitted-tangent keys: each segment's slopes fitted to it.
+fn rebuild_fitted(channel: &[f64], keys: &[usize]) -> Vec<f64> {
+    let mut out = vec![channel[0]];
+    for pair in keys.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let (ma, mb) = fitted_slopes(channel, a, b);
+        out.extend(((a + 1)..=b).map(|f| hermite_at(a, b, (channel[a], ma), (channel[b], mb), f)));
+    }
+    out
+}
+
+proptest! {
+    #[test]
+    fn fitted_tangent_keys_stay_within_tolerance_and_fall_with_it(channels in curve(), base in 0.001f64..0.5) {
+        let mut previous = usize::MAX;
+        for tolerance in (0..12).map(|k| base * 1.05f64.powi(k)) {
+            let group = FittedHermiteGroup {
+                channels: channels.iter().map(Vec::as_slice).collect(),
+                scales: vec![1.0; channels.len()],
+            };
+            let reduced = reduce(&group, tolerance);
+            let mut worst: f64 = 0.0;
+            for channel in &channels {
+                for (a, b) in rebuild_fitted(channel, &reduced.keys).iter().zip(channel) {
+                    worst = worst.max((a - b).abs());
+                }
+            }
+            prop_assert!(worst <= tolerance + 1e-12, "error {} > {}", worst, tolerance);
+            prop_assert!(reduced.keys.len() <= previous);
+            previous = reduced.keys.len();
+        }
+    }
+}
+
+#[test]
+fn fitted_tangents_reproduce_a_cubic_from_its_ends_and_are_least_squares() {
+    // f(t) = t³ − 4t² + t over 0..=12: one segment holds it exactly with slopes 1 and
+    // 3·144 − 8·12 + 1 = 337 per frame.
+    let cubic: Vec<f64> = (0..=12)
+        .map(|t| f64::from(t).powi(3) - 4.0 * f64::from(t).powi(2) + f64::from(t))
+        .collect();
+    let (ma, mb) = fitted_slopes(&cubic, 0, 12);
+    assert!((ma - 1.0).abs() < 1e-9 && (mb - 337.0).abs() < 1e-9, "{ma}, {mb}");
+    let group = FittedHermiteGroup { channels: vec![&cubic], scales: vec![1.0] };
+    assert_eq!(reduce(&group, 1e-9).keys, [0, 12], "two keys hold a cubic");
+    // On a curve no cubic fits, nudging either slope only raises the squared error.
+    let wave: Vec<f64> =
+        (0..=20).map(|t| (0.7 * f64::from(t)).sin() + 0.01 * f64::from(t * t)).collect();
+    let (ma, mb) = fitted_slopes(&wave, 0, 20);
+    let squared = |ma: f64, mb: f64| -> f64 {
+        (1..20)
+            .map(|f| (hermite_at(0, 20, (wave[0], ma), (wave[20], mb), f) - wave[f]).powi(2))
+            .sum()
+    };
+    let best = squared(ma, mb);
+    for (da, db) in [(1e-4, 0.0), (-1e-4, 0.0), (0.0, 1e-4), (0.0, -1e-4)] {
+        assert!(squared(ma + da, mb + db) > best, "a nudge ({da}, {db}) fits better");
+    }
+    // One frame between: the slopes pass through it; none: the chord.
+    let three = [0.0, 2.0, 1.0];
+    let (ma, mb) = fitted_slopes(&three, 0, 2);
+    assert!((hermite_at(0, 2, (0.0, ma), (1.0, mb), 1) - 2.0).abs() < 1e-12);
+    assert_eq!(fitted_slopes(&[0.0, 3.0], 0, 1), (3.0, 3.0));
 }
 
 #[test]
