@@ -201,10 +201,10 @@ pub fn fitted_slopes(c: &[f64], a: usize, b: usize) -> (f64, f64) {
     // Normal equations in (p, q) = h·(slope a, slope b) for the basis H10 = s³ − 2s² + s and
     // H11 = s³ − s² against what H00·c[a] + H01·c[b] leaves.
     let (mut s11, mut s12, mut s22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for f in (a + 1)..b {
-        let s = (f - a) as f64 / h;
+    for (k, value) in c[a + 1..b].iter().enumerate() {
+        let s = (k + 1) as f64 / h;
         let (s2, s3) = (s * s, s * s * s);
-        let rest = c[f] - va * (2.0 * s3 - 3.0 * s2 + 1.0) - vb * (3.0 * s2 - 2.0 * s3);
+        let rest = value - va * (2.0 * s3 - 3.0 * s2 + 1.0) - vb * (3.0 * s2 - 2.0 * s3);
         let (h10, h11) = (s3 - 2.0 * s2 + s, s3 - s2);
         s11 += h10 * h10;
         s12 += h10 * h11;
