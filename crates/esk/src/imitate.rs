@@ -6,7 +6,10 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 use esk_core::Character;
-use esk_core::paper::imitate::{ImitateError, Imitation, imitate, map_roles};
+use esk_core::paper::imitate::{
+    ImitateError, Imitation, NEAR_ZERO, PAPER_HARDY_IK, Table2Cell, VariantResult, imitate,
+    map_roles,
+};
 
 use crate::convert::{read_motion, write_atomically};
 use crate::inspect::print;
@@ -193,6 +196,62 @@ pub fn table(name: &str, r: &Imitation) -> String {
             let _ = write!(t, " {:>10.2}", v.mean_mae_percent);
         }
         t.push('\n');
+        table2(&mut t, &variants, exaggerated);
     }
     t
+}
+
+/// The paper's Table 2 layout: the IK handles' x y z and the spine and head joints' rotations,
+/// each cell's MAPE (`*`: the reference passes near zero), the means over those cells apart.
+fn table2(t: &mut String, variants: &[&VariantResult], exaggerated: bool) {
+    let Some(first) = variants.first() else { return };
+    let heads: Vec<String> = first.table2.ik.iter().map(|r| r.manipulator.clone()).collect();
+    let _ = writeln!(
+        t,
+        "\n  Table 2 cells, MAPE % (IK positions in the hips' frame; * passes within {:.0} % of its \
+         range of zero)",
+        100.0 * NEAR_ZERO
+    );
+    let _ = write!(t, "  {:<10}", "");
+    for head in &heads {
+        let _ = write!(t, " {:^20}", head);
+    }
+    let _ = writeln!(
+        t,
+        " {:>9} {:>7} {:>6} | joints {:>6}",
+        format!("mean({})", first.table2.ik_cells),
+        "MAE %",
+        "*share",
+        format!("mean({})", first.table2.joint_cells)
+    );
+    let cell = |c: &Option<Table2Cell>| match c {
+        Some(c) => format!("{:.1}{}", c.mape_percent, if c.near_zero { "*" } else { "" }),
+        None => "n/a".to_owned(),
+    };
+    let or_na = |v: Option<f64>| v.map_or("n/a".to_owned(), |v| format!("{v:.2}"));
+    for v in variants {
+        let label = format!("{}{}", v.kernel, if v.tail { "+t" } else { "" });
+        let _ = write!(t, "  {label:<10}");
+        for row in &v.table2.ik {
+            let cells: Vec<String> = row.cells.iter().map(cell).collect();
+            let _ = write!(t, " {:>6}{:>7}{:>7}", cells[0], cells[1], cells[2]);
+        }
+        let _ = writeln!(
+            t,
+            " {:>9} {:>7} {:>5.0}% |        {:>6}",
+            or_na(v.table2.ik_mean_mape),
+            or_na(v.table2.ik_mean_mae_percent),
+            100.0 * v.table2.ik_near_zero_share,
+            or_na(v.table2.joint_mean_mape)
+        );
+    }
+    let paper = PAPER_HARDY_IK[usize::from(exaggerated)];
+    let _ = write!(t, "  {:<10}", "paper hardy");
+    for row in paper.chunks(3) {
+        let _ = write!(t, " {:>6.1}{:>7.1}{:>7.1}", row[0], row[1], row[2]);
+    }
+    let _ = writeln!(t, " {:>9.2}", paper.iter().sum::<f64>() / 12.0);
+    if heads != ["l_arm_ik", "r_arm_ik", "l_leg_ik", "r_leg_ik"] {
+        let _ = writeln!(t, "  (the paper's order: left arm, right arm, left leg, right leg)");
+    }
 }

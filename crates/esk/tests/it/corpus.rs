@@ -40,6 +40,45 @@ macro_rules! mae {
     };
 }
 
+/// A Table 2 block figure of variant `kernel[+t] natural|exaggerated`.
+macro_rules! cells {
+    ($name:literal, $variant:literal, $field:literal, $readme:expr) => {
+        rel($name, concat!("variant:", $variant, ":table2/", $field), $readme)
+    };
+}
+
+/// The README's Table 2 block (the paper's cells: the IK handles' x, y, z), Hardy + tail, per
+/// clip: the IK cells' mean MAPE and mean MAE, natural and exaggerated.
+pub const TABLE2_CELLS: [(&str, &[Figure]); 3] = [
+    (
+        "CMU 02_03 run",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 52.13),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 4.87),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 37.18),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 5.84),
+        ],
+    ),
+    (
+        "CMU 02_01 walk",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 19.72),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 4.13),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 22.15),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 5.65),
+        ],
+    ),
+    (
+        "RobotExpressive Running",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 12.17),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 4.70),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 73.48),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 6.79),
+        ],
+    ),
+];
+
 /// The README's Table 2 rows, clip by clip, with the command that prints them.
 pub const IMITATION: [(&str, &[&str], &[Figure]); 3] = [
     (
@@ -145,7 +184,7 @@ fn measure(output: &Value, at: &str) -> Option<f64> {
         return output["variants"].as_array()?.iter().find_map(|v| {
             let matches =
                 v["kernel"] == kernel && v["tail"] == tail && v["exaggerated"] == exaggerated;
-            matches.then(|| v[field].as_f64()).flatten()
+            matches.then(|| v.pointer(&format!("/{field}")).and_then(Value::as_f64)).flatten()
         });
     }
     if at == "/reduced_max_percent" {
@@ -190,6 +229,8 @@ pub fn check_imitation(title: &str, output: &Value) {
     let (_, args, table) = IMITATION.iter().find(|(t, ..)| *t == title).expect("a README clip");
     let command = format!("esk imitate ../shared/data/{} --json", args.join(" "));
     check(title, &command, table, output);
+    let (_, cells) = TABLE2_CELLS.iter().find(|(t, _)| *t == title).expect("its Table 2 block");
+    check(title, &command, cells, output);
     for (exaggerated, (lo, hi)) in [false, true].into_iter().zip(HARDY_TAIL_MAE_RANGE) {
         let variant = if exaggerated { "hardy+t exaggerated" } else { "hardy+t natural" };
         let at = format!("variant:{variant}:mean_mae_percent");

@@ -389,6 +389,117 @@ pub struct ChannelResult {
     pub mape_percent: f64,
     /// Samples Eq. 9 skipped (a reference value too near zero to divide by).
     pub skipped: usize,
+    /// Range-normalised MAE, percent of the reference's range over the cycle.
+    pub mae_percent: f64,
+    /// A position whose reference comes within [`NEAR_ZERO`] of its range of zero: Eq. 9
+    /// divides by it there, so its MAPE says more about the frame than the fit.
+    pub near_zero: bool,
+}
+
+/// The paper's Table 2, Hardy row: the IK cells x, y, z of the left arm, right arm, left leg
+/// and right leg, natural then exaggerated (percent; means 15.1 and 8.7).
+pub const PAPER_HARDY_IK: [[f64; 12]; 2] = [
+    [2.8, 9.6, 27.2, 2.3, 13.8, 36.9, 7.3, 8.6, 27.5, 6.7, 10.2, 28.8],
+    [1.9, 3.4, 5.6, 1.7, 3.0, 3.4, 21.9, 7.2, 6.5, 18.7, 5.5, 25.3],
+];
+
+/// A position channel "passes near zero" when its reference comes within this share of its
+/// range of zero.
+pub const NEAR_ZERO: f64 = 0.05;
+
+/// The paper's Table 2 for one variant: the limbs' IK handles' x, y, z and the spine and head
+/// joints' rotations, each cell Eq. 9 or 10 (`None`: the clip does not move it, the paper's
+/// n/a), with their means apart — the paper's figures are per cell, not over every channel.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table2 {
+    /// Left arm, right arm, left leg, right leg: those that are IK handles, in that order.
+    pub ik: Vec<Table2Row>,
+    /// The spine ("Spine1"), chest ("Spine2") and head joints, rx ry rz.
+    pub joints: Vec<Table2Row>,
+    /// Mean MAPE over the IK cells (the paper's 12), percent.
+    pub ik_mean_mape: Option<f64>,
+    /// Mean range-normalised MAE over the same cells, percent.
+    pub ik_mean_mae_percent: Option<f64>,
+    /// How many IK cells the means are over.
+    pub ik_cells: usize,
+    /// The share of the IK cells' MAPE sum carried by cells passing near zero, 0–1.
+    pub ik_near_zero_share: f64,
+    /// Mean MAPE over the joint cells, percent.
+    pub joint_mean_mape: Option<f64>,
+    /// How many joint cells.
+    pub joint_cells: usize,
+}
+
+/// One manipulator's row of [`Table2`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table2Row {
+    /// The manipulator's name.
+    pub manipulator: String,
+    /// Eq. 10's range angle limit for a joint row (π/3 spine, π/2 head), radians.
+    pub range_angle_limit: Option<f64>,
+    /// x, y, z (positions for IK, rotations for joints).
+    pub cells: [Option<Table2Cell>; 3],
+}
+
+/// One cell of [`Table2`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Table2Cell {
+    /// Eq. 9 or Eq. 10, percent.
+    pub mape_percent: f64,
+    /// Range-normalised MAE, percent.
+    pub mae_percent: f64,
+    /// See [`ChannelResult::near_zero`].
+    pub near_zero: bool,
+}
+
+impl Table2 {
+    /// The block from a variant's channels: IK rows by name (`l_arm_ik` …), joint rows
+    /// `spine`, `chest`, `head`.
+    pub fn of(channels: &[ChannelResult]) -> Self {
+        let row = |name: &str, axes: [&str; 3], ral: Option<f64>| -> Option<Table2Row> {
+            let cells = axes.map(|axis| {
+                channels.iter().find(|c| c.manipulator == name && c.channel == axis).map(|c| {
+                    Table2Cell {
+                        mape_percent: c.mape_percent,
+                        mae_percent: c.mae_percent,
+                        near_zero: c.near_zero,
+                    }
+                })
+            });
+            cells.iter().any(Option::is_some).then(|| Table2Row {
+                manipulator: name.to_owned(),
+                range_angle_limit: ral,
+                cells,
+            })
+        };
+        let ik: Vec<Table2Row> = ["l_arm_ik", "r_arm_ik", "l_leg_ik", "r_leg_ik"]
+            .iter()
+            .filter_map(|n| row(n, ["tx", "ty", "tz"], None))
+            .collect();
+        let joints: Vec<Table2Row> = ["spine", "chest", "head"]
+            .iter()
+            .filter_map(|n| row(n, ["rx", "ry", "rz"], Some(BodyPart::from_name(n).ral())))
+            .collect();
+        let cells = |rows: &[Table2Row]| -> Vec<Table2Cell> {
+            rows.iter().flat_map(|r| r.cells.iter().flatten().copied()).collect()
+        };
+        let mean = |values: Vec<f64>| {
+            (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+        };
+        let (ik_cells, joint_cells) = (cells(&ik), cells(&joints));
+        let ik_sum: f64 = ik_cells.iter().map(|c| c.mape_percent).sum();
+        let near: f64 = ik_cells.iter().filter(|c| c.near_zero).map(|c| c.mape_percent).sum();
+        Table2 {
+            ik_mean_mape: mean(ik_cells.iter().map(|c| c.mape_percent).collect()),
+            ik_mean_mae_percent: mean(ik_cells.iter().map(|c| c.mae_percent).collect()),
+            ik_cells: ik_cells.len(),
+            ik_near_zero_share: if ik_sum > 0.0 { near / ik_sum } else { 0.0 },
+            joint_mean_mape: mean(joint_cells.iter().map(|c| c.mape_percent).collect()),
+            joint_cells: joint_cells.len(),
+            ik,
+            joints,
+        }
+    }
 }
 
 /// One variant's figures.
@@ -406,6 +517,8 @@ pub struct VariantResult {
     pub mean_mape: f64,
     /// Mean range-normalised MAE over the channels, percent.
     pub mean_mae_percent: f64,
+    /// The paper's cells, their means apart.
+    pub table2: Table2,
 }
 
 /// A channel over the cycle: the clip's values and the imitation's, scene units or degrees.
@@ -696,15 +809,18 @@ fn run_variant(
             } else {
                 (angle_mape(&o, &im, BodyPart::from_name(&m.name).ral()).percent, 0)
             };
+            let mae = 100.0 * crate::paper::metrics::range_normalised_mae(&o, &im);
             mape_sum += mape;
-            mae_sum += 100.0 * crate::paper::metrics::range_normalised_mae(&o, &im);
+            mae_sum += mae;
             count += 1;
-            let manipulator = m.name.clone();
+            let nearest = o.iter().map(|v| v.abs()).fold(f64::INFINITY, f64::min);
             channels.push(ChannelResult {
-                manipulator,
+                manipulator: m.name.clone(),
                 channel: names[c],
                 mape_percent: mape,
                 skipped,
+                mae_percent: mae,
+                near_zero: c < 3 && nearest < NEAR_ZERO * (hi - lo),
             });
             let scale = if c < 3 { 1.0 } else { 180.0 / PI };
             dense.push(ChannelCurve {
@@ -719,6 +835,7 @@ fn run_variant(
         kernel: "",
         tail: false,
         exaggerated,
+        table2: Table2::of(&channels),
         channels,
         mean_mape: mape_sum / n,
         mean_mae_percent: mae_sum / n,

@@ -15,6 +15,7 @@ mod reduce;
 mod rotations;
 mod setup_edits;
 mod suggest;
+mod table2;
 
 use esk_core::{EvalBuffers, Evaluator};
 use esk_rig::rotation_angle_between;
