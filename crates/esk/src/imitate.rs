@@ -7,8 +7,8 @@ use anyhow::{Result, bail};
 use clap::Args;
 use esk_core::Character;
 use esk_core::paper::imitate::{
-    ImitateError, Imitation, NEAR_ZERO, PAPER_HARDY_IK, Table2Cell, VariantResult, imitate,
-    map_roles,
+    ImitateError, ImitateOptions, Imitation, KeyPoses, NEAR_ZERO, PAPER_HARDY_IK, Table2Cell,
+    VariantResult, imitate, map_roles,
 };
 
 use crate::convert::{read_motion, write_atomically};
@@ -41,9 +41,26 @@ pub struct ImitateArgs {
     /// Plot the clip (dashed) against the Hardy + tail imitation, per channel (PNG).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Key poses per set: `paper` (Table 1: Legs 4, Arms 4, Spine 3, Head 3) or a number for
+    /// every set.
+    #[arg(long, default_value = "6", value_parser = parse_key_poses)]
+    pub key_poses: KeyPoses,
+    /// Each leg and arm in a set of its own, each with its limb's key-pose budget.
+    #[arg(long)]
+    pub sides: bool,
     /// Print JSON instead of the table (fields: docs/imitate-json.md).
     #[arg(long)]
     pub json: bool,
+}
+
+fn parse_key_poses(text: &str) -> Result<KeyPoses, String> {
+    match text {
+        "paper" => Ok(KeyPoses::PAPER),
+        n => match n.parse::<usize>() {
+            Ok(n) if n >= 2 => Ok(KeyPoses::each(n)),
+            _ => Err(format!("{text:?}: expected \"paper\" or a number of key poses, 2 or more")),
+        },
+    }
 }
 
 fn parse_map(text: &str) -> Result<(String, String), String> {
@@ -80,7 +97,8 @@ pub fn run(args: &ImitateArgs) -> Result<()> {
     })?;
     let locals: Vec<Vec<esk_rig::Transform>> =
         (0..frames).map(|f| motion.frame(f).to_vec()).collect();
-    let result = imitate(&character, &locals, fps, &roles)
+    let options = ImitateOptions { key_poses: args.key_poses, sides: args.sides };
+    let result = imitate(&character, &locals, fps, &roles, options)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.clip.display()))?;
     if let Some(path) = &args.csv {
         write_atomically(path, curves_csv(&result).as_bytes())?;
@@ -105,7 +123,7 @@ fn plot(path: &std::path::Path, name: &str, result: &Imitation) -> Result<()> {
             v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
         hi - lo
     };
-    for (_, set) in result.sets.named() {
+    for set in &result.sets {
         for manipulator in &set.manipulators {
             let prefix = format!("{manipulator}.");
             let best = result
@@ -161,8 +179,8 @@ pub fn table(name: &str, r: &Imitation) -> String {
         r.cycle_start,
         r.leg_length
     );
-    for (set, summary) in r.sets.named() {
-        let _ = writeln!(t, "  {set:<6} key poses at cycle frames {:?}", summary.key_frames);
+    for set in &r.sets {
+        let _ = writeln!(t, "  {:<9} key poses at cycle frames {:?}", set.name, set.key_frames);
     }
     for exaggerated in [false, true] {
         let variants: Vec<_> = r.variants.iter().filter(|v| v.exaggerated == exaggerated).collect();

@@ -79,6 +79,46 @@ pub const TABLE2_CELLS: [(&str, &[Figure]); 3] = [
     ),
 ];
 
+/// The same block at the paper's key-pose budget (`--key-poses paper`: Legs 4, Arms 4, Spine
+/// 3, Head 3).
+pub const TABLE2_CELLS_PAPERS_BUDGET: [(&str, &[Figure]); 3] = [
+    (
+        "CMU 02_03 run",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 78.88),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 8.90),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 47.73),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 8.94),
+        ],
+    ),
+    (
+        "CMU 02_01 walk",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 31.59),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 5.97),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 29.14),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 7.07),
+        ],
+    ),
+    (
+        "RobotExpressive Running",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 47.56),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 17.46),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 346.18),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 17.95),
+        ],
+    ),
+];
+
+/// The Table 2 block of clip `title` run at the paper's budget with `args`.
+pub fn check_table2_at_papers_budget(title: &str, args: &[&str], output: &Value) {
+    let (_, cells) =
+        TABLE2_CELLS_PAPERS_BUDGET.iter().find(|(t, _)| *t == title).expect("a README clip");
+    let command = format!("esk imitate ../shared/data/{} --json", args.join(" "));
+    check(title, &command, cells, output);
+}
+
 /// The README's Table 2 rows, clip by clip, with the command that prints them.
 pub const IMITATION: [(&str, &[&str], &[Figure]); 3] = [
     (

@@ -4,6 +4,31 @@
 
 use crate::{esk, testdata};
 
+/// The same clip at the paper's key-pose budget (Table 1): each set has exactly its count of
+/// key poses, and the Table 2 block's figures are the README's.
+#[allow(clippy::unwrap_used)] // test helper
+fn at_the_papers_budget(test: &str, title: &str, args: &[&str]) {
+    let args: Vec<&str> = args.iter().copied().chain(["--key-poses", "paper"]).collect();
+    let Some(r) = imitate(test, &args) else { return };
+    let counts: Vec<(String, usize)> = r["sets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            (s["name"].as_str().unwrap().to_owned(), s["key_frames"].as_array().unwrap().len())
+        })
+        .collect();
+    // At most Table 1's counts (fewer only where a set's pose never changes: RobotExpressive's
+    // spine), the limbs' exactly.
+    let wanted = [("Spine", 3), ("Legs", 4), ("Arms", 4), ("Head", 3)];
+    for ((name, count), (wanted_name, budget)) in counts.iter().zip(wanted) {
+        assert_eq!(name, wanted_name);
+        assert!((1..=budget).contains(count), "{title}: {name} has {count} key poses");
+        assert!(*count == budget || name == "Spine" || name == "Head", "{title}: {name} {count}");
+    }
+    crate::corpus::check_table2_at_papers_budget(title, &args, &r);
+}
+
 fn imitate(test: &str, args: &[&str]) -> Option<serde_json::Value> {
     let dir = testdata::data_dir(test)?;
     let mut command = esk();
@@ -27,9 +52,10 @@ fn mean(result: &serde_json::Value, kernel: &str, tail: bool, exaggerated: bool,
 #[allow(clippy::unwrap_used)] // test helper
 fn check(name: &str, result: &serde_json::Value) {
     let cycle = result["cycle_frames"].as_u64().unwrap() as usize;
-    let sets = result["sets"].as_object().unwrap();
-    assert_eq!(sets.keys().collect::<Vec<_>>(), ["arms", "head", "legs", "spine"]);
-    for set in sets.values() {
+    let sets = result["sets"].as_array().unwrap();
+    let names: Vec<&str> = sets.iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["Spine", "Legs", "Arms", "Head"]);
+    for set in sets {
         let frames: Vec<usize> = set["key_frames"]
             .as_array()
             .unwrap()
@@ -87,6 +113,11 @@ fn imitates_the_cmu_run_with_its_true_frame_time() {
     assert!((0.5..1.0).contains(&seconds), "{seconds} s");
     check("02_03 run", &r);
     crate::corpus::check_imitation("CMU 02_03 run", &r);
+    at_the_papers_budget(
+        "imitate run",
+        "CMU 02_03 run",
+        &["bvh/cmu_02_03_run.bvh", "--frame-time", "0.0083333"],
+    );
 }
 
 #[test]
@@ -97,6 +128,7 @@ fn imitates_the_cgspeed_walk_skipping_its_t_pose() {
     assert!((0.8..1.5).contains(&seconds), "a walking stride: {seconds} s");
     check("02_01 walk", &r);
     crate::corpus::check_imitation("CMU 02_01 walk", &r);
+    at_the_papers_budget("imitate walk", "CMU 02_01 walk", &["bvh/cmu_02_01_walk.bvh"]);
 }
 
 #[test]
@@ -107,4 +139,9 @@ fn imitates_robot_expressive_running() {
     };
     check("RobotExpressive Running", &r);
     crate::corpus::check_imitation("RobotExpressive Running", &r);
+    at_the_papers_budget(
+        "imitate robot",
+        "RobotExpressive Running",
+        &["gltf/RobotExpressive.glb", "--clip-name", "Running"],
+    );
 }

@@ -20,8 +20,46 @@ use crate::paper::metrics::{BodyPart, angle_mape, position_mape};
 use crate::rotation::unwrap_near;
 use crate::setup::{Marker, MarkerOutputs, SetId, SetOptions, Setup};
 
-/// Most key poses per set (the paper's budget).
-pub const MAX_KEY_POSES: usize = 6;
+/// How many key poses (one marker each) each set may have.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct KeyPoses {
+    /// The spine set (hips height and rotation, spine, chest).
+    pub spine: usize,
+    /// The legs' set, or each leg's.
+    pub legs: usize,
+    /// The arms' set, or each arm's.
+    pub arms: usize,
+    /// The head's set.
+    pub head: usize,
+}
+
+impl KeyPoses {
+    /// The paper's Table 1 for its running man: Legs 4, Arms 4, Spine 3, Head 3.
+    pub const PAPER: Self = Self { spine: 3, legs: 4, arms: 4, head: 3 };
+
+    /// `n` for every set.
+    pub const fn each(n: usize) -> Self {
+        Self { spine: n, legs: n, arms: n, head: n }
+    }
+}
+
+/// How the imitation is set up, within the experiment's rules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ImitateOptions {
+    /// Key poses per set.
+    pub key_poses: KeyPoses,
+    /// Each leg and each arm in a set of its own (left, right), each with its limb's budget
+    /// and key poses chosen on its own side; otherwise one set per limb pair.
+    pub sides: bool,
+}
+
+impl Default for ImitateOptions {
+    /// Six key poses per set, one set per limb pair (esk's own runs; the README's all-channel
+    /// table).
+    fn default() -> Self {
+        Self { key_poses: KeyPoses::each(6), sides: false }
+    }
+}
 /// The exaggeration factor of the second experiment.
 pub const EXAGGERATION: f64 = 1.5;
 
@@ -203,42 +241,11 @@ pub fn map_roles(
     Ok(map)
 }
 
-/// The four imitation sets: something per set, named after the set.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ImitationSets<T> {
-    /// Hips height and rotation, spine, chest.
-    pub spine: T,
-    /// Both legs: two-bone IK where the chain exists, else the leg joints.
-    pub legs: T,
-    /// Both arms, as the legs.
-    pub arms: T,
-    /// The neck and head.
-    pub head: T,
-}
-
-impl<T> ImitationSets<T> {
-    /// Each set's value with the set's name, in build order.
-    pub fn named(&self) -> [(&'static str, &T); 4] {
-        [("Spine", &self.spine), ("Legs", &self.legs), ("Arms", &self.arms), ("Head", &self.head)]
-    }
-
-    fn try_map<U, E>(
-        &self,
-        mut f: impl FnMut(usize, &'static str, &T) -> Result<U, E>,
-    ) -> Result<ImitationSets<U>, E> {
-        let [spine, legs, arms, head] = self.named();
-        Ok(ImitationSets {
-            spine: f(0, spine.0, spine.1)?,
-            legs: f(1, legs.0, legs.1)?,
-            arms: f(2, arms.0, arms.1)?,
-            head: f(3, head.0, head.1)?,
-        })
-    }
-}
-
 /// What the imitation built for one set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SetSummary {
+    /// `Spine`, `Legs` (or `Left leg`, `Right leg`), `Arms` (or per side), `Head`.
+    pub name: String,
     /// The set's manipulators, by name.
     pub manipulators: Vec<String>,
     /// The cycle frames chosen as its key poses (one marker each), ascending.
@@ -280,7 +287,8 @@ fn values_at(
 fn build_rig(
     character: &Character,
     roles: &RoleMap,
-) -> Result<(Setup, ImitationSets<Vec<ManipulatorId>>), ImitateError> {
+    options: ImitateOptions,
+) -> Result<(Setup, Vec<Group>), ImitateError> {
     let skeleton = &character.skeleton;
     let mut setup = Setup::new();
     let add = |setup: &mut Setup, m: Manipulator| setup.manipulator_add(skeleton, m);
@@ -321,17 +329,44 @@ fn build_rig(
     let legs = [
         limb(&mut setup, "l", "leg", [Role::LeftUpperLeg, Role::LeftLowerLeg, Role::LeftFoot])?,
         limb(&mut setup, "r", "leg", [Role::RightUpperLeg, Role::RightLowerLeg, Role::RightFoot])?,
-    ]
-    .concat();
+    ];
     let arms = [
         limb(&mut setup, "l", "arm", [Role::LeftUpperArm, Role::LeftForearm, Role::LeftHand])?,
         limb(&mut setup, "r", "arm", [Role::RightUpperArm, Role::RightForearm, Role::RightHand])?,
-    ]
-    .concat();
+    ];
     let mut head = Manipulator::joint(skeleton, joint(Role::Head));
     head.name = "head".into();
     let head_ids = vec![add(&mut setup, head)?];
-    Ok((setup, ImitationSets { spine: spine_ids, legs, arms, head: head_ids }))
+    let budget = options.key_poses;
+    let group = |name: &str, manipulators: Vec<ManipulatorId>, budget: usize, leg: bool| Group {
+        name: name.to_owned(),
+        manipulators,
+        budget,
+        leg,
+    };
+    let mut groups = vec![group("Spine", spine_ids, budget.spine, false)];
+    if options.sides {
+        let [l, r] = legs;
+        groups.push(group("Left leg", l, budget.legs, true));
+        groups.push(group("Right leg", r, budget.legs, true));
+        let [l, r] = arms;
+        groups.push(group("Left arm", l, budget.arms, false));
+        groups.push(group("Right arm", r, budget.arms, false));
+    } else {
+        groups.push(group("Legs", legs.concat(), budget.legs, true));
+        groups.push(group("Arms", arms.concat(), budget.arms, false));
+    }
+    groups.push(group("Head", head_ids, budget.head, false));
+    Ok((setup, groups))
+}
+
+/// One imitation set: its manipulators and how many key poses it may have.
+struct Group {
+    name: String,
+    manipulators: Vec<ManipulatorId>,
+    budget: usize,
+    /// A leg set: its channels find the cycle.
+    leg: bool,
 }
 
 /// The cycle: the lag in [0.4 s, 2.5 s] where the legs' pose best repeats, and the start
@@ -543,8 +578,10 @@ pub struct Imitation {
     pub fps: f64,
     /// Upper plus lower leg at rest, scene units: the markers' circle radius.
     pub leg_length: f64,
-    /// Per set: its manipulators and key poses.
-    pub sets: ImitationSets<SetSummary>,
+    /// How it was set up.
+    pub options: ImitateOptions,
+    /// Per set, in build order: its manipulators and key poses.
+    pub sets: Vec<SetSummary>,
     /// One result per kernel and tail variant, natural and exaggerated.
     pub variants: Vec<VariantResult>,
     /// The dense channel curves of the Hardy + tail natural run and the clip (for CSV/plots).
@@ -556,8 +593,9 @@ struct Experiment<'a> {
     character: &'a Character,
     /// The manipulators, no sets yet.
     setup: &'a Setup,
-    sets: &'a ImitationSets<Vec<ManipulatorId>>,
-    key_frames: &'a ImitationSets<Vec<usize>>,
+    groups: &'a [Group],
+    /// Per group, its key poses' cycle frames.
+    key_frames: &'a [Vec<usize>],
     /// The clip's value of every manipulator (in `all_ids` order) per clip frame.
     clip_values: &'a [Vec<ManipulatorValue>],
     all_ids: &'a [ManipulatorId],
@@ -598,9 +636,10 @@ pub fn imitate(
     locals: &[Vec<Transform>],
     fps: f64,
     roles: &RoleMap,
+    options: ImitateOptions,
 ) -> Result<Imitation, ImitateError> {
     let skeleton = &character.skeleton;
-    let (setup0, sets) = build_rig(character, roles)?;
+    let (setup0, groups) = build_rig(character, roles, options)?;
     let leg_length = {
         let r = &character.rest_model;
         let p = |role: Role| r[roles[&role].index()].translation;
@@ -617,7 +656,8 @@ pub fn imitate(
         })
         .collect();
     // The cycle from the leg channels (feet in hips space, or leg joint rotations).
-    let leg_ids = &sets.legs;
+    let leg_ids: Vec<ManipulatorId> =
+        groups.iter().filter(|g| g.leg).flat_map(|g| g.manipulators.clone()).collect();
     let signal: Vec<Vec<f64>> = clip_values
         .iter()
         .map(|values| {
@@ -647,11 +687,12 @@ pub fn imitate(
             })
             .collect()
     };
-    let key_frames = sets.try_map(|_, _, ids| -> Result<Vec<usize>, ImitateError> {
-        let vectors: Vec<Vec<f64>> = cycle.iter().map(|&f| pose_vector(f, ids)).collect();
+    let choose = |group: &Group| -> Vec<usize> {
+        let vectors: Vec<Vec<f64>> =
+            cycle.iter().map(|&f| pose_vector(f, &group.manipulators)).collect();
         let d = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
         let mut chosen = vec![0usize];
-        while chosen.len() < MAX_KEY_POSES {
+        while chosen.len() < group.budget {
             let (far, gap) = (0..vectors.len())
                 .map(|i| {
                     (
@@ -669,12 +710,13 @@ pub fn imitate(
             chosen.push(far);
         }
         chosen.sort_unstable();
-        Ok(chosen)
-    })?;
+        chosen
+    };
+    let key_frames: Vec<Vec<usize>> = groups.iter().map(choose).collect();
     let experiment = Experiment {
         character,
         setup: &setup0,
-        sets: &sets,
+        groups: &groups,
         key_frames: &key_frames,
         clip_values: &clip_values,
         all_ids: &all_ids,
@@ -703,19 +745,24 @@ pub fn imitate(
             }
         }
     }
-    let sets = sets.try_map(|i, _, ids| -> Result<SetSummary, ImitateError> {
-        let manipulators = ids
-            .iter()
-            .map(|id| Ok(setup0.manipulator(*id)?.name.clone()))
-            .collect::<Result<_, ImitateError>>()?;
-        let key_frames = key_frames.named()[i].1.clone();
-        Ok(SetSummary { manipulators, key_frames })
-    })?;
+    let sets = groups
+        .iter()
+        .zip(&key_frames)
+        .map(|(group, keys)| {
+            let manipulators = group
+                .manipulators
+                .iter()
+                .map(|id| Ok(setup0.manipulator(*id)?.name.clone()))
+                .collect::<Result<_, ImitateError>>()?;
+            Ok(SetSummary { name: group.name.clone(), manipulators, key_frames: keys.clone() })
+        })
+        .collect::<Result<_, ImitateError>>()?;
     Ok(Imitation {
         cycle_start: start,
         cycle_frames: period,
         fps,
         leg_length,
+        options,
         sets,
         variants,
         curves,
@@ -732,9 +779,8 @@ fn run_variant(
     let slot = |id: &ManipulatorId| all_ids.iter().position(|i| i == id).expect("listed");
     let mut setup = experiment.setup.clone();
     let mut curves: Vec<(SetId, KeyCurve)> = Vec::new();
-    let sets = experiment.sets.named();
-    let key_frames = experiment.key_frames.named();
-    for (index, ((name, manipulators), (_, keys))) in sets.into_iter().zip(key_frames).enumerate() {
+    for (index, (group, keys)) in experiment.groups.iter().zip(experiment.key_frames).enumerate() {
+        let (name, manipulators) = (&group.name, &group.manipulators);
         // Markers on a circle in cycle-phase order, radius the leg length; each set's circle
         // stands apart so no two share a position.
         let centre = DVec3::new(3.0 * leg_length * index as f64, leg_length, 0.0);
