@@ -7,8 +7,8 @@ use anyhow::{Result, bail};
 use clap::Args;
 use esk_core::Character;
 use esk_core::paper::imitate::{
-    ImitateError, ImitateOptions, Imitation, KeyPoses, NEAR_ZERO, PAPER_HARDY_IK, Table2Cell,
-    VariantResult, imitate, map_roles,
+    ImitateError, ImitateOptions, Imitation, KeyChoice, KeyPoses, NEAR_ZERO, PAPER_HARDY_IK,
+    Table2Cell, VariantResult, imitate, map_roles,
 };
 
 use crate::convert::{read_motion, write_atomically};
@@ -48,9 +48,21 @@ pub struct ImitateArgs {
     /// Each leg and arm in a set of its own, each with its limb's key-pose budget.
     #[arg(long)]
     pub sides: bool,
+    /// How key poses are picked: `simplify` (extremes, then the frames farthest from a
+    /// straight run between those chosen) or `farthest` (farthest-point in pose space).
+    #[arg(long, default_value = "simplify", value_parser = parse_key_choice)]
+    pub key_choice: KeyChoice,
     /// Print JSON instead of the table (fields: docs/imitate-json.md).
     #[arg(long)]
     pub json: bool,
+}
+
+fn parse_key_choice(text: &str) -> Result<KeyChoice, String> {
+    match text {
+        "simplify" => Ok(KeyChoice::Simplify),
+        "farthest" => Ok(KeyChoice::FarthestPoint),
+        _ => Err(format!("{text:?}: expected \"simplify\" or \"farthest\"")),
+    }
 }
 
 fn parse_key_poses(text: &str) -> Result<KeyPoses, String> {
@@ -97,7 +109,11 @@ pub fn run(args: &ImitateArgs) -> Result<()> {
     })?;
     let locals: Vec<Vec<esk_rig::Transform>> =
         (0..frames).map(|f| motion.frame(f).to_vec()).collect();
-    let options = ImitateOptions { key_poses: args.key_poses, sides: args.sides };
+    let options = ImitateOptions {
+        key_poses: args.key_poses,
+        sides: args.sides,
+        key_choice: args.key_choice,
+    };
     let result = imitate(&character, &locals, fps, &roles, options)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.clip.display()))?;
     if let Some(path) = &args.csv {

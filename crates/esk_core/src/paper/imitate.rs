@@ -51,13 +51,26 @@ pub struct ImitateOptions {
     /// Each leg and each arm in a set of its own (left, right), each with its limb's budget
     /// and key poses chosen on its own side; otherwise one set per limb pair.
     pub sides: bool,
+    /// How each set's key poses are picked from the cycle.
+    pub key_choice: KeyChoice,
+}
+
+/// How key poses are picked, from the clip's own poses only (never from the imitation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum KeyChoice {
+    /// As an animator keys a cycle: the pose farthest from the cycle's mean, then again and
+    /// again the frame farthest from the curve that runs straight (in time, around the cycle)
+    /// between the poses chosen so far — extremes first, then breakdowns.
+    Simplify,
+    /// Farthest-point sampling in pose space from the cycle's first frame (esk's first rule).
+    FarthestPoint,
 }
 
 impl Default for ImitateOptions {
     /// Six key poses per set, one set per limb pair (esk's own runs; the README's all-channel
     /// table).
     fn default() -> Self {
-        Self { key_poses: KeyPoses::each(6), sides: false }
+        Self { key_poses: KeyPoses::each(6), sides: false, key_choice: KeyChoice::Simplify }
     }
 }
 /// The exaggeration factor of the second experiment.
@@ -358,6 +371,78 @@ fn build_rig(
     }
     groups.push(group("Head", head_ids, budget.head, false));
     Ok((setup, groups))
+}
+
+fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum()
+}
+
+/// [`KeyChoice::Simplify`] on a cycle of `poses`: up to `budget` frames, ascending.
+fn simplify_keys(poses: &[Vec<f64>], budget: usize) -> Vec<usize> {
+    let n = poses.len();
+    if n == 0 || budget == 0 {
+        return Vec::new();
+    }
+    let dims = poses[0].len();
+    let mean: Vec<f64> =
+        (0..dims).map(|k| poses.iter().map(|p| p[k]).sum::<f64>() / n as f64).collect();
+    let first = (0..n)
+        .max_by(|a, b| {
+            squared_distance(&poses[*a], &mean).total_cmp(&squared_distance(&poses[*b], &mean))
+        })
+        .unwrap_or(0);
+    let mut keys = vec![first];
+    while keys.len() < budget {
+        // Each frame against the straight run between the keys either side of it, around the
+        // cycle (with one key, from it back to itself).
+        let deviation = |f: usize| -> f64 {
+            let after = keys.iter().map(|&k| (k + n - f) % n).filter(|&d| d > 0).min();
+            let before = keys.iter().map(|&k| (f + n - k) % n).filter(|&d| d > 0).min();
+            let (Some(after), Some(before)) = (after, before) else { return 0.0 };
+            let t = before as f64 / (before + after) as f64;
+            let (a, b) = (&poses[(f + n - before) % n], &poses[(f + after) % n]);
+            let straight: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect();
+            squared_distance(&poses[f], &straight)
+        };
+        // Keys stay half an even share of the cycle apart: two neighbouring frames say little
+        // more than one.
+        let spacing = ((n as f64 / (2 * budget) as f64).round() as usize).max(1);
+        let apart = |f: usize| {
+            keys.iter().all(|&k| (k + n - f) % n >= spacing && (f + n - k) % n >= spacing)
+        };
+        let (frame, gap) = (0..n)
+            .filter(|&f| apart(f))
+            .map(|f| (f, deviation(f)))
+            .fold((0, 0.0), |best, e| if e.1 > best.1 { e } else { best });
+        if gap <= 1e-12 {
+            break;
+        }
+        keys.push(frame);
+    }
+    keys.sort_unstable();
+    keys
+}
+
+/// [`KeyChoice::FarthestPoint`]: up to `budget` frames, ascending.
+fn farthest_point_keys(poses: &[Vec<f64>], budget: usize) -> Vec<usize> {
+    let mut chosen = vec![0usize];
+    while chosen.len() < budget {
+        let (far, gap) = (0..poses.len())
+            .map(|i| {
+                let nearest = chosen
+                    .iter()
+                    .map(|&c| squared_distance(&poses[i], &poses[c]))
+                    .fold(f64::INFINITY, f64::min);
+                (i, nearest)
+            })
+            .fold((0, 0.0), |best, e| if e.1 > best.1 { e } else { best });
+        if gap <= 1e-12 {
+            break;
+        }
+        chosen.push(far);
+    }
+    chosen.sort_unstable();
+    chosen
 }
 
 /// One imitation set: its manipulators and how many key poses it may have.
@@ -675,42 +760,29 @@ pub fn imitate(
     let (start, period) = find_cycle(&signal, fps)?;
     let cycle: Vec<usize> = (start..start + period).collect();
 
-    // Key poses per set: farthest-point sampling in the set's (normalised) pose space.
+    // Key poses per set, from the set's (normalised) pose over the cycle.
     let slot = |id: &ManipulatorId| all_ids.iter().position(|i| i == id).expect("listed");
     let pose_vector = |f: usize, ids: &[ManipulatorId]| -> Vec<f64> {
         ids.iter()
             .flat_map(|id| {
                 let v = clip_values[f][slot(id)];
                 let t = v.translation / leg_length;
-                let r = esk_rig::quat_log(v.rotation);
+                // On the hemisphere of the cycle's first frame: q and −q are one turn, and a
+                // flip between frames would read as a jump.
+                let first = clip_values[cycle[0]][slot(id)].rotation;
+                let q = if v.rotation.dot(first) < 0.0 { -v.rotation } else { v.rotation };
+                let r = esk_rig::quat_log(q);
                 [t.x, t.y, t.z, r.x, r.y, r.z]
             })
             .collect()
     };
     let choose = |group: &Group| -> Vec<usize> {
-        let vectors: Vec<Vec<f64>> =
+        let poses: Vec<Vec<f64>> =
             cycle.iter().map(|&f| pose_vector(f, &group.manipulators)).collect();
-        let d = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
-        let mut chosen = vec![0usize];
-        while chosen.len() < group.budget {
-            let (far, gap) = (0..vectors.len())
-                .map(|i| {
-                    (
-                        i,
-                        chosen
-                            .iter()
-                            .map(|&c| d(&vectors[i], &vectors[c]))
-                            .fold(f64::INFINITY, f64::min),
-                    )
-                })
-                .fold((0, 0.0), |best, e| if e.1 > best.1 { e } else { best });
-            if gap <= 1e-12 {
-                break;
-            }
-            chosen.push(far);
+        match options.key_choice {
+            KeyChoice::Simplify => simplify_keys(&poses, group.budget),
+            KeyChoice::FarthestPoint => farthest_point_keys(&poses, group.budget),
         }
-        chosen.sort_unstable();
-        chosen
     };
     let key_frames: Vec<Vec<usize>> = groups.iter().map(choose).collect();
     let experiment = Experiment {
@@ -797,14 +869,19 @@ fn run_variant(
             setup.marker_add(id, Marker { position: on_circle(k), outputs })?;
         }
         // The controller passes through the markers at their key frames' times, nothing more;
-        // exaggerated, the same path scaled about the markers' centroid.
-        let centroid = keys.iter().map(|&k| on_circle(k)).sum::<DVec3>() / keys.len() as f64;
+        // exaggerated, the same path scaled 1.5× about its own mean over the cycle, as the
+        // reference scales each pose's deviation from the cycle's mean pose.
+        let through = |scale: f64, centre: DVec3| {
+            let path = keys
+                .iter()
+                .map(|&k| ControllerKey::new(k as f64, centre + (on_circle(k) - centre) * scale))
+                .collect();
+            KeyCurve::new(path, Interpolation::CatmullRom).cyclic(period)
+        };
+        let natural = through(1.0, DVec3::ZERO);
+        let mean = (0..cycle.len()).map(|f| natural.eval(f as f64)).sum::<DVec3>() / period;
         let scale = if exaggerated { EXAGGERATION } else { 1.0 };
-        let path = keys
-            .iter()
-            .map(|&k| ControllerKey::new(k as f64, centroid + (on_circle(k) - centroid) * scale))
-            .collect();
-        curves.push((id, KeyCurve::new(path, Interpolation::CatmullRom).cyclic(period)));
+        curves.push((id, through(scale, mean)));
     }
     let evaluator = Evaluator::new(character, &setup)?;
     let mut buffers = evaluator.buffers();
@@ -915,4 +992,44 @@ fn reference(
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A triangle wave over a 40-frame cycle: up from −1 at frame 30 to 1 at frame 10 (through
+    /// the wrap), down again — its two corners are its keys.
+    fn triangle() -> Vec<Vec<f64>> {
+        (0..40)
+            .map(|f: i32| {
+                let from_peak = (f - 10).rem_euclid(40);
+                let v = if from_peak <= 20 {
+                    1.0 - from_peak as f64 / 10.0
+                } else {
+                    -3.0 + from_peak as f64 / 10.0
+                };
+                vec![v]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn simplify_keys_the_corners_of_a_piecewise_straight_cycle_and_stops() {
+        assert_eq!(simplify_keys(&triangle(), 6), [10, 30], "the corners, nothing in between");
+        // A bump on the way down: the third key is there.
+        let mut bumped = triangle();
+        bumped[20][0] += 0.5;
+        assert_eq!(simplify_keys(&bumped, 3), [10, 20, 30]);
+        // Keys stay apart (10 of 40 frames: 2 frames, half an even share): a notch beside a
+        // corner is not keyed next to it.
+        let mut notched = triangle();
+        notched[11][0] -= 0.3;
+        let keys = simplify_keys(&notched, 10);
+        assert!(keys.contains(&10) && !keys.contains(&11), "{keys:?}");
+        for (a, b) in keys.iter().zip(keys.iter().skip(1)) {
+            assert!(b - a >= 2, "{keys:?}");
+        }
+        assert!(simplify_keys(&[], 4).is_empty());
+    }
 }
