@@ -471,6 +471,8 @@ impl Studio {
                 advanced
             };
         }
+        // A shortened timeline (or its Undo) leaves no playhead past its end.
+        clock.frame = clock.frame.clamp(0.0, frames - 1.0);
     }
 
     /// Evaluates what the viewport shows: the performance at the playhead, with the live

@@ -203,7 +203,7 @@ pub const IGUANA_STATS: &[Figure] = &[
     rel("animated channels", "/animated_channels", 26.0),
     rel("fitted Hermite key groups", "/key_groups", 1_238.0),
     rel("Hermite key groups, slope tangents", "/key_groups_slope_tangents", 1_978.0),
-    rel("key groups at Maya's 0.5 (0.5°, 0.5 cm)", "/key_groups_maya_like", 1_906.0),
+    rel("key groups at Maya's 0.5 (0.5°, 0.5 cm)", "/key_groups_maya_like", 820.0),
     Figure {
         name: "constant groups",
         at: "/constant_groups",

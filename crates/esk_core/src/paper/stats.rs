@@ -169,7 +169,8 @@ pub fn reduce_channels(
                     .map(|&c| match tolerance {
                         GroupTolerance::RangeFraction(f) => f * range(&columns[c]),
                         GroupTolerance::Absolute { translation, .. } if c < 3 => translation,
-                        GroupTolerance::Absolute { rotation_deg, .. } => rotation_deg.to_radians(),
+                        // The bake keeps rotation channels in degrees.
+                        GroupTolerance::Absolute { rotation_deg, .. } => rotation_deg,
                     })
                     .collect();
                 Some(match shape {

@@ -203,3 +203,47 @@ fn visual_translation_error_is_measured_at_the_parent_world_scale() {
     }
     assert!(kept[1] < kept[0], "keys at scale 1 and 0.1: {kept:?}");
 }
+
+#[test]
+fn absolute_group_tolerances_read_translations_in_scene_units_and_rotations_in_degrees() {
+    use esk_core::bake::{Bake, ChannelCurves};
+    use esk_core::paper::stats::{GroupTolerance, KeyShape, count_key_groups, reduce_channels};
+    // One manipulator, 41 frames: tx and rx straight ramps with a triangular bump of `tx_bump`
+    // (scene units) and `rx_bump` (degrees) peaking at frame 20.
+    let bake = |tx_bump: f64, rx_bump: f64| {
+        let values = (0..41)
+            .map(|f| {
+                let bump = (1.0 - (f as f64 - 20.0).abs() / 4.0).max(0.0);
+                [
+                    0.01 * f as f64 + tx_bump * bump,
+                    0.0,
+                    0.0,
+                    0.5 * f as f64 + rx_bump * bump,
+                    0.0,
+                    0.0,
+                ]
+            })
+            .collect();
+        Bake {
+            fps: 30,
+            frames: 41,
+            sample_interval: 1,
+            sampled: (0..41).collect(),
+            joints: Vec::new(),
+            channels: vec![ChannelCurves {
+                name: "m".into(),
+                order: esk_rig::EulerOrder::Xyz,
+                values,
+            }],
+        }
+    };
+    let tolerance = GroupTolerance::Absolute { translation: 0.005, rotation_deg: 0.5 };
+    let keys = |b: &Bake| reduce_channels(b, tolerance, KeyShape::Linear);
+    // Bumps under the tolerances: each group is its two end keys.
+    assert_eq!(count_key_groups(&keys(&bake(0.004, 0.4))), 4);
+    // Over: the translate group keys its bump, and then the rotate group (0.6° > 0.5°).
+    let over_t = keys(&bake(0.006, 0.4));
+    assert!(over_t[0][0].as_ref().unwrap().len() > 2 && over_t[0][1].as_ref().unwrap().len() == 2);
+    let over_r = keys(&bake(0.004, 0.6));
+    assert!(over_r[0][0].as_ref().unwrap().len() == 2 && over_r[0][1].as_ref().unwrap().len() > 2);
+}

@@ -238,3 +238,25 @@ fn undo_mid_drag_ends_the_drag_a_take_kept_a_pose_drag_dropped() {
     assert!(harness.state().held().1.is_empty(), "the ended drag moves nothing");
     assert_eq!(esk_io::project::to_json(harness.state().session().project()), document);
 }
+
+#[test]
+fn shortening_the_timeline_keeps_the_playhead_inside_it_and_undo_brings_the_length_back() {
+    let mut harness = crate::harness();
+    harness.run_steps(2);
+    harness.state_mut().set_frame(500.0);
+    harness.run_steps(1);
+    let before = harness.state().session().project().performance.timeline.frames;
+    harness.get_by_label("Length").focus();
+    harness.run_steps(1);
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::A);
+    harness.get_by_label("Length").type_text("25");
+    harness.key_press(Key::Enter);
+    harness.run_steps(3);
+    let timeline = harness.state().session().project().performance.timeline;
+    assert_eq!(timeline.frames, 25, "{}", harness.state().status());
+    let frame = harness.state().frame();
+    assert!((0.0..=24.0).contains(&frame), "the playhead at {frame}");
+    harness.get_by_label("Undo").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().session().project().performance.timeline.frames, before);
+}
