@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod bake;
+pub mod bindings;
 pub mod camera;
 mod character;
 pub mod cycle;
