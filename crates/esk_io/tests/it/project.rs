@@ -60,6 +60,35 @@ fn the_v1_fixture_loads_through_the_migration_and_saves_as_the_current_version()
     assert_eq!(again.project, opened.project);
 }
 
+const V2_FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/project_v2.esk.json");
+
+#[test]
+fn the_v2_fixture_written_by_session_10s_code_opens_as_the_running_man_demo() {
+    // Written by `esk demo running-man --project` at project version 2, before the bindings
+    // (issue #18) raise the version: the file the next migration starts from.
+    let text = std::fs::read_to_string(V2_FIXTURE).expect("fixture");
+    assert!(text.contains("\"version\": 2"), "a version-2 file");
+    let opened = project::open(Path::new(V2_FIXTURE)).expect("a v2 file opens");
+    assert_eq!(opened.file_version, 2);
+    let project = &opened.project;
+    // What the file holds, read off it by hand: five sets, the synchronizing Run over three,
+    // a 25-frame cycle at 25 fps keyed on Run (4 keys), Head (4) and Arms (4).
+    let sets: Vec<&str> = project.setup.sets().map(|(_, s)| s.name.as_str()).collect();
+    assert_eq!(sets, ["Legs", "Arms", "Spine", "Head", "Run"]);
+    let timeline = project.performance.timeline;
+    assert_eq!((timeline.frames, timeline.fps), (25, 25));
+    let keys: Vec<usize> = project
+        .performance
+        .layers()
+        .map(|(_, l)| match &l.source {
+            LayerSource::Keys(curve) => curve.keys.len(),
+            LayerSource::Path(_) => 0,
+        })
+        .collect();
+    assert_eq!(keys, [4, 4, 4]);
+    assert!(opened.warnings.is_empty(), "{:?}", opened.warnings);
+}
+
 #[test]
 fn floats_survive_a_save_bit_for_bit() {
     let dir = scratch("floats");
