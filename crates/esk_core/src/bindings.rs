@@ -1,6 +1,6 @@
 //! Bindings, device-independent: how an input source (a gamepad stick, a key, the mouse, a
 //! script's channel) drives a controller. This module holds the maths every device shares —
-//! shaping a raw value, absolute and rate modes, the return on release — as pure functions
+//! shaping a raw value, a rate binding's integral, the return on release — as pure functions
 //! over plain numbers, so live input and scripted events go through the same code.
 
 use glam::DVec3;
@@ -52,16 +52,6 @@ impl Shape {
     }
 }
 
-/// Absolute or rate: how a shaped value moves its target.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// The offset from where the pass grabbed the controller is `shaped value × size`.
-    Absolute,
-    /// The position is `start + size × ∫ shaped(value) dt` over wall seconds, each value held
-    /// until the next event.
-    Rate,
-}
-
 /// A rate binding's integral: each event's value held until the next.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RateIntegral {
@@ -89,33 +79,12 @@ impl RateIntegral {
     }
 }
 
-/// What a released controller does.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum OnRelease {
-    /// Stays where it was let go.
-    Hold,
-    /// Goes back to its rest point over `seconds` along a critically damped spring that
-    /// starts at zero velocity: it never overshoots.
-    Return {
-        /// How long the return takes: by then it is within [`RETURN_WITHIN`] of the way.
-        seconds: f64,
-    },
-}
-
 /// The share of the distance a return leaves at its duration.
 pub const RETURN_WITHIN: f64 = 1e-3;
 
 /// ω·T for a critically damped spring whose remaining share `(1 + ωT)·e^(−ωT)` is
-/// [`RETURN_WITHIN`] at time T (solved once by Newton's method from 9).
-fn omega_t() -> f64 {
-    let mut x: f64 = 9.0;
-    for _ in 0..50 {
-        let f = (1.0 + x) * (-x).exp() - RETURN_WITHIN;
-        let df = -x * (-x).exp();
-        x -= f / df;
-    }
-    x
-}
+/// [`RETURN_WITHIN`] at time T (Newton's method from 9; the unit test checks it).
+const OMEGA_T: f64 = 9.233_413_476_451_586;
 
 /// Where a returning controller is `elapsed` seconds after release: from `from` toward `rest`
 /// on a critically damped spring that starts at zero velocity, `x(t) = rest + (from − rest) ·
@@ -125,7 +94,7 @@ pub fn spring_return(from: DVec3, rest: DVec3, elapsed: f64, duration: f64) -> D
     if duration.is_nan() || duration <= 0.0 || !elapsed.is_finite() {
         return rest;
     }
-    let omega = omega_t() / duration;
+    let omega = OMEGA_T / duration;
     let t = elapsed.max(0.0);
     let remaining = (1.0 + omega * t) * (-omega * t).exp();
     rest + (from - rest) * remaining
@@ -137,7 +106,7 @@ mod tests {
 
     #[test]
     fn the_spring_constant_leaves_a_thousandth_at_the_duration() {
-        let x = omega_t();
+        let x = OMEGA_T;
         assert!(((1.0 + x) * (-x).exp() - RETURN_WITHIN).abs() < 1e-15, "{x}");
     }
 }

@@ -229,7 +229,8 @@ impl Studio {
                     Command::Batch(commands) => commands.len(),
                     _ => 1,
                 };
-                self.posing.controllers.clear();
+                // The children's held places give way to the new markers.
+                self.clear_held(set);
                 if self.execute(batch) {
                     self.status = format!("{count} markers from the children's");
                 }

@@ -113,15 +113,13 @@ pub fn reconstruct(values: &[f64], keys: &[usize], shape: KeyShape) -> Vec<f64> 
     let mut out = Vec::with_capacity(values.len());
     for pair in keys.windows(2) {
         let (a, b) = (pair[0], pair[1]);
+        // A fitted segment's slopes, once per segment.
+        let slopes = (shape == KeyShape::FittedHermite).then(|| fitted_slopes(values, a, b));
         for f in a..b {
-            out.push(match shape {
-                KeyShape::Linear => {
-                    values[a] + (values[b] - values[a]) * (f - a) as f64 / (b - a) as f64
-                }
-                KeyShape::Hermite => hermite(values, a, b, f),
-                KeyShape::FittedHermite => {
-                    fitted_hermite(values, a, b, fitted_slopes(values, a, b), f)
-                }
+            out.push(match (shape, slopes) {
+                (KeyShape::FittedHermite, Some(slopes)) => fitted_hermite(values, a, b, slopes, f),
+                (KeyShape::Hermite, _) => hermite(values, a, b, f),
+                _ => values[a] + (values[b] - values[a]) * (f - a) as f64 / (b - a) as f64,
             });
         }
     }

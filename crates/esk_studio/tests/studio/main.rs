@@ -58,6 +58,21 @@ pub fn drag(harness: &mut Harness<'_, Studio>, from: egui::Pos2, to: egui::Pos2,
     harness.run_steps(2);
 }
 
+/// A press and release at `at` (with shift held when `shift`), then a frame.
+pub fn click_at(harness: &mut Harness<'_, Studio>, at: egui::Pos2, shift: bool) {
+    let modifiers = if shift { egui::Modifiers::SHIFT } else { egui::Modifiers::NONE };
+    harness.hover_at(at);
+    harness.step();
+    harness.event(egui::Event::ModifiersChanged(modifiers));
+    for pressed in [true, false] {
+        let button = egui::PointerButton::Primary;
+        harness.event(egui::Event::PointerButton { pos: at, button, pressed, modifiers });
+        harness.step();
+    }
+    harness.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    harness.step();
+}
+
 /// Saves a full-window render for the README (`docs/studio/NAME.png`).
 pub fn save_shot(harness: &mut Harness<'_, Studio>, name: &str) {
     let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/studio");

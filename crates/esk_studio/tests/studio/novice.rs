@@ -7,7 +7,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use egui::{Event, Key, Modifiers, PointerButton, Pos2};
+use egui::{Key, Modifiers, Pos2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use esk_core::{LayerSource, ManipulatorId, Session, SetId};
@@ -65,18 +65,8 @@ impl Novice {
 
     /// A click in the viewport at `at` (shift held when `shift`).
     fn click_at(&mut self, at: Pos2, shift: bool) {
-        let modifiers = if shift { Modifiers::SHIFT } else { Modifiers::NONE };
-        let harness = &mut self.harness;
-        harness.hover_at(at);
-        harness.step();
-        harness.event(Event::ModifiersChanged(modifiers));
-        for pressed in [true, false] {
-            let button = PointerButton::Primary;
-            harness.event(Event::PointerButton { pos: at, button, pressed, modifiers });
-            harness.step();
-        }
-        harness.event(Event::ModifiersChanged(Modifiers::NONE));
-        harness.run_steps(2);
+        crate::click_at(&mut self.harness, at, shift);
+        self.harness.run_steps(1);
         self.counted();
     }
 

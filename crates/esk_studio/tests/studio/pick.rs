@@ -2,14 +2,14 @@
 //! by click, shift and box; hover names them; one action makes manipulators and a set of them.
 //! Expected screen positions come from `esk_core::Camera::project`, not the studio's mapping.
 
-use egui::{Event, Modifiers, PointerButton, Pos2};
+use egui::Pos2;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use esk_core::{ChannelMask, ManipulatorKind, Pole};
 use esk_rig::JointId;
 use esk_studio::{Studio, studio_for};
 
-use crate::{drag, with_studio};
+use crate::{click_at, drag, with_studio};
 
 /// A glTF character of the data folder opened in Design mode (a copy in a temporary folder
 /// when `copy`, for tests that edit: its autosave then lands there).
@@ -51,21 +51,6 @@ fn joint(harness: &Harness<'_, Studio>, name: &str) -> JointId {
     harness.state().session().character().skeleton.find(name).expect(name)
 }
 
-/// A press and release at `at` (with shift held when `shift`).
-fn click(harness: &mut Harness<'_, Studio>, at: Pos2, shift: bool) {
-    let modifiers = if shift { Modifiers::SHIFT } else { Modifiers::NONE };
-    harness.hover_at(at);
-    harness.step();
-    harness.event(Event::ModifiersChanged(modifiers));
-    for pressed in [true, false] {
-        let button = PointerButton::Primary;
-        harness.event(Event::PointerButton { pos: at, button, pressed, modifiers });
-        harness.step();
-    }
-    harness.event(Event::ModifiersChanged(Modifiers::NONE));
-    harness.step();
-}
-
 /// 3 px off `p` in the direction (of 16) farthest from every other joint's projection.
 fn beside(p: Pos2, others: &[Pos2]) -> Pos2 {
     (0..16)
@@ -104,7 +89,7 @@ fn a_click_3_px_off_a_joint_selects_it_unless_a_nearer_one_hides_it() {
                 .filter_map(|(_, q)| q.map(|q| q.0))
                 .collect();
             let at = beside(p, &others);
-            click(&mut harness, at, false);
+            click_at(&mut harness, at, false);
             let picked = harness.state().selected_joints().to_vec();
             assert_eq!(picked.len(), 1, "{file}: a click near {} picks one joint", names[j]);
             let k = picked[0].index();
@@ -146,7 +131,7 @@ fn a_click_3_px_off_a_joint_selects_it_unless_a_nearer_one_hides_it() {
             .filter(|q| shown.contains(*q))
             .find(|q| joints.iter().flatten().all(|(p, _)| p.distance(*q) >= 20.0))
             .expect("an empty spot");
-        click(&mut harness, empty, false);
+        click_at(&mut harness, empty, false);
         assert!(
             harness.state().selected_joints().is_empty(),
             "{file}: nothing picked at {empty:?}"
@@ -182,10 +167,10 @@ fn a_box_selects_the_joints_inside_and_shift_adds_and_toggles() {
     let others: Vec<Pos2> =
         joints.iter().flatten().map(|p| p.0).filter(|p| *p != at(head)).collect();
     let near_head = beside(at(head), &others);
-    click(&mut harness, near_head, true);
+    click_at(&mut harness, near_head, true);
     assert_eq!(harness.state().selected_joints().len(), inside.len() + 1);
     assert_eq!(harness.state().selected_joints().last(), Some(&head));
-    click(&mut harness, near_head, true);
+    click_at(&mut harness, near_head, true);
     assert_eq!(harness.state().selected_joints().len(), inside.len());
     assert!(!harness.state().selected_joints().contains(&head));
 }
@@ -198,7 +183,7 @@ fn the_foxs_front_left_foot_and_i_make_a_two_bone_leg_handle_and_s_a_set() {
     let foot = joint(&harness, "b_LeftHand_011");
     let p = joints[foot.index()].expect("projects").0;
     let others: Vec<Pos2> = joints.iter().flatten().map(|q| q.0).filter(|q| *q != p).collect();
-    click(&mut harness, beside(p, &others), false);
+    click_at(&mut harness, beside(p, &others), false);
     assert_eq!(harness.state().selected_joints(), &[foot]);
     // The joint list opened on it, in view.
     let row = harness.get_by_label("b_LeftHand_011").rect();
@@ -221,7 +206,7 @@ fn the_foxs_front_left_foot_and_i_make_a_two_bone_leg_handle_and_s_a_set() {
         let j = joint(&harness, name);
         let p = joints[j.index()].expect("projects").0;
         let others: Vec<Pos2> = joints.iter().flatten().map(|q| q.0).filter(|q| *q != p).collect();
-        click(&mut harness, beside(p, &others), false);
+        click_at(&mut harness, beside(p, &others), false);
         assert_eq!(harness.state().selected_joints(), &[j], "{name} picked");
         harness.key_press(key);
         harness.run_steps(2);
