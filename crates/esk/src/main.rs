@@ -46,7 +46,7 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Create a project on a built-in creature or a character file.
     New(project_cmd::NewArgs),
-    /// Perform a scripted take (timed pointer drags through a camera) into a project.
+    /// Perform scripted takes (timed pointer drags, or device events through bindings).
     Record(record::RecordArgs),
     /// List a project's layers, or mute/solo/weight/rename/delete/reduce one.
     Layers(layers::LayersArgs),

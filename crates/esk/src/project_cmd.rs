@@ -161,23 +161,27 @@ pub struct Opening {
 
 /// Opens `path`, reports warnings, and adds recovered takes as layers (unsaved).
 pub fn open(path: &Path) -> Result<Opening> {
-    let Opened { project, character, warnings, recovered, sha256, .. } = project::open(path)?;
+    let Opened { project, character, warnings, recovered, recovered_passes, sha256, .. } =
+        project::open(path)?;
     for warning in &warnings {
         eprintln!("warning: {warning}");
     }
     let mut session = Session::new(project, character)?;
     let mut recovered_samples = Vec::new();
-    for take in &recovered {
-        let layers = session.add_take(take)?;
-        eprintln!(
-            "recovered take {:?} ({} samples, {} layer{}) from {}",
-            take.settings.name,
-            take.samples.len(),
-            layers.len(),
-            if layers.len() == 1 { "" } else { "s" },
-            project::journal_path(path).display()
-        );
-        recovered_samples.push(take.samples.len());
+    for pass in recovered_passes {
+        let takes = &recovered[pass];
+        let layers = session.add_pass(takes)?;
+        for take in takes {
+            eprintln!(
+                "recovered take {:?} ({} samples) from {}",
+                take.settings.name,
+                take.samples.len(),
+                project::journal_path(path).display()
+            );
+            recovered_samples.push(take.samples.len());
+        }
+        let s = if layers.len() == 1 { "" } else { "s" };
+        eprintln!("  as {} layer{s}, one undo step", layers.len());
     }
     Ok(Opening { session, opened_sha256: sha256, recovered_samples })
 }

@@ -1,29 +1,35 @@
-//! `esk record PROJECT --script DRAGS.json`: a scripted performance through the same recorder,
-//! journal and history the studio uses. Each take is journaled while it runs and the project is
-//! saved atomically at the end.
+//! `esk record PROJECT --script DRAGS.json` or `--events EVENTS.json`: a scripted performance
+//! through the same recorder, bindings, journal and history the studio uses. Each take is
+//! journaled while it runs and the project is saved atomically at the end.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use esk_core::bindings::Drive;
 use esk_core::performance::FrameRange;
 use esk_core::recorder::TakeSettings;
-use esk_io::Script;
 use esk_io::project::{self, Journal};
+use esk_io::{EventScript, Script};
 use glam::DVec2;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::project_cmd;
 
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["script", "events"])))]
 pub struct RecordArgs {
     /// The project to perform on (`.esk.json`); saved atomically when the script ends.
     pub project: PathBuf,
     /// The performance: a JSON file with a camera and takes of timed pointer positions
     /// (see the README's "Scripted performances").
     #[arg(long)]
-    pub script: PathBuf,
+    pub script: Option<PathBuf>,
+    /// One pass of device events (gamepad, keys, named channels) through bindings, every
+    /// bound controller at once (see the README's "Bindings").
+    #[arg(long)]
+    pub events: Option<PathBuf>,
     /// Play the script in real time (as a person would perform it) instead of as fast as
     /// possible.
     #[arg(long)]
@@ -31,7 +37,23 @@ pub struct RecordArgs {
 }
 
 pub fn run(args: &RecordArgs) -> Result<()> {
-    let script = Script::read(&args.script)?;
+    match (&args.script, &args.events) {
+        (Some(script), _) => run_script(args, script),
+        (None, Some(events)) => run_events(args, events),
+        (None, None) => bail!("give --script or --events"),
+    }
+}
+
+/// Sleeps until `wall_s` seconds after `clock` started (the `--realtime` pace).
+fn pace(clock: &Instant, wall_s: f64) {
+    let due = Duration::from_secs_f64(wall_s.max(0.0));
+    if let Some(wait) = due.checked_sub(clock.elapsed()) {
+        std::thread::sleep(wait);
+    }
+}
+
+fn run_script(args: &RecordArgs, path: &Path) -> Result<()> {
+    let script = Script::read(path)?;
     let project_cmd::Opening { mut session, opened_sha256, .. } = project_cmd::open(&args.project)?;
     let mut journal = Journal::open(&args.project, &opened_sha256)?;
     let fps = session.project().performance.timeline.fps;
@@ -76,10 +98,7 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         for event in &take.drag_px {
             let [t, dx, dy] = *event;
             if args.realtime {
-                let due = Duration::from_secs_f64(wall(t).max(0.0));
-                if let Some(wait) = due.checked_sub(clock.elapsed()) {
-                    std::thread::sleep(wait);
-                }
+                pace(&clock, wall(t));
             }
             let world =
                 script.camera.unproject_on_view_plane(grab_px + DVec2::new(dx, dy), grab_world);
@@ -101,6 +120,121 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         "{}: saved, {} layers",
         args.project.display(),
         session.project().performance.layers().count()
+    );
+    Ok(())
+}
+
+/// One pass of device events: the bindings (the script's or the project's) drive every bound
+/// controller at once; the samples are taken at every event and every scene frame between.
+fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
+    let script = EventScript::read(path)?;
+    let project_cmd::Opening { mut session, opened_sha256, .. } = project_cmd::open(&args.project)?;
+    let setup = &session.project().setup;
+    let table = match script.binding_table(setup, path)? {
+        Some(table) => table,
+        None => {
+            let table = session.project().bindings.clone();
+            if table.bindings.is_empty() {
+                bail!("{}: no bindings, and {} has none", path.display(), args.project.display());
+            }
+            script.check_sources(&table, path)?;
+            table
+        }
+    };
+    let fps = session.project().performance.timeline.fps;
+    let range = |r: Option<[f64; 2]>| r.map(|[a, b]| FrameRange::new(a, b));
+    let controllers = table.controllers();
+    let mut pass = Vec::with_capacity(controllers.len());
+    let mut grabs = Vec::with_capacity(controllers.len());
+    for set in &controllers {
+        let controller = session.project().setup.set(*set)?.controller_name.clone();
+        pass.push(TakeSettings {
+            controller: *set,
+            speed: script.speed,
+            start_frame: script.start_frame,
+            loop_range: range(script.loop_range),
+            punch: range(script.punch),
+            mode: script.mode,
+            smoothing: script.smoothing,
+            fps,
+            name: match &script.name {
+                Some(name) => format!("{name} · {controller}"),
+                None => format!("{controller} pass"),
+            },
+        });
+        grabs.push(session.grab(*set, script.start_frame)?);
+    }
+    let size = session.character().rest_extent();
+    let setup = &session.project().setup;
+    let mut drive = Drive::new(&table, setup, &grabs, script.camera.as_ref(), size)
+        .with_context(|| path.display().to_string())?;
+    let mut journal = Journal::open(&args.project, &opened_sha256)?;
+    session.arm_pass(pass.clone())?;
+    session.start(0.0)?;
+    journal.begin_pass(&pass, 0.0)?;
+
+    // Samples at every event, and at every scene frame so returns and rates are sampled
+    // between events; at one instant the frame's sample comes first, the event's after it.
+    let frames_per_wall_s = f64::from(fps) * script.speed;
+    let end = script.end_s();
+    let ticks = (end * frames_per_wall_s + 1e-9).floor() as usize;
+    let bar = progress(script.events.len() + ticks + 1, "pass");
+    let clock = Instant::now();
+    let (mut next_event, mut next_tick) = (0, 0);
+    loop {
+        let tick_t = (next_tick <= ticks).then(|| next_tick as f64 / frames_per_wall_s);
+        let event_t = script.events.get(next_event).map(|e| e.t);
+        let t = match (tick_t, event_t) {
+            (Some(a), Some(b)) if a <= b => {
+                next_tick += 1;
+                a
+            }
+            (_, Some(b)) => {
+                drive
+                    .event(&script.events[next_event])
+                    .with_context(|| format!("{}: events[{next_event}]", path.display()))?;
+                next_event += 1;
+                b
+            }
+            (Some(a), None) => {
+                next_tick += 1;
+                a
+            }
+            (None, None) => break,
+        };
+        if args.realtime {
+            pace(&clock, t);
+        }
+        session.drive(t, &drive)?;
+        journal.record_pass(session.recorder().takes(), t, false)?;
+        bar.inc(1);
+    }
+    journal.record_pass(session.recorder().takes(), end, true)?;
+    let (takes, layers) = session.stop_pass(end, |set| drive.moved(set))?;
+    bar.finish_and_clear();
+    for take in takes.iter().filter(|t| !drive.moved(t.settings.controller)) {
+        println!("{}: not moved, no layer", take.settings.name);
+    }
+    for take in takes.iter().filter(|t| drive.moved(t.settings.controller)) {
+        let mine: Vec<_> = layers
+            .iter()
+            .copied()
+            .filter(|id| {
+                session
+                    .project()
+                    .performance
+                    .layer(*id)
+                    .is_ok_and(|l| l.controller == take.settings.controller)
+            })
+            .collect();
+        report_take(&session, take, &mine);
+    }
+    project::save(&args.project, session.project())?;
+    println!(
+        "{}: saved, {} layers ({} from this pass, one undo step)",
+        args.project.display(),
+        session.project().performance.layers().count(),
+        layers.len()
     );
     Ok(())
 }

@@ -26,6 +26,11 @@ impl Camera {
         (self.target - self.eye).normalize()
     }
 
+    /// The unit directions right and up on screen and forward into it, world space.
+    pub fn screen_axes(&self) -> (DVec3, DVec3, DVec3) {
+        self.basis()
+    }
+
     fn basis(&self) -> (DVec3, DVec3, DVec3) {
         let forward = self.forward();
         let right = forward.cross(self.up).normalize();

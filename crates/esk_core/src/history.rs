@@ -5,6 +5,7 @@
 
 use glam::DVec3;
 
+use crate::bindings::{BindingError, BindingTable};
 use crate::character::Character;
 use crate::keys::{ControllerKey, KeyCurve, KeyError, keys_from_path};
 use crate::manipulator::{ChannelMask, Manipulator, ManipulatorId, ManipulatorValue, SpaceAxes};
@@ -237,6 +238,8 @@ pub enum Command {
     },
     /// Replaces the timeline (frame rate, length, loop range).
     Timeline(Timeline),
+    /// Replaces the binding table (checked against the setup).
+    Bindings(BindingTable),
     /// Several edits as one undo step; all or nothing.
     Batch(Vec<Command>),
     /// Puts entries back as they were (the inverse of creations and deletions).
@@ -251,6 +254,8 @@ pub struct Snapshot {
     layers: Vec<(LayerId, Option<(usize, Layer)>)>,
     setup_counters: (u32, u32),
     layer_counter: u32,
+    /// The whole binding table (small), so removing a set can drop its rows and get them back.
+    bindings: BindingTable,
 }
 
 impl Snapshot {
@@ -277,6 +282,7 @@ impl Snapshot {
                 .collect(),
             setup_counters: project.setup.counters(),
             layer_counter: project.performance.next_layer_counter(),
+            bindings: project.bindings.clone(),
         }
     }
 
@@ -300,6 +306,7 @@ impl Snapshot {
             project.performance.layer_restore(id, layer);
         }
         project.performance.restore_layer_counter(self.layer_counter);
+        project.bindings = self.bindings;
         now
     }
 }
@@ -310,6 +317,9 @@ pub enum CommandError {
     /// The setup refused the edit.
     #[error(transparent)]
     Setup(#[from] SetupError),
+    /// The binding table does not fit the setup.
+    #[error(transparent)]
+    Bindings(#[from] BindingError),
     /// The performance refused the edit.
     #[error(transparent)]
     Layer(#[from] LayerError),
@@ -393,6 +403,7 @@ impl Command {
             Command::KeyMove { .. } => "Move key",
             Command::KeyRemove { .. } => "Delete key",
             Command::Timeline(_) => "Change timeline",
+            Command::Bindings(_) => "Change bindings",
             Command::Batch(commands) => {
                 return match commands.first() {
                     Some(first) if commands.len() == 1 => first.label(),
@@ -426,6 +437,7 @@ impl Command {
                 | KeyMove { .. }
                 | KeyRemove { .. }
                 | Timeline(_)
+                | Bindings(_)
         )
     }
 
@@ -544,6 +556,10 @@ impl Command {
                 Command::KeyAdd { layer, key: p.key_remove(layer, index)? }
             }
             Command::Timeline(timeline) => Command::Timeline(p.timeline_set(timeline)?),
+            Command::Bindings(table) => {
+                table.validate(&project.setup)?;
+                Command::Bindings(std::mem::replace(&mut project.bindings, table))
+            }
             Command::Batch(commands) => return apply_batch(commands, project, character),
             Command::Restore(snapshot) => Command::Restore(Box::new(snapshot.restore(project))),
         };
@@ -618,6 +634,8 @@ fn set_remove(project: &mut Project, id: SetId) -> Result<Command, CommandError>
     for layer in layers {
         project.performance.layer_remove(layer)?;
     }
+    project.bindings.bindings.retain(|b| b.target.controller() != id);
+    project.bindings.release.retain(|r| r.controller != id);
     Ok(Command::Restore(Box::new(before)))
 }
 

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::bindings::{BindingError, BindingTable};
 use crate::character::Character;
 use crate::performance::{LayerError, LayerId, Performance, Timeline};
 use crate::setup::{Setup, SetupError};
@@ -40,6 +41,8 @@ pub struct Project {
     pub setup: Setup,
     /// Layers and the timeline.
     pub performance: Performance,
+    /// Which input sources drive which controllers while performing.
+    pub bindings: BindingTable,
 }
 
 /// A project that does not fit its character, with where.
@@ -69,6 +72,9 @@ pub enum ProjectError {
         /// The set id it names.
         set: u32,
     },
+    /// The binding table does not fit the setup.
+    #[error(transparent)]
+    Bindings(#[from] BindingError),
 }
 
 impl Project {
@@ -78,7 +84,8 @@ impl Project {
         setup: Setup,
         timeline: Timeline,
     ) -> Result<Self, LayerError> {
-        Ok(Self { character, setup, performance: Performance::new(timeline)? })
+        let performance = Performance::new(timeline)?;
+        Ok(Self { character, setup, performance, bindings: BindingTable::default() })
     }
 
     /// Checks everything a file could get wrong against the character it names.
@@ -94,6 +101,7 @@ impl Project {
                 return Err(ProjectError::LayerTarget { layer: id.0, set: layer.controller.0 });
             }
         }
+        self.bindings.validate(&self.setup)?;
         Ok(())
     }
 }

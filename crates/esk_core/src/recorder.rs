@@ -68,12 +68,12 @@ pub struct Take {
 pub enum RecorderState {
     /// Nothing armed.
     Idle,
-    /// Armed: the take starts with the next start event.
-    Armed(TakeSettings),
-    /// Recording a take.
+    /// Armed: the pass starts with the next start event. One take per controller.
+    Armed(Vec<TakeSettings>),
+    /// Recording a pass.
     Recording {
-        /// The take so far.
-        take: Take,
+        /// One take per controller, so far.
+        takes: Vec<Take>,
         /// Wall-clock time recording started, seconds.
         wall_start_s: f64,
         /// Wall-clock time of the latest event, seconds.
@@ -107,6 +107,10 @@ pub enum RecorderError {
     /// A frame rate other than 24, 25, 30 or 60 fps.
     #[error("frame rate {0} fps is not one of 24, 25, 30, 60")]
     FrameRate(u32),
+    /// A pass without takes, with one controller twice, or whose takes disagree on the clock
+    /// (speed, start, loop, punch, frame rate): a pass has one clock.
+    #[error("a pass needs one take per controller on one clock: {0}")]
+    Pass(&'static str),
 }
 
 /// The recorder. Events: [`Recorder::arm`], [`Recorder::start`], [`Recorder::pointer`],
@@ -133,11 +137,16 @@ impl Recorder {
         &self.state
     }
 
-    /// The take being recorded, if any.
+    /// The take being recorded, if any (the first of a pass).
     pub fn take(&self) -> Option<&Take> {
+        self.takes().first()
+    }
+
+    /// The takes being recorded: one per controller of the pass (empty unless recording).
+    pub fn takes(&self) -> &[Take] {
         match &self.state {
-            RecorderState::Recording { take, .. } => Some(take),
-            _ => None,
+            RecorderState::Recording { takes, .. } => takes,
+            _ => &[],
         }
     }
 
@@ -151,24 +160,42 @@ impl Recorder {
 
     /// Idle or armed → armed with `settings`.
     pub fn arm(&mut self, settings: TakeSettings) -> Result<(), RecorderError> {
+        self.arm_pass(vec![settings])
+    }
+
+    /// Idle or armed → armed for a pass of several controllers at once: one take each, all on
+    /// one clock (the same speed, start, loop, punch and frame rate).
+    pub fn arm_pass(&mut self, pass: Vec<TakeSettings>) -> Result<(), RecorderError> {
         if matches!(self.state, RecorderState::Recording { .. }) {
             return Err(RecorderError::WrongState(self.state_name()));
         }
-        if !SPEED_RANGE.contains(&settings.speed) {
-            return Err(RecorderError::Speed(settings.speed));
+        let Some(first) = pass.first() else { return Err(RecorderError::Pass("no takes")) };
+        for settings in &pass {
+            if !SPEED_RANGE.contains(&settings.speed) {
+                return Err(RecorderError::Speed(settings.speed));
+            }
+            if !crate::performance::FRAME_RATES.contains(&settings.fps) {
+                return Err(RecorderError::FrameRate(settings.fps));
+            }
+            if !settings.start_frame.is_finite() {
+                return Err(RecorderError::NonFinite);
+            }
+            if settings.loop_range.is_some_and(|r| r.is_empty())
+                || settings.punch.is_some_and(|r| r.is_empty())
+            {
+                return Err(RecorderError::EmptyLoop);
+            }
+            let clock = |s: &TakeSettings| (s.speed, s.start_frame, s.loop_range, s.punch, s.fps);
+            if clock(settings) != clock(first) {
+                return Err(RecorderError::Pass("the takes' clocks differ"));
+            }
         }
-        if !crate::performance::FRAME_RATES.contains(&settings.fps) {
-            return Err(RecorderError::FrameRate(settings.fps));
+        for (i, settings) in pass.iter().enumerate() {
+            if pass[..i].iter().any(|o| o.controller == settings.controller) {
+                return Err(RecorderError::Pass("a controller twice"));
+            }
         }
-        if !settings.start_frame.is_finite() {
-            return Err(RecorderError::NonFinite);
-        }
-        if settings.loop_range.is_some_and(|r| r.is_empty())
-            || settings.punch.is_some_and(|r| r.is_empty())
-        {
-            return Err(RecorderError::EmptyLoop);
-        }
-        self.state = RecorderState::Armed(settings);
+        self.state = RecorderState::Armed(pass);
         Ok(())
     }
 
@@ -188,55 +215,83 @@ impl Recorder {
         if !wall_s.is_finite() {
             return Err(RecorderError::NonFinite);
         }
-        let RecorderState::Armed(settings) = &self.state else {
+        let RecorderState::Armed(pass) = &self.state else {
             return Err(RecorderError::WrongState(self.state_name()));
         };
-        let take = Take { settings: settings.clone(), samples: Vec::new() };
-        self.state = RecorderState::Recording { take, wall_start_s: wall_s, last_wall_s: wall_s };
+        let takes =
+            pass.iter().map(|s| Take { settings: s.clone(), samples: Vec::new() }).collect();
+        self.state = RecorderState::Recording { takes, wall_start_s: wall_s, last_wall_s: wall_s };
         Ok(())
     }
 
     /// The scene frame and loop cycle at wall time `wall_s` while recording: what the caller
     /// plays back the other layers at.
     pub fn scene_time(&self, wall_s: f64) -> Option<(f64, u32)> {
-        let RecorderState::Recording { take, wall_start_s, .. } = &self.state else {
+        let RecorderState::Recording { takes, wall_start_s, .. } = &self.state else {
             return None;
         };
-        Some(scene_time(&take.settings, wall_s - wall_start_s))
+        Some(scene_time(&takes[0].settings, wall_s - wall_start_s))
     }
 
     /// Stores a pointer sample: `world` is the controller position the caller unprojected onto
     /// the view plane; `world_from_frame(frame)` gives the controller's set frame at that scene
-    /// frame (from the lower layers the caller plays back).
+    /// frame (from the lower layers the caller plays back). A pass's first take gets it.
     pub fn pointer(
         &mut self,
         wall_s: f64,
         world: DVec3,
         world_from_frame: impl FnOnce(f64) -> DAffine3,
     ) -> Result<TakeSample, RecorderError> {
-        if !wall_s.is_finite() || !world.is_finite() {
+        if !world.is_finite() {
+            return Err(RecorderError::NonFinite);
+        }
+        let samples = self.sample(wall_s, |frame, locals| {
+            locals[0] = world_from_frame(frame).inverse().transform_point3(world);
+        })?;
+        Ok(samples[0])
+    }
+
+    /// Stores one sample per take at wall time `wall_s`: `locals(frame, out)` writes each
+    /// take's controller position in its set frame at scene frame `frame`, in take order.
+    /// Refused, storing nothing, if a position is not finite or the time goes back. Returns the
+    /// samples stored.
+    pub fn sample(
+        &mut self,
+        wall_s: f64,
+        locals: impl FnOnce(f64, &mut [DVec3]),
+    ) -> Result<Vec<TakeSample>, RecorderError> {
+        if !wall_s.is_finite() {
             return Err(RecorderError::NonFinite);
         }
         let name = self.state_name();
-        let RecorderState::Recording { take, wall_start_s, last_wall_s } = &mut self.state else {
+        let RecorderState::Recording { takes, wall_start_s, last_wall_s } = &mut self.state else {
             return Err(RecorderError::WrongState(name));
         };
         if wall_s < *last_wall_s {
             return Err(RecorderError::OutOfOrder { at: wall_s, previous: *last_wall_s });
         }
-        let (frame, cycle) = scene_time(&take.settings, wall_s - *wall_start_s);
-        let local = world_from_frame(frame).inverse().transform_point3(world);
-        if !local.is_finite() {
+        let (frame, cycle) = scene_time(&takes[0].settings, wall_s - *wall_start_s);
+        let mut out = vec![DVec3::ZERO; takes.len()];
+        locals(frame, &mut out);
+        if !out.iter().all(|p| p.is_finite()) {
             return Err(RecorderError::NonFinite);
         }
         *last_wall_s = wall_s;
-        let sample = TakeSample { cycle, frame, local };
-        take.samples.push(sample);
-        Ok(sample)
+        let stored: Vec<TakeSample> =
+            out.into_iter().map(|local| TakeSample { cycle, frame, local }).collect();
+        for (take, sample) in takes.iter_mut().zip(&stored) {
+            take.samples.push(*sample);
+        }
+        Ok(stored)
     }
 
-    /// Recording → idle, returning the take.
+    /// Recording → idle, returning the take (the first of a pass).
     pub fn stop(&mut self, wall_s: f64) -> Result<Take, RecorderError> {
+        Ok(self.stop_pass(wall_s)?.swap_remove(0))
+    }
+
+    /// Recording → idle, returning every take of the pass.
+    pub fn stop_pass(&mut self, wall_s: f64) -> Result<Vec<Take>, RecorderError> {
         let name = self.state_name();
         let RecorderState::Recording { last_wall_s, .. } = &self.state else {
             return Err(RecorderError::WrongState(name));
@@ -248,8 +303,8 @@ impl Recorder {
             return Err(RecorderError::OutOfOrder { at: wall_s, previous: *last_wall_s });
         }
         let state = std::mem::replace(&mut self.state, RecorderState::Idle);
-        let RecorderState::Recording { take, .. } = state else { unreachable!("checked above") };
-        Ok(take)
+        let RecorderState::Recording { takes, .. } = state else { unreachable!("checked above") };
+        Ok(takes)
     }
 }
 

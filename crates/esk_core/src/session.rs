@@ -4,6 +4,7 @@
 
 use glam::{DAffine3, DVec3};
 
+use crate::bindings::{Drive, Grab};
 use crate::character::Character;
 use crate::evaluator::{CompileError, EvalBuffers, Evaluator};
 use crate::history::{Command, CommandError, History, Touched};
@@ -248,10 +249,27 @@ impl Session {
 
     /// Arms the recorder on a controller.
     pub fn arm(&mut self, settings: TakeSettings) -> Result<(), SessionError> {
-        self.evaluator
-            .slot(settings.controller)
-            .ok_or(SessionError::UnknownSet(settings.controller))?;
-        Ok(self.recorder.arm(settings)?)
+        self.arm_pass(vec![settings])
+    }
+
+    /// Arms the recorder for a pass over several controllers at once (one take each, one
+    /// clock): what a bound gamepad performs.
+    pub fn arm_pass(&mut self, pass: Vec<TakeSettings>) -> Result<(), SessionError> {
+        for settings in &pass {
+            self.evaluator
+                .slot(settings.controller)
+                .ok_or(SessionError::UnknownSet(settings.controller))?;
+        }
+        Ok(self.recorder.arm_pass(pass)?)
+    }
+
+    /// Where `set`'s controller is at scene frame `frame`: what a pass of bindings starts from.
+    pub fn grab(&mut self, set: SetId, frame: f64) -> Result<Grab, SessionError> {
+        let slot = self.evaluator.slot(set).ok_or(SessionError::UnknownSet(set))?;
+        self.evaluate_at(frame);
+        let world_from_frame =
+            self.evaluator.world_from_frame(slot, &self.buffers.model_from_joint);
+        Ok(Grab { controller: set, local: self.buffers.controllers[slot], world_from_frame })
     }
 
     /// Starts recording at wall time `wall_s`.
@@ -278,6 +296,46 @@ impl Session {
         Ok(sample)
     }
 
+    /// Records one sample per take of the pass at wall time `wall_s`, each controller where
+    /// `drive` puts it (a controller `drive` does not bind stays where the layers put it).
+    /// Call it at every input event and at every display frame, so returns and rate bindings
+    /// are sampled between events too.
+    pub fn drive(&mut self, wall_s: f64, drive: &Drive) -> Result<Vec<TakeSample>, SessionError> {
+        let sets: Vec<SetId> =
+            self.recorder.takes().iter().map(|t| t.settings.controller).collect();
+        let mut slots = Vec::with_capacity(sets.len());
+        for set in &sets {
+            slots.push(self.evaluator.slot(*set).ok_or(SessionError::UnknownSet(*set))?);
+        }
+        let (playback, evaluator) = (&self.playback, &self.evaluator);
+        let (input, buffers) = (&mut self.input, &mut self.buffers);
+        let samples = self.recorder.sample(wall_s, |frame, locals| {
+            playback.input_at(frame, input);
+            evaluator.evaluate(input, buffers);
+            for ((local, set), slot) in locals.iter_mut().zip(&sets).zip(&slots) {
+                let world_from_frame = evaluator.world_from_frame(*slot, &buffers.model_from_joint);
+                *local = drive
+                    .local(*set, wall_s, &world_from_frame)
+                    .unwrap_or(buffers.controllers[*slot]);
+            }
+        })?;
+        Ok(samples)
+    }
+
+    /// Stops a pass and adds the layers of the takes `keep` accepts (the controllers that
+    /// moved) as one undoable edit; returns every take (for the journal) and the new layers.
+    pub fn stop_pass(
+        &mut self,
+        wall_s: f64,
+        keep: impl Fn(SetId) -> bool,
+    ) -> Result<(Vec<Take>, Vec<LayerId>), SessionError> {
+        let takes = self.recorder.stop_pass(wall_s)?;
+        let kept: Vec<Take> =
+            takes.iter().filter(|t| keep(t.settings.controller)).cloned().collect();
+        let ids = self.add_pass(&kept)?;
+        Ok((takes, ids))
+    }
+
     /// Stops recording and adds the take's layers as one undoable edit; returns the take (for
     /// the journal) and the new layers' ids.
     pub fn stop(&mut self, wall_s: f64) -> Result<(Take, Vec<LayerId>), SessionError> {
@@ -288,8 +346,19 @@ impl Session {
 
     /// Adds a take's layers (a finished or a recovered one) as one undoable edit.
     pub fn add_take(&mut self, take: &Take) -> Result<Vec<LayerId>, SessionError> {
-        let top = self.project.setup.is_top(take.settings.controller);
-        let layers = take.layers(&self.project.performance, top);
+        self.add_pass(std::slice::from_ref(take))
+    }
+
+    /// Adds the layers of a pass's takes (finished or recovered) as one undoable edit.
+    pub fn add_pass(&mut self, takes: &[Take]) -> Result<Vec<LayerId>, SessionError> {
+        let performance = &self.project.performance;
+        let layers: Vec<_> = takes
+            .iter()
+            .flat_map(|take| {
+                let top = self.project.setup.is_top(take.settings.controller);
+                take.layers(performance, top)
+            })
+            .collect();
         let first = self.project.performance.next_layer_id().0;
         let count = layers.len() as u32;
         if count > 0 {

@@ -6,6 +6,7 @@
 
 pub mod asf;
 pub mod bvh;
+pub mod events;
 pub mod export;
 mod gltf_read;
 mod gltf_write;
@@ -18,6 +19,7 @@ pub use bvh::{
     Bvh, BvhChannel, BvhError, BvhFileError, BvhImportOptions, BvhJoint, BvhSummary,
     BvhWriteOptions, UpAxis, write_bvh,
 };
+pub use events::{EventScript, EventsError};
 pub use gltf_read::{
     GltfChannel, GltfClip, GltfError, GltfImage, GltfLook, GltfMesh, GltfMorphTarget, GltfNode,
     GltfPrimitive, GltfScene, GltfSkin, GltfSummary, ImageSource, Interpolation, Path3,

@@ -22,7 +22,9 @@ pub const PROJECT_FORMAT: &str = "esk-project";
 ///
 /// - 1: layers as a map from id to layer, stacked in id order.
 /// - 2: layers as a list of `{"id", "layer"}` in stacking order, so layers can be reordered.
-pub const PROJECT_VERSION: u32 = 2;
+/// - 3: a binding table (`"bindings"`): input sources driving controllers, and what each
+///   controller does on release.
+pub const PROJECT_VERSION: u32 = 3;
 /// How often a take in progress reaches the disk at the latest, in seconds of event time.
 pub const JOURNAL_FLUSH_INTERVAL_S: f64 = 0.5;
 
@@ -101,6 +103,9 @@ pub struct Opened {
     /// Takes found in the journal next to the file: recorded after the last save, not yet in
     /// `project`. Add them (`Session::add_take`) and save to keep them.
     pub recovered: Vec<Take>,
+    /// The passes of `recovered`: ranges recorded together, to add as one undo step each
+    /// (`Session::add_pass`).
+    pub recovered_passes: Vec<std::ops::Range<usize>>,
     /// SHA-256 of the file's bytes (the base a new journal refers to).
     pub sha256: String,
 }
@@ -233,6 +238,7 @@ pub fn migrate(
     while version < PROJECT_VERSION {
         value = match version {
             1 => v1_to_v2(value)?,
+            2 => v2_to_v3(value)?,
             v => return Err(MigrationError::NoStep(v)),
         };
         version += 1;
@@ -260,6 +266,18 @@ fn v1_to_v2(mut value: serde_json::Value) -> Result<serde_json::Value, Migration
             .collect(),
     );
     value["version"] = serde_json::json!(2);
+    Ok(value)
+}
+
+/// v2 → v3: an empty binding table.
+fn v2_to_v3(mut value: serde_json::Value) -> Result<serde_json::Value, MigrationError> {
+    let object = value.as_object_mut().ok_or(MigrationError::Field {
+        version: 2,
+        field: "the file",
+        problem: "is not an object",
+    })?;
+    object.insert("bindings".to_owned(), serde_json::json!({ "bindings": [], "release": [] }));
+    value["version"] = serde_json::json!(3);
     Ok(value)
 }
 
@@ -371,10 +389,11 @@ pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
         ));
     }
     let sha256 = sha256_hex(&bytes);
-    let mut recovered = Vec::new();
+    let (mut recovered, mut recovered_passes) = (Vec::new(), Vec::new());
     if let Some(journal) = read_journal(&journal_path(path))? {
         if journal.base_sha256 == sha256 {
             recovered = journal.takes;
+            recovered_passes = journal.passes;
         } else {
             warnings.push(format!(
                 "ignored journal {}: it belongs to an earlier save of this project",
@@ -382,7 +401,16 @@ pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
             ));
         }
     }
-    Ok(Opened { project, character, file_version, solver_version, warnings, recovered, sha256 })
+    Ok(Opened {
+        project,
+        character,
+        file_version,
+        solver_version,
+        warnings,
+        recovered,
+        recovered_passes,
+        sha256,
+    })
 }
 
 /// Test hook: milliseconds to pause inside a save after the new file is written and synced
@@ -464,22 +492,53 @@ pub fn journal_path(project_path: &Path) -> PathBuf {
     project_path.with_file_name(name)
 }
 
+/// The journal version this build writes: 2 numbers every take and groups a pass's takes.
+pub const JOURNAL_VERSION: u32 = 2;
+
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 enum JournalLine {
-    /// First line: which save the journal continues from.
-    Journal { format: String, base_sha256: String },
-    /// A take begins.
+    /// First line: which save the journal continues from (version 1 had no version).
+    Journal {
+        format: String,
+        #[serde(default = "journal_v1", skip_serializing_if = "is_v1")]
+        version: u32,
+        base_sha256: String,
+    },
+    /// Version 1: a take begins (a pass of one).
     Take(TakeSettings),
-    /// Samples of the current take.
+    /// Version 1: samples of the current take.
     Samples(Vec<TakeSample>),
+    /// A pass begins: its takes, numbered across the journal.
+    Pass(Vec<PassTake>),
+    /// Samples of the take numbered `take`.
+    TakeSamples { take: u32, samples: Vec<TakeSample> },
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct PassTake {
+    id: u32,
+    settings: TakeSettings,
+}
+
+fn journal_v1() -> u32 {
+    1
+}
+
+fn is_v1(version: &u32) -> bool {
+    *version == 1
 }
 
 /// What a journal held.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JournalContents {
     pub base_sha256: String,
+    /// The journal's version (1: before passes).
+    pub version: u32,
+    /// Every take, in the order they began.
     pub takes: Vec<Take>,
+    /// The passes: ranges of `takes` recorded together (one undo step each).
+    pub passes: Vec<std::ops::Range<usize>>,
     /// A torn last line (the process died while writing it) was skipped.
     pub torn_tail: bool,
 }
@@ -502,8 +561,15 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
         ProjectFileError::Json { path: path.to_owned(), line, column: 1, message }
     })?;
     let lines: Vec<&str> = text.lines().collect();
-    let mut contents =
-        JournalContents { base_sha256: String::new(), takes: Vec::new(), torn_tail: false };
+    let mut contents = JournalContents {
+        base_sha256: String::new(),
+        version: 1,
+        takes: Vec::new(),
+        passes: Vec::new(),
+        torn_tail: false,
+    };
+    // Take ids (version 2) → index in `contents.takes`.
+    let mut ids: Vec<(u32, usize)> = Vec::new();
     for (index, line) in lines.iter().enumerate() {
         let parsed = match serde_json::from_str::<JournalLine>(line) {
             Ok(parsed) => parsed,
@@ -520,21 +586,48 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
                 });
             }
         };
+        let takes = &mut contents.takes;
         match parsed {
-            JournalLine::Journal { base_sha256, .. } if index == 0 => {
-                contents.base_sha256 = base_sha256
+            JournalLine::Journal { base_sha256, version, .. } if index == 0 => {
+                contents.base_sha256 = base_sha256;
+                contents.version = version;
             }
             JournalLine::Take(settings) if index > 0 => {
-                contents.takes.push(Take { settings, samples: Vec::new() })
+                contents.passes.push(takes.len()..takes.len() + 1);
+                takes.push(Take { settings, samples: Vec::new() });
             }
-            JournalLine::Samples(samples) if index > 0 => match contents.takes.last_mut() {
+            JournalLine::Samples(samples) if index > 0 => match takes.last_mut() {
                 Some(take) => take.samples.extend(samples),
                 None => return Err(journal_order(path, index)),
             },
+            JournalLine::Pass(pass) if index > 0 && !pass.is_empty() => {
+                let first = takes.len();
+                for PassTake { id, settings } in pass {
+                    if ids.iter().any(|(known, _)| *known == id) {
+                        return Err(journal_line(path, index, format!("take {id} begins twice")));
+                    }
+                    ids.push((id, takes.len()));
+                    takes.push(Take { settings, samples: Vec::new() });
+                }
+                contents.passes.push(first..takes.len());
+            }
+            JournalLine::TakeSamples { take, samples } if index > 0 => {
+                match ids.iter().find(|(id, _)| *id == take) {
+                    Some(&(_, at)) => takes[at].samples.extend(samples),
+                    None => {
+                        let message = format!("samples of take {take}, which has not begun");
+                        return Err(journal_line(path, index, message));
+                    }
+                }
+            }
             _ => return Err(journal_order(path, index)),
         }
     }
     Ok(contents)
+}
+
+fn journal_line(path: &Path, index: usize, message: String) -> ProjectFileError {
+    ProjectFileError::Json { path: path.to_owned(), line: index + 1, column: 1, message }
 }
 
 fn journal_order(path: &Path, index: usize) -> ProjectFileError {
@@ -542,7 +635,7 @@ fn journal_order(path: &Path, index: usize) -> ProjectFileError {
         path: path.to_owned(),
         line: index + 1,
         column: 1,
-        message: "journal lines out of order (header, then a take, then its samples)".to_owned(),
+        message: "journal lines out of order (header, then a pass, then its samples)".to_owned(),
     }
 }
 
@@ -552,8 +645,10 @@ fn journal_order(path: &Path, index: usize) -> ProjectFileError {
 pub struct Journal {
     path: PathBuf,
     file: File,
-    /// Samples of the current take already written.
-    written: usize,
+    /// The current pass: each take's id and how many of its samples are written.
+    pass: Vec<(u32, usize)>,
+    /// The id the next take gets.
+    next_id: u32,
     last_flush_wall_s: Option<f64>,
 }
 
@@ -563,7 +658,11 @@ impl Journal {
     pub fn open(project_path: &Path, base_sha256: &str) -> Result<Self, ProjectFileError> {
         let path = journal_path(project_path);
         let io = |error| ProjectFileError::Io { path: path.clone(), error };
-        let continuing = matches!(read_journal(&path), Ok(Some(j)) if j.base_sha256 == base_sha256 && !j.torn_tail);
+        let existing = match read_journal(&path) {
+            Ok(Some(j)) if j.base_sha256 == base_sha256 && !j.torn_tail => Some(j),
+            _ => None,
+        };
+        let continuing = existing.is_some();
         let mut file = std::fs::OpenOptions::new()
             .create(true)
             .append(continuing)
@@ -574,25 +673,48 @@ impl Journal {
         if !continuing {
             let header = JournalLine::Journal {
                 format: "esk-journal".to_owned(),
+                version: JOURNAL_VERSION,
                 base_sha256: base_sha256.to_owned(),
             };
             writeln!(file, "{}", serde_json::to_string(&header).expect("serialises"))
                 .map_err(io)?;
             file.sync_data().map_err(io)?;
         }
-        Ok(Self { path, file, written: 0, last_flush_wall_s: None })
+        // Ids go on from the takes already there (a version-1 journal's takes count too).
+        let next_id = existing.map_or(0, |j| j.takes.len() as u32);
+        Ok(Self { path, file, pass: Vec::new(), next_id, last_flush_wall_s: None })
     }
 
     fn io(&self) -> impl Fn(std::io::Error) -> ProjectFileError + '_ {
         |error| ProjectFileError::Io { path: self.path.clone(), error }
     }
 
+    fn write_line(&mut self, line: &JournalLine) -> Result<(), ProjectFileError> {
+        let text = serde_json::to_string(line).expect("serialises");
+        writeln!(self.file, "{text}").map_err(self.io())?;
+        self.file.sync_data().map_err(self.io())
+    }
+
     /// Starts a take (call once recording starts).
     pub fn begin(&mut self, settings: &TakeSettings, wall_s: f64) -> Result<(), ProjectFileError> {
-        let line = serde_json::to_string(&JournalLine::Take(settings.clone())).expect("serialises");
-        writeln!(self.file, "{line}").map_err(self.io())?;
-        self.file.sync_data().map_err(self.io())?;
-        self.written = 0;
+        self.begin_pass(std::slice::from_ref(settings), wall_s)
+    }
+
+    /// Starts a pass of several takes (call once recording starts).
+    pub fn begin_pass(
+        &mut self,
+        pass: &[TakeSettings],
+        wall_s: f64,
+    ) -> Result<(), ProjectFileError> {
+        let first = self.next_id;
+        let takes = pass
+            .iter()
+            .zip(first..)
+            .map(|(settings, id)| PassTake { id, settings: settings.clone() })
+            .collect();
+        self.write_line(&JournalLine::Pass(takes))?;
+        self.pass = (first..first + pass.len() as u32).map(|id| (id, 0)).collect();
+        self.next_id = first + pass.len() as u32;
         self.last_flush_wall_s = Some(wall_s);
         Ok(())
     }
@@ -605,15 +727,35 @@ impl Journal {
         wall_s: f64,
         force: bool,
     ) -> Result<bool, ProjectFileError> {
+        self.record_pass(std::slice::from_ref(take), wall_s, force)
+    }
+
+    /// Writes each take's new samples (the pass's takes, in the order begun) if the flush
+    /// interval passed since the last write (or `force`). Returns whether it wrote.
+    pub fn record_pass(
+        &mut self,
+        takes: &[Take],
+        wall_s: f64,
+        force: bool,
+    ) -> Result<bool, ProjectFileError> {
         let due = self.last_flush_wall_s.is_none_or(|t| wall_s - t >= JOURNAL_FLUSH_INTERVAL_S);
-        if !(due || force) || self.written >= take.samples.len() {
+        let fresh = self.pass.iter().zip(takes).any(|((_, written), t)| *written < t.samples.len());
+        if !(due || force) || !fresh {
             return Ok(false);
         }
-        let fresh = take.samples[self.written..].to_vec();
-        let line = serde_json::to_string(&JournalLine::Samples(fresh)).expect("serialises");
-        writeln!(self.file, "{line}").map_err(self.io())?;
+        let mut text = String::new();
+        for ((id, written), take) in self.pass.iter_mut().zip(takes) {
+            if *written < take.samples.len() {
+                let samples = take.samples[*written..].to_vec();
+                let line = JournalLine::TakeSamples { take: *id, samples };
+                text.push_str(&serde_json::to_string(&line).expect("serialises"));
+                text.push('\n');
+                *written = take.samples.len();
+            }
+        }
+        // One write and one sync for the whole pass.
+        self.file.write_all(text.as_bytes()).map_err(self.io())?;
         self.file.sync_data().map_err(self.io())?;
-        self.written = take.samples.len();
         self.last_flush_wall_s = Some(wall_s);
         Ok(true)
     }

@@ -75,6 +75,7 @@ pub fn studio_for(path: Option<&Path>) -> Result<Studio, StudioError> {
                 },
                 setup: Setup::new(),
                 performance: Performance::new(Timeline::default())?,
+                bindings: Default::default(),
             };
             let dir = project_dir(path);
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("character");
@@ -130,6 +131,7 @@ pub fn studio_for_creature(creature: Creature) -> Result<Studio, StudioError> {
         },
         setup,
         performance: Performance::new(Timeline::default())?,
+        bindings: Default::default(),
     };
     let character = built.character;
     let body = Some(Body::builtin(creature, &character.rest_model));
@@ -155,8 +157,8 @@ fn open_project(path: &Path) -> Result<(Session, Option<Body>, RigPose), StudioE
     };
     let rig = esk_io::project::rig_pose(file.as_deref(), &opened.character);
     let mut session = Session::new(opened.project, opened.character)?;
-    for take in &opened.recovered {
-        session.add_take(take)?;
+    for pass in opened.recovered_passes {
+        session.add_pass(&opened.recovered[pass])?;
     }
     Ok((session, body, rig))
 }

@@ -135,6 +135,7 @@ fn project_of(performance: Performance) -> esk_core::Project {
         },
         setup,
         performance,
+        bindings: Default::default(),
     }
 }
 

@@ -261,6 +261,7 @@ fn odd_rigs_get_what_can_be_found_and_say_what_cannot() {
                 setup: esk_core::Setup::new(),
                 performance: esk_core::Performance::new(esk_core::Timeline::default())
                     .expect("timeline"),
+                bindings: Default::default(),
             },
             character,
         )
@@ -288,6 +289,7 @@ fn left_leg_session() -> (esk_core::Session, esk_core::SetId) {
         },
         setup,
         performance: esk_core::Performance::new(esk_core::Timeline::default()).expect("timeline"),
+        bindings: Default::default(),
     };
     let mut session = esk_core::Session::new(project, built.character).expect("compiles");
     let leg = session.project().setup.manipulator_by_name("l_leg_ik").expect("the left leg");

@@ -168,7 +168,7 @@ fn gltf_messages() {
     );
 }
 
-const PROJECT: &str = r#"{"format":"esk-project","version":2,"solver_version":2,"character":{"builtin":"iguana","generator_version":1},"setup":{"manipulators":{},"sets":{},"next_manipulator":0,"next_set":0},"performance":{"timeline":{"fps":30,"frames":10},"layers":[],"next_layer":0}}"#;
+const PROJECT: &str = r#"{"format":"esk-project","version":3,"solver_version":2,"character":{"builtin":"iguana","generator_version":1},"setup":{"manipulators":{},"sets":{},"next_manipulator":0,"next_set":0},"performance":{"timeline":{"fps":30,"frames":10},"layers":[],"next_layer":0},"bindings":{"bindings":[]}}"#;
 
 fn project_message(text: &str) -> String {
     full(&project::parse(text, Path::new("walk.esk.json")).expect_err(text))
@@ -183,16 +183,16 @@ fn project_and_journal_messages() {
             "walk.esk.json: not an esk project (its \"format\" is \"gltf\", expected \"esk-project\")",
         ),
         (
-            PROJECT.replace(r#""version":2"#, r#""version":9"#),
-            "walk.esk.json: project version 9 is newer than this esk reads (up to 2); update esk — the file was not changed",
+            PROJECT.replace(r#""version":3"#, r#""version":9"#),
+            "walk.esk.json: project version 9 is newer than this esk reads (up to 3); update esk — the file was not changed",
         ),
-        (PROJECT.replace(r#""version":2,"#, ""), "walk.esk.json:1:1: missing \"version\""),
+        (PROJECT.replace(r#""version":3,"#, ""), "walk.esk.json:1:1: missing \"version\""),
         (
             PROJECT.replace(r#""format":"esk-project","#, ""),
             "walk.esk.json: not an esk project (it has no \"format\", expected \"esk-project\")",
         ),
         (
-            PROJECT.replace(r#""version":2"#, r#""version":1"#),
+            PROJECT.replace(r#""version":3"#, r#""version":1"#),
             "walk.esk.json: migrating from version 1: performance.layers is not an object in version 1",
         ),
         (
@@ -212,11 +212,11 @@ fn project_and_journal_messages() {
     let cases = [
         (
             format!("{take}\n{header}\n"),
-            "walk.esk.json.journal:1:1: journal lines out of order (header, then a take, then its samples)",
+            "walk.esk.json.journal:1:1: journal lines out of order (header, then a pass, then its samples)",
         ),
         (
             format!("{header}\n{{\"samples\":[]}}\n{take}\n"),
-            "walk.esk.json.journal:2:1: journal lines out of order (header, then a take, then its samples)",
+            "walk.esk.json.journal:2:1: journal lines out of order (header, then a pass, then its samples)",
         ),
         (format!("{header}\nnot json\n{take}\n"), "walk.esk.json.journal:2:1: expected value"),
         (
@@ -225,7 +225,7 @@ fn project_and_journal_messages() {
         ),
         (
             format!("{header}\n{header}\n{take}\n"),
-            "walk.esk.json.journal:2:1: journal lines out of order (header, then a take, then its samples)",
+            "walk.esk.json.journal:2:1: journal lines out of order (header, then a pass, then its samples)",
         ),
     ];
     for (text, expected) in cases {

@@ -86,7 +86,8 @@ fn the_v2_fixture_written_by_session_10s_code_opens_as_the_running_man_demo() {
         })
         .collect();
     assert_eq!(keys, [4, 4, 4]);
-    assert!(opened.warnings.is_empty(), "{:?}", opened.warnings);
+    assert_eq!(opened.warnings, ["migrated from project version 2 to 3; saving writes version 3"]);
+    assert_eq!(project.bindings, esk_core::bindings::BindingTable::default(), "none before v3");
 }
 
 #[test]
@@ -142,7 +143,7 @@ fn corrupt_foreign_and_newer_files_give_clear_errors_and_are_never_overwritten()
     assert_refused_and_untouched(&foreign, |e| matches!(e, ProjectFileError::NotAProject { .. }));
 
     let newer = dir.join("newer.esk.json");
-    std::fs::write(&newer, good.replacen("\"version\": 2", "\"version\": 99", 1)).unwrap();
+    std::fs::write(&newer, good.replacen("\"version\": 3", "\"version\": 99", 1)).unwrap();
     assert_refused_and_untouched(&newer, |e| {
         matches!(e, ProjectFileError::Newer { version: 99, .. })
     });

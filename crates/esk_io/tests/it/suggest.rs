@@ -167,6 +167,7 @@ fn applies(character: Character, suggestion: &esk_core::suggest::Suggestion) {
         character: esk_core::CharacterSource::File { file: "x.glb".into(), sha256: String::new() },
         setup: esk_core::Setup::new(),
         performance: esk_core::Performance::new(esk_core::Timeline::default()).expect("timeline"),
+        bindings: Default::default(),
     };
     let before = esk_io::project::to_json(&project);
     let mut session = esk_core::Session::new(project, character).expect("compiles");
@@ -296,6 +297,7 @@ fn the_foxs_left_hind_leg_set_mirrors_onto_its_right_within_its_own_asymmetry() 
         },
         setup,
         performance: esk_core::Performance::new(esk_core::Timeline::default()).expect("timeline"),
+        bindings: Default::default(),
     };
     let mut session = esk_core::Session::new(project, character.clone()).expect("compiles");
     let batch = mirror_set(&session.project().setup, &character, &map, set).expect("mirrors");

@@ -25,6 +25,7 @@ fn rig(joints: &[(&str, Option<&str>, DVec3)]) -> Harness<'static, Studio> {
         character: CharacterSource::File { file: "odd.glb".into(), sha256: String::new() },
         setup: Setup::new(),
         performance: Performance::new(Timeline::default()).expect("a timeline"),
+        bindings: Default::default(),
     };
     let studio = Studio::new(Session::new(project, character).expect("compiles"), None, None);
     let mut harness = with_studio(studio);

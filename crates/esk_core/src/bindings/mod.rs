@@ -4,10 +4,21 @@
 //! over plain numbers, so live input and scripted events go through the same code.
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+mod drive;
+mod table;
+
+pub use drive::{Drive, DriveError, Grab, InputEvent};
+pub use table::{
+    Axis, Binding, BindingError, BindingTable, ControllerRelease, Device, GAMEPAD_INPUTS,
+    MOUSE_INPUTS, Mode, NAMED_KEYS, OnRelease, RestPoint, ScreenAxis, Source, SourceError, Target,
+};
 
 /// How a raw input value (−1…1 for sticks, 0…1 for triggers, 0 or 1 for buttons) becomes a
 /// displacement, in character sizes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Shape {
     /// Values within this of zero count as zero; the rest is rescaled to start from zero at
     /// its edge, so there is no jump when the stick leaves it.
@@ -44,6 +55,21 @@ impl Shape {
         let shaped = rescaled.powf(self.exponent.max(1e-3)) * self.scale;
         let signed = shaped.copysign(value);
         if self.invert { -signed } else { signed }
+    }
+
+    /// Why the shape cannot be used, if it cannot: a dead zone outside [0, 1), an exponent
+    /// that is not positive, anything not finite.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.dead_zone.is_finite() && (0.0..1.0).contains(&self.dead_zone)) {
+            return Err(format!("dead zone {} is outside [0, 1)", self.dead_zone));
+        }
+        if !(self.exponent.is_finite() && self.exponent > 0.0) {
+            return Err(format!("exponent {} is not positive", self.exponent));
+        }
+        if !self.scale.is_finite() {
+            return Err(format!("scale {} is not finite", self.scale));
+        }
+        Ok(())
     }
 
     /// Whether `value` is inside the dead zone (what a release waits for).
