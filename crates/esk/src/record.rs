@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_core::bindings::Drive;
+use esk_core::bindings::{Drive, pass_schedule};
 use esk_core::performance::FrameRange;
 use esk_core::recorder::TakeSettings;
 use esk_io::project::{self, Journal};
@@ -174,34 +174,16 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
     journal.begin_pass(&pass, 0.0)?;
 
     // Samples at every event, and at every scene frame so returns and rates are sampled
-    // between events; at one instant the frame's sample comes first, the event's after it.
-    let frames_per_wall_s = f64::from(fps) * script.speed;
+    // between events.
     let end = script.end_s();
-    let ticks = (end * frames_per_wall_s + 1e-9).floor() as usize;
-    let bar = progress(script.events.len() + ticks + 1, "pass");
+    let schedule = pass_schedule(&script.events, end, f64::from(fps) * script.speed);
+    let bar = progress(schedule.len(), "pass");
     let clock = Instant::now();
-    let (mut next_event, mut next_tick) = (0, 0);
-    loop {
-        let tick_t = (next_tick <= ticks).then(|| next_tick as f64 / frames_per_wall_s);
-        let event_t = script.events.get(next_event).map(|e| e.t);
-        let t = match (tick_t, event_t) {
-            (Some(a), Some(b)) if a <= b => {
-                next_tick += 1;
-                a
-            }
-            (_, Some(b)) => {
-                drive
-                    .event(&script.events[next_event])
-                    .with_context(|| format!("{}: events[{next_event}]", path.display()))?;
-                next_event += 1;
-                b
-            }
-            (Some(a), None) => {
-                next_tick += 1;
-                a
-            }
-            (None, None) => break,
-        };
+    for (t, events) in schedule {
+        for i in events {
+            let here = || format!("{}: events[{i}]", path.display());
+            drive.event(&script.events[i]).with_context(here)?;
+        }
         if args.realtime {
             pace(&clock, t);
         }

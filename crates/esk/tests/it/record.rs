@@ -221,3 +221,135 @@ fn record_refuses_a_corrupt_project_and_leaves_it_alone() {
     assert_eq!(std::fs::read(&project_path).unwrap(), before);
     assert!(!journal_path(&project_path).exists());
 }
+
+/// An event script: the left stick on Crawling's x (absolute), the right stick on the Head's
+/// y (rate, returning when let go), `seconds` of events at 60 a second per stick.
+fn events_script(dir: &Path, seconds: f64) -> PathBuf {
+    let mut events = Vec::new();
+    for k in 0..=(seconds * 60.0) as usize {
+        let t = k as f64 / 60.0;
+        events.push(serde_json::json!({ "t": t, "source": "gamepad:left_x", "value": 0.8 * (2.0 * t).sin() }));
+        let push = if t < 0.75 * seconds { 0.5 * (1.0 + (3.0 * t).cos()) } else { 0.0 };
+        events.push(serde_json::json!({ "t": t, "source": "gamepad:right_y", "value": push }));
+    }
+    let script = serde_json::json!({
+        "speed": 0.5,
+        "bindings": [
+            { "source": "gamepad:left_x", "controller": "Crawling", "axis": "x", "scale": 0.2 },
+            { "source": "gamepad:right_y", "controller": "Head", "axis": "y", "mode": "rate",
+              "scale": 0.1, "dead_zone": 0.1 }
+        ],
+        "release": [ { "controller": "Head",
+                       "on_release": { "return": { "to": "pass_start", "duration_s": 0.3 } } } ],
+        "events": events,
+    });
+    let path = dir.join("events.json");
+    std::fs::write(&path, serde_json::to_string(&script).expect("json")).expect("write script");
+    path
+}
+
+#[test]
+fn an_event_script_records_every_bound_controller_in_one_pass() {
+    let dir = scratch("events");
+    let project = new_iguana(&dir, "p.esk.json");
+    let events = events_script(&dir, 2.0);
+    let out = run(esk().arg("record").arg(&project).arg("--events").arg(&events));
+    assert!(out.contains("Crawling pass") && out.contains("Head pass"), "{out}");
+    assert!(out.contains("saved, 2 layers (2 from this pass, one undo step)"), "{out}");
+    let listing: serde_json::Value =
+        serde_json::from_str(&run(esk().arg("layers").arg(&project).arg("--json"))).unwrap();
+    let layers = listing["layers"].as_array().unwrap();
+    // 2 s at 0.5× is 30 frames.
+    let spans: Vec<(f64, f64)> = layers
+        .iter()
+        .map(|l| (l["start_frame"].as_f64().unwrap(), l["end_frame"].as_f64().unwrap()))
+        .collect();
+    assert_eq!(spans, [(0.0, 30.0), (0.0, 30.0)]);
+    assert!(!journal_path(&project).exists(), "a completed save retires the journal");
+}
+
+#[test]
+fn bad_event_scripts_are_refused_by_place_and_change_nothing() {
+    let dir = scratch("bad-events");
+    let project = new_iguana(&dir, "p.esk.json");
+    let good = std::fs::read_to_string(events_script(&dir, 0.5)).unwrap();
+    let before = std::fs::read(&project).unwrap();
+    let cases = [
+        (
+            "unknown source",
+            good.replacen("gamepad:right_y", "gamepad:right_q", 1),
+            "events.json:1:",
+        ),
+        (
+            "time going backwards",
+            good.replacen("\"t\":0.016666666666666666", "\"t\":0.5", 1),
+            "events.json: events[",
+        ),
+        ("NaN", good.replacen("\"value\":0.0", "\"value\":NaN", 1), "events.json:1:"),
+        (
+            "a missing controller",
+            good.replacen(
+                "\"controller\":\"Head\",\"dead_zone\"",
+                "\"controller\":\"Neck\",\"dead_zone\"",
+                1,
+            ),
+            "events.json: bindings[1]: no controller \"Neck\"",
+        ),
+    ];
+    for (what, text, says) in cases {
+        assert_ne!(text, good, "{what}: the case changes the script");
+        let path = dir.join("events.json");
+        std::fs::write(&path, &text).unwrap();
+        let output = esk().arg("record").arg(&project).arg("--events").arg(&path).output().unwrap();
+        assert!(!output.status.success(), "{what}: refused");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(says), "{what}: {stderr}");
+        assert_eq!(std::fs::read(&project).unwrap(), before, "{what}: the project is unchanged");
+        assert!(!journal_path(&project).exists(), "{what}: nothing recorded");
+    }
+}
+
+#[test]
+fn sigkill_mid_pass_recovers_both_controllers_as_one_pass() {
+    let dir = scratch("kill-pass");
+    let reference = new_iguana(&dir, "reference.esk.json");
+    let killed = new_iguana(&dir, "killed.esk.json");
+    let events = events_script(&dir, 4.0);
+    run(esk().arg("record").arg(&reference).arg("--events").arg(&events));
+    let full = layer_paths(&reference);
+    assert_eq!(full.len(), 2);
+
+    let previous_save = std::fs::read(&killed).unwrap();
+    let mut child = esk()
+        .arg("record")
+        .arg(&killed)
+        .arg("--events")
+        .arg(&events)
+        .arg("--realtime")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn esk record");
+    // Both takes get a sample at every instant, so half the journaled samples are each's.
+    wait_for("the journal", Duration::from_secs(30), || journaled_samples(&killed) >= 2 * 100);
+    let seen = journaled_samples(&killed) / 2;
+    child.kill().expect("SIGKILL");
+    child.wait().unwrap();
+
+    assert_eq!(std::fs::read(&killed).unwrap(), previous_save, "the previous save is intact");
+    let opened = project::open(&killed).expect("open after the crash");
+    assert_eq!(opened.recovered_passes, [0..2], "one pass of two takes");
+    for take in &opened.recovered {
+        assert!(take.samples.len() >= seen, "{} of {seen} samples", take.samples.len());
+    }
+    let out = run(esk().arg("recover").arg(&killed));
+    assert!(out.contains("saved 2 recovered takes"), "{out}");
+    let paths = layer_paths(&killed);
+    assert_eq!(paths.len(), 2);
+    for (path, reference) in paths.iter().zip(&full) {
+        assert!(path.len() > 5 && path.len() < reference.len(), "{} frames", path.len());
+        for (frame, (a, b)) in path.iter().zip(reference).enumerate() {
+            assert!(a.distance(*b) < 1e-12, "frame {frame}: {a} vs {b}");
+        }
+    }
+}

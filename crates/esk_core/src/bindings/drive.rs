@@ -243,8 +243,11 @@ impl Drive {
             return Err(DriveError::TimeBackwards { at: t, previous: self.last_t });
         }
         self.last_t = t;
-        // Where each controller is just before the event: what a release holds or returns from.
-        let before: Vec<DVec3> = (0..self.controllers.len()).map(|c| self.position(c, t)).collect();
+        // Where each controller is just before the event, and how much of that its rate rows
+        // carry: what a release returns from or keeps.
+        let before: Vec<(DVec3, DVec3)> = (0..self.controllers.len())
+            .map(|c| (self.position(c, t), self.rate_offsets(c, t)))
+            .collect();
         for row in self.rows.iter_mut().filter(|r| r.source == event.source) {
             row.raw = event.value;
             row.rate.event(t, row.shape.apply(row.raw));
@@ -255,16 +258,19 @@ impl Drive {
             if engaged == driven.engaged {
                 continue;
             }
+            let (position, rates) = before[c];
             if engaged {
                 // Offsets start from wherever it is now (held, or part-way back).
-                driven.base = before[c];
+                driven.base = position;
                 driven.returning = None;
                 driven.moved = true;
             } else {
                 match driven.on_release {
-                    OnRelease::Hold => driven.base = before[c],
+                    // What the rate rows moved stays; absolute rows are back at their zero, as
+                    // their mapping says.
+                    OnRelease::Hold => driven.base += rates,
                     OnRelease::Return { .. } => {
-                        driven.returning = Some((before[c], t));
+                        driven.returning = Some((position, t));
                         driven.base = driven.rest;
                     }
                 }
@@ -275,6 +281,11 @@ impl Drive {
             }
         }
         Ok(())
+    }
+
+    fn rate_offsets(&self, c: usize, t: f64) -> DVec3 {
+        let rows = self.rows.iter().filter(|r| r.controller == c && r.mode == Mode::Rate);
+        rows.map(|r| r.offset(t)).sum()
     }
 
     /// Controller `c`'s position at wall time `t` (not before the last event) in its space.
@@ -302,4 +313,38 @@ impl Drive {
             p
         })
     }
+}
+
+/// The instants a scripted pass is sampled at, in time order, each with the events that
+/// happen at it (a range of `events`): every scene frame from 0 to `end_s`
+/// (`frames_per_wall_s` of them a wall second) and every event time. Apply an instant's
+/// events, then sample once, so no sample sees half of what happened at one instant. Events
+/// are expected in time order.
+pub fn pass_schedule(
+    events: &[InputEvent],
+    end_s: f64,
+    frames_per_wall_s: f64,
+) -> Vec<(f64, std::ops::Range<usize>)> {
+    let frames = (end_s.max(0.0) * frames_per_wall_s + 1e-9).floor() as usize;
+    let mut out: Vec<(f64, std::ops::Range<usize>)> = Vec::with_capacity(frames + 1 + events.len());
+    let (mut next, mut frame) = (0, 0);
+    loop {
+        let frame_t = (frame <= frames).then(|| frame as f64 / frames_per_wall_s);
+        let event_t = events.get(next).map(|e| e.t);
+        let t = match (frame_t, event_t) {
+            (Some(a), Some(b)) => a.min(b),
+            (Some(a), None) => a,
+            (None, Some(b)) => b,
+            (None, None) => break,
+        };
+        let first = next;
+        while events.get(next).is_some_and(|e| e.t <= t) {
+            next += 1;
+        }
+        if frame_t == Some(t) {
+            frame += 1;
+        }
+        out.push((t, first..next));
+    }
+    out
 }

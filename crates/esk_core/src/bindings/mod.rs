@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 mod drive;
 mod table;
 
-pub use drive::{Drive, DriveError, Grab, InputEvent};
+pub use drive::{Drive, DriveError, Grab, InputEvent, pass_schedule};
 pub use table::{
     Axis, Binding, BindingError, BindingTable, ControllerRelease, Device, GAMEPAD_INPUTS,
     MOUSE_INPUTS, Mode, NAMED_KEYS, OnRelease, RestPoint, ScreenAxis, Source, SourceError, Target,
@@ -52,9 +52,9 @@ impl Shape {
             return 0.0;
         }
         let rescaled = (magnitude - dead) / (1.0 - dead);
-        let shaped = rescaled.powf(self.exponent.max(1e-3)) * self.scale;
-        let signed = shaped.copysign(value);
-        if self.invert { -signed } else { signed }
+        // The sign from the value, then the scale (which may be negative) on top.
+        let shaped = rescaled.powf(self.exponent.max(1e-3)).copysign(value) * self.scale;
+        if self.invert { -shaped } else { shaped }
     }
 
     /// Why the shape cannot be used, if it cannot: a dead zone outside [0, 1), an exponent

@@ -16,6 +16,10 @@ fn shaping_rescales_past_the_dead_zone_curves_and_scales() {
     assert!((shape.apply(1.5) - 0.5).abs() < 1e-15, "past full deflection: full");
     assert!(shape.apply(f64::NAN).abs() < 1e-300, "a lost device reads as rest");
     assert!(shape.is_released(0.1) && !shape.is_released(0.11) && shape.is_released(f64::NAN));
+    // A negative scale flips the direction as invert does.
+    let backwards = Shape { scale: -0.5, ..shape };
+    assert!((backwards.apply(0.55) + 0.125).abs() < 1e-15);
+    assert!((backwards.apply(-0.55) - 0.125).abs() < 1e-15);
 }
 
 #[test]

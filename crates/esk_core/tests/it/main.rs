@@ -9,6 +9,7 @@ mod history;
 mod ik;
 mod lanes;
 mod layers;
+mod passes;
 #[path = "../../../../support/proposals.rs"]
 mod proposals;
 mod recorder;

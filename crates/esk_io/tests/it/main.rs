@@ -9,6 +9,7 @@ mod damage;
 mod gltf;
 mod hierarchy;
 mod messages;
+mod passes;
 mod project;
 #[path = "../../../../support/proposals.rs"]
 mod proposals;

@@ -1,0 +1,488 @@
+//! Passes of bindings: timed device events drive several controllers at once through the same
+//! recorder as the mouse. Every expected path is the binding maths written out here by hand.
+
+use esk_core::bindings::{
+    Axis, Binding, BindingTable, ControllerRelease, Drive, DriveError, InputEvent, Mode, OnRelease,
+    RestPoint, Shape, Source, Target, pass_schedule,
+};
+use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
+use esk_core::performance::{FrameRange, Smoothing};
+use esk_core::recorder::TakeSettings;
+use esk_core::{
+    Camera, CharacterSource, Command, Layer, LayerId, LayerMode, LayerSource, Project, Session,
+    SetId, Timeline,
+};
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
+use glam::{DVec2, DVec3};
+
+const FPS: f64 = 30.0;
+
+fn iguana() -> Session {
+    let (character, setup) = iguana_setup();
+    let source =
+        CharacterSource::Builtin { builtin: "iguana".into(), generator_version: GENERATOR_VERSION };
+    let project = Project::new(source, setup, Timeline::default()).unwrap();
+    Session::new(project, character).unwrap()
+}
+
+/// The character's size as the bindings read it, by hand: the diagonal of the box around
+/// its rest joints.
+fn size(session: &Session) -> f64 {
+    let points = session.character().rest_model.iter().map(|m| m.translation);
+    let lo = points.clone().fold(DVec3::splat(f64::INFINITY), DVec3::min);
+    let hi = points.fold(DVec3::splat(f64::NEG_INFINITY), DVec3::max);
+    (hi - lo).length()
+}
+
+fn set(session: &Session, name: &str) -> SetId {
+    session.project().setup.set_by_controller(name).expect(name)
+}
+
+fn source(text: &str) -> Source {
+    text.parse().expect("a source")
+}
+
+fn row(from: &str, target: Target, mode: Mode, shape: Shape) -> Binding {
+    Binding { source: source(from), target, mode, shape }
+}
+
+fn settings(controller: SetId, speed: f64) -> TakeSettings {
+    TakeSettings {
+        controller,
+        speed,
+        start_frame: 0.0,
+        loop_range: None,
+        punch: None,
+        mode: None,
+        smoothing: Smoothing::None,
+        fps: FPS as u32,
+        name: "pass".into(),
+    }
+}
+
+/// Performs one pass as `esk record --events` does; returns the drive and the new layers.
+fn perform(
+    session: &mut Session,
+    table: &BindingTable,
+    camera: Option<&Camera>,
+    events: &[InputEvent],
+    end_s: f64,
+    take: impl Fn(SetId) -> TakeSettings,
+) -> (Drive, Vec<LayerId>) {
+    let controllers = table.controllers();
+    let pass: Vec<TakeSettings> = controllers.iter().map(|c| take(*c)).collect();
+    let grabs: Vec<_> =
+        controllers.iter().map(|c| session.grab(*c, pass[0].start_frame).unwrap()).collect();
+    let size = size(session);
+    let mut drive = Drive::new(table, &session.project().setup, &grabs, camera, size).unwrap();
+    session.arm_pass(pass.clone()).unwrap();
+    session.start(0.0).unwrap();
+    for (t, event) in pass_schedule(events, end_s, FPS * pass[0].speed) {
+        for event in &events[event] {
+            drive.event(event).unwrap();
+        }
+        session.drive(t, &drive).unwrap();
+    }
+    let (_, layers) = session.stop_pass(end_s, |c| drive.moved(c)).unwrap();
+    (drive, layers)
+}
+
+fn path_of(session: &Session, layer: LayerId) -> (f64, Vec<DVec3>) {
+    match &session.project().performance.layer(layer).unwrap().source {
+        LayerSource::Path(path) => (path.start_frame, path.positions.clone()),
+        LayerSource::Keys(_) => panic!("a take"),
+    }
+}
+
+/// `(1 + x)·e^(−x) = 1e-3` by bisection: ω·T of a spring that leaves a thousandth.
+fn omega_t() -> f64 {
+    let (mut lo, mut hi) = (1.0_f64, 20.0_f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if (1.0 + mid) * (-mid).exp() > 1e-3 { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The value a source last took at or before `t` (0 before its first event).
+fn held(events: &[InputEvent], from: &str, t: f64) -> f64 {
+    let from = source(from);
+    events.iter().filter(|e| e.source == from && e.t <= t).last().map_or(0.0, |e| e.value)
+}
+
+#[test]
+fn a_two_stick_pass_at_half_speed_follows_the_binding_maths() {
+    let mut session = iguana();
+    let (crawling, head) = (set(&session, "Crawling"), set(&session, "Head"));
+    let size = size(&session);
+    let stick = Shape { dead_zone: 0.1, exponent: 2.0, scale: 0.2, invert: false };
+    let rate = Shape { dead_zone: 0.1, exponent: 1.0, scale: 0.5, invert: true };
+    let table = BindingTable {
+        bindings: vec![
+            row(
+                "gamepad:left_x",
+                Target::Axis { controller: crawling, axis: Axis::X },
+                Mode::Absolute,
+                stick,
+            ),
+            row(
+                "gamepad:right_y",
+                Target::Axis { controller: head, axis: Axis::Y },
+                Mode::Rate,
+                rate,
+            ),
+        ],
+        release: vec![ControllerRelease {
+            controller: head,
+            on_release: OnRelease::Return { to: RestPoint::PassStart, duration_s: 0.5 },
+        }],
+    };
+    // The left stick sweeps at 60 events a second; the right stick is pushed, pulled, let go.
+    let mut events = Vec::new();
+    for k in 0..=150 {
+        let t = k as f64 / 60.0;
+        let value = 0.9 * (2.5 * t).sin();
+        events.push(InputEvent { t, source: source("gamepad:left_x"), value });
+    }
+    for (t, value) in [(0.1, 0.6), (1.2, -0.4), (2.0, 0.05)] {
+        events.push(InputEvent { t, source: source("gamepad:right_y"), value });
+    }
+    events.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let end_s = 3.0;
+    let (_, layers) = perform(&mut session, &table, None, &events, end_s, |c| settings(c, 0.5));
+    assert_eq!(layers.len(), 2, "one layer per bound controller");
+    let rest = |s: SetId| session.project().setup.set(s).unwrap().controller;
+
+    // Crawling: grab + x · size · sign(v) · ((|v| − 0.1) / 0.9)² · 0.2.
+    let (start, crawl) = path_of(&session, layers[0]);
+    assert_eq!((start, crawl.len()), (0.0, 46), "3 s at 0.5× is 45 frames");
+    for (f, local) in crawl.iter().enumerate() {
+        let v: f64 = held(&events, "gamepad:left_x", f as f64 / (FPS * 0.5));
+        let shaped =
+            if v.abs() <= 0.1 { 0.0 } else { ((v.abs() - 0.1) / 0.9).powi(2) * 0.2 * v.signum() };
+        let expected = rest(crawling) + DVec3::X * size * shaped;
+        assert!(local.distance(expected) < 1e-9, "frame {f}: {local} vs {expected}");
+    }
+
+    // Head: inverted rate, −(|v| − 0.1)/0.9 · 0.5 · sign(v) sizes a second, each value held from
+    // its event; let go at 2 s, back to the grab point along the spring in 0.5 s.
+    let (_, nod) = path_of(&session, layers[1]);
+    let speed = |v: f64| -((v.abs() - 0.1) / 0.9) * 0.5 * v.signum();
+    let integral = |t: f64| {
+        let (a, b) = (speed(0.6), speed(-0.4));
+        a * (t.min(1.2) - 0.1).max(0.0) + b * (t.min(2.0) - 1.2).max(0.0)
+    };
+    let from = integral(2.0);
+    let omega = omega_t() / 0.5;
+    for (f, local) in nod.iter().enumerate() {
+        let t = f as f64 / (FPS * 0.5);
+        let offset = if t < 2.0 {
+            integral(t)
+        } else {
+            let tau = t - 2.0;
+            from * (1.0 + omega * tau) * (-omega * tau).exp()
+        };
+        let expected = rest(head) + DVec3::Y * size * offset;
+        assert!(local.distance(expected) < 1e-9, "frame {f}: {local} vs {expected}");
+    }
+    assert!(from.abs() * size > 0.01, "the head moved ({} m)", from * size);
+}
+
+#[test]
+fn a_returning_controller_never_overshoots_and_arrives_by_its_duration() {
+    let mut session = iguana();
+    let tail = set(&session, "Tail");
+    let size = size(&session);
+    let duration_s = 0.4;
+    let table = BindingTable {
+        bindings: vec![
+            row(
+                "gamepad:left_x",
+                Target::Axis { controller: tail, axis: Axis::X },
+                Mode::Absolute,
+                Shape { scale: 0.3, ..Shape::default() },
+            ),
+            row(
+                "gamepad:left_y",
+                Target::Axis { controller: tail, axis: Axis::Y },
+                Mode::Rate,
+                Shape { scale: 0.4, ..Shape::default() },
+            ),
+        ],
+        release: vec![ControllerRelease {
+            controller: tail,
+            on_release: OnRelease::Return { to: RestPoint::Marker(1), duration_s },
+        }],
+    };
+    let grab = session.grab(tail, 0.0).unwrap();
+    let mut drive = Drive::new(&table, &session.project().setup, &[grab], None, size).unwrap();
+    let at = |x: f64| InputEvent { t: x, source: source("gamepad:left_x"), value: 0.7 };
+    drive.event(&at(0.2)).unwrap();
+    drive.event(&InputEvent { t: 0.2, source: source("gamepad:left_y"), value: -0.5 }).unwrap();
+    let local = |d: &Drive, t: f64| d.local(tail, t, &grab.world_from_frame).unwrap();
+    let held = local(&drive, 1.0);
+    let expected = grab.local + DVec3::new(0.7 * 0.3, -0.5 * 0.4 * 0.8, 0.0) * size;
+    assert!(held.distance(expected) < 1e-12, "{held} vs {expected}");
+    // Both sticks back to the centre at 1 s: a release.
+    drive.event(&InputEvent { t: 1.0, source: source("gamepad:left_x"), value: 0.0 }).unwrap();
+    drive.event(&InputEvent { t: 1.0, source: source("gamepad:left_y"), value: 0.0 }).unwrap();
+    let rest = session.project().setup.set(tail).unwrap().markers[1].position;
+    let mut previous = held.distance(rest);
+    assert!(previous > 0.05 * size, "a real distance to go back ({previous})");
+    for k in 0..=800 {
+        let t = 1.0 + 2.0 * duration_s * k as f64 / 800.0;
+        let p = local(&drive, t);
+        let d = p.distance(rest);
+        assert!(d <= previous + 1e-15, "step {k}: the distance grew, {d} > {previous}");
+        assert!((p - rest).dot(held - rest) >= 0.0, "step {k}: past the rest point");
+        previous = d;
+    }
+    let arrived = local(&drive, 1.0 + duration_s).distance(rest);
+    assert!(arrived <= 1e-3 * size, "{arrived} after the duration, size {size}");
+}
+
+#[test]
+fn a_trigger_on_the_view_ray_moves_the_controller_in_depth_only() {
+    let mut session = iguana();
+    let (crawling, head) = (set(&session, "Crawling"), set(&session, "Head"));
+    // Layer 1 moves the Head's frame (the neck) meanwhile: the trigger must not follow it.
+    let rest = session.project().setup.set(crawling).unwrap().controller;
+    let keys = (0..=4)
+        .map(|i| ControllerKey::new(i as f64 * 10.0, rest + DVec3::new(0.04 * i as f64, 0.0, 0.0)))
+        .collect();
+    let crawl = LayerSource::Keys(KeyCurve::new(keys, Interpolation::CatmullRom));
+    session
+        .execute(Command::LayerAdd(Layer::new("crawl", crawling, crawl, LayerMode::Replace)))
+        .unwrap();
+    let camera = Camera {
+        eye: DVec3::new(1.2, 0.8, 1.5),
+        target: DVec3::new(0.0, 0.2, 0.0),
+        up: DVec3::Y,
+        fov_y_deg: 40.0,
+        viewport_px: DVec2::new(1280.0, 720.0),
+    };
+    let table = BindingTable {
+        bindings: vec![row(
+            "gamepad:right_trigger",
+            Target::ViewRay { controller: head },
+            Mode::Absolute,
+            Shape { scale: -0.3, ..Shape::default() },
+        )],
+        release: Vec::new(),
+    };
+    let grab_world = session.controller_world_at(head, 0.0).unwrap();
+    let events: Vec<InputEvent> = (0..=60)
+        .map(|k| InputEvent {
+            t: k as f64 / 60.0,
+            source: source("gamepad:right_trigger"),
+            value: k as f64 / 60.0,
+        })
+        .collect();
+    let (_, layers) =
+        perform(&mut session, &table, Some(&camera), &events, 1.0, |c| settings(c, 1.0));
+    assert_eq!(layers.len(), 1);
+    let forward = camera.forward();
+    let mut depth: f64 = 0.0;
+    for frame in 0..=30 {
+        let moved = session.controller_world_at(head, frame as f64).unwrap() - grab_world;
+        let across = moved - forward * moved.dot(forward);
+        assert!(across.length() < 1e-9, "frame {frame}: {across} off the view ray");
+        depth = depth.max(-moved.dot(forward));
+    }
+    assert!(depth > 0.1 * size(&session), "pulled toward the camera by {depth}");
+}
+
+#[test]
+fn held_keys_are_rate_axes_and_hold_keeps_the_place_let_go() {
+    let mut session = iguana();
+    let mouth = set(&session, "Mouth");
+    let size = size(&session);
+    let key = |k: &str, axis, scale| {
+        row(
+            k,
+            Target::Axis { controller: mouth, axis },
+            Mode::Rate,
+            Shape { scale, ..Shape::default() },
+        )
+    };
+    let table = BindingTable {
+        bindings: vec![
+            key("key:d", Axis::X, 0.1),
+            key("key:a", Axis::X, -0.1),
+            key("key:w", Axis::Z, 0.1),
+        ],
+        release: Vec::new(),
+    };
+    let press = |t: f64, k: &str, value: f64| InputEvent { t, source: source(k), value };
+    // d held 0.5 s, then w held 1 s with a overlapping its last 0.25 s, then nothing.
+    let events = [
+        press(0.0, "key:d", 1.0),
+        press(0.5, "key:d", 0.0),
+        press(1.0, "key:w", 1.0),
+        press(1.75, "key:a", 1.0),
+        press(2.0, "key:w", 0.0),
+        press(2.0, "key:a", 0.0),
+    ];
+    let (_, layers) = perform(&mut session, &table, None, &events, 3.0, |c| settings(c, 1.0));
+    let (_, path) = path_of(&session, layers[0]);
+    let rest = session.project().setup.set(mouth).unwrap().controller;
+    let at = |t: f64| path[(t * FPS).round() as usize];
+    let expect = |t: f64, x: f64, z: f64| {
+        let e = rest + DVec3::new(x, 0.0, z) * size;
+        assert!(at(t).distance(e) < 1e-9, "{t} s: {} vs {e}", at(t));
+    };
+    expect(0.5, 0.05, 0.0);
+    expect(0.8, 0.05, 0.0);
+    expect(1.5, 0.05, 0.05);
+    expect(2.0, 0.05 - 0.025, 0.1);
+    expect(3.0, 0.05 - 0.025, 0.1);
+}
+
+#[test]
+fn loop_and_punch_apply_to_the_whole_pass() {
+    let table_for = |s: &Session| BindingTable {
+        bindings: vec![
+            row(
+                "gamepad:left_x",
+                Target::Axis { controller: set(s, "Crawling"), axis: Axis::X },
+                Mode::Absolute,
+                Shape { scale: 0.1, ..Shape::default() },
+            ),
+            row(
+                "gamepad:right_x",
+                Target::Axis { controller: set(s, "Tail"), axis: Axis::X },
+                Mode::Absolute,
+                Shape { scale: 0.1, ..Shape::default() },
+            ),
+        ],
+        release: Vec::new(),
+    };
+    // 90 events a stick over 3 s; the pass ends just before frame 90 would start a seventh
+    // cycle of one frame.
+    let events: Vec<InputEvent> = (0..90)
+        .flat_map(|k| {
+            let t = k as f64 / 30.0;
+            ["gamepad:left_x", "gamepad:right_x"].map(|s| InputEvent {
+                t,
+                source: source(s),
+                value: 0.5 + 0.4 * (3.0 * t).sin(),
+            })
+        })
+        .collect();
+
+    // Loop [10, 25) for 3 s at 1×: 90 frames, six cycles of 15 for each controller.
+    let mut session = iguana();
+    let table = table_for(&session);
+    let looped = |c| TakeSettings {
+        loop_range: Some(FrameRange::new(10.0, 25.0)),
+        start_frame: 10.0,
+        ..settings(c, 1.0)
+    };
+    let (_, layers) = perform(&mut session, &table, None, &events, 2.99, looped);
+    assert_eq!(layers.len(), 12, "six cycles × two controllers");
+    let performance = &session.project().performance;
+    for controller in [set(&session, "Crawling"), set(&session, "Tail")] {
+        let cycles: Vec<_> = performance.layers_of(controller).collect();
+        assert_eq!(cycles.len(), 6);
+        for (_, layer) in cycles {
+            assert_eq!(layer.range, Some(FrameRange::new(10.0, 25.0)));
+        }
+    }
+    session.undo().unwrap();
+    assert_eq!(session.project().performance.layers().count(), 0, "one undo step");
+
+    // Punch [20, 40): both layers keep that range only.
+    let punched = |c| TakeSettings { punch: Some(FrameRange::new(20.0, 40.0)), ..settings(c, 1.0) };
+    let (_, layers) = perform(&mut session, &table, None, &events, 2.99, punched);
+    assert_eq!(layers.len(), 2);
+    for id in layers {
+        let layer = session.project().performance.layer(id).unwrap();
+        assert_eq!(layer.range, Some(FrameRange::new(20.0, 40.0)));
+        let (start, path) = path_of(&session, id);
+        assert_eq!((start, path.len()), (20.0, 20));
+    }
+}
+
+#[test]
+fn one_undo_takes_the_whole_pass_back_and_an_untouched_controller_gets_no_layer() {
+    let mut session = iguana();
+    let before = session.project().clone();
+    let (head, tail, mouth) =
+        (set(&session, "Head"), set(&session, "Tail"), set(&session, "Mouth"));
+    let bind = |from: &str, controller| {
+        row(from, Target::Axis { controller, axis: Axis::Y }, Mode::Absolute, Shape::default())
+    };
+    let table = BindingTable {
+        bindings: vec![
+            bind("gamepad:left_y", head),
+            bind("gamepad:right_y", tail),
+            bind("gamepad:south", mouth),
+        ],
+        release: Vec::new(),
+    };
+    let events: Vec<InputEvent> = (0..=30)
+        .flat_map(|k| {
+            let t = k as f64 / 30.0;
+            [("gamepad:left_y", 0.3), ("gamepad:right_y", -0.2)].map(|(s, v)| InputEvent {
+                t,
+                source: source(s),
+                value: v * (t * 4.0).sin(),
+            })
+        })
+        .collect();
+    let (drive, layers) = perform(&mut session, &table, None, &events, 1.0, |c| settings(c, 1.0));
+    assert!(drive.moved(head) && drive.moved(tail) && !drive.moved(mouth));
+    assert_eq!(layers.len(), 2, "the button never pressed records nothing");
+    assert_eq!(session.history().undo_labels().count(), 1, "one undo step");
+    session.undo().unwrap();
+    assert_eq!(session.project(), &before);
+}
+
+#[test]
+fn a_drive_refuses_what_it_cannot_perform() {
+    let session = iguana();
+    let head = set(&session, "Head");
+    let table = BindingTable {
+        bindings: vec![row(
+            "gamepad:left_x",
+            Target::ViewRay { controller: head },
+            Mode::Absolute,
+            Shape::default(),
+        )],
+        release: Vec::new(),
+    };
+    let setup = &session.project().setup;
+    assert_eq!(Drive::new(&table, setup, &[], None, 1.0).unwrap_err(), DriveError::NoCamera(0));
+    let axis = BindingTable {
+        bindings: vec![row(
+            "gamepad:left_x",
+            Target::Axis { controller: head, axis: Axis::X },
+            Mode::Absolute,
+            Shape::default(),
+        )],
+        release: vec![ControllerRelease {
+            controller: head,
+            on_release: OnRelease::Return { to: RestPoint::Marker(99), duration_s: 1.0 },
+        }],
+    };
+    let mut session = session;
+    let grab = session.grab(head, 0.0).unwrap();
+    let setup = &session.project().setup;
+    assert!(matches!(
+        Drive::new(&axis, setup, &[], None, 1.0),
+        Err(DriveError::NotGrabbed { binding: 0, .. })
+    ));
+    assert!(matches!(
+        Drive::new(&axis, setup, &[grab], None, 1.0),
+        Err(DriveError::NoMarker { marker: 99, .. })
+    ));
+    let mut drive =
+        Drive::new(&BindingTable { release: Vec::new(), ..axis }, setup, &[grab], None, 1.0)
+            .unwrap();
+    let event = |t: f64, value: f64| InputEvent { t, source: source("gamepad:left_x"), value };
+    drive.event(&event(1.0, 0.5)).unwrap();
+    assert!(matches!(drive.event(&event(0.5, 0.5)), Err(DriveError::TimeBackwards { .. })));
+    assert_eq!(drive.event(&event(2.0, f64::NAN)), Err(DriveError::NonFinite));
+    let p = drive.local(head, 2.0, &grab.world_from_frame).unwrap();
+    assert!(p.distance(grab.local + DVec3::X * 0.5) < 1e-12, "refused events change nothing");
+}

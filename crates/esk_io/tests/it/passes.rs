@@ -1,0 +1,309 @@
+//! Bindings in project files (version 3), journals of multi-controller passes (version 2,
+//! version 1 still recovered), the byte-identical undo of a pass, and event scripts' errors.
+
+use std::path::{Path, PathBuf};
+
+use esk_core::bindings::{
+    Axis, Binding, BindingTable, ControllerRelease, Drive, InputEvent, Mode, OnRelease, RestPoint,
+    ScreenAxis, Shape, Target, pass_schedule,
+};
+use esk_core::performance::Smoothing;
+use esk_core::recorder::{Take, TakeSample, TakeSettings};
+use esk_core::{CharacterSource, Project, Session, SetId, Timeline};
+use esk_creatures::{GENERATOR_VERSION, iguana_setup};
+use esk_io::project::{self, Journal, ProjectFileError, journal_path, parse_journal};
+use esk_io::{EventScript, EventsError};
+use glam::DVec3;
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("passes-{test}"));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn iguana_project() -> Project {
+    let (_, setup) = iguana_setup();
+    let source =
+        CharacterSource::Builtin { builtin: "iguana".into(), generator_version: GENERATOR_VERSION };
+    Project::new(source, setup, Timeline::default()).expect("project")
+}
+
+fn two_sticks(project: &Project) -> BindingTable {
+    let setup = &project.setup;
+    let (crawling, head) =
+        (setup.set_by_controller("Crawling").unwrap(), setup.set_by_controller("Head").unwrap());
+    let shape = Shape { dead_zone: 0.15, exponent: 1.5, scale: 0.25, invert: true };
+    BindingTable {
+        bindings: vec![
+            Binding {
+                source: "gamepad:left_x".parse().unwrap(),
+                target: Target::Axis { controller: crawling, axis: Axis::Z },
+                mode: Mode::Absolute,
+                shape,
+            },
+            Binding {
+                source: "key:w".parse().unwrap(),
+                target: Target::ViewPlane { controller: head, direction: ScreenAxis::Up },
+                mode: Mode::Rate,
+                shape: Shape::default(),
+            },
+        ],
+        release: vec![ControllerRelease {
+            controller: head,
+            on_release: OnRelease::Return { to: RestPoint::Marker(2), duration_s: 0.25 },
+        }],
+    }
+}
+
+#[test]
+fn a_binding_table_survives_a_save_and_a_bad_one_is_named() {
+    let dir = scratch("table");
+    let path = dir.join("bound.esk.json");
+    let mut project = iguana_project();
+    project.bindings = two_sticks(&project);
+    project::save(&path, &project).expect("save");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("\"version\": 3") && text.contains("\"gamepad:left_x\""), "{text}");
+    let opened = project::open(&path).expect("open");
+    assert_eq!(opened.project.bindings, project.bindings);
+    assert!(opened.warnings.is_empty(), "{:?}", opened.warnings);
+
+    // A row bound to a set the setup does not have: the error names the row.
+    let broken = text.replacen("\"controller\": 4", "\"controller\": 77", 1);
+    assert_ne!(broken, text);
+    let orphan = dir.join("orphan.esk.json");
+    std::fs::write(&orphan, broken).unwrap();
+    let error = project::open(&orphan).expect_err("refused");
+    assert!(matches!(error, ProjectFileError::Invalid { .. }), "{error}");
+    assert!(error.to_string().contains("bindings[0]: no set 77"), "{error}");
+    // An unknown source names its line.
+    let typo = dir.join("typo.esk.json");
+    std::fs::write(&typo, text.replacen("gamepad:left_x", "gamepad:left_z", 1)).unwrap();
+    let error = project::open(&typo).expect_err("refused");
+    let message = error.to_string();
+    assert!(matches!(error, ProjectFileError::Json { line, .. } if line > 1), "{message}");
+    assert!(message.contains("\"gamepad:left_z\": unknown input"), "{message}");
+
+    // Deleting a bound set drops its rows, and undo brings them back.
+    let character = esk_creatures::Creature::Iguana.build().character;
+    let mut session = Session::new(project.clone(), character).unwrap();
+    let head = project.setup.set_by_controller("Head").unwrap();
+    session.execute(esk_core::Command::SetRemove(head)).unwrap();
+    assert_eq!(session.project().bindings.bindings.len(), 1);
+    assert!(session.project().bindings.release.is_empty());
+    session.undo().unwrap();
+    assert_eq!(session.project(), &project);
+}
+
+fn settings(controller: SetId, name: &str) -> TakeSettings {
+    TakeSettings {
+        controller,
+        speed: 1.0,
+        start_frame: 0.0,
+        loop_range: None,
+        punch: None,
+        mode: None,
+        smoothing: Smoothing::None,
+        fps: 30,
+        name: name.into(),
+    }
+}
+
+#[test]
+fn one_undo_of_a_pass_gives_the_byte_identical_document() {
+    let mut project = iguana_project();
+    project.bindings = two_sticks(&project);
+    let character = esk_creatures::Creature::Iguana.build().character;
+    let mut session = Session::new(project, character).unwrap();
+    let before = project::to_json(session.project());
+    let table = session.project().bindings.clone();
+    let controllers = table.controllers();
+    let pass: Vec<TakeSettings> = controllers.iter().map(|c| settings(*c, "pass")).collect();
+    let grabs: Vec<_> = controllers.iter().map(|c| session.grab(*c, 0.0).unwrap()).collect();
+    let camera = esk_core::Camera {
+        eye: DVec3::new(1.2, 0.8, 1.5),
+        target: DVec3::new(0.0, 0.2, 0.0),
+        up: DVec3::Y,
+        fov_y_deg: 40.0,
+        viewport_px: glam::DVec2::new(1280.0, 720.0),
+    };
+    let setup = &session.project().setup;
+    let mut drive = Drive::new(&table, setup, &grabs, Some(&camera), 1.0).unwrap();
+    let events: Vec<InputEvent> = (0..=40)
+        .map(|k| InputEvent {
+            t: k as f64 / 40.0,
+            source: if k % 2 == 0 { "gamepad:left_x" } else { "key:w" }.parse().unwrap(),
+            value: if k < 30 { 0.8 } else { 0.0 },
+        })
+        .collect();
+    session.arm_pass(pass).unwrap();
+    session.start(0.0).unwrap();
+    for (t, event) in pass_schedule(&events, 1.5, 30.0) {
+        for event in &events[event] {
+            drive.event(event).unwrap();
+        }
+        session.drive(t, &drive).unwrap();
+    }
+    let (_, layers) = session.stop_pass(1.5, |c| drive.moved(c)).unwrap();
+    assert_eq!(layers.len(), 2);
+    assert_ne!(project::to_json(session.project()), before);
+    session.undo().unwrap();
+    assert_eq!(project::to_json(session.project()), before, "byte-identical after one undo");
+}
+
+#[test]
+fn a_pass_journal_recovers_every_take_as_one_pass_and_old_journals_still_read() {
+    let dir = scratch("journal");
+    let path = dir.join("j.esk.json");
+    let project = iguana_project();
+    let sha = project::save(&path, &project).expect("save");
+    let setup = &project.setup;
+    let (head, tail) =
+        (setup.set_by_controller("Head").unwrap(), setup.set_by_controller("Tail").unwrap());
+    let mut journal = Journal::open(&path, &sha).expect("journal");
+    // A single take first, then a pass of two.
+    let mut single = Take { settings: settings(head, "single"), samples: Vec::new() };
+    journal.begin(&single.settings, 0.0).unwrap();
+    single.samples.push(TakeSample { cycle: 0, frame: 0.0, local: DVec3::X });
+    journal.record(&single, 0.1, true).unwrap();
+    let mut pass = [head, tail].map(|c| Take { settings: settings(c, "pass"), samples: vec![] });
+    let settings_of: Vec<TakeSettings> = pass.iter().map(|t| t.settings.clone()).collect();
+    journal.begin_pass(&settings_of, 1.0).unwrap();
+    for k in 0..90 {
+        let wall = 1.0 + k as f64 / 60.0;
+        for (i, take) in pass.iter_mut().enumerate() {
+            let local = DVec3::new(k as f64, i as f64, 0.5);
+            take.samples.push(TakeSample { cycle: 0, frame: k as f64 * 0.5, local });
+        }
+        journal.record_pass(&pass, wall, false).unwrap();
+    }
+    journal.record_pass(&pass, 2.5, true).unwrap();
+    drop(journal);
+    let text = std::fs::read_to_string(journal_path(&path)).unwrap();
+    assert!(text.starts_with("{\"journal\":{\"format\":\"esk-journal\",\"version\":2,"), "{text}");
+    assert!(text.contains("{\"take_samples\":{\"take\":2,"), "take ids count on: {text}");
+
+    let opened = project::open(&path).expect("open");
+    assert_eq!(opened.recovered_passes, [0..1, 1..3]);
+    assert_eq!(opened.recovered[0], single);
+    assert_eq!(opened.recovered[1..], pass);
+    let character = esk_creatures::Creature::Iguana.build().character;
+    let mut session = Session::new(opened.project, character).unwrap();
+    for range in opened.recovered_passes {
+        session.add_pass(&opened.recovered[range]).unwrap();
+    }
+    assert_eq!(session.project().performance.layers().count(), 3);
+    assert_eq!(session.history().undo_labels().count(), 2, "one undo step per pass");
+
+    // A version-1 journal (no version, `take` and bare `samples` lines) recovers as before.
+    let v1 = format!(
+        "{{\"journal\":{{\"format\":\"esk-journal\",\"base_sha256\":\"{sha}\"}}}}\n\
+         {{\"take\":{}}}\n{{\"samples\":[{{\"cycle\":0,\"frame\":0.0,\"local\":[1.0,0.0,0.0]}}]}}\n",
+        serde_json::to_string(&single.settings).unwrap()
+    );
+    std::fs::write(journal_path(&path), v1).unwrap();
+    let opened = project::open(&path).expect("open a v1 journal");
+    assert_eq!((opened.recovered_passes, &opened.recovered[..]), (vec![0..1], &[single][..]));
+    // New passes continue the old journal with fresh take ids.
+    let mut journal = Journal::open(&path, &sha).unwrap();
+    journal.begin_pass(&settings_of, 0.0).unwrap();
+    drop(journal);
+    let text = std::fs::read_to_string(journal_path(&path)).unwrap();
+    assert!(text.contains("{\"pass\":[{\"id\":1,"), "{text}");
+}
+
+#[test]
+fn a_damaged_pass_journal_names_its_line() {
+    let header = r#"{"journal":{"format":"esk-journal","version":2,"base_sha256":"00"}}"#;
+    let settings = serde_json::to_string(&settings(SetId(0), "t")).unwrap();
+    let pass = format!("{{\"pass\":[{{\"id\":0,\"settings\":{settings}}}]}}");
+    let samples = |take: u32| format!("{{\"take_samples\":{{\"take\":{take},\"samples\":[]}}}}");
+    let read = |text: String| parse_journal(text.as_bytes(), Path::new("p.journal"));
+    read(format!("{header}\n{pass}\n{}\n", samples(0))).expect("a good journal");
+    let message = |text: String| read(text).expect_err("refused").to_string();
+    assert_eq!(
+        message(format!("{header}\n{pass}\n{}\n{pass}\n", samples(3))),
+        "p.journal:3:1: samples of take 3, which has not begun"
+    );
+    assert_eq!(
+        message(format!("{header}\n{pass}\n{pass}\n{}\n", samples(0))),
+        "p.journal:3:1: take 0 begins twice"
+    );
+}
+
+fn events_error(json: &serde_json::Value) -> String {
+    let bytes = serde_json::to_vec(json).unwrap();
+    let path = Path::new("sticks.json");
+    match EventScript::parse(&bytes, path) {
+        Err(error) => error.to_string(),
+        Ok(script) => {
+            let setup = iguana_project().setup;
+            let error: EventsError = script.binding_table(&setup, path).expect_err("refused");
+            error.to_string()
+        }
+    }
+}
+
+#[test]
+fn bad_event_scripts_name_the_place() {
+    let good = serde_json::json!({
+        "speed": 0.5,
+        "bindings": [
+            { "source": "gamepad:left_x", "controller": "Crawling", "axis": "x", "scale": 0.2 },
+            { "source": "gamepad:right_y", "controller": "Head", "axis": "y", "mode": "rate",
+              "scale": 0.5, "dead_zone": 0.1 }
+        ],
+        "events": [
+            { "t": 0.0, "source": "gamepad:left_x", "value": 0.0 },
+            { "t": 0.016, "source": "gamepad:left_x", "value": 0.5 },
+            { "t": 0.02, "source": "gamepad:right_y", "value": -1.0 }
+        ]
+    });
+    let script = EventScript::parse(&serde_json::to_vec(&good).unwrap(), Path::new("s")).unwrap();
+    let table = script.binding_table(&iguana_project().setup, Path::new("s")).unwrap().unwrap();
+    assert_eq!(table.bindings.len(), 2);
+    let with = |pointer: &str, value: serde_json::Value| {
+        let mut json = good.clone();
+        *json.pointer_mut(pointer).expect(pointer) = value;
+        json
+    };
+    let cases = [
+        (
+            with("/events/1/source", "gamepad:left_z".into()),
+            "sticks.json:1:",
+            "source \"gamepad:left_z\": unknown input",
+        ),
+        (with("/events/2/t", 0.01.into()), "sticks.json: events[2]:", "earlier than the event"),
+        (
+            with("/bindings/0/controller", "Crawl".into()),
+            "sticks.json: bindings[0]:",
+            "no controller \"Crawl\" (controllers: Left legs,",
+        ),
+        (with("/events/1/value", 3.0.into()), "sticks.json: events[1]:", "outside −1…1"),
+        (
+            with("/bindings/1/axis", "view_ray".into()),
+            "sticks.json: bindings[1]:",
+            "the script has no camera",
+        ),
+        (
+            with("/bindings/0/axis", "view_plane".into()),
+            "sticks.json: bindings[0]:",
+            "view_plane takes source_x and source_y",
+        ),
+        (
+            with("/events/0/source", "gamepad:south".into()),
+            "sticks.json: events[0]:",
+            "no binding listens to gamepad:south",
+        ),
+        (with("/bindings/1/dead_zone", 1.5.into()), "sticks.json: bindings[1]:", "dead zone"),
+    ];
+    for (json, place, says) in cases {
+        let message = events_error(&json);
+        assert!(message.starts_with(place) && message.contains(says), "{message}");
+    }
+    // JSON has no NaN: a script with one names its line and column.
+    let text = serde_json::to_string_pretty(&good).unwrap().replacen("0.5\n", "NaN\n", 1);
+    let error = EventScript::parse(text.as_bytes(), Path::new("sticks.json")).unwrap_err();
+    assert!(matches!(error, EventsError::Json { line, .. } if line > 1), "{error}");
+}
