@@ -11,7 +11,7 @@ use crate::keys::{ControllerKey, KeyCurve, KeyError, keys_from_path};
 use crate::manipulator::{ChannelMask, Manipulator, ManipulatorId, ManipulatorValue, SpaceAxes};
 use crate::performance::{
     FrameRange, KeyEditError, Layer, LayerError, LayerId, LayerMode, LayerSource, Performance,
-    Smoothing, Timeline,
+    Smoothing, Timeline, WeightCurve,
 };
 use crate::project::Project;
 use crate::setup::{
@@ -168,6 +168,13 @@ pub enum Command {
         layer: LayerId,
         /// The weight from now on, finite.
         weight: f64,
+    },
+    /// Sets (or clears) a layer's keyed weight factor: a performed fade.
+    LayerWeightKeys {
+        /// The layer.
+        layer: LayerId,
+        /// The factor over time from now on.
+        keys: Option<WeightCurve>,
     },
     /// Makes a layer add to the ones below or replace them.
     LayerMode {
@@ -393,6 +400,7 @@ impl Command {
             Command::LayerMute { muted: false, .. } => "Unmute layer",
             Command::LayerSolo { .. } => "Solo layer",
             Command::LayerWeight { .. } => "Change layer weight",
+            Command::LayerWeightKeys { .. } => "Perform layer weight",
             Command::LayerMode { .. } => "Change layer mode",
             Command::LayerRange { .. } => "Change layer range",
             Command::LayerSmoothing { .. } => "Change smoothing",
@@ -427,6 +435,7 @@ impl Command {
                 | LayerMute { .. }
                 | LayerSolo { .. }
                 | LayerWeight { .. }
+                | LayerWeightKeys { .. }
                 | LayerMode { .. }
                 | LayerRange { .. }
                 | LayerSmoothing { .. }
@@ -526,6 +535,9 @@ impl Command {
             }
             Command::LayerWeight { layer, weight } => {
                 Command::LayerWeight { layer, weight: p.layer_set_weight(layer, weight)? }
+            }
+            Command::LayerWeightKeys { layer, keys } => {
+                Command::LayerWeightKeys { layer, keys: p.layer_set_weight_keys(layer, keys)? }
             }
             Command::LayerMode { layer, mode } => {
                 Command::LayerMode { layer, mode: p.layer_set_mode(layer, mode)? }

@@ -163,6 +163,62 @@ pub struct Layer {
     /// Made periodic (the drift of the pass spread linearly over it) for cyclic clips.
     #[serde(default)]
     pub periodic: bool,
+    /// A performed fade: a keyed factor on `weight` over time (a trigger bound to the layer's
+    /// weight records it). `None`: the weight alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weight_keys: Option<WeightCurve>,
+}
+
+/// A keyed factor on a layer's weight: `[frame, factor]` keys, linear between them, each end
+/// held beyond. Factors are ≥ 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct WeightCurve {
+    /// `[frame, factor]`, frames strictly increasing.
+    pub keys: Vec<[f64; 2]>,
+}
+
+impl WeightCurve {
+    /// The factor at `frame`.
+    pub fn at(&self, frame: f64) -> f64 {
+        let keys = &self.keys;
+        let Some(first) = keys.first() else { return 1.0 };
+        let after = keys.partition_point(|k| k[0] <= frame);
+        match (after.checked_sub(1).map(|i| keys[i]), keys.get(after)) {
+            (Some(a), Some(b)) => a[1] + (b[1] - a[1]) * (frame - a[0]) / (b[0] - a[0]),
+            (Some(a), None) => a[1],
+            (None, _) => first[1],
+        }
+    }
+
+    /// Keys in order, finite, factors ≥ 0, at least one.
+    pub fn check(&self) -> Result<(), LayerError> {
+        if self.keys.is_empty() {
+            return Err(LayerError::Empty);
+        }
+        for (index, key) in self.keys.iter().enumerate() {
+            if !key.iter().all(|v| v.is_finite()) || key[1] < 0.0 {
+                return Err(LayerError::NonFiniteKey { index });
+            }
+            if index > 0 && key[0] <= self.keys[index - 1][0] {
+                return Err(LayerError::KeysOutOfOrder { index });
+            }
+        }
+        Ok(())
+    }
+
+    /// `new` over `old`: the new keys, and the old ones outside the new span (a punched-in
+    /// fade replaces only what it covers).
+    pub fn spliced(old: Option<&WeightCurve>, new: WeightCurve) -> WeightCurve {
+        let (Some(old), Some(first), Some(last)) = (old, new.keys.first(), new.keys.last()) else {
+            return new;
+        };
+        let (start, end) = (first[0], last[0]);
+        let mut keys: Vec<[f64; 2]> = old.keys.iter().copied().filter(|k| k[0] < start).collect();
+        keys.extend(new.keys);
+        keys.extend(old.keys.iter().copied().filter(|k| k[0] > end));
+        WeightCurve { keys }
+    }
 }
 
 impl Layer {
@@ -180,6 +236,7 @@ impl Layer {
             fade_frames: DEFAULT_FADE_FRAMES,
             smoothing: Smoothing::None,
             periodic: false,
+            weight_keys: None,
         }
     }
 
@@ -203,6 +260,9 @@ impl Layer {
     /// Checks the values a file or a command could get wrong.
     pub fn validate(&self) -> Result<(), LayerError> {
         check_weight(self.weight)?;
+        if let Some(keys) = &self.weight_keys {
+            keys.check()?;
+        }
         check_fade(self.fade_frames)?;
         if let Some(range) = self.range {
             range.check()?;
@@ -467,6 +527,19 @@ impl Performance {
         Ok(std::mem::replace(&mut self.layer_mut(id)?.solo, solo))
     }
 
+    /// Sets a layer's weight factor over time; returns the old one.
+    pub fn layer_set_weight_keys(
+        &mut self,
+        id: LayerId,
+        keys: Option<WeightCurve>,
+    ) -> Result<Option<WeightCurve>, LayerError> {
+        if let Some(keys) = &keys {
+            keys.check()?;
+        }
+        let layer = self.layer_mut(id)?;
+        Ok(std::mem::replace(&mut layer.weight_keys, keys))
+    }
+
     /// Sets a layer's weight (finite); returns the old one.
     pub fn layer_set_weight(&mut self, id: LayerId, weight: f64) -> Result<f64, LayerError> {
         let layer = self.layer_mut(id)?;
@@ -637,6 +710,7 @@ struct PlaybackLayer {
     slot: usize,
     additive: bool,
     weight: f64,
+    weight_keys: Option<WeightCurve>,
     range: Option<FrameRange>,
     fade: f64,
     source: PreparedSource,
@@ -721,7 +795,8 @@ impl Playback {
     pub fn input_at(&self, frame: f64, input: &mut [DVec3]) {
         input[..self.rest.len()].copy_from_slice(&self.rest);
         for layer in &self.layers {
-            let weight = layer.weight * layer.envelope(frame);
+            let keyed = layer.weight_keys.as_ref().map_or(1.0, |k| k.at(frame));
+            let weight = layer.weight * keyed * layer.envelope(frame);
             if weight == 0.0 {
                 continue;
             }
@@ -760,6 +835,7 @@ fn prepare(layer: &Layer, slot: usize, driven: bool, fps: f64) -> PlaybackLayer 
         slot,
         additive: driven || layer.mode == LayerMode::Additive,
         weight: layer.weight,
+        weight_keys: layer.weight_keys.clone(),
         range: layer.range,
         fade: layer.fade_frames,
         source,

@@ -276,3 +276,31 @@ fn smoothing_is_a_saved_parameter_over_the_kept_raw_take() {
     };
     assert!(bad.apply(&mut project, &character).is_err());
 }
+
+#[test]
+fn a_keyed_weight_fades_a_layer_and_a_punched_fade_replaces_only_its_span() {
+    use esk_core::performance::WeightCurve;
+    let rig = rig();
+    let mut p = Performance::new(Timeline::default()).expect("timeline");
+    p.layer_add(Layer::new("1", rig.head, path(0.0, &[A]), LayerMode::Replace)).unwrap();
+    let mut over = Layer::new("2", rig.head, path(0.0, &[C]), LayerMode::Replace);
+    over.weight = 0.5;
+    let over = p.layer_add(over).unwrap();
+    // A fade in over frames 10–20 and out by 30: factor 0, 1, 0.
+    let fade = WeightCurve { keys: vec![[10.0, 0.0], [20.0, 1.0], [30.0, 0.0]] };
+    assert_eq!(p.layer_set_weight_keys(over, Some(fade.clone())).unwrap(), None);
+    close(rig.at(&p, rig.head, 0.0), A);
+    close(rig.at(&p, rig.head, 15.0), A + 0.5 * 0.5 * (C - A));
+    close(rig.at(&p, rig.head, 20.0), A + 0.5 * (C - A));
+    close(rig.at(&p, rig.head, 27.5), A + 0.5 * 0.25 * (C - A));
+    close(rig.at(&p, rig.head, 99.0), A);
+    // A punched-in fade over 18–22 keeps the old keys outside it.
+    let punched = WeightCurve { keys: vec![[18.0, 0.3], [22.0, 0.3]] };
+    let spliced = WeightCurve::spliced(Some(&fade), punched);
+    assert_eq!(spliced.keys, [[10.0, 0.0], [18.0, 0.3], [22.0, 0.3], [30.0, 0.0]]);
+    // Bad curves are refused and change nothing.
+    for bad in [vec![], vec![[1.0, 0.5], [1.0, 0.6]], vec![[1.0, -0.1]], vec![[f64::NAN, 1.0]]] {
+        assert!(p.layer_set_weight_keys(over, Some(WeightCurve { keys: bad })).is_err());
+    }
+    assert_eq!(p.layer(over).unwrap().weight_keys, Some(fade));
+}
