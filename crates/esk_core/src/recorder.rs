@@ -224,6 +224,15 @@ impl Recorder {
         Ok(())
     }
 
+    /// Wall seconds since recording started, while recording: the time a pass's input events
+    /// count from.
+    pub fn elapsed(&self, wall_s: f64) -> Option<f64> {
+        match &self.state {
+            RecorderState::Recording { wall_start_s, .. } => Some(wall_s - wall_start_s),
+            _ => None,
+        }
+    }
+
     /// The scene frame and loop cycle at wall time `wall_s` while recording: what the caller
     /// plays back the other layers at.
     pub fn scene_time(&self, wall_s: f64) -> Option<(f64, u32)> {

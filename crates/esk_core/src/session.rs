@@ -298,9 +298,11 @@ impl Session {
 
     /// Records one sample per take of the pass at wall time `wall_s`, each controller where
     /// `drive` puts it (a controller `drive` does not bind stays where the layers put it).
-    /// Call it at every input event and at every display frame, so returns and rate bindings
-    /// are sampled between events too.
+    /// `drive`'s event times count from the start of recording. Call it after each instant's
+    /// events and at every display frame, so returns and rate bindings are sampled between
+    /// events too.
     pub fn drive(&mut self, wall_s: f64, drive: &Drive) -> Result<Vec<TakeSample>, SessionError> {
+        let elapsed = self.recorder.elapsed(wall_s).unwrap_or(0.0);
         let sets: Vec<SetId> =
             self.recorder.takes().iter().map(|t| t.settings.controller).collect();
         let mut slots = Vec::with_capacity(sets.len());
@@ -315,7 +317,7 @@ impl Session {
             for ((local, set), slot) in locals.iter_mut().zip(&sets).zip(&slots) {
                 let world_from_frame = evaluator.world_from_frame(*slot, &buffers.model_from_joint);
                 *local = drive
-                    .local(*set, wall_s, &world_from_frame)
+                    .local(*set, elapsed, &world_from_frame)
                     .unwrap_or(buffers.controllers[*slot]);
             }
         })?;

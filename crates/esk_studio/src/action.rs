@@ -154,6 +154,17 @@ pub(crate) enum Action {
     StopTake {
         now: f64,
     },
+    /// Learn mode: binds the next source that moves to this row (`None`: stop learning).
+    Learn(Option<crate::state::LearnRow>),
+    /// The default gamepad preset: two sticks on two controllers, triggers for depth.
+    BindPreset,
+    /// Records a pass: every bound controller at once, from the wall clock `now`.
+    StartPass {
+        now: f64,
+    },
+    StopPass {
+        now: f64,
+    },
     /// Replaces the document with the autosave found beside its file.
     RecoverAutosave,
     DiscardAutosave,

@@ -39,6 +39,7 @@ macro_rules! studio_ctx {
             posing: &$studio.posing,
             outside: &$studio.outside,
             status: &$studio.status,
+            devices: &$studio.devices,
             now: $now,
         }
     };
@@ -63,6 +64,8 @@ pub struct Studio {
     /// The status line (what the last action did, or why it failed): written by `apply` only.
     pub(crate) status: String,
     pub(crate) panels: Panels,
+    /// Gamepads and keys for bindings.
+    pub(crate) devices: crate::devices::Devices,
 }
 
 impl Studio {
@@ -116,6 +119,7 @@ impl Studio {
             outside: Vec::new(),
             status: String::from("Drag a controller to pose; arm Record to perform a layer."),
             panels,
+            devices: crate::devices::Devices::new(),
         }
     }
 
@@ -321,6 +325,7 @@ impl Studio {
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now = ui.input(|i| i.time);
         self.tick(now);
+        self.devices_frame(now, ui);
         if let Some(result) = self.panels.export.poll() {
             let status = match result {
                 Ok(summary) => summary.clone(),
@@ -351,6 +356,17 @@ impl Studio {
             );
         }
         self.draw(now, &mut actions, panels::bottom_panel, ui);
+        // After the bottom panel, so the layer rows keep the window's width.
+        if self.mode == Mode::Perform {
+            self.draw(
+                now,
+                &mut actions,
+                |ctx, panels, ui, actions| {
+                    panels::bindings::bindings_panel(ctx, &mut panels.bindings, ui, actions);
+                },
+                ui,
+            );
+        }
         self.draw(
             now,
             &mut actions,
@@ -390,9 +406,15 @@ impl Studio {
             Some(Err(e)) => self.status = format!("Autosave failed, save soon: {e}"),
             None => {}
         }
-        let busy = self.clock.playing || self.panels.viewport.dragging();
+        let busy = self.clock.playing
+            || self.panels.viewport.dragging()
+            || self.recording.pass.is_some()
+            || self.recording.learn.is_some();
         if busy || self.panels.export.running() {
             ui.ctx().request_repaint();
+        } else if !self.devices.pads().is_empty() && self.mode == Mode::Perform {
+            // Poll the pads for the bindings panel's live values.
+            ui.ctx().request_repaint_after(std::time::Duration::from_millis(50));
         } else if self.unsaved() {
             // Wake up for the autosave even when nobody touches the window.
             let interval = self.document.autosave.interval_s.max(0.1);
@@ -631,6 +653,10 @@ impl Studio {
             }
             Action::Mode(mode) => {
                 if mode != self.mode {
+                    // Leaving Perform ends a pass of bindings; its layers are kept.
+                    if self.recording.pass.is_some() {
+                        self.stop_pass(self.clock.last_time.unwrap_or(0.0));
+                    }
                     self.posing = Posing::default();
                     self.recording.armed = false;
                     self.view.reframe = true;
@@ -725,6 +751,17 @@ impl Studio {
             Action::StartTake { set, now } => self.start_take(set, now),
             Action::RecordPointer { now, world } => self.record_pointer(now, world),
             Action::StopTake { now } => self.stop_take(now),
+            Action::Learn(row) => {
+                self.status = if row.is_some() {
+                    "Learning: move a stick, press a button or a key".to_owned()
+                } else {
+                    "Stopped learning".to_owned()
+                };
+                self.recording.learn = row;
+            }
+            Action::BindPreset => self.bind_preset(),
+            Action::StartPass { now } => self.start_pass(now),
+            Action::StopPass { now } => self.stop_pass(now),
             Action::RecoverAutosave => {
                 let Some(path) = self.document.autosave.offer.take() else { return };
                 self.status = match self.recover(&path) {
@@ -975,7 +1012,7 @@ impl Studio {
     /// Opens the take journal if it is not open yet: beside the project file, or for a
     /// document without one beside a fresh recovery copy. Only an embedding without a recovery
     /// folder records unjournaled (its takes live in the document until it is saved).
-    fn open_journal(&mut self) -> Result<(), String> {
+    pub(crate) fn open_journal(&mut self) -> Result<(), String> {
         if self.recording.journal.is_some() {
             return Ok(());
         }
@@ -1001,7 +1038,8 @@ impl Studio {
     }
 
     fn record_pointer(&mut self, now: f64, world: DVec3) {
-        if self.session.recorder().take().is_none() {
+        // A pass of bindings owns the recorder: the mouse does not write into it.
+        if self.session.recorder().take().is_none() || self.recording.pass.is_some() {
             return;
         }
         if let Err(e) = self.session.pointer(now, world) {
@@ -1016,7 +1054,7 @@ impl Studio {
     }
 
     pub(crate) fn stop_take(&mut self, now: f64) {
-        if self.session.recorder().take().is_none() {
+        if self.session.recorder().take().is_none() || self.recording.pass.is_some() {
             return;
         }
         if let (Some(journal), Some(take)) =

@@ -20,6 +20,8 @@ pub(crate) struct StudioCtx<'a> {
     /// Controllers (driven ones too) outside the region their markers cover.
     pub outside: &'a [SetId],
     pub status: &'a str,
+    /// Gamepads and the latest value of every input source.
+    pub devices: &'a crate::devices::Devices,
     /// The wall clock of this frame (seconds).
     pub now: f64,
 }
@@ -46,9 +48,14 @@ impl StudioCtx<'_> {
         &self.document.autosave
     }
 
-    /// Whether a take is being recorded.
+    /// Whether a take (or a pass) is being recorded.
     pub fn take_live(&self) -> bool {
         self.session.recorder().take().is_some()
+    }
+
+    /// Whether a pass of bindings is being recorded.
+    pub fn pass_live(&self) -> bool {
+        self.recording.pass.is_some()
     }
 
     pub fn camera(&self) -> Camera {

@@ -134,6 +134,27 @@ pub(crate) struct Recording {
     pub journal: Option<Journal>,
     /// A layer being re-recorded: removed when the new take lands.
     pub rerecord: Option<LayerId>,
+    /// A pass of bindings being recorded: every bound controller at once.
+    pub pass: Option<LivePass>,
+    /// Learn mode: the next source that moves far enough gets this row's target.
+    pub learn: Option<LearnRow>,
+}
+
+/// A pass of bindings in progress.
+#[derive(Debug)]
+pub(crate) struct LivePass {
+    /// The bindings' state: events in, controller positions out.
+    pub drive: esk_core::bindings::Drive,
+    /// The wall clock the pass started at, seconds (event times count from it).
+    pub start_s: f64,
+}
+
+/// A binding waiting for its source (learn mode).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LearnRow {
+    pub target: esk_core::bindings::Target,
+    pub mode: esk_core::bindings::Mode,
+    pub shape: esk_core::bindings::Shape,
 }
 
 /// Design mode's held state: controllers left where they were dropped and manipulator values

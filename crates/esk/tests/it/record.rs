@@ -338,7 +338,8 @@ fn sigkill_mid_pass_recovers_both_controllers_as_one_pass() {
 
     assert_eq!(std::fs::read(&killed).unwrap(), previous_save, "the previous save is intact");
     let opened = project::open(&killed).expect("open after the crash");
-    assert_eq!(opened.recovered_passes, [0..2], "one pass of two takes");
+    assert_eq!(opened.recovered_passes.len(), 1, "one pass");
+    assert_eq!(opened.recovered_passes[0], 0..2, "of two takes");
     for take in &opened.recovered {
         assert!(take.samples.len() >= seen, "{} of {seen} samples", take.samples.len());
     }

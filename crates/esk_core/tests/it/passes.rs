@@ -21,8 +21,9 @@ fn iguana() -> Session {
     let (character, setup) = iguana_setup();
     let source =
         CharacterSource::Builtin { builtin: "iguana".into(), generator_version: GENERATOR_VERSION };
-    let project = Project::new(source, setup, Timeline::default()).unwrap();
-    Session::new(project, character).unwrap()
+    let project =
+        Project::new(source, setup, Timeline::default()).expect("the iguana demo performs");
+    Session::new(project, character).expect("the iguana demo performs")
 }
 
 /// The character's size as the bindings read it, by hand: the diagonal of the box around
@@ -71,24 +72,28 @@ fn perform(
 ) -> (Drive, Vec<LayerId>) {
     let controllers = table.controllers();
     let pass: Vec<TakeSettings> = controllers.iter().map(|c| take(*c)).collect();
-    let grabs: Vec<_> =
-        controllers.iter().map(|c| session.grab(*c, pass[0].start_frame).unwrap()).collect();
+    let grabs: Vec<_> = controllers
+        .iter()
+        .map(|c| session.grab(*c, pass[0].start_frame).expect("the iguana demo performs"))
+        .collect();
     let size = size(session);
-    let mut drive = Drive::new(table, &session.project().setup, &grabs, camera, size).unwrap();
-    session.arm_pass(pass.clone()).unwrap();
-    session.start(0.0).unwrap();
+    let mut drive = Drive::new(table, &session.project().setup, &grabs, camera, size)
+        .expect("the iguana demo performs");
+    session.arm_pass(pass.clone()).expect("the iguana demo performs");
+    session.start(0.0).expect("the iguana demo performs");
     for (t, event) in pass_schedule(events, end_s, FPS * pass[0].speed) {
         for event in &events[event] {
-            drive.event(event).unwrap();
+            drive.event(event).expect("the iguana demo performs");
         }
-        session.drive(t, &drive).unwrap();
+        session.drive(t, &drive).expect("the iguana demo performs");
     }
-    let (_, layers) = session.stop_pass(end_s, |c| drive.moved(c)).unwrap();
+    let (_, layers) =
+        session.stop_pass(end_s, |c| drive.moved(c)).expect("the iguana demo performs");
     (drive, layers)
 }
 
 fn path_of(session: &Session, layer: LayerId) -> (f64, Vec<DVec3>) {
-    match &session.project().performance.layer(layer).unwrap().source {
+    match &session.project().performance.layer(layer).expect("the iguana demo performs").source {
         LayerSource::Path(path) => (path.start_frame, path.positions.clone()),
         LayerSource::Keys(_) => panic!("a take"),
     }
@@ -107,7 +112,7 @@ fn omega_t() -> f64 {
 /// The value a source last took at or before `t` (0 before its first event).
 fn held(events: &[InputEvent], from: &str, t: f64) -> f64 {
     let from = source(from);
-    events.iter().filter(|e| e.source == from && e.t <= t).last().map_or(0.0, |e| e.value)
+    events.iter().rev().find(|e| e.source == from && e.t <= t).map_or(0.0, |e| e.value)
 }
 
 #[test]

@@ -31,19 +31,21 @@ fn iguana_project() -> Project {
 
 fn two_sticks(project: &Project) -> BindingTable {
     let setup = &project.setup;
-    let (crawling, head) =
-        (setup.set_by_controller("Crawling").unwrap(), setup.set_by_controller("Head").unwrap());
+    let (crawling, head) = (
+        setup.set_by_controller("Crawling").expect("crawl"),
+        setup.set_by_controller("Head").expect("head"),
+    );
     let shape = Shape { dead_zone: 0.15, exponent: 1.5, scale: 0.25, invert: true };
     BindingTable {
         bindings: vec![
             Binding {
-                source: "gamepad:left_x".parse().unwrap(),
+                source: "gamepad:left_x".parse().expect("a source"),
                 target: Target::Axis { controller: crawling, axis: Axis::Z },
                 mode: Mode::Absolute,
                 shape,
             },
             Binding {
-                source: "key:w".parse().unwrap(),
+                source: "key:w".parse().expect("a source"),
                 target: Target::ViewPlane { controller: head, direction: ScreenAxis::Up },
                 mode: Mode::Rate,
                 shape: Shape::default(),
@@ -204,7 +206,8 @@ fn a_pass_journal_recovers_every_take_as_one_pass_and_old_journals_still_read() 
     );
     std::fs::write(journal_path(&path), v1).unwrap();
     let opened = project::open(&path).expect("open a v1 journal");
-    assert_eq!((opened.recovered_passes, &opened.recovered[..]), (vec![0..1], &[single][..]));
+    assert_eq!(opened.recovered_passes.len(), 1, "one pass");
+    assert_eq!((opened.recovered_passes[0].clone(), &opened.recovered[..]), (0..1, &[single][..]));
     // New passes continue the old journal with fresh take ids.
     let mut journal = Journal::open(&path, &sha).unwrap();
     journal.begin_pass(&settings_of, 0.0).unwrap();
@@ -233,7 +236,7 @@ fn a_damaged_pass_journal_names_its_line() {
 }
 
 fn events_error(json: &serde_json::Value) -> String {
-    let bytes = serde_json::to_vec(json).unwrap();
+    let bytes = serde_json::to_vec(json).expect("json");
     let path = Path::new("sticks.json");
     match EventScript::parse(&bytes, path) {
         Err(error) => error.to_string(),

@@ -1,6 +1,7 @@
 //! The panels around the viewport. Each draws over the frame's read-only [`StudioCtx`] and its
 //! own state, and writes [`Action`]s; none names the studio.
 
+pub(crate) mod bindings;
 pub(crate) mod curves;
 pub(crate) mod design;
 pub(crate) mod dialogs;
@@ -23,6 +24,7 @@ use crate::viewport::ViewportState;
 /// Every panel's own state (what is typed or open and not part of the document yet).
 #[derive(Debug)]
 pub(crate) struct Panels {
+    pub bindings: bindings::BindingsState,
     pub design: design::DesignState,
     pub curves: curves::CurvesState,
     pub export: ExportDialog,
@@ -35,6 +37,7 @@ pub(crate) struct Panels {
 impl Panels {
     pub fn new(path: Option<&Path>, body: Option<crate::Body>) -> Self {
         Self {
+            bindings: Default::default(),
             design: Default::default(),
             curves: Default::default(),
             export: ExportDialog::new(path),

@@ -1,0 +1,200 @@
+//! Live input for bindings: each frame's device events feed learn mode or the pass in
+//! progress, through the same drive and recorder as `esk record --events`.
+
+use esk_core::bindings::{Binding, Drive, InputEvent, Source};
+use esk_core::performance::Smoothing;
+use esk_core::recorder::TakeSettings;
+use esk_core::{Command, SetId};
+
+use crate::app::Studio;
+use crate::devices::key_source;
+use crate::state::{LearnRow, LivePass, Mode};
+
+/// How far a source must move for learn mode to take it (sticks rest near 0).
+const LEARN_THRESHOLD: f64 = 0.5;
+
+impl Studio {
+    /// Queues a device event as the gamepad adapter produces it (tests and embeddings).
+    pub fn inject_input(&mut self, source: &str, value: f64) -> Result<(), String> {
+        let source: Source = source.parse().map_err(|e: esk_core::bindings::SourceError| e.0)?;
+        self.devices.inject(source, value);
+        Ok(())
+    }
+
+    /// Connected gamepads' names (empty: "No gamepad").
+    pub fn gamepads(&self) -> &[String] {
+        self.devices.pads()
+    }
+
+    /// One frame of device input: gamepad and injected events, and keys while a pass or
+    /// learn mode listens (so keys stay shortcuts otherwise).
+    pub(crate) fn devices_frame(&mut self, now: f64, ui: &egui::Ui) {
+        let mut events = self.devices.poll();
+        let listening = self.recording.pass.is_some() || self.recording.learn.is_some();
+        if listening && self.mode == Mode::Perform && !ui.ctx().egui_wants_keyboard_input() {
+            ui.input(|i| {
+                for event in &i.events {
+                    if let egui::Event::Key { key, pressed, repeat: false, .. } = event
+                        && let Some(source) = key_source(*key)
+                    {
+                        events.push((source, if *pressed { 1.0 } else { 0.0 }));
+                    }
+                }
+            });
+            for (source, value) in &events {
+                self.devices.note(source, *value);
+            }
+        }
+        for (source, value) in events {
+            if let Some(row) = self.recording.learn
+                && value.abs() >= LEARN_THRESHOLD
+            {
+                self.recording.learn = None;
+                self.learned(source.clone(), row);
+            }
+            if let Some(pass) = &mut self.recording.pass
+                && pass.drive.listens_to(&source)
+            {
+                let event = InputEvent { t: now - pass.start_s, source, value };
+                if let Err(e) = pass.drive.event(&event) {
+                    self.status = format!("Input: {e}");
+                }
+            }
+        }
+        if let Some(pass) = &self.recording.pass {
+            if let Err(e) = self.session.drive(now, &pass.drive) {
+                self.status = format!("Recording: {e}");
+            }
+            let takes = self.session.recorder().takes();
+            if let Some(journal) = &mut self.recording.journal
+                && let Err(e) = journal.record_pass(takes, now, false)
+            {
+                self.status = format!("Journal not written, save soon: {e}");
+            }
+        }
+    }
+
+    fn learned(&mut self, source: Source, row: LearnRow) {
+        let mut table = self.session.project().bindings.clone();
+        let text = source.to_string();
+        table.bindings.push(Binding {
+            source,
+            target: row.target,
+            mode: row.mode,
+            shape: row.shape,
+        });
+        if self.execute(Command::Bindings(table)) {
+            self.status = format!("Bound {text}");
+        }
+    }
+
+    /// The default preset on the selected controller (or the first top one) and the next top
+    /// controller after it.
+    pub(crate) fn bind_preset(&mut self) {
+        let setup = &self.session.project().setup;
+        let tops: Vec<SetId> =
+            setup.sets().map(|(id, _)| id).filter(|id| setup.is_top(*id)).collect();
+        let first = self.selection.set.filter(|s| tops.contains(s)).or(tops.first().copied());
+        let Some(first) = first else {
+            self.status = "No controller to bind".to_owned();
+            return;
+        };
+        let at = tops.iter().position(|s| *s == first).unwrap_or(0);
+        let second = tops[(at + 1) % tops.len()];
+        let table = crate::panels::bindings::two_stick_preset(first, second);
+        if self.execute(Command::Bindings(table)) {
+            self.status =
+                "Bound two sticks: left on the selected controller, right on the next".to_owned();
+        }
+    }
+
+    /// Arms and starts a pass on every bound controller from the playhead.
+    pub(crate) fn start_pass(&mut self, now: f64) {
+        if self.session.recorder().take().is_some() {
+            return;
+        }
+        let table = self.session.project().bindings.clone();
+        let controllers = table.controllers();
+        if controllers.is_empty() {
+            self.status = "Nothing is bound: bind a source first".to_owned();
+            return;
+        }
+        if let Err(why) = self.open_journal() {
+            self.status = format!("Cannot record: {why}; nothing was recorded");
+            return;
+        }
+        let start_frame = self.clock.frame.floor();
+        let fps = self.session.project().performance.timeline.fps;
+        let mut pass = Vec::with_capacity(controllers.len());
+        let mut grabs = Vec::with_capacity(controllers.len());
+        for set in &controllers {
+            let name = self
+                .session
+                .project()
+                .setup
+                .set(*set)
+                .map_or("pass".into(), |s| format!("{} pass", s.controller_name));
+            pass.push(TakeSettings {
+                controller: *set,
+                speed: self.clock.speed,
+                start_frame,
+                loop_range: None,
+                punch: None,
+                mode: None,
+                smoothing: Smoothing::None,
+                fps,
+                name,
+            });
+            match self.session.grab(*set, start_frame) {
+                Ok(grab) => grabs.push(grab),
+                Err(e) => {
+                    self.status = format!("Cannot record: {e}");
+                    return;
+                }
+            }
+        }
+        let camera = self.view.camera();
+        let size = self.session.character().rest_extent();
+        let drive =
+            match Drive::new(&table, &self.session.project().setup, &grabs, Some(&camera), size) {
+                Ok(drive) => drive,
+                Err(e) => {
+                    self.status = format!("Cannot record: {e}");
+                    return;
+                }
+            };
+        if let Err(e) = self.session.arm_pass(pass.clone()).and_then(|()| self.session.start(now)) {
+            self.status = format!("Cannot record: {e}");
+            return;
+        }
+        if let Some(journal) = &mut self.recording.journal
+            && let Err(e) = journal.begin_pass(&pass, now)
+        {
+            self.status = format!("Journal: {e}");
+        }
+        self.recording.pass = Some(LivePass { drive, start_s: now });
+        self.clock.playing = false;
+        self.status = format!(
+            "Recording {} controller(s) at {:.2}x speed",
+            controllers.len(),
+            self.clock.speed
+        );
+    }
+
+    /// Stops the pass: one layer per controller that moved, one undo step.
+    pub(crate) fn stop_pass(&mut self, now: f64) {
+        let Some(pass) = self.recording.pass.take() else { return };
+        let takes = self.session.recorder().takes();
+        if let Some(journal) = &mut self.recording.journal
+            && let Err(e) = journal.record_pass(takes, now, true)
+        {
+            self.status = format!("Journal not written, save soon: {e}");
+        }
+        match self.session.stop_pass(now, |set| pass.drive.moved(set)) {
+            Ok((_, layers)) => {
+                self.status = format!("Recorded a pass: {} layer(s), one undo step", layers.len());
+            }
+            Err(e) => self.status = format!("Recording: {e}"),
+        }
+    }
+}
