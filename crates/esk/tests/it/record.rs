@@ -354,3 +354,18 @@ fn sigkill_mid_pass_recovers_both_controllers_as_one_pass() {
         }
     }
 }
+
+#[test]
+fn the_readme_event_script_performs() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
+        .expect("README");
+    let at = readme.find("--events EVENTS.json` performs").expect("the section");
+    let start = readme[at..].find("```json").expect("its example") + at + "```json".len();
+    let end = readme[start..].find("```").expect("closed") + start;
+    let dir = scratch("readme-events");
+    let project = new_iguana(&dir, "p.esk.json");
+    let events = dir.join("events.json");
+    std::fs::write(&events, &readme[start..end]).unwrap();
+    let out = run(esk().arg("record").arg(&project).arg("--events").arg(&events));
+    assert!(out.contains("Crawling pass") && out.contains("one undo step"), "{out}");
+}
