@@ -161,16 +161,17 @@ pub struct Opening {
 
 /// Opens `path`, reports warnings, and adds recovered takes as layers (unsaved).
 pub fn open(path: &Path) -> Result<Opening> {
-    let Opened { project, character, warnings, recovered, recovered_passes, sha256, .. } =
-        project::open(path)?;
+    let Opened {
+        project, character, warnings, recovered, recovered_passes, recovered_weights, sha256, ..
+    } = project::open(path)?;
     for warning in &warnings {
         eprintln!("warning: {warning}");
     }
     let mut session = Session::new(project, character)?;
     let mut recovered_samples = Vec::new();
-    for pass in recovered_passes {
+    for (pass, weights) in recovered_passes.into_iter().zip(recovered_weights) {
         let takes = &recovered[pass];
-        let layers = session.add_pass(takes)?;
+        let layers = session.add_pass(takes, &weights)?;
         for take in takes {
             eprintln!(
                 "recovered take {:?} ({} samples) from {}",

@@ -129,8 +129,8 @@ fn run_script(args: &RecordArgs, path: &Path) -> Result<()> {
 fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
     let script = EventScript::read(path)?;
     let project_cmd::Opening { mut session, opened_sha256, .. } = project_cmd::open(&args.project)?;
-    let setup = &session.project().setup;
-    let table = match script.binding_table(setup, path)? {
+    let (setup, performance) = (&session.project().setup, &session.project().performance);
+    let table = match script.binding_table(setup, performance, path)? {
         Some(table) => table,
         None => {
             let table = session.project().bindings.clone();
@@ -143,7 +143,14 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
     };
     let fps = session.project().performance.timeline.fps;
     let range = |r: Option<[f64; 2]>| r.map(|[a, b]| FrameRange::new(a, b));
-    let controllers = table.controllers();
+    let weights = table.weight_layers();
+    let mut controllers = table.controllers();
+    if controllers.is_empty() {
+        // A pass of layer weights alone keeps its clock on the first layer's controller
+        // (which records nothing: nothing moves it).
+        let layer = weights.first().context("the bindings bind nothing")?;
+        controllers.push(session.project().performance.layer(*layer)?.controller);
+    }
     let mut pass = Vec::with_capacity(controllers.len());
     let mut grabs = Vec::with_capacity(controllers.len());
     for set in &controllers {
@@ -170,8 +177,9 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
         .with_context(|| path.display().to_string())?;
     let mut journal = Journal::open(&args.project, &opened_sha256)?;
     session.arm_pass(pass.clone())?;
+    session.arm_weights(weights.clone())?;
     session.start(0.0)?;
-    journal.begin_pass(&pass, 0.0)?;
+    journal.begin_pass(&pass, &weights, 0.0)?;
 
     // Samples at every event, and at every scene frame so returns and rates are sampled
     // between events.
@@ -188,16 +196,30 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
             pace(&clock, t);
         }
         session.drive(t, &drive)?;
-        journal.record_pass(session.recorder().takes(), t, false)?;
+        let recorder = session.recorder();
+        journal.record_pass(recorder.takes(), recorder.weights(), t, false)?;
         bar.inc(1);
     }
-    journal.record_pass(session.recorder().takes(), end, true)?;
-    let (takes, layers) = session.stop_pass(end, |set| drive.moved(set))?;
+    let recorder = session.recorder();
+    journal.record_pass(recorder.takes(), recorder.weights(), end, true)?;
+    let (done, layers) = session.stop_pass(end)?;
     bar.finish_and_clear();
-    for take in takes.iter().filter(|t| !drive.moved(t.settings.controller)) {
-        println!("{}: not moved, no layer", take.settings.name);
+    for take in done.takes.iter().filter(|t| t.samples.is_empty()) {
+        if table.controllers().contains(&take.settings.controller) {
+            println!("{}: not moved, no layer", take.settings.name);
+        }
     }
-    for take in takes.iter().filter(|t| drive.moved(t.settings.controller)) {
+    for weight in &done.weights {
+        let performance = &session.project().performance;
+        let name = performance.layer(weight.layer).map_or("?", |l| l.name.as_str());
+        match performance.layer(weight.layer).ok().and_then(|l| l.weight_keys.as_ref()) {
+            Some(keys) if !weight.samples.is_empty() => {
+                println!("layer {} {name:?}: weight performed, {} keys", weight.layer.0, keys.keys.len())
+            }
+            _ => println!("layer {} {name:?}: weight not moved", weight.layer.0),
+        }
+    }
+    for take in done.takes.iter().filter(|t| !t.samples.is_empty()) {
         let mine: Vec<_> = layers
             .iter()
             .copied()

@@ -522,6 +522,7 @@ impl Command {
             Command::LayerRemove(id) => {
                 let before = Snapshot::take(project, &[], &[], &[id]);
                 project.performance.layer_remove(id)?;
+                project.bindings.forget(None, &[id]);
                 Command::Restore(Box::new(before))
             }
             Command::LayerMove { layer, index } => {
@@ -569,7 +570,7 @@ impl Command {
             }
             Command::Timeline(timeline) => Command::Timeline(p.timeline_set(timeline)?),
             Command::Bindings(table) => {
-                table.validate(&project.setup)?;
+                table.validate(&project.setup, &project.performance)?;
                 Command::Bindings(std::mem::replace(&mut project.bindings, table))
             }
             Command::Batch(commands) => return apply_batch(commands, project, character),
@@ -643,11 +644,10 @@ fn set_remove(project: &mut Project, id: SetId) -> Result<Command, CommandError>
     let layers: Vec<LayerId> = project.performance.layers_of(id).map(|(l, _)| l).collect();
     let before = Snapshot::take(project, &sets, &[], &layers);
     project.setup.set_remove(id)?;
-    for layer in layers {
-        project.performance.layer_remove(layer)?;
+    for layer in &layers {
+        project.performance.layer_remove(*layer)?;
     }
-    project.bindings.bindings.retain(|b| b.target.controller() != id);
-    project.bindings.release.retain(|r| r.controller != id);
+    project.bindings.forget(Some(id), &layers);
     Ok(Command::Restore(Box::new(before)))
 }
 

@@ -40,7 +40,7 @@ pub use manipulator::{
 };
 pub use performance::{Layer, LayerId, LayerMode, LayerSource, Performance, Playback, Timeline};
 pub use project::{CharacterSource, Project, SOLVER_VERSION};
-pub use recorder::{Recorder, Take, TakeSettings};
+pub use recorder::{Pass, Recorder, Take, TakeSettings, WeightTake};
 pub use rotation::RotationMode;
 pub use session::{Session, SessionError};
 pub use setup::{

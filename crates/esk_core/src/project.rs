@@ -101,7 +101,7 @@ impl Project {
                 return Err(ProjectError::LayerTarget { layer: id.0, set: layer.controller.0 });
             }
         }
-        self.bindings.validate(&self.setup)?;
+        self.bindings.validate(&self.setup, &self.performance)?;
         Ok(())
     }
 }

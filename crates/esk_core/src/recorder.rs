@@ -8,7 +8,8 @@ use glam::{DAffine3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::performance::{
-    FrameRange, Layer, LayerMode, LayerSource, Performance, RecordedPath, Smoothing,
+    FrameRange, Layer, LayerId, LayerMode, LayerSource, Performance, RecordedPath, Smoothing,
+    WeightCurve,
 };
 use crate::setup::SetId;
 
@@ -63,6 +64,35 @@ pub struct Take {
     pub samples: Vec<TakeSample>,
 }
 
+/// One stored sample of a layer's weight factor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WeightSample {
+    /// Loop cycle (0 without loop recording).
+    pub cycle: u32,
+    /// Scene time in frames.
+    pub frame: f64,
+    /// The factor on the layer's weight, ≥ 0.
+    pub factor: f64,
+}
+
+/// A layer's weight performed in a pass: it becomes the layer's keyed weight factor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WeightTake {
+    /// The layer.
+    pub layer: LayerId,
+    /// Every sample so far, in time order.
+    pub samples: Vec<WeightSample>,
+}
+
+/// What a pass recorded: a take per controller and a weight take per bound layer weight.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Pass {
+    /// One per controller, in the order armed.
+    pub takes: Vec<Take>,
+    /// One per layer weight, in the order armed.
+    pub weights: Vec<WeightTake>,
+}
+
 /// Where the recorder is.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RecorderState {
@@ -74,6 +104,8 @@ pub enum RecorderState {
     Recording {
         /// One take per controller, so far.
         takes: Vec<Take>,
+        /// One weight take per bound layer weight, so far.
+        weights: Vec<WeightTake>,
         /// Wall-clock time recording started, seconds.
         wall_start_s: f64,
         /// Wall-clock time of the latest event, seconds.
@@ -118,11 +150,13 @@ pub enum RecorderError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recorder {
     state: RecorderState,
+    /// The layer weights the armed pass records (kept apart so the single-take API stays).
+    armed_weights: Vec<LayerId>,
 }
 
 impl Default for Recorder {
     fn default() -> Self {
-        Self { state: RecorderState::Idle }
+        Self { state: RecorderState::Idle, armed_weights: Vec::new() }
     }
 }
 
@@ -148,6 +182,26 @@ impl Recorder {
             RecorderState::Recording { takes, .. } => takes,
             _ => &[],
         }
+    }
+
+    /// The weight takes being recorded (empty unless recording).
+    pub fn weights(&self) -> &[WeightTake] {
+        match &self.state {
+            RecorderState::Recording { weights, .. } => weights,
+            _ => &[],
+        }
+    }
+
+    /// Armed → armed, also recording these layers' weights (each once) in the pass.
+    pub fn arm_weights(&mut self, layers: Vec<LayerId>) -> Result<(), RecorderError> {
+        if !matches!(self.state, RecorderState::Armed(_)) {
+            return Err(RecorderError::WrongState(self.state_name()));
+        }
+        if layers.iter().enumerate().any(|(i, l)| layers[..i].contains(l)) {
+            return Err(RecorderError::Pass("a layer weight twice"));
+        }
+        self.armed_weights = layers;
+        Ok(())
     }
 
     fn state_name(&self) -> &'static str {
@@ -196,6 +250,7 @@ impl Recorder {
             }
         }
         self.state = RecorderState::Armed(pass);
+        self.armed_weights.clear();
         Ok(())
     }
 
@@ -254,53 +309,64 @@ impl Recorder {
         if !world.is_finite() {
             return Err(RecorderError::NonFinite);
         }
-        let samples = self.sample(wall_s, |frame, locals| {
-            locals[0] = world_from_frame(frame).inverse().transform_point3(world);
+        let samples = self.sample(wall_s, |frame, locals, _| {
+            locals[0] = Some(world_from_frame(frame).inverse().transform_point3(world));
         })?;
-        Ok(samples[0])
+        Ok(samples.into_iter().flatten().next().expect("the pointer's take got a sample"))
     }
 
-    /// Stores one sample per take at wall time `wall_s`: `locals(frame, out)` writes each
-    /// take's controller position in its set frame at scene frame `frame`, in take order.
-    /// Refused, storing nothing, if a position is not finite or the time goes back. Returns the
-    /// samples stored.
+    /// Stores samples at wall time `wall_s`: `sampled(frame, locals, factors)` writes, at scene
+    /// frame `frame`, each take's controller position in its set frame and each weight take's
+    /// factor, in the order armed; `None` stores nothing for it (a controller not moved yet).
+    /// Refused, storing nothing, if a value is not finite or the time goes back. Returns the
+    /// takes' samples stored.
     pub fn sample(
         &mut self,
         wall_s: f64,
-        locals: impl FnOnce(f64, &mut [DVec3]),
-    ) -> Result<Vec<TakeSample>, RecorderError> {
+        sampled: impl FnOnce(f64, &mut [Option<DVec3>], &mut [Option<f64>]),
+    ) -> Result<Vec<Option<TakeSample>>, RecorderError> {
         if !wall_s.is_finite() {
             return Err(RecorderError::NonFinite);
         }
         let name = self.state_name();
-        let RecorderState::Recording { takes, wall_start_s, last_wall_s } = &mut self.state else {
+        let RecorderState::Recording { takes, weights, wall_start_s, last_wall_s } =
+            &mut self.state
+        else {
             return Err(RecorderError::WrongState(name));
         };
         if wall_s < *last_wall_s {
             return Err(RecorderError::OutOfOrder { at: wall_s, previous: *last_wall_s });
         }
         let (frame, cycle) = scene_time(&takes[0].settings, wall_s - *wall_start_s);
-        let mut out = vec![DVec3::ZERO; takes.len()];
-        locals(frame, &mut out);
-        if !out.iter().all(|p| p.is_finite()) {
+        let mut locals = vec![None; takes.len()];
+        let mut factors = vec![None; weights.len()];
+        sampled(frame, &mut locals, &mut factors);
+        let finite = locals.iter().flatten().all(|p| p.is_finite())
+            && factors.iter().flatten().all(|f| f.is_finite() && *f >= 0.0);
+        if !finite {
             return Err(RecorderError::NonFinite);
         }
         *last_wall_s = wall_s;
-        let stored: Vec<TakeSample> =
-            out.into_iter().map(|local| TakeSample { cycle, frame, local }).collect();
+        let stored: Vec<Option<TakeSample>> = locals
+            .into_iter()
+            .map(|local| local.map(|local| TakeSample { cycle, frame, local }))
+            .collect();
         for (take, sample) in takes.iter_mut().zip(&stored) {
-            take.samples.push(*sample);
+            take.samples.extend(*sample);
+        }
+        for (weight, factor) in weights.iter_mut().zip(factors) {
+            weight.samples.extend(factor.map(|factor| WeightSample { cycle, frame, factor }));
         }
         Ok(stored)
     }
 
     /// Recording → idle, returning the take (the first of a pass).
     pub fn stop(&mut self, wall_s: f64) -> Result<Take, RecorderError> {
-        Ok(self.stop_pass(wall_s)?.swap_remove(0))
+        Ok(self.stop_pass(wall_s)?.takes.swap_remove(0))
     }
 
     /// Recording → idle, returning every take of the pass.
-    pub fn stop_pass(&mut self, wall_s: f64) -> Result<Vec<Take>, RecorderError> {
+    pub fn stop_pass(&mut self, wall_s: f64) -> Result<Pass, RecorderError> {
         let name = self.state_name();
         let RecorderState::Recording { last_wall_s, .. } = &self.state else {
             return Err(RecorderError::WrongState(name));
@@ -312,8 +378,10 @@ impl Recorder {
             return Err(RecorderError::OutOfOrder { at: wall_s, previous: *last_wall_s });
         }
         let state = std::mem::replace(&mut self.state, RecorderState::Idle);
-        let RecorderState::Recording { takes, .. } = state else { unreachable!("checked above") };
-        Ok(takes)
+        let RecorderState::Recording { takes, weights, .. } = state else {
+            unreachable!("checked above")
+        };
+        Ok(Pass { takes, weights })
     }
 }
 
@@ -374,6 +442,35 @@ impl Take {
             layers.push(layer);
         }
         layers
+    }
+}
+
+impl WeightTake {
+    /// The keyed factor this weight take makes over `old` on the clock of `settings`: the
+    /// samples resampled to whole frames (a loop pass's last cycle, the punch range only),
+    /// keys in a straight line dropped, spliced over `old` where it spans. `None` without
+    /// samples.
+    pub fn curve(&self, settings: &TakeSettings, old: Option<&WeightCurve>) -> Option<WeightCurve> {
+        let last = self.samples.iter().map(|s| s.cycle).max()?;
+        let samples: Vec<TakeSample> = self
+            .samples
+            .iter()
+            .filter(|s| s.cycle == last)
+            .filter(|s| settings.punch.is_none_or(|p| s.frame >= p.start && s.frame < p.end))
+            .map(|s| TakeSample { cycle: 0, frame: s.frame, local: DVec3::X * s.factor })
+            .collect();
+        let path = resample(&samples.iter().collect::<Vec<_>>())?;
+        let factors: Vec<f64> = path.positions.iter().map(|p| p.x).collect();
+        // A key inside a run of equal factors (a held trigger) adds nothing.
+        let same = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        let keys = (0..factors.len())
+            .filter(|&i| {
+                let inside = i > 0 && i + 1 < factors.len();
+                !(inside && same(factors[i - 1], factors[i]) && same(factors[i + 1], factors[i]))
+            })
+            .map(|i| [path.start_frame + i as f64, factors[i]])
+            .collect();
+        Some(WeightCurve::spliced(old, WeightCurve { keys }))
     }
 }
 

@@ -11,7 +11,7 @@ use crate::history::{Command, CommandError, History, Touched};
 use crate::manipulator::{ManipulatorId, ManipulatorValue};
 use crate::performance::{LayerId, Playback};
 use crate::project::Project;
-use crate::recorder::{Recorder, RecorderError, Take, TakeSample, TakeSettings};
+use crate::recorder::{Pass, Recorder, RecorderError, Take, TakeSample, TakeSettings, WeightTake};
 use crate::setup::SetId;
 
 /// Why a session could not start or an edit was refused.
@@ -296,46 +296,60 @@ impl Session {
         Ok(sample)
     }
 
-    /// Records one sample per take of the pass at wall time `wall_s`, each controller where
-    /// `drive` puts it (a controller `drive` does not bind stays where the layers put it).
-    /// `drive`'s event times count from the start of recording. Call it after each instant's
-    /// events and at every display frame, so returns and rate bindings are sampled between
-    /// events too.
-    pub fn drive(&mut self, wall_s: f64, drive: &Drive) -> Result<Vec<TakeSample>, SessionError> {
+    /// Arms the armed pass to record these layers' weights too (a trigger's fade).
+    pub fn arm_weights(&mut self, layers: Vec<LayerId>) -> Result<(), SessionError> {
+        for layer in &layers {
+            self.project.performance.layer(*layer).map_err(CommandError::from)?;
+        }
+        Ok(self.recorder.arm_weights(layers)?)
+    }
+
+    /// Records the pass at wall time `wall_s`: each controller where `drive` puts it and each
+    /// bound layer weight, from the moment it first moves (a controller never touched records
+    /// nothing, so it gets no layer, live or recovered). `drive`'s event times count from the
+    /// start of recording. Call it after each instant's events and at every display frame, so
+    /// returns and rate bindings are sampled between events too.
+    pub fn drive(
+        &mut self,
+        wall_s: f64,
+        drive: &Drive,
+    ) -> Result<Vec<Option<TakeSample>>, SessionError> {
         let elapsed = self.recorder.elapsed(wall_s).unwrap_or(0.0);
         let sets: Vec<SetId> =
             self.recorder.takes().iter().map(|t| t.settings.controller).collect();
+        let layers: Vec<LayerId> = self.recorder.weights().iter().map(|w| w.layer).collect();
         let mut slots = Vec::with_capacity(sets.len());
         for set in &sets {
             slots.push(self.evaluator.slot(*set).ok_or(SessionError::UnknownSet(*set))?);
         }
         let (playback, evaluator) = (&self.playback, &self.evaluator);
         let (input, buffers) = (&mut self.input, &mut self.buffers);
-        let samples = self.recorder.sample(wall_s, |frame, locals| {
+        let samples = self.recorder.sample(wall_s, |frame, locals, factors| {
             playback.input_at(frame, input);
             evaluator.evaluate(input, buffers);
             for ((local, set), slot) in locals.iter_mut().zip(&sets).zip(&slots) {
-                let world_from_frame = evaluator.world_from_frame(*slot, &buffers.model_from_joint);
-                *local = drive
-                    .local(*set, elapsed, &world_from_frame)
-                    .unwrap_or(buffers.controllers[*slot]);
+                if drive.moved(*set) {
+                    let world_from_frame =
+                        evaluator.world_from_frame(*slot, &buffers.model_from_joint);
+                    *local = drive.local(*set, elapsed, &world_from_frame);
+                }
+            }
+            for (factor, layer) in factors.iter_mut().zip(&layers) {
+                if drive.weight_moved(*layer) {
+                    *factor = drive.weight(*layer, elapsed);
+                }
             }
         })?;
         Ok(samples)
     }
 
-    /// Stops a pass and adds the layers of the takes `keep` accepts (the controllers that
-    /// moved) as one undoable edit; returns every take (for the journal) and the new layers.
-    pub fn stop_pass(
-        &mut self,
-        wall_s: f64,
-        keep: impl Fn(SetId) -> bool,
-    ) -> Result<(Vec<Take>, Vec<LayerId>), SessionError> {
-        let takes = self.recorder.stop_pass(wall_s)?;
-        let kept: Vec<Take> =
-            takes.iter().filter(|t| keep(t.settings.controller)).cloned().collect();
-        let ids = self.add_pass(&kept)?;
-        Ok((takes, ids))
+    /// Stops a pass and adds what it recorded as one undoable edit: a layer per controller
+    /// that moved, a keyed weight per layer weight that moved. Returns the pass (for the
+    /// journal) and the new layers.
+    pub fn stop_pass(&mut self, wall_s: f64) -> Result<(Pass, Vec<LayerId>), SessionError> {
+        let pass = self.recorder.stop_pass(wall_s)?;
+        let ids = self.add_pass(&pass.takes, &pass.weights)?;
+        Ok((pass, ids))
     }
 
     /// Stops recording and adds the take's layers as one undoable edit; returns the take (for
@@ -348,11 +362,17 @@ impl Session {
 
     /// Adds a take's layers (a finished or a recovered one) as one undoable edit.
     pub fn add_take(&mut self, take: &Take) -> Result<Vec<LayerId>, SessionError> {
-        self.add_pass(std::slice::from_ref(take))
+        self.add_pass(std::slice::from_ref(take), &[])
     }
 
-    /// Adds the layers of a pass's takes (finished or recovered) as one undoable edit.
-    pub fn add_pass(&mut self, takes: &[Take]) -> Result<Vec<LayerId>, SessionError> {
+    /// Adds what a pass recorded (finished or recovered) as one undoable edit: its takes'
+    /// layers and its weight takes' keyed factors (on the pass's clock, over the layers'
+    /// earlier keys). A weight take of a layer deleted since is skipped.
+    pub fn add_pass(
+        &mut self,
+        takes: &[Take],
+        weights: &[WeightTake],
+    ) -> Result<Vec<LayerId>, SessionError> {
         let performance = &self.project.performance;
         let layers: Vec<_> = takes
             .iter()
@@ -361,10 +381,20 @@ impl Session {
                 take.layers(performance, top)
             })
             .collect();
-        let first = self.project.performance.next_layer_id().0;
+        let first = performance.next_layer_id().0;
         let count = layers.len() as u32;
-        if count > 0 {
-            self.execute(Command::Batch(layers.into_iter().map(Command::LayerAdd).collect()))?;
+        let mut commands: Vec<Command> = layers.into_iter().map(Command::LayerAdd).collect();
+        if let Some(clock) = takes.first().map(|t| &t.settings) {
+            for weight in weights {
+                let Ok(layer) = performance.layer(weight.layer) else { continue };
+                if let Some(keys) = weight.curve(clock, layer.weight_keys.as_ref()) {
+                    let keys = Some(keys);
+                    commands.push(Command::LayerWeightKeys { layer: weight.layer, keys });
+                }
+            }
+        }
+        if !commands.is_empty() {
+            self.execute(Command::Batch(commands))?;
         }
         Ok((first..first + count).map(LayerId).collect())
     }

@@ -9,7 +9,7 @@ use esk_core::bindings::{
     ScreenAxis, Shape, Source, Target,
 };
 use esk_core::performance::Smoothing;
-use esk_core::{Camera, LayerMode, Setup};
+use esk_core::{Camera, LayerId, LayerMode, Performance, Setup};
 use serde::Deserialize;
 
 /// A scripted pass.
@@ -66,9 +66,13 @@ pub struct ScriptBinding {
     /// `view_plane`: the input moving it up on screen.
     #[serde(default)]
     pub source_y: Option<Source>,
-    /// The controller's name.
-    pub controller: String,
-    /// `x`, `y`, `z` (its set frame), `view_ray` or `view_plane`.
+    /// The controller's name (every axis but `weight`).
+    #[serde(default)]
+    pub controller: Option<String>,
+    /// `weight`: the layer's id (as `esk layers` lists them).
+    #[serde(default)]
+    pub layer: Option<u32>,
+    /// `x`, `y`, `z` (its set frame), `view_ray`, `view_plane`, or `weight` (a layer's).
     pub axis: ScriptAxis,
     /// `absolute` or `rate`.
     #[serde(default)]
@@ -101,6 +105,8 @@ pub enum ScriptAxis {
     ViewRay,
     /// On the view plane: `source_x` right, `source_y` up.
     ViewPlane,
+    /// A layer's weight, as a keyed factor from 1.
+    Weight,
 }
 
 /// A controller's release, by name.
@@ -208,11 +214,13 @@ impl EventScript {
         Ok(script)
     }
 
-    /// The bindings and releases with controllers resolved against `setup`, or `None` when
-    /// the script has no bindings of its own. Every event's source must be bound.
+    /// The bindings and releases with controllers resolved against `setup` (and layers
+    /// checked against `performance`), or `None` when the script has no bindings of its own.
+    /// Every event's source must be bound.
     pub fn binding_table(
         &self,
         setup: &Setup,
+        performance: &Performance,
         path: &Path,
     ) -> Result<Option<BindingTable>, EventsError> {
         let at =
@@ -237,7 +245,14 @@ impl EventScript {
             };
         };
         for (i, b) in bindings.iter().enumerate() {
-            let set = controller(&b.controller, format!("bindings[{i}]"))?;
+            if let Some(layer) = b.layer {
+                let target = Target::LayerWeight { layer: LayerId(layer) };
+                let source = b.source.clone().expect("checked when parsed");
+                table.bindings.push(Binding { source, target, mode: b.mode, shape: b.shape() });
+                continue;
+            }
+            let name = b.controller.as_deref().expect("checked when parsed");
+            let set = controller(name, format!("bindings[{i}]"))?;
             let mut push = |source: &Option<Source>, target| {
                 let source = source.clone().expect("checked when parsed");
                 table.bindings.push(Binding { source, target, mode: b.mode, shape: b.shape() });
@@ -252,6 +267,7 @@ impl EventScript {
                     push(&b.source, Target::Axis { controller: set, axis });
                 }
                 ScriptAxis::ViewRay => push(&b.source, Target::ViewRay { controller: set }),
+                ScriptAxis::Weight => unreachable!("a weight binding names a layer (checked)"),
                 ScriptAxis::ViewPlane => {
                     let right = ScreenAxis::Right;
                     push(&b.source_x, Target::ViewPlane { controller: set, direction: right });
@@ -260,7 +276,7 @@ impl EventScript {
                 }
             }
         }
-        table.validate(setup).map_err(|e| at("bindings".into(), e.to_string()))?;
+        table.validate(setup, performance).map_err(|e| at("bindings".into(), e.to_string()))?;
         self.check_sources(&table, path)?;
         Ok(Some(table))
     }

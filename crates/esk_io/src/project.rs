@@ -7,7 +7,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use esk_core::project::ProjectError;
-use esk_core::recorder::{Take, TakeSample, TakeSettings};
+use esk_core::LayerId;
+use esk_core::recorder::{Take, TakeSample, TakeSettings, WeightSample, WeightTake};
 use esk_core::{Character, CharacterSource, Project, SOLVER_VERSION};
 use esk_creatures::{Creature, GENERATOR_VERSION};
 use serde::{Deserialize, Serialize};
@@ -106,6 +107,8 @@ pub struct Opened {
     /// The passes of `recovered`: ranges recorded together, to add as one undo step each
     /// (`Session::add_pass`).
     pub recovered_passes: Vec<std::ops::Range<usize>>,
+    /// Each recovered pass's layer weights (parallel to `recovered_passes`).
+    pub recovered_weights: Vec<Vec<WeightTake>>,
     /// SHA-256 of the file's bytes (the base a new journal refers to).
     pub sha256: String,
 }
@@ -389,11 +392,13 @@ pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
         ));
     }
     let sha256 = sha256_hex(&bytes);
-    let (mut recovered, mut recovered_passes) = (Vec::new(), Vec::new());
+    let (mut recovered, mut recovered_passes, mut recovered_weights) =
+        (Vec::new(), Vec::new(), Vec::new());
     if let Some(journal) = read_journal(&journal_path(path))? {
         if journal.base_sha256 == sha256 {
             recovered = journal.takes;
             recovered_passes = journal.passes;
+            recovered_weights = journal.weights;
         } else {
             warnings.push(format!(
                 "ignored journal {}: it belongs to an earlier save of this project",
@@ -409,6 +414,7 @@ pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
         warnings,
         recovered,
         recovered_passes,
+        recovered_weights,
         sha256,
     })
 }
@@ -511,8 +517,18 @@ enum JournalLine {
     Samples(Vec<TakeSample>),
     /// A pass begins: its takes, numbered across the journal.
     Pass(Vec<PassTake>),
+    /// The layer weights the pass just begun records, numbered on from its takes.
+    PassWeights(Vec<PassWeight>),
     /// Samples of the take numbered `take`.
     TakeSamples { take: u32, samples: Vec<TakeSample> },
+    /// Samples of the weight take numbered `take`.
+    WeightSamples { take: u32, samples: Vec<WeightSample> },
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct PassWeight {
+    id: u32,
+    layer: LayerId,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -539,6 +555,8 @@ pub struct JournalContents {
     pub takes: Vec<Take>,
     /// The passes: ranges of `takes` recorded together (one undo step each).
     pub passes: Vec<std::ops::Range<usize>>,
+    /// Each pass's layer weights (parallel to `passes`).
+    pub weights: Vec<Vec<WeightTake>>,
     /// A torn last line (the process died while writing it) was skipped.
     pub torn_tail: bool,
 }
@@ -566,10 +584,12 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
         version: 1,
         takes: Vec::new(),
         passes: Vec::new(),
+        weights: Vec::new(),
         torn_tail: false,
     };
-    // Take ids (version 2) → index in `contents.takes`.
+    // Take ids (version 2) → index in `contents.takes`, or (pass, index) of a weight take.
     let mut ids: Vec<(u32, usize)> = Vec::new();
+    let mut weight_ids: Vec<(u32, usize, usize)> = Vec::new();
     for (index, line) in lines.iter().enumerate() {
         let parsed = match serde_json::from_str::<JournalLine>(line) {
             Ok(parsed) => parsed,
@@ -594,6 +614,7 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
             }
             JournalLine::Take(settings) if index > 0 => {
                 contents.passes.push(takes.len()..takes.len() + 1);
+                contents.weights.push(Vec::new());
                 takes.push(Take { settings, samples: Vec::new() });
             }
             JournalLine::Samples(samples) if index > 0 => match takes.last_mut() {
@@ -610,6 +631,31 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
                     takes.push(Take { settings, samples: Vec::new() });
                 }
                 contents.passes.push(first..takes.len());
+                contents.weights.push(Vec::new());
+            }
+            JournalLine::PassWeights(weights) if index > 0 => {
+                let pass = contents.weights.len();
+                let Some(list) = contents.weights.last_mut() else {
+                    return Err(journal_order(path, index));
+                };
+                for PassWeight { id, layer } in weights {
+                    let known = ids.iter().any(|(k, _)| *k == id)
+                        || weight_ids.iter().any(|(k, _, _)| *k == id);
+                    if known {
+                        return Err(journal_line(path, index, format!("take {id} begins twice")));
+                    }
+                    weight_ids.push((id, pass - 1, list.len()));
+                    list.push(WeightTake { layer, samples: Vec::new() });
+                }
+            }
+            JournalLine::WeightSamples { take, samples } if index > 0 => {
+                match weight_ids.iter().find(|(id, _, _)| *id == take) {
+                    Some(&(_, pass, at)) => contents.weights[pass][at].samples.extend(samples),
+                    None => {
+                        let message = format!("samples of take {take}, which has not begun");
+                        return Err(journal_line(path, index, message));
+                    }
+                }
             }
             JournalLine::TakeSamples { take, samples } if index > 0 => {
                 match ids.iter().find(|(id, _)| *id == take) {
@@ -647,6 +693,8 @@ pub struct Journal {
     file: File,
     /// The current pass: each take's id and how many of its samples are written.
     pass: Vec<(u32, usize)>,
+    /// The same for the pass's weight takes.
+    pass_weights: Vec<(u32, usize)>,
     /// The id the next take gets.
     next_id: u32,
     last_flush_wall_s: Option<f64>,
@@ -682,7 +730,8 @@ impl Journal {
         }
         // Ids go on from the takes already there (a version-1 journal's takes count too).
         let next_id = existing.map_or(0, |j| j.takes.len() as u32);
-        Ok(Self { path, file, pass: Vec::new(), next_id, last_flush_wall_s: None })
+        let (pass, pass_weights) = (Vec::new(), Vec::new());
+        Ok(Self { path, file, pass, pass_weights, next_id, last_flush_wall_s: None })
     }
 
     fn io(&self) -> impl Fn(std::io::Error) -> ProjectFileError + '_ {
@@ -697,13 +746,14 @@ impl Journal {
 
     /// Starts a take (call once recording starts).
     pub fn begin(&mut self, settings: &TakeSettings, wall_s: f64) -> Result<(), ProjectFileError> {
-        self.begin_pass(std::slice::from_ref(settings), wall_s)
+        self.begin_pass(std::slice::from_ref(settings), &[], wall_s)
     }
 
-    /// Starts a pass of several takes (call once recording starts).
+    /// Starts a pass of several takes and layer weights (call once recording starts).
     pub fn begin_pass(
         &mut self,
         pass: &[TakeSettings],
+        weights: &[LayerId],
         wall_s: f64,
     ) -> Result<(), ProjectFileError> {
         let first = self.next_id;
@@ -715,6 +765,18 @@ impl Journal {
         self.write_line(&JournalLine::Pass(takes))?;
         self.pass = (first..first + pass.len() as u32).map(|id| (id, 0)).collect();
         self.next_id = first + pass.len() as u32;
+        self.pass_weights.clear();
+        if !weights.is_empty() {
+            let first = self.next_id;
+            let list = weights
+                .iter()
+                .zip(first..)
+                .map(|(layer, id)| PassWeight { id, layer: *layer })
+                .collect();
+            self.write_line(&JournalLine::PassWeights(list))?;
+            self.pass_weights = (first..first + weights.len() as u32).map(|id| (id, 0)).collect();
+            self.next_id = first + weights.len() as u32;
+        }
         self.last_flush_wall_s = Some(wall_s);
         Ok(())
     }
@@ -727,7 +789,7 @@ impl Journal {
         wall_s: f64,
         force: bool,
     ) -> Result<bool, ProjectFileError> {
-        self.record_pass(std::slice::from_ref(take), wall_s, force)
+        self.record_pass(std::slice::from_ref(take), &[], wall_s, force)
     }
 
     /// Writes each take's new samples (the pass's takes, in the order begun) if the flush
@@ -735,11 +797,13 @@ impl Journal {
     pub fn record_pass(
         &mut self,
         takes: &[Take],
+        weights: &[WeightTake],
         wall_s: f64,
         force: bool,
     ) -> Result<bool, ProjectFileError> {
         let due = self.last_flush_wall_s.is_none_or(|t| wall_s - t >= JOURNAL_FLUSH_INTERVAL_S);
-        let fresh = self.pass.iter().zip(takes).any(|((_, written), t)| *written < t.samples.len());
+        let fresh = self.pass.iter().zip(takes).any(|((_, written), t)| *written < t.samples.len())
+            || self.pass_weights.iter().zip(weights).any(|((_, n), w)| *n < w.samples.len());
         if !(due || force) || !fresh {
             return Ok(false);
         }
@@ -751,6 +815,15 @@ impl Journal {
                 text.push_str(&serde_json::to_string(&line).expect("serialises"));
                 text.push('\n');
                 *written = take.samples.len();
+            }
+        }
+        for ((id, written), weight) in self.pass_weights.iter_mut().zip(weights) {
+            if *written < weight.samples.len() {
+                let samples = weight.samples[*written..].to_vec();
+                let line = JournalLine::WeightSamples { take: *id, samples };
+                text.push_str(&serde_json::to_string(&line).expect("serialises"));
+                text.push('\n');
+                *written = weight.samples.len();
             }
         }
         // One write and one sync for the whole pass.

@@ -65,9 +65,9 @@ impl Studio {
             if let Err(e) = self.session.drive(now, &pass.drive) {
                 self.status = format!("Recording: {e}");
             }
-            let takes = self.session.recorder().takes();
+            let recorder = self.session.recorder();
             if let Some(journal) = &mut self.recording.journal
-                && let Err(e) = journal.record_pass(takes, now, false)
+                && let Err(e) = journal.record_pass(recorder.takes(), recorder.weights(), now, false)
             {
                 self.status = format!("Journal not written, save soon: {e}");
             }
@@ -114,10 +114,17 @@ impl Studio {
             return;
         }
         let table = self.session.project().bindings.clone();
-        let controllers = table.controllers();
-        if controllers.is_empty() {
-            self.status = "Nothing is bound: bind a source first".to_owned();
-            return;
+        let weights = table.weight_layers();
+        let mut controllers = table.controllers();
+        // A pass of layer weights alone keeps its clock on the first layer's controller.
+        let clock = weights.first().and_then(|l| self.session.project().performance.layer(*l).ok());
+        match (controllers.is_empty(), clock) {
+            (false, _) => {}
+            (true, Some(layer)) => controllers.push(layer.controller),
+            (true, None) => {
+                self.status = "Nothing is bound: bind a source first".to_owned();
+                return;
+            }
         }
         if let Err(why) = self.open_journal() {
             self.status = format!("Cannot record: {why}; nothing was recorded");
@@ -168,7 +175,7 @@ impl Studio {
             return;
         }
         if let Some(journal) = &mut self.recording.journal
-            && let Err(e) = journal.begin_pass(&pass, now)
+            && let Err(e) = journal.begin_pass(&pass, &weights, now)
         {
             self.status = format!("Journal: {e}");
         }
@@ -183,14 +190,16 @@ impl Studio {
 
     /// Stops the pass: one layer per controller that moved, one undo step.
     pub(crate) fn stop_pass(&mut self, now: f64) {
-        let Some(pass) = self.recording.pass.take() else { return };
-        let takes = self.session.recorder().takes();
+        if self.recording.pass.take().is_none() {
+            return;
+        }
+        let recorder = self.session.recorder();
         if let Some(journal) = &mut self.recording.journal
-            && let Err(e) = journal.record_pass(takes, now, true)
+            && let Err(e) = journal.record_pass(recorder.takes(), recorder.weights(), now, true)
         {
             self.status = format!("Journal not written, save soon: {e}");
         }
-        match self.session.stop_pass(now, |set| pass.drive.moved(set)) {
+        match self.session.stop_pass(now) {
             Ok((_, layers)) => {
                 self.status = format!("Recorded a pass: {} layer(s), one undo step", layers.len());
             }

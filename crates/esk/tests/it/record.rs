@@ -259,12 +259,13 @@ fn an_event_script_records_every_bound_controller_in_one_pass() {
     let listing: serde_json::Value =
         serde_json::from_str(&run(esk().arg("layers").arg(&project).arg("--json"))).unwrap();
     let layers = listing["layers"].as_array().unwrap();
-    // 2 s at 0.5× is 30 frames.
+    // 2 s at 0.5× is 30 frames; the left stick starts at rest, so Crawling's layer starts
+    // where it first moved (1/60 s: frame 0.25).
     let spans: Vec<(f64, f64)> = layers
         .iter()
         .map(|l| (l["start_frame"].as_f64().unwrap(), l["end_frame"].as_f64().unwrap()))
         .collect();
-    assert_eq!(spans, [(0.0, 30.0), (0.0, 30.0)]);
+    assert_eq!(spans, [(1.0, 30.0), (0.0, 30.0)]);
     assert!(!journal_path(&project).exists(), "a completed save retires the journal");
 }
 

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::table::{Axis, BindingTable, Mode, OnRelease, RestPoint, ScreenAxis, Source, Target};
 use super::{RateIntegral, Shape, spring_return};
 use crate::camera::Camera;
+use crate::performance::LayerId;
 use crate::setup::{SetId, Setup};
 
 /// One timed input value, as a device adapter or a script produces it.
@@ -75,13 +76,19 @@ pub enum DriveError {
     NonFinite,
 }
 
+/// What a row moves: a controller or a layer's weight (indices into the drive's lists).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Owner {
+    Controller(usize),
+    Weight(usize),
+}
+
 #[derive(Debug, Clone)]
 struct Row {
     source: Source,
     mode: Mode,
     shape: Shape,
-    /// Index into `Drive::controllers`.
-    controller: usize,
+    owner: Owner,
     /// A shaped unit moves this far, in the controller's space (one character size long).
     direction: DVec3,
     raw: f64,
@@ -120,12 +127,21 @@ struct Driven {
     moved: bool,
 }
 
+/// A layer weight bound in the pass.
+#[derive(Debug, Clone, Copy)]
+struct DrivenWeight {
+    layer: LayerId,
+    /// Ever out of its dead zones this pass.
+    moved: bool,
+}
+
 /// The state of one pass's bindings. Build it with [`Drive::new`] when the pass starts, feed it
 /// [`Drive::event`]s in time order, read positions with [`Drive::local`].
 #[derive(Debug, Clone)]
 pub struct Drive {
     rows: Vec<Row>,
     controllers: Vec<Driven>,
+    weights: Vec<DrivenWeight>,
     last_t: f64,
 }
 
@@ -142,11 +158,19 @@ impl Drive {
     ) -> Result<Self, DriveError> {
         let mut controllers: Vec<Driven> = Vec::new();
         let mut grab_of = Vec::new();
+        let mut weights: Vec<DrivenWeight> = Vec::new();
         for (i, b) in table.bindings.iter().enumerate() {
-            let set = b.target.controller();
             if b.target.is_view() && camera.is_none() {
                 return Err(DriveError::NoCamera(i));
             }
+            let Some(set) = b.target.controller() else {
+                if let Target::LayerWeight { layer } = b.target
+                    && !weights.iter().any(|w| w.layer == layer)
+                {
+                    weights.push(DrivenWeight { layer, moved: false });
+                }
+                continue;
+            };
             if controllers.iter().any(|c| c.set == set) {
                 continue;
             }
@@ -157,7 +181,7 @@ impl Drive {
             let in_world = table
                 .bindings
                 .iter()
-                .filter(|o| o.target.controller() == set)
+                .filter(|o| o.target.controller() == Some(set))
                 .all(|o| o.target.is_view());
             let on_release = table.on_release(set);
             let rest_local = match on_release {
@@ -182,39 +206,52 @@ impl Drive {
             });
             grab_of.push(*grab);
         }
+        let view = camera.map(Camera::screen_axes).unwrap_or_default();
         let rows = table
             .bindings
             .iter()
             .map(|b| {
-                let controller = controllers
-                    .iter()
-                    .position(|c| c.set == b.target.controller())
-                    .expect("every bound controller was added above");
-                let (in_world, grab) = (controllers[controller].in_world, grab_of[controller]);
-                let world = |v: DVec3| {
-                    if in_world { v } else { grab.world_from_frame.matrix3.inverse() * v }
-                };
-                let view = camera.map(Camera::screen_axes).unwrap_or_default();
-                let unit = match b.target {
-                    Target::Axis { axis: Axis::X, .. } => DVec3::X,
-                    Target::Axis { axis: Axis::Y, .. } => DVec3::Y,
-                    Target::Axis { axis: Axis::Z, .. } => DVec3::Z,
-                    Target::ViewPlane { direction: ScreenAxis::Right, .. } => world(view.0),
-                    Target::ViewPlane { direction: ScreenAxis::Up, .. } => world(view.1),
-                    Target::ViewRay { .. } => world(view.2),
+                let (owner, direction) = match b.target.controller() {
+                    None => {
+                        let Target::LayerWeight { layer } = b.target else {
+                            unreachable!("only a weight has no controller")
+                        };
+                        let w = weights.iter().position(|w| w.layer == layer).expect("added");
+                        // A weight factor is a number: it rides on x, one unit per unit.
+                        (Owner::Weight(w), DVec3::X)
+                    }
+                    Some(set) => {
+                        let c = controllers
+                            .iter()
+                            .position(|c| c.set == set)
+                            .expect("every bound controller was added above");
+                        let (in_world, grab) = (controllers[c].in_world, grab_of[c]);
+                        let world = |v: DVec3| {
+                            if in_world { v } else { grab.world_from_frame.matrix3.inverse() * v }
+                        };
+                        let unit = match b.target {
+                            Target::Axis { axis: Axis::X, .. } => DVec3::X,
+                            Target::Axis { axis: Axis::Y, .. } => DVec3::Y,
+                            Target::Axis { axis: Axis::Z, .. } => DVec3::Z,
+                            Target::ViewPlane { direction: ScreenAxis::Right, .. } => world(view.0),
+                            Target::ViewPlane { direction: ScreenAxis::Up, .. } => world(view.1),
+                            Target::ViewRay { .. } | Target::LayerWeight { .. } => world(view.2),
+                        };
+                        (Owner::Controller(c), unit * size_m)
+                    }
                 };
                 Row {
                     source: b.source.clone(),
                     mode: b.mode,
                     shape: b.shape,
-                    controller,
-                    direction: unit * size_m,
+                    owner,
+                    direction,
                     raw: 0.0,
                     rate: RateIntegral::default(),
                 }
             })
             .collect();
-        Ok(Self { rows, controllers, last_t: 0.0 })
+        Ok(Self { rows, controllers, weights, last_t: 0.0 })
     }
 
     /// The bound controllers, in the order the table first names them.
@@ -222,9 +259,29 @@ impl Drive {
         self.controllers.iter().map(|c| c.set)
     }
 
+    /// The layers whose weight is bound, in the order the table first names them.
+    pub fn weight_layers(&self) -> impl Iterator<Item = LayerId> + '_ {
+        self.weights.iter().map(|w| w.layer)
+    }
+
     /// Whether `set`'s controller was moved at all this pass (a source left its dead zone).
     pub fn moved(&self, set: SetId) -> bool {
         self.controllers.iter().any(|c| c.set == set && c.moved)
+    }
+
+    /// Whether `layer`'s weight was moved at all this pass.
+    pub fn weight_moved(&self, layer: LayerId) -> bool {
+        self.weights.iter().any(|w| w.layer == layer && w.moved)
+    }
+
+    /// `layer`'s weight factor at wall time `t`: 1 plus its rows' offsets (absolute: scale ×
+    /// shaped value; rate: the integral since the pass began), never below 0. `None` if the
+    /// layer is not bound.
+    pub fn weight(&self, layer: LayerId, t: f64) -> Option<f64> {
+        let w = self.weights.iter().position(|w| w.layer == layer)?;
+        let t = t.max(self.last_t);
+        let rows = self.rows.iter().filter(|r| r.owner == Owner::Weight(w));
+        Some((1.0 + rows.map(|r| r.offset(t).x).sum::<f64>()).max(0.0))
     }
 
     /// Whether any row listens to `source`.
@@ -251,9 +308,14 @@ impl Drive {
         for row in self.rows.iter_mut().filter(|r| r.source == event.source) {
             row.raw = event.value;
             row.rate.event(t, row.shape.apply(row.raw));
+            if let Owner::Weight(w) = row.owner
+                && !row.shape.is_released(row.raw)
+            {
+                self.weights[w].moved = true;
+            }
         }
         for (c, driven) in self.controllers.iter_mut().enumerate() {
-            let mut rows = self.rows.iter_mut().filter(|r| r.controller == c);
+            let mut rows = self.rows.iter_mut().filter(|r| r.owner == Owner::Controller(c));
             let engaged = rows.any(|r| !r.shape.is_released(r.raw));
             if engaged == driven.engaged {
                 continue;
@@ -276,7 +338,7 @@ impl Drive {
                 }
             }
             driven.engaged = engaged;
-            for row in self.rows.iter_mut().filter(|r| r.controller == c) {
+            for row in self.rows.iter_mut().filter(|r| r.owner == Owner::Controller(c)) {
                 row.restart(t);
             }
         }
@@ -284,7 +346,8 @@ impl Drive {
     }
 
     fn rate_offsets(&self, c: usize, t: f64) -> DVec3 {
-        let rows = self.rows.iter().filter(|r| r.controller == c && r.mode == Mode::Rate);
+        let rows =
+            self.rows.iter().filter(|r| r.owner == Owner::Controller(c) && r.mode == Mode::Rate);
         rows.map(|r| r.offset(t)).sum()
     }
 
@@ -296,8 +359,12 @@ impl Drive {
         {
             return spring_return(from, driven.rest, t - since, duration_s);
         }
-        let offsets: DVec3 =
-            self.rows.iter().filter(|r| r.controller == c).map(|r| r.offset(t)).sum();
+        let offsets: DVec3 = self
+            .rows
+            .iter()
+            .filter(|r| r.owner == Owner::Controller(c))
+            .map(|r| r.offset(t))
+            .sum();
         driven.base + offsets
     }
 

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Shape;
+use crate::performance::{LayerId, Performance};
 use crate::setup::{SetId, Setup};
 
 /// What kind of device a source is on.
@@ -186,21 +187,28 @@ pub enum Target {
         /// The controller's set.
         controller: SetId,
     },
+    /// A layer's weight, as a keyed factor from 1 (a performed fade: a trigger with scale −1
+    /// fades the layer out).
+    LayerWeight {
+        /// The layer.
+        layer: LayerId,
+    },
 }
 
 impl Target {
-    /// The controller this target moves.
-    pub fn controller(&self) -> SetId {
+    /// The controller this target moves (`None`: a layer's weight).
+    pub fn controller(&self) -> Option<SetId> {
         match *self {
             Target::Axis { controller, .. }
             | Target::ViewPlane { controller, .. }
-            | Target::ViewRay { controller } => controller,
+            | Target::ViewRay { controller } => Some(controller),
+            Target::LayerWeight { .. } => None,
         }
     }
 
     /// Whether the target is a camera direction (needs a camera to perform).
     pub fn is_view(&self) -> bool {
-        !matches!(self, Target::Axis { .. })
+        matches!(self, Target::ViewPlane { .. } | Target::ViewRay { .. })
     }
 }
 
@@ -289,6 +297,14 @@ pub enum BindingError {
         /// The set id named.
         set: u32,
     },
+    /// A row names a layer that does not exist.
+    #[error("{at}: no layer {layer}")]
+    NoLayer {
+        /// `bindings[i]`.
+        at: String,
+        /// The layer id named.
+        layer: u32,
+    },
     /// A shape or duration that is not finite or out of range.
     #[error("{at}: {what}")]
     Value {
@@ -319,21 +335,52 @@ impl BindingTable {
     /// The controllers bound, each once, in the order their first row appears.
     pub fn controllers(&self) -> Vec<SetId> {
         let mut out: Vec<SetId> = Vec::new();
-        for b in &self.bindings {
-            if !out.contains(&b.target.controller()) {
-                out.push(b.target.controller());
+        for set in self.bindings.iter().filter_map(|b| b.target.controller()) {
+            if !out.contains(&set) {
+                out.push(set);
             }
         }
         out
     }
 
-    /// Checks every row against `setup`.
-    pub fn validate(&self, setup: &Setup) -> Result<(), BindingError> {
+    /// The layers whose weight is bound, each once, in the order their first row appears.
+    pub fn weight_layers(&self) -> Vec<LayerId> {
+        let mut out: Vec<LayerId> = Vec::new();
+        for b in &self.bindings {
+            if let Target::LayerWeight { layer } = b.target
+                && !out.contains(&layer)
+            {
+                out.push(layer);
+            }
+        }
+        out
+    }
+
+    /// Drops the rows of a deleted set or layer.
+    pub fn forget(&mut self, set: Option<SetId>, layers: &[LayerId]) {
+        self.bindings.retain(|b| match b.target {
+            Target::LayerWeight { layer } => !layers.contains(&layer),
+            _ => b.target.controller() != set,
+        });
+        self.release.retain(|r| Some(r.controller) != set);
+    }
+
+    /// Checks every row against `setup` and `performance`.
+    pub fn validate(&self, setup: &Setup, performance: &Performance) -> Result<(), BindingError> {
         for (i, b) in self.bindings.iter().enumerate() {
             let at = || format!("bindings[{i}]");
-            let set = b.target.controller();
-            if setup.set(set).is_err() {
-                return Err(BindingError::NoSet { at: at(), set: set.0 });
+            match b.target {
+                Target::LayerWeight { layer } => {
+                    if performance.layer(layer).is_err() {
+                        return Err(BindingError::NoLayer { at: at(), layer: layer.0 });
+                    }
+                }
+                _ => {
+                    let set = b.target.controller().expect("a controller target");
+                    if setup.set(set).is_err() {
+                        return Err(BindingError::NoSet { at: at(), set: set.0 });
+                    }
+                }
             }
             b.shape.check().map_err(|what| BindingError::Value { at: at(), what })?;
         }

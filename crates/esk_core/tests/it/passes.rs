@@ -88,7 +88,7 @@ fn perform(
         session.drive(t, &drive).expect("the iguana demo performs");
     }
     let (_, layers) =
-        session.stop_pass(end_s, |c| drive.moved(c)).expect("the iguana demo performs");
+        session.stop_pass(end_s).expect("the iguana demo performs");
     (drive, layers)
 }
 
@@ -159,10 +159,13 @@ fn a_two_stick_pass_at_half_speed_follows_the_binding_maths() {
     let rest = |s: SetId| session.project().setup.set(s).unwrap().controller;
 
     // Crawling: grab + x · size · sign(v) · ((|v| − 0.1) / 0.9)² · 0.2.
+    // The layer starts where the stick first left its dead zone (t = 0.05 s, frame 0.75):
+    // 3 s at 0.5× ends at frame 45.
     let (start, crawl) = path_of(&session, layers[0]);
-    assert_eq!((start, crawl.len()), (0.0, 46), "3 s at 0.5× is 45 frames");
-    for (f, local) in crawl.iter().enumerate() {
-        let v: f64 = held(&events, "gamepad:left_x", f as f64 / (FPS * 0.5));
+    assert_eq!((start, crawl.len()), (1.0, 45));
+    for (i, local) in crawl.iter().enumerate() {
+        let f = start + i as f64;
+        let v: f64 = held(&events, "gamepad:left_x", f / (FPS * 0.5));
         let shaped =
             if v.abs() <= 0.1 { 0.0 } else { ((v.abs() - 0.1) / 0.9).powi(2) * 0.2 * v.signum() };
         let expected = rest(crawling) + DVec3::X * size * shaped;
@@ -171,7 +174,9 @@ fn a_two_stick_pass_at_half_speed_follows_the_binding_maths() {
 
     // Head: inverted rate, −(|v| − 0.1)/0.9 · 0.5 · sign(v) sizes a second, each value held from
     // its event; let go at 2 s, back to the grab point along the spring in 0.5 s.
-    let (_, nod) = path_of(&session, layers[1]);
+    // Pushed at 0.1 s (frame 1.5): from frame 2.
+    let (start, nod) = path_of(&session, layers[1]);
+    assert_eq!((start, nod.len()), (2.0, 44));
     let speed = |v: f64| -((v.abs() - 0.1) / 0.9) * 0.5 * v.signum();
     let integral = |t: f64| {
         let (a, b) = (speed(0.6), speed(-0.4));
@@ -179,8 +184,9 @@ fn a_two_stick_pass_at_half_speed_follows_the_binding_maths() {
     };
     let from = integral(2.0);
     let omega = omega_t() / 0.5;
-    for (f, local) in nod.iter().enumerate() {
-        let t = f as f64 / (FPS * 0.5);
+    for (i, local) in nod.iter().enumerate() {
+        let f = start + i as f64;
+        let t = f / (FPS * 0.5);
         let offset = if t < 2.0 {
             integral(t)
         } else {
@@ -490,4 +496,64 @@ fn a_drive_refuses_what_it_cannot_perform() {
     assert_eq!(drive.event(&event(2.0, f64::NAN)), Err(DriveError::NonFinite));
     let p = drive.local(head, 2.0, &grab.world_from_frame).unwrap();
     assert!(p.distance(grab.local + DVec3::X * 0.5) < 1e-12, "refused events change nothing");
+}
+
+#[test]
+fn a_trigger_on_a_layers_weight_records_a_keyed_fade_in_one_undo_step() {
+    let mut session = iguana();
+    let crawling = set(&session, "Crawling");
+    let rest = session.project().setup.set(crawling).expect("crawling").controller;
+    let keys = (0..=4)
+        .map(|i| ControllerKey::new(i as f64 * 10.0, rest + DVec3::new(0.05 * i as f64, 0.0, 0.0)))
+        .collect();
+    let crawl = LayerSource::Keys(KeyCurve::new(keys, Interpolation::CatmullRom));
+    let layer = Layer::new("crawl", crawling, crawl, LayerMode::Replace);
+    session.execute(Command::LayerAdd(layer)).expect("a layer");
+    let crawl = session.project().performance.layers().next().expect("the layer").0;
+    let before = session.project().clone();
+    // Scale −1: the trigger pulled all the way fades the layer out.
+    let fade = Shape { scale: -1.0, ..Shape::default() };
+    let table = BindingTable {
+        bindings: vec![row("gamepad:left_trigger", Target::LayerWeight { layer: crawl }, Mode::Absolute, fade)],
+        release: Vec::new(),
+    };
+    // Pulled from 0 to 1 over a second from 0.2 s (an event a frame), held, let go at 1.5 s.
+    let mut events: Vec<InputEvent> = (0..=30)
+        .map(|k| {
+            let t = (6 + k) as f64 / FPS;
+            InputEvent { t, source: source("gamepad:left_trigger"), value: k as f64 / 30.0 }
+        })
+        .collect();
+    events.push(InputEvent { t: 45.0 / FPS, source: source("gamepad:left_trigger"), value: 0.0 });
+    // The pass's clock rides on the layer's controller, which nothing moves.
+    let take = |c| settings(c, 1.0);
+    let controllers = vec![crawling];
+    let pass: Vec<TakeSettings> = controllers.iter().map(|c| take(*c)).collect();
+    let grab = session.grab(crawling, 0.0).expect("grab");
+    let mut drive = Drive::new(&table, &session.project().setup, &[grab], None, 1.0).expect("drive");
+    session.arm_pass(pass).expect("arm");
+    session.arm_weights(vec![crawl]).expect("arm the weight");
+    session.start(0.0).expect("start");
+    for (t, at) in pass_schedule(&events, 2.0, FPS) {
+        for event in &events[at] {
+            drive.event(event).expect("event");
+        }
+        session.drive(t, &drive).expect("sample");
+    }
+    let (done, layers) = session.stop_pass(2.0).expect("stop");
+    assert!(layers.is_empty(), "nothing moved a controller");
+    assert!(done.takes[0].samples.is_empty());
+    let curve = session.project().performance.layer(crawl).expect("crawl").weight_keys.clone();
+    let curve = curve.expect("a keyed weight");
+    // From the first pull on (0.2 + 1/30 s, frame 7): 1 − the trigger's held value.
+    assert_eq!(curve.keys[0][0], 7.0);
+    for frame in 7..=60 {
+        let t = frame as f64 / FPS;
+        let expected = 1.0 - held(&events, "gamepad:left_trigger", t);
+        let at = curve.at(frame as f64);
+        assert!((at - expected).abs() < 1e-9, "frame {frame}: {at} vs {expected}");
+    }
+    assert!(curve.keys.len() < 54, "held stretches keep their ends only ({} keys)", curve.keys.len());
+    session.undo().expect("undo");
+    assert_eq!(session.project(), &before, "one undo takes the fade back");
 }

@@ -147,7 +147,7 @@ fn one_undo_of_a_pass_gives_the_byte_identical_document() {
         }
         session.drive(t, &drive).unwrap();
     }
-    let (_, layers) = session.stop_pass(1.5, |c| drive.moved(c)).unwrap();
+    let (_, layers) = session.stop_pass(1.5).unwrap();
     assert_eq!(layers.len(), 2);
     assert_ne!(project::to_json(session.project()), before);
     session.undo().unwrap();
@@ -171,16 +171,16 @@ fn a_pass_journal_recovers_every_take_as_one_pass_and_old_journals_still_read() 
     journal.record(&single, 0.1, true).unwrap();
     let mut pass = [head, tail].map(|c| Take { settings: settings(c, "pass"), samples: vec![] });
     let settings_of: Vec<TakeSettings> = pass.iter().map(|t| t.settings.clone()).collect();
-    journal.begin_pass(&settings_of, 1.0).unwrap();
+    journal.begin_pass(&settings_of, &[], 1.0).unwrap();
     for k in 0..90 {
         let wall = 1.0 + k as f64 / 60.0;
         for (i, take) in pass.iter_mut().enumerate() {
             let local = DVec3::new(k as f64, i as f64, 0.5);
             take.samples.push(TakeSample { cycle: 0, frame: k as f64 * 0.5, local });
         }
-        journal.record_pass(&pass, wall, false).unwrap();
+        journal.record_pass(&pass, &[], wall, false).unwrap();
     }
-    journal.record_pass(&pass, 2.5, true).unwrap();
+    journal.record_pass(&pass, &[], 2.5, true).unwrap();
     drop(journal);
     let text = std::fs::read_to_string(journal_path(&path)).unwrap();
     assert!(text.starts_with("{\"journal\":{\"format\":\"esk-journal\",\"version\":2,"), "{text}");
@@ -193,7 +193,7 @@ fn a_pass_journal_recovers_every_take_as_one_pass_and_old_journals_still_read() 
     let character = esk_creatures::Creature::Iguana.build().character;
     let mut session = Session::new(opened.project, character).unwrap();
     for range in opened.recovered_passes {
-        session.add_pass(&opened.recovered[range]).unwrap();
+        session.add_pass(&opened.recovered[range], &[]).unwrap();
     }
     assert_eq!(session.project().performance.layers().count(), 3);
     assert_eq!(session.history().undo_labels().count(), 2, "one undo step per pass");
@@ -210,7 +210,7 @@ fn a_pass_journal_recovers_every_take_as_one_pass_and_old_journals_still_read() 
     assert_eq!((opened.recovered_passes[0].clone(), &opened.recovered[..]), (0..1, &[single][..]));
     // New passes continue the old journal with fresh take ids.
     let mut journal = Journal::open(&path, &sha).unwrap();
-    journal.begin_pass(&settings_of, 0.0).unwrap();
+    journal.begin_pass(&settings_of, &[], 0.0).unwrap();
     drop(journal);
     let text = std::fs::read_to_string(journal_path(&path)).unwrap();
     assert!(text.contains("{\"pass\":[{\"id\":1,"), "{text}");
@@ -241,8 +241,10 @@ fn events_error(json: &serde_json::Value) -> String {
     match EventScript::parse(&bytes, path) {
         Err(error) => error.to_string(),
         Ok(script) => {
-            let setup = iguana_project().setup;
-            let error: EventsError = script.binding_table(&setup, path).expect_err("refused");
+            let project = iguana_project();
+            let (setup, performance) = (&project.setup, &project.performance);
+            let refused = script.binding_table(setup, performance, path);
+            let error: EventsError = refused.expect_err("refused");
             error.to_string()
         }
     }
@@ -264,7 +266,9 @@ fn bad_event_scripts_name_the_place() {
         ]
     });
     let script = EventScript::parse(&serde_json::to_vec(&good).unwrap(), Path::new("s")).unwrap();
-    let table = script.binding_table(&iguana_project().setup, Path::new("s")).unwrap().unwrap();
+    let project = iguana_project();
+    let table = script.binding_table(&project.setup, &project.performance, Path::new("s"));
+    let table = table.unwrap().unwrap();
     assert_eq!(table.bindings.len(), 2);
     let with = |pointer: &str, value: serde_json::Value| {
         let mut json = good.clone();
@@ -309,4 +313,38 @@ fn bad_event_scripts_name_the_place() {
     let text = serde_json::to_string_pretty(&good).unwrap().replacen("0.5\n", "NaN\n", 1);
     let error = EventScript::parse(text.as_bytes(), Path::new("sticks.json")).unwrap_err();
     assert!(matches!(error, EventsError::Json { line, .. } if line > 1), "{error}");
+}
+
+#[test]
+fn an_event_script_binds_a_layers_weight_by_id() {
+    let mut project = iguana_project();
+    let head = project.setup.set_by_controller("Head").expect("head");
+    let source = esk_core::LayerSource::Path(esk_core::performance::RecordedPath {
+        start_frame: 0.0,
+        positions: vec![DVec3::ZERO],
+    });
+    let layer = esk_core::Layer::new("nod", head, source, esk_core::LayerMode::Replace);
+    let id = project.performance.layer_add(layer).expect("a layer");
+    let script = |binding: serde_json::Value| {
+        let json = serde_json::json!({
+            "bindings": [binding],
+            "events": [{ "t": 0.0, "source": "gamepad:left_trigger", "value": 0.5 }]
+        });
+        let path = Path::new("fade.json");
+        EventScript::parse(&serde_json::to_vec(&json).expect("json"), path)
+            .and_then(|s| s.binding_table(&project.setup, &project.performance, path))
+    };
+    let fade = serde_json::json!({ "source": "gamepad:left_trigger", "axis": "weight",
+                                   "layer": id.0, "scale": -1.0 });
+    let table = script(fade.clone()).expect("a weight binding").expect("its own table");
+    assert_eq!(table.bindings[0].target, Target::LayerWeight { layer: id });
+    assert_eq!(table.weight_layers(), [id]);
+    let mut missing = fade.clone();
+    missing["layer"] = 9.into();
+    let error = script(missing).expect_err("no layer 9").to_string();
+    assert!(error.contains("bindings[0]: no layer 9"), "{error}");
+    let mut both = fade;
+    both["controller"] = "Head".into();
+    let error = script(both).expect_err("both").to_string();
+    assert!(error.contains("fade.json: bindings[0]: takes a controller, or for axis weight a layer"), "{error}");
 }

@@ -22,10 +22,13 @@ pub(crate) enum Aim {
     ViewRight,
     ViewUp,
     ViewRay,
+    /// The weight of the selected controller's top layer (a performed fade).
+    Weight,
 }
 
 impl Aim {
-    const ALL: [Aim; 6] = [Aim::X, Aim::Y, Aim::Z, Aim::ViewRight, Aim::ViewUp, Aim::ViewRay];
+    const ALL: [Aim; 7] =
+        [Aim::X, Aim::Y, Aim::Z, Aim::ViewRight, Aim::ViewUp, Aim::ViewRay, Aim::Weight];
 
     fn label(self) -> &'static str {
         match self {
@@ -35,20 +38,24 @@ impl Aim {
             Aim::ViewRight => "view right",
             Aim::ViewUp => "view up",
             Aim::ViewRay => "view ray",
+            Aim::Weight => "layer weight",
         }
     }
 
-    fn target(self, controller: SetId) -> Target {
+    /// The target on `controller` (`top_layer`: its top layer, for a weight); `None` for a
+    /// weight of a controller without layers.
+    fn target(self, controller: SetId, top_layer: Option<esk_core::LayerId>) -> Option<Target> {
         let axis = |axis| Target::Axis { controller, axis };
         let plane = |direction| Target::ViewPlane { controller, direction };
-        match self {
+        Some(match self {
             Aim::X => axis(Axis::X),
             Aim::Y => axis(Axis::Y),
             Aim::Z => axis(Axis::Z),
             Aim::ViewRight => plane(ScreenAxis::Right),
             Aim::ViewUp => plane(ScreenAxis::Up),
             Aim::ViewRay => Target::ViewRay { controller },
-        }
+            Aim::Weight => Target::LayerWeight { layer: top_layer? },
+        })
     }
 }
 
@@ -90,6 +97,10 @@ fn target_text(ctx: &StudioCtx<'_>, target: &Target) -> String {
             format!("{} view up", name(controller))
         }
         Target::ViewRay { controller } => format!("{} view ray", name(controller)),
+        Target::LayerWeight { layer } => {
+            let performance = &ctx.session.project().performance;
+            format!("weight of {}", performance.layer(layer).map_or("?", |l| l.name.as_str()))
+        }
     }
 }
 
@@ -223,11 +234,12 @@ fn new_binding(
         ui.add(egui::DragValue::new(&mut state.dead_zone).speed(0.01).range(0.0..=0.9))
             .labelled_by(dead.id);
     });
-    let row = LearnRow {
-        target: state.aim.target(selected),
+    let top_layer = ctx.session.project().performance.layers_of(selected).last().map(|(id, _)| id);
+    let row = state.aim.target(selected, top_layer).map(|target| LearnRow {
+        target,
         mode: state.mode,
         shape: Shape { dead_zone: state.dead_zone, scale: state.scale, ..Shape::default() },
-    };
+    });
     if ctx.recording.learn.is_some() {
         ui.horizontal(|ui| {
             ui.label(RichText::new("Move a stick, press a button or a key...").strong());
@@ -236,11 +248,11 @@ fn new_binding(
             }
         });
     } else if ui
-        .add_enabled(!ctx.take_live(), egui::Button::new("Learn"))
+        .add_enabled(!ctx.take_live() && row.is_some(), egui::Button::new("Learn"))
         .on_hover_text("Binds the next stick, trigger, button or key that moves")
         .clicked()
     {
-        actions.push(Action::Learn(Some(row)));
+        actions.push(Action::Learn(row));
     }
 }
 
