@@ -162,7 +162,14 @@ pub struct Opening {
 /// Opens `path`, reports warnings, and adds recovered takes as layers (unsaved).
 pub fn open(path: &Path) -> Result<Opening> {
     let Opened {
-        project, character, warnings, recovered, recovered_passes, recovered_weights, sha256, ..
+        project,
+        character,
+        warnings,
+        recovered,
+        recovered_passes,
+        recovered_weights,
+        sha256,
+        ..
     } = project::open(path)?;
     for warning in &warnings {
         eprintln!("warning: {warning}");

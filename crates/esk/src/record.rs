@@ -214,7 +214,11 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
         let name = performance.layer(weight.layer).map_or("?", |l| l.name.as_str());
         match performance.layer(weight.layer).ok().and_then(|l| l.weight_keys.as_ref()) {
             Some(keys) if !weight.samples.is_empty() => {
-                println!("layer {} {name:?}: weight performed, {} keys", weight.layer.0, keys.keys.len())
+                println!(
+                    "layer {} {name:?}: weight performed, {} keys",
+                    weight.layer.0,
+                    keys.keys.len()
+                )
             }
             _ => println!("layer {} {name:?}: weight not moved", weight.layer.0),
         }

@@ -259,6 +259,7 @@ impl Recorder {
         match self.state {
             RecorderState::Armed(_) => {
                 self.state = RecorderState::Idle;
+                self.armed_weights.clear();
                 Ok(())
             }
             _ => Err(RecorderError::WrongState(self.state_name())),
@@ -275,7 +276,12 @@ impl Recorder {
         };
         let takes =
             pass.iter().map(|s| Take { settings: s.clone(), samples: Vec::new() }).collect();
-        self.state = RecorderState::Recording { takes, wall_start_s: wall_s, last_wall_s: wall_s };
+        let weights = std::mem::take(&mut self.armed_weights)
+            .into_iter()
+            .map(|layer| WeightTake { layer, samples: Vec::new() })
+            .collect();
+        self.state =
+            RecorderState::Recording { takes, weights, wall_start_s: wall_s, last_wall_s: wall_s };
         Ok(())
     }
 

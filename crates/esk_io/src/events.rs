@@ -199,11 +199,13 @@ impl EventScript {
             if !plane && (!sources.0 || sources.1) {
                 return Err(at(here(), "takes one source (source_x, source_y: view_plane)".into()));
             }
-            if b.axis != ScriptAxis::X
-                && b.axis != ScriptAxis::Y
-                && b.axis != ScriptAxis::Z
-                && script.camera.is_none()
-            {
+            let weight = b.axis == ScriptAxis::Weight;
+            if weight != b.layer.is_some() || weight == b.controller.is_some() {
+                let message = "takes a controller, or for axis weight a layer";
+                return Err(at(here(), message.into()));
+            }
+            let view = matches!(b.axis, ScriptAxis::ViewRay | ScriptAxis::ViewPlane);
+            if view && script.camera.is_none() {
                 return Err(at(
                     here(),
                     "moves along the view, and the script has no camera".into(),

@@ -6,8 +6,8 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use esk_core::project::ProjectError;
 use esk_core::LayerId;
+use esk_core::project::ProjectError;
 use esk_core::recorder::{Take, TakeSample, TakeSettings, WeightSample, WeightTake};
 use esk_core::{Character, CharacterSource, Project, SOLVER_VERSION};
 use esk_creatures::{Creature, GENERATOR_VERSION};

@@ -67,7 +67,8 @@ impl Studio {
             }
             let recorder = self.session.recorder();
             if let Some(journal) = &mut self.recording.journal
-                && let Err(e) = journal.record_pass(recorder.takes(), recorder.weights(), now, false)
+                && let Err(e) =
+                    journal.record_pass(recorder.takes(), recorder.weights(), now, false)
             {
                 self.status = format!("Journal not written, save soon: {e}");
             }

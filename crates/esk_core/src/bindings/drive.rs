@@ -359,12 +359,8 @@ impl Drive {
         {
             return spring_return(from, driven.rest, t - since, duration_s);
         }
-        let offsets: DVec3 = self
-            .rows
-            .iter()
-            .filter(|r| r.owner == Owner::Controller(c))
-            .map(|r| r.offset(t))
-            .sum();
+        let offsets: DVec3 =
+            self.rows.iter().filter(|r| r.owner == Owner::Controller(c)).map(|r| r.offset(t)).sum();
         driven.base + offsets
     }
 

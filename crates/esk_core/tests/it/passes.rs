@@ -87,8 +87,7 @@ fn perform(
         }
         session.drive(t, &drive).expect("the iguana demo performs");
     }
-    let (_, layers) =
-        session.stop_pass(end_s).expect("the iguana demo performs");
+    let (_, layers) = session.stop_pass(end_s).expect("the iguana demo performs");
     (drive, layers)
 }
 
@@ -514,7 +513,12 @@ fn a_trigger_on_a_layers_weight_records_a_keyed_fade_in_one_undo_step() {
     // Scale −1: the trigger pulled all the way fades the layer out.
     let fade = Shape { scale: -1.0, ..Shape::default() };
     let table = BindingTable {
-        bindings: vec![row("gamepad:left_trigger", Target::LayerWeight { layer: crawl }, Mode::Absolute, fade)],
+        bindings: vec![row(
+            "gamepad:left_trigger",
+            Target::LayerWeight { layer: crawl },
+            Mode::Absolute,
+            fade,
+        )],
         release: Vec::new(),
     };
     // Pulled from 0 to 1 over a second from 0.2 s (an event a frame), held, let go at 1.5 s.
@@ -526,11 +530,10 @@ fn a_trigger_on_a_layers_weight_records_a_keyed_fade_in_one_undo_step() {
         .collect();
     events.push(InputEvent { t: 45.0 / FPS, source: source("gamepad:left_trigger"), value: 0.0 });
     // The pass's clock rides on the layer's controller, which nothing moves.
-    let take = |c| settings(c, 1.0);
-    let controllers = vec![crawling];
-    let pass: Vec<TakeSettings> = controllers.iter().map(|c| take(*c)).collect();
+    let pass = vec![settings(crawling, 1.0)];
     let grab = session.grab(crawling, 0.0).expect("grab");
-    let mut drive = Drive::new(&table, &session.project().setup, &[grab], None, 1.0).expect("drive");
+    let mut drive =
+        Drive::new(&table, &session.project().setup, &[grab], None, 1.0).expect("drive");
     session.arm_pass(pass).expect("arm");
     session.arm_weights(vec![crawl]).expect("arm the weight");
     session.start(0.0).expect("start");
@@ -546,14 +549,18 @@ fn a_trigger_on_a_layers_weight_records_a_keyed_fade_in_one_undo_step() {
     let curve = session.project().performance.layer(crawl).expect("crawl").weight_keys.clone();
     let curve = curve.expect("a keyed weight");
     // From the first pull on (0.2 + 1/30 s, frame 7): 1 − the trigger's held value.
-    assert_eq!(curve.keys[0][0], 7.0);
+    assert!((curve.keys[0][0] - 7.0).abs() < 1e-12, "{:?}", curve.keys[0]);
     for frame in 7..=60 {
         let t = frame as f64 / FPS;
         let expected = 1.0 - held(&events, "gamepad:left_trigger", t);
         let at = curve.at(frame as f64);
         assert!((at - expected).abs() < 1e-9, "frame {frame}: {at} vs {expected}");
     }
-    assert!(curve.keys.len() < 54, "held stretches keep their ends only ({} keys)", curve.keys.len());
+    assert!(
+        curve.keys.len() < 54,
+        "held stretches keep their ends only ({} keys)",
+        curve.keys.len()
+    );
     session.undo().expect("undo");
     assert_eq!(session.project(), &before, "one undo takes the fade back");
 }

@@ -346,5 +346,59 @@ fn an_event_script_binds_a_layers_weight_by_id() {
     let mut both = fade;
     both["controller"] = "Head".into();
     let error = script(both).expect_err("both").to_string();
-    assert!(error.contains("fade.json: bindings[0]: takes a controller, or for axis weight a layer"), "{error}");
+    assert!(
+        error.contains("fade.json: bindings[0]: takes a controller, or for axis weight a layer"),
+        "{error}"
+    );
+}
+
+#[test]
+fn a_weight_take_is_journaled_and_recovers_as_the_layers_keyed_weight() {
+    let dir = scratch("weight-journal");
+    let path = dir.join("w.esk.json");
+    let mut project = iguana_project();
+    let head = project.setup.set_by_controller("Head").expect("head");
+    let source = esk_core::LayerSource::Path(esk_core::performance::RecordedPath {
+        start_frame: 0.0,
+        positions: vec![DVec3::ZERO, DVec3::X],
+    });
+    let layer = esk_core::Layer::new("nod", head, source, esk_core::LayerMode::Replace);
+    let id = project.performance.layer_add(layer).expect("a layer");
+    let sha = project::save(&path, &project).expect("save");
+    let clock = Take { settings: settings(head, "clock"), samples: Vec::new() };
+    let mut fade = esk_core::WeightTake { layer: id, samples: Vec::new() };
+    let mut journal = Journal::open(&path, &sha).expect("journal");
+    journal.begin_pass(std::slice::from_ref(&clock.settings), &[id], 0.0).unwrap();
+    for k in 0..=10 {
+        let factor = 1.0 - k as f64 / 10.0;
+        let sample = esk_core::recorder::WeightSample { cycle: 0, frame: k as f64, factor };
+        fade.samples.push(sample);
+        journal
+            .record_pass(
+                std::slice::from_ref(&clock),
+                std::slice::from_ref(&fade),
+                0.6 * k as f64,
+                false,
+            )
+            .unwrap();
+    }
+    journal
+        .record_pass(std::slice::from_ref(&clock), std::slice::from_ref(&fade), 9.0, true)
+        .unwrap();
+    drop(journal);
+    let text = std::fs::read_to_string(journal_path(&path)).unwrap();
+    assert!(text.contains("{\"pass_weights\":[{\"id\":1,\"layer\":"), "{text}");
+    let opened = project::open(&path).expect("open");
+    assert_eq!(opened.recovered_weights, [vec![fade]]);
+    let character = esk_creatures::Creature::Iguana.build().character;
+    let mut session = Session::new(opened.project, character).unwrap();
+    let (pass, weights) = (opened.recovered_passes[0].clone(), &opened.recovered_weights[0]);
+    let layers = session.add_pass(&opened.recovered[pass], weights).unwrap();
+    assert!(layers.is_empty(), "the clock take never moved");
+    let keys = session.project().performance.layer(id).unwrap().weight_keys.clone().expect("keyed");
+    // A straight fade from 1 at frame 0 to 0 at frame 10, a key a frame.
+    assert_eq!(keys.keys.len(), 11);
+    for k in 0..=10 {
+        assert!((keys.at(k as f64) - (1.0 - k as f64 / 10.0)).abs() < 1e-12);
+    }
 }
