@@ -3,6 +3,7 @@
 use egui::Key;
 
 use crate::action::Action;
+use crate::ctx::StudioCtx;
 use crate::state::{Mode, NewManipulator};
 
 /// What a shortcut does.
@@ -122,12 +123,17 @@ pub(crate) fn what(shortcut: Shortcut) -> &'static str {
 }
 
 /// The actions of the shortcuts pressed this frame in `mode` (none while a text field has
-/// the keyboard).
-pub(crate) fn pressed(ui: &egui::Ui, mode: Mode, actions: &mut Vec<Action>) {
+/// the keyboard). A plain key a pass of bindings or learn mode took this frame is a source,
+/// not a shortcut.
+pub(crate) fn pressed(ctx: &StudioCtx<'_>, ui: &egui::Ui, actions: &mut Vec<Action>) {
     if ui.ctx().egui_wants_keyboard_input() {
         return;
     }
+    let mode = ctx.mode;
     for binding in KEYMAP.iter().filter(|b| b.modes.contains(&mode)) {
+        if !binding.command && ctx.recording.keys_taken.contains(&binding.key) {
+            continue;
+        }
         let pressed = ui.input(|i| {
             i.modifiers.command == binding.command
                 && i.modifiers.shift == binding.shift

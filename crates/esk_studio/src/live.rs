@@ -30,13 +30,19 @@ impl Studio {
     /// learn mode listens (so keys stay shortcuts otherwise).
     pub(crate) fn devices_frame(&mut self, now: f64, ui: &egui::Ui) {
         let mut events = self.devices.poll();
+        self.recording.keys_taken.clear();
         let listening = self.recording.pass.is_some() || self.recording.learn.is_some();
         if listening && self.mode == Mode::Perform && !ui.ctx().egui_wants_keyboard_input() {
+            let learning = self.recording.learn.is_some();
+            let table = &self.session.project().bindings;
+            let taken = &mut self.recording.keys_taken;
             ui.input(|i| {
                 for event in &i.events {
                     if let egui::Event::Key { key, pressed, repeat: false, .. } = event
                         && let Some(source) = key_source(*key)
+                        && (learning || table.bindings.iter().any(|b| b.source == source))
                     {
+                        taken.push(*key);
                         events.push((source, if *pressed { 1.0 } else { 0.0 }));
                     }
                 }

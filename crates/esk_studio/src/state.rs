@@ -138,6 +138,8 @@ pub(crate) struct Recording {
     pub pass: Option<LivePass>,
     /// Learn mode: the next source that moves far enough gets this row's target.
     pub learn: Option<LearnRow>,
+    /// Keys a pass or learn mode took as sources this frame (so they are no shortcuts).
+    pub keys_taken: Vec<egui::Key>,
 }
 
 /// A pass of bindings in progress.

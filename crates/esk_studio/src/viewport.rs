@@ -330,7 +330,7 @@ pub(crate) fn input(
         state.end_drag();
     }
     // Shortcuts last: an Undo mid-drag comes after this frame's drag and ends it.
-    crate::keymap::pressed(ui, ctx.mode, actions);
+    crate::keymap::pressed(ctx, ui, actions);
 }
 
 /// What a press grabs: in design mode a handle first, then a controller (drawn over the

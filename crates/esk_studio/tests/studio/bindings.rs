@@ -146,3 +146,25 @@ fn without_a_gamepad_the_panel_says_so_and_keys_still_bind() {
     harness.get_by_label("No bindings yet: pick a target below and Learn.");
     assert!(harness.query_by_label("Record pass").is_some(), "the button is there, disabled");
 }
+
+#[test]
+fn learning_takes_a_key_that_is_also_a_shortcut() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Head").click();
+    harness.run_steps(1);
+    harness.get_by_label("Learn").click();
+    harness.run_steps(1);
+    // F frames the selection in Perform mode; while learning it is a source. (Follow off, so
+    // only framing would move the camera.)
+    harness.get_by_label("Follow").click();
+    harness.run_steps(2);
+    let camera = harness.state().camera();
+    harness.key_press(egui::Key::F);
+    harness.run_steps(2);
+    let table = &harness.state().session().project().bindings;
+    assert_eq!(table.bindings.len(), 1);
+    assert_eq!(table.bindings[0].source.to_string(), "key:f");
+    let now = harness.state().camera();
+    assert_eq!((now.eye, now.target), (camera.eye, camera.target), "not framed");
+}
