@@ -16,6 +16,7 @@ mod character;
 pub mod cycle;
 mod evaluator;
 pub mod history;
+pub mod inertialize;
 pub mod keys;
 mod manipulator;
 pub mod paper;

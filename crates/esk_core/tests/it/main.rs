@@ -7,6 +7,7 @@ mod cycle;
 mod hierarchy;
 mod history;
 mod ik;
+mod inertialize;
 mod lanes;
 mod layers;
 mod passes;
