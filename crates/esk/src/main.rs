@@ -1,6 +1,7 @@
 //! The `esk` command line: projects, performing, baking, the paper's demos, and the studio.
 
 mod bake_cmd;
+mod bindings_cmd;
 mod characters;
 mod convert;
 mod demo;
@@ -50,6 +51,8 @@ enum Command {
     Record(record::RecordArgs),
     /// List a project's layers, or mute/solo/weight/rename/delete/reduce one.
     Layers(layers::LayersArgs),
+    /// List a project's bindings (gamepad, keys, scripts), or set the preset or a release.
+    Bindings(bindings_cmd::BindingsArgs),
     /// List a project's sets and manipulators, or remove a manipulator.
     Setup(setup_cmd::SetupArgs),
     /// Propose a setup from a character's skeleton: mirror pairs, manipulators and sets.
@@ -93,6 +96,7 @@ fn main() -> ExitCode {
         Command::New(args) => ("new", project_cmd::new(args)),
         Command::Record(args) => ("record", record::run(args)),
         Command::Layers(args) => ("layers", layers::run(args)),
+        Command::Bindings(args) => ("bindings", bindings_cmd::run(args)),
         Command::Recover(args) => ("recover", project_cmd::recover(args)),
         Command::Setup(args) => ("setup", setup_cmd::run(args)),
         Command::Suggest(args) => ("suggest", suggest_cmd::run(args)),

@@ -108,7 +108,7 @@ impl Studio {
         };
         let at = tops.iter().position(|s| *s == first).unwrap_or(0);
         let second = tops[(at + 1) % tops.len()];
-        let table = crate::panels::bindings::two_stick_preset(first, second);
+        let table = esk_core::bindings::two_stick_preset(first, second);
         if self.execute(Command::Bindings(table)) {
             self.status =
                 "Bound two sticks: left on the selected controller, right on the next".to_owned();

@@ -370,3 +370,37 @@ fn the_readme_event_script_performs() {
     let out = run(esk().arg("record").arg(&project).arg("--events").arg(&events));
     assert!(out.contains("Crawling pass") && out.contains("one undo step"), "{out}");
 }
+
+#[test]
+fn esk_bindings_sets_the_preset_and_a_release_through_the_history() {
+    let dir = scratch("bindings-cli");
+    let project = new_iguana(&dir, "p.esk.json");
+    let out = run(esk().arg("bindings").arg(&project));
+    assert!(out.contains("no bindings"), "{out}");
+    let out = run(esk().arg("bindings").arg(&project).args(["two-sticks", "Head", "Tail"]));
+    assert!(out.contains("gamepad:left_x") && out.contains("-> Head view right"), "{out}");
+    assert!(out.contains("gamepad:right_trigger") && out.contains("-> Tail view ray"), "{out}");
+    run(esk().arg("bindings").arg(&project).args(["release", "Tail", "--return-s", "0.4"]));
+    let json: serde_json::Value =
+        serde_json::from_str(&run(esk().arg("bindings").arg(&project).arg("--json"))).unwrap();
+    assert_eq!(json["bindings"].as_array().map(Vec::len), Some(6));
+    assert_eq!(json["release"][0]["on_release"]["return"]["duration_s"], 0.4);
+    // The saved table drives a scripted pass without bindings of its own.
+    let events = dir.join("events.json");
+    let script = serde_json::json!({
+        "camera": { "eye": [1.2, 0.8, 1.5], "target": [0.0, 0.2, 0.0], "up": [0.0, 1.0, 0.0],
+                    "fov_y_deg": 40.0, "viewport_px": [1280.0, 720.0] },
+        "events": [ { "t": 0.0, "source": "gamepad:right_x", "value": 0.5 },
+                    { "t": 0.5, "source": "gamepad:right_x", "value": 0.0 } ],
+        "duration_s": 1.0
+    });
+    std::fs::write(&events, script.to_string()).unwrap();
+    let out = run(esk().arg("record").arg(&project).arg("--events").arg(&events));
+    assert!(out.contains("Tail pass") && out.contains("1 from this pass"), "{out}");
+    // A name that is no controller is refused by name, the file unchanged.
+    let before = std::fs::read(&project).unwrap();
+    let output = esk().arg("bindings").arg(&project).args(["release", "Neck"]).output().unwrap();
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("no controller \"Neck\""));
+    assert_eq!(std::fs::read(&project).unwrap(), before);
+}

@@ -13,6 +13,7 @@ pub use drive::{Drive, DriveError, Grab, InputEvent, pass_schedule};
 pub use table::{
     Axis, Binding, BindingError, BindingTable, ControllerRelease, Device, GAMEPAD_INPUTS,
     MOUSE_INPUTS, Mode, NAMED_KEYS, OnRelease, RestPoint, ScreenAxis, Source, SourceError, Target,
+    two_stick_preset,
 };
 
 /// How a raw input value (−1…1 for sticks, 0…1 for triggers, 0 or 1 for buttons) becomes a

@@ -404,3 +404,30 @@ impl BindingTable {
         Ok(())
     }
 }
+
+/// The default gamepad preset, "two sticks, two controllers, triggers for depth": the left
+/// stick moves `first` on the view plane and the left trigger pulls it toward the camera; the
+/// right stick and trigger do the same for `second`. Scale 0.25 sizes, dead zone 0.1 (0.05
+/// on the triggers).
+pub fn two_stick_preset(first: SetId, second: SetId) -> BindingTable {
+    let stick = Shape { dead_zone: 0.1, exponent: 1.0, scale: 0.25, invert: false };
+    let trigger = Shape { dead_zone: 0.05, exponent: 1.0, scale: -0.25, invert: false };
+    let row = |input: &str, target, shape| Binding {
+        source: Source { device: Device::Gamepad, input: input.to_owned() },
+        target,
+        mode: Mode::Absolute,
+        shape,
+    };
+    let plane = |controller, direction| Target::ViewPlane { controller, direction };
+    BindingTable {
+        bindings: vec![
+            row("left_x", plane(first, ScreenAxis::Right), stick),
+            row("left_y", plane(first, ScreenAxis::Up), stick),
+            row("left_trigger", Target::ViewRay { controller: first }, trigger),
+            row("right_x", plane(second, ScreenAxis::Right), stick),
+            row("right_y", plane(second, ScreenAxis::Up), stick),
+            row("right_trigger", Target::ViewRay { controller: second }, trigger),
+        ],
+        release: Vec::new(),
+    }
+}

@@ -90,6 +90,39 @@ fn the_v2_fixture_written_by_session_10s_code_opens_as_the_running_man_demo() {
     assert_eq!(project.bindings, esk_core::bindings::BindingTable::default(), "none before v3");
 }
 
+const V3_FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/project_v3.esk.json");
+
+#[test]
+fn the_v3_fixture_written_by_session_11s_code_holds_the_running_man_and_its_bindings() {
+    // Written by `esk demo running-man --project`, then `esk bindings P two-sticks` and
+    // `esk bindings P release Head --return-s 0.3`, at project version 3: the file the banks'
+    // version bump migrates from.
+    let text = std::fs::read_to_string(V3_FIXTURE).expect("fixture");
+    assert!(text.contains("\"version\": 3"), "a version-3 file");
+    let opened = project::open(Path::new(V3_FIXTURE)).expect("a v3 file opens");
+    assert_eq!(opened.file_version, 3);
+    let project = &opened.project;
+    let sets: Vec<&str> = project.setup.sets().map(|(_, s)| s.name.as_str()).collect();
+    assert_eq!(sets, ["Legs", "Arms", "Spine", "Head", "Run"]);
+    let table = &project.bindings;
+    let sources: Vec<String> = table.bindings.iter().map(|b| b.source.to_string()).collect();
+    assert_eq!(
+        sources,
+        ["left_x", "left_y", "left_trigger", "right_x", "right_y", "right_trigger"]
+            .map(|s| format!("gamepad:{s}"))
+    );
+    let head = project.setup.set_by_controller("Head").expect("head");
+    let run = project.setup.set_by_controller("Run").expect("run");
+    assert_eq!(table.controllers(), [head, run], "the first two top controllers");
+    assert_eq!(table.release.len(), 1);
+    assert_eq!(table.release[0].controller, head);
+    assert!(matches!(
+        table.release[0].on_release,
+        esk_core::bindings::OnRelease::Return { duration_s, .. } if (duration_s - 0.3).abs() < 1e-15
+    ));
+    assert!(opened.warnings.is_empty(), "{:?}", opened.warnings);
+}
+
 #[test]
 fn floats_survive_a_save_bit_for_bit() {
     let dir = scratch("floats");

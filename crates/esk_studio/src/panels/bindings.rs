@@ -289,28 +289,3 @@ fn release(
         }
     });
 }
-
-/// The default preset: the left stick moves `first` on the view plane and the left trigger
-/// pulls it toward the camera; the right stick and trigger do the same for `second`.
-pub(crate) fn two_stick_preset(first: SetId, second: SetId) -> BindingTable {
-    let stick = Shape { dead_zone: 0.1, exponent: 1.0, scale: 0.25, invert: false };
-    let trigger = Shape { dead_zone: 0.05, exponent: 1.0, scale: -0.25, invert: false };
-    let row = |source: &str, target, shape| esk_core::bindings::Binding {
-        source: source.parse().expect("a known gamepad input"),
-        target,
-        mode: Mode::Absolute,
-        shape,
-    };
-    let plane = |controller, direction| Target::ViewPlane { controller, direction };
-    BindingTable {
-        bindings: vec![
-            row("gamepad:left_x", plane(first, ScreenAxis::Right), stick),
-            row("gamepad:left_y", plane(first, ScreenAxis::Up), stick),
-            row("gamepad:left_trigger", Target::ViewRay { controller: first }, trigger),
-            row("gamepad:right_x", plane(second, ScreenAxis::Right), stick),
-            row("gamepad:right_y", plane(second, ScreenAxis::Up), stick),
-            row("gamepad:right_trigger", Target::ViewRay { controller: second }, trigger),
-        ],
-        release: Vec::new(),
-    }
-}
