@@ -728,8 +728,10 @@ impl Journal {
                 .map_err(io)?;
             file.sync_data().map_err(io)?;
         }
-        // Ids go on from the takes already there (a version-1 journal's takes count too).
-        let next_id = existing.map_or(0, |j| j.takes.len() as u32);
+        // Ids go on from the takes already there, weight takes included (ids are given in
+        // order from 0; a version-1 journal's takes count too).
+        let next_id = existing
+            .map_or(0, |j| (j.takes.len() + j.weights.iter().map(Vec::len).sum::<usize>()) as u32);
         let (pass, pass_weights) = (Vec::new(), Vec::new());
         Ok(Self { path, file, pass, pass_weights, next_id, last_flush_wall_s: None })
     }

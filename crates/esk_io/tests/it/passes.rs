@@ -386,10 +386,15 @@ fn a_weight_take_is_journaled_and_recovers_as_the_layers_keyed_weight() {
         .record_pass(std::slice::from_ref(&clock), std::slice::from_ref(&fade), 9.0, true)
         .unwrap();
     drop(journal);
+    // A second pass continuing the journal numbers on past the weight take.
+    let mut journal = Journal::open(&path, &sha).expect("continued");
+    journal.begin_pass(std::slice::from_ref(&clock.settings), &[], 10.0).unwrap();
+    drop(journal);
     let text = std::fs::read_to_string(journal_path(&path)).unwrap();
     assert!(text.contains("{\"pass_weights\":[{\"id\":1,\"layer\":"), "{text}");
+    assert!(text.contains("{\"pass\":[{\"id\":2,"), "{text}");
     let opened = project::open(&path).expect("open");
-    assert_eq!(opened.recovered_weights, [vec![fade]]);
+    assert_eq!(opened.recovered_weights, [vec![fade], vec![]]);
     let character = esk_creatures::Creature::Iguana.build().character;
     let mut session = Session::new(opened.project, character).unwrap();
     let (pass, weights) = (opened.recovered_passes[0].clone(), &opened.recovered_weights[0]);
