@@ -253,7 +253,8 @@ pub enum RestPoint {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum OnRelease {
-    /// Stays where it was when let go.
+    /// Stays where it was let go: what its rate rows moved stays, and absolute rows follow
+    /// their mapping back to zero offset.
     #[default]
     Hold,
     /// Springs back (critically damped, from rest, never overshooting).
