@@ -6,6 +6,8 @@
 use glam::DVec3;
 
 use crate::keys::{ControllerKey, Interpolation, KeyCurve};
+use crate::manipulator::ManipulatorValue;
+use crate::rotation::{chordal_mean, from_log, to_log};
 use crate::suggest::symmetry::swap_side;
 use crate::{Command, Marker, MarkerOutputs, SetId, SetKind, Setup, SetupError};
 
@@ -37,9 +39,74 @@ pub enum CycleError {
         /// Markers to key.
         markers: usize,
     },
+    /// A cycle puppet's poses: fewer than three phases, or phases of different sizes.
+    #[error("a cycle ring needs three or more poses of one size each ({0})")]
+    Poses(String),
+    /// A ring radius that is not finite and positive.
+    #[error("the ring's radius {0} is not finite and positive")]
+    Radius(f64),
     /// The document refused an edit.
     #[error(transparent)]
     Setup(#[from] SetupError),
+}
+
+/// The outer ring's radius, as a multiple of the inner ring's.
+pub const OUTER_RING: f64 = 1.5;
+/// How far the outer ring's poses are pushed from the cycle's mean pose.
+pub const EXAGGERATION: f64 = 1.5;
+
+/// A cycle puppet's markers: `poses[k]` is the cycle's pose at phase k/N (one value per
+/// manipulator of the set, in its order). The inner ring — radius `radius` about `centre` in
+/// the set frame's x–z plane, marker k at angle 2πk/N from +x toward +z — is registered with
+/// the poses; the outer ring, [`OUTER_RING`] × the radius at the same angles, with the poses
+/// [`EXAGGERATION`] × as far from the cycle's mean (translations from their mean, rotations in
+/// the log map about their chordal mean). Circling the controller plays the cycle: angle is
+/// phase, angular speed is playback speed, radius is amplitude. The ring closes on itself, so
+/// the phase seam blends like any other pair of neighbours.
+pub fn ring_markers(
+    poses: &[Vec<ManipulatorValue>],
+    centre: DVec3,
+    radius: f64,
+) -> Result<Vec<Marker>, CycleError> {
+    let n = poses.len();
+    let width = poses.first().map_or(0, Vec::len);
+    if n < 3 || width == 0 || poses.iter().any(|p| p.len() != width) {
+        let sizes: Vec<String> = poses.iter().map(|p| p.len().to_string()).collect();
+        return Err(CycleError::Poses(format!("{n} poses of {}", sizes.join(", "))));
+    }
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(CycleError::Radius(radius));
+    }
+    // The cycle's mean pose, manipulator by manipulator.
+    let means: Vec<ManipulatorValue> = (0..width)
+        .map(|m| {
+            let translation = poses.iter().map(|p| p[m].translation).sum::<DVec3>() / n as f64;
+            let rotations: Vec<_> = poses.iter().map(|p| p[m].rotation).collect();
+            ManipulatorValue { translation, rotation: chordal_mean(&rotations).rotation }
+        })
+        .collect();
+    let exaggerated = |pose: &[ManipulatorValue]| -> Vec<ManipulatorValue> {
+        pose.iter()
+            .zip(&means)
+            .map(|(v, mean)| ManipulatorValue {
+                translation: mean.translation + (v.translation - mean.translation) * EXAGGERATION,
+                rotation: from_log(mean.rotation, to_log(mean.rotation, v.rotation) * EXAGGERATION),
+            })
+            .collect()
+    };
+    let at = |k: usize, r: f64| {
+        let angle = std::f64::consts::TAU * k as f64 / n as f64;
+        centre + DVec3::new(angle.cos(), 0.0, angle.sin()) * r
+    };
+    let inner = poses.iter().enumerate().map(|(k, pose)| Marker {
+        position: at(k, radius),
+        outputs: MarkerOutputs::Pose(pose.clone()),
+    });
+    let outer = poses.iter().enumerate().map(|(k, pose)| Marker {
+        position: at(k, radius * OUTER_RING),
+        outputs: MarkerOutputs::Pose(exaggerated(pose)),
+    });
+    Ok(inner.chain(outer).collect())
 }
 
 /// The markers of synchronizing set `set`, one per phase: marker k puts each child at its own
