@@ -83,6 +83,7 @@ pub fn seeds(target: Target, data: Option<&Path>) -> Vec<(String, Vec<u8>)> {
         }
         Target::Journal => out.push(("take.journal".into(), journal())),
         Target::Script => out.push(("drags.json".into(), SCRIPT.as_bytes().to_vec())),
+        Target::Events => out.push(("sticks.json".into(), EVENTS.as_bytes().to_vec())),
     }
     out.retain(|(_, bytes)| bytes.len() <= SEED_MAX_BYTES);
     out
@@ -186,5 +187,34 @@ const SCRIPT: &str = r#"{
     { "controller": "Head", "name": "nod", "speed": 1.0, "start_frame": 10, "loop_range": [10, 40],
       "punch": [12, 30], "mode": "Additive", "smoothing": { "kind": "gaussian", "sigma_frames": 2.0 },
       "drag_px": [[0.0, 0.0, 0.0], [0.25, 0.0, 20.0], [0.5, 0.0, -20.0]] }
+  ]
+}"#;
+
+const EVENTS: &str = r#"{
+  "speed": 0.5, "start_frame": 0,
+  "camera": {
+    "eye": [1.2, 0.8, 1.5], "target": [0.0, 0.2, 0.0], "up": [0.0, 1.0, 0.0],
+    "fov_y_deg": 40.0, "viewport_px": [1280.0, 720.0]
+  },
+  "bindings": [
+    { "source": "gamepad:left_x", "controller": "Crawling", "axis": "x", "scale": 0.2, "exponent": 2 },
+    { "source": "gamepad:right_y", "controller": "Head", "axis": "y", "mode": "rate", "scale": 0.5,
+      "dead_zone": 0.1, "invert": true },
+    { "source_x": "gamepad:right_x", "source_y": "key:w", "controller": "Tail", "axis": "view_plane" },
+    { "source": "gamepad:left_trigger", "controller": "Mouth", "axis": "view_ray", "scale": -0.25 },
+    { "source": "gamepad:right_trigger", "axis": "weight", "layer": 0, "scale": -1 }
+  ],
+  "release": [ { "controller": "Head", "on_release": { "return": { "to": "pass_start", "duration_s": 0.3 } } },
+               { "controller": "Tail", "on_release": { "return": { "to": { "marker": 1 }, "duration_s": 0.2 } } } ],
+  "duration_s": 2.0,
+  "events": [
+    { "t": 0.0, "source": "gamepad:left_x", "value": 0.0 },
+    { "t": 0.1, "source": "gamepad:right_y", "value": 0.6 },
+    { "t": 0.2, "source": "gamepad:right_x", "value": -0.5 },
+    { "t": 0.3, "source": "key:w", "value": 1 },
+    { "t": 0.5, "source": "gamepad:left_trigger", "value": 0.8 },
+    { "t": 0.6, "source": "gamepad:right_trigger", "value": 0.4 },
+    { "t": 1.2, "source": "gamepad:right_y", "value": 0.0 },
+    { "t": 1.5, "source": "key:w", "value": 0 }
   ]
 }"#;

@@ -6,9 +6,10 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::OnceLock;
 
+use esk_core::bindings::Drive;
 use esk_core::{Character, CharacterSource, Session};
 use esk_creatures::Creature;
-use esk_io::{Asf, Bvh, GltfScene, Motion, Script};
+use esk_io::{Asf, Bvh, EventScript, GltfScene, Motion, Script};
 
 /// Between the ASF and the AMC part of an [`Target::AsfAmc`] input.
 pub const AMC_SPLIT: &[u8] = b"\n%%esk-amc%%\n";
@@ -30,11 +31,14 @@ pub enum Target {
     Journal,
     /// A record script (`esk record --script`).
     Script,
+    /// An event script (`esk record --events`): parsed, resolved against the iguana demo,
+    /// driven event by event.
+    Events,
 }
 
 impl Target {
     /// Every target.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::GltfJson,
         Self::Glb,
         Self::Bvh,
@@ -42,6 +46,7 @@ impl Target {
         Self::Project,
         Self::Journal,
         Self::Script,
+        Self::Events,
     ];
 
     /// The name on the command line and of its corpus folder.
@@ -54,6 +59,7 @@ impl Target {
             Self::Project => "project",
             Self::Journal => "journal",
             Self::Script => "script",
+            Self::Events => "events",
         }
     }
 
@@ -87,6 +93,7 @@ impl Target {
                 Ok(_) => true,
                 Err(error) => said(&error),
             },
+            Self::Events => events(data),
         }
     }
 }
@@ -167,4 +174,51 @@ fn project(data: &[u8]) -> bool {
         }
         Err(error) => said(&error),
     }
+}
+
+/// The iguana demo's session, made once (a pass starts from where its controllers are).
+fn iguana() -> &'static Session {
+    static SESSION: OnceLock<Session> = OnceLock::new();
+    SESSION.get_or_init(|| {
+        let (character, project) = esk_creatures::Demo::Iguana.build();
+        Session::new(project, character).expect("the demo compiles")
+    })
+}
+
+fn events(data: &[u8]) -> bool {
+    let path = Path::new("fuzz.events.json");
+    let script = match EventScript::parse(data, path) {
+        Ok(script) => script,
+        Err(error) => return said(&error),
+    };
+    let mut session = iguana().clone();
+    let project = session.project();
+    let table = match script.binding_table(&project.setup, &project.performance, path) {
+        Ok(Some(table)) => table,
+        Ok(None) => return true,
+        Err(error) => return said(&error),
+    };
+    let mut grabs = Vec::new();
+    for set in table.controllers() {
+        match session.grab(set, script.start_frame) {
+            Ok(grab) => grabs.push(grab),
+            Err(error) => return said(&error),
+        }
+    }
+    let setup = &session.project().setup;
+    let size = session.character().rest_extent();
+    let mut drive = match Drive::new(&table, setup, &grabs, script.camera.as_ref(), size) {
+        Ok(drive) => drive,
+        Err(error) => return said(&error),
+    };
+    for event in &script.events {
+        if let Err(error) = drive.event(event) {
+            return said(&error);
+        }
+        for grab in &grabs {
+            let local = drive.local(grab.controller, event.t, &grab.world_from_frame);
+            let _ = local.map(|p| p.is_finite());
+        }
+    }
+    true
 }

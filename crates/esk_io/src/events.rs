@@ -12,6 +12,9 @@ use esk_core::performance::Smoothing;
 use esk_core::{Camera, LayerId, LayerMode, Performance, Setup};
 use serde::Deserialize;
 
+/// The longest scripted pass, wall seconds (an hour): the pass is sampled every scene frame.
+pub const MAX_PASS_S: f64 = 3600.0;
+
 /// A scripted pass.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -163,6 +166,15 @@ impl EventScript {
             if !value.is_finite() {
                 return Err(at(name.into(), format!("{value} is not finite")));
             }
+        }
+        if !esk_core::recorder::SPEED_RANGE.contains(&script.speed) {
+            return Err(at("speed".into(), format!("{} is outside 0.25–1×", script.speed)));
+        }
+        let longest =
+            script.duration_s.unwrap_or(0.0).max(script.events.last().map_or(0.0, |e| e.t));
+        if longest > MAX_PASS_S {
+            let message = format!("a pass of {longest} s is longer than {MAX_PASS_S} s");
+            return Err(at("events".into(), message));
         }
         if script.events.is_empty() {
             return Err(at("events".into(), "no events".into()));

@@ -304,6 +304,8 @@ fn bad_event_scripts_name_the_place() {
             "no binding listens to gamepad:south",
         ),
         (with("/bindings/1/dead_zone", 1.5.into()), "sticks.json: bindings[1]:", "dead zone"),
+        (with("/speed", 3.0.into()), "sticks.json: speed:", "outside 0.25–1×"),
+        (with("/events/2/t", 1e9.into()), "sticks.json: events:", "longer than 3600 s"),
     ];
     for (json, place, says) in cases {
         let message = events_error(&json);
