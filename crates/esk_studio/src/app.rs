@@ -799,6 +799,11 @@ impl Studio {
         if self.end_drag() {
             return;
         }
+        // As mid-drag: an Undo during a pass ends the pass (its layers kept, one step).
+        if self.recording.pass.is_some() {
+            self.stop_pass(self.clock.last_time.unwrap_or(0.0));
+            return;
+        }
         let edits = self.edits();
         let (from, to) = if undo {
             (&mut self.posing.undo, &mut self.posing.redo)

@@ -168,3 +168,25 @@ fn learning_takes_a_key_that_is_also_a_shortcut() {
     let now = harness.state().camera();
     assert_eq!((now.eye, now.target), (camera.eye, camera.target), "not framed");
 }
+
+#[test]
+fn undo_during_a_pass_ends_it_and_keeps_what_it_recorded() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    harness.get_by_label("Head").click();
+    harness.run_steps(1);
+    harness.get_by_label("Two sticks").click();
+    harness.run_steps(1);
+    let layers = harness.state().session().project().performance.layers().count();
+    harness.get_by_label("Record pass").click();
+    harness.run_steps(1);
+    for k in 0..10 {
+        harness.state_mut().inject_input("gamepad:left_x", 0.05 * k as f64).unwrap();
+        harness.step();
+    }
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    harness.run_steps(2);
+    assert!(harness.state().session().recorder().take().is_none(), "the pass ended");
+    let now = harness.state().session().project().performance.layers().count();
+    assert_eq!(now, layers + 1, "the Head's layer was kept, nothing was undone");
+}
