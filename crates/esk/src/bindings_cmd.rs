@@ -6,8 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use esk_core::bindings::{
-    BindingTable, ControllerRelease, Mode, OnRelease, RestPoint, ScreenAxis, Target,
-    two_stick_preset,
+    BindingTable, ControllerRelease, Mode, OnRelease, RestPoint, two_stick_preset,
 };
 use esk_core::{Command, Project, SetId};
 use esk_io::project;
@@ -103,17 +102,7 @@ fn listing(project: &Project) -> String {
         text.push_str("no bindings: `esk bindings PROJECT two-sticks` sets the gamepad preset\n");
     }
     for (i, b) in table.bindings.iter().enumerate() {
-        let target = match b.target {
-            Target::Axis { controller, axis } => format!("{} {axis:?}", name(controller)),
-            Target::ViewPlane { controller, direction: ScreenAxis::Right } => {
-                format!("{} view right", name(controller))
-            }
-            Target::ViewPlane { controller, direction: ScreenAxis::Up } => {
-                format!("{} view up", name(controller))
-            }
-            Target::ViewRay { controller } => format!("{} view ray", name(controller)),
-            Target::LayerWeight { layer } => format!("layer {} weight", layer.0),
-        };
+        let target = b.target.describe(&project.setup, &project.performance);
         let mode = match b.mode {
             Mode::Absolute => "absolute",
             Mode::Rate => "rate",

@@ -7,9 +7,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use esk_core::bindings::{Drive, pass_schedule};
+use esk_core::bindings::pass_schedule;
 use esk_core::performance::FrameRange;
 use esk_core::recorder::TakeSettings;
+use esk_core::{BindingsPass, PassSettings};
 use esk_io::project::{self, Journal};
 use esk_io::{EventScript, Script};
 use glam::DVec2;
@@ -143,43 +144,20 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
     };
     let fps = session.project().performance.timeline.fps;
     let range = |r: Option<[f64; 2]>| r.map(|[a, b]| FrameRange::new(a, b));
-    let weights = table.weight_layers();
-    let mut controllers = table.controllers();
-    if controllers.is_empty() {
-        // A pass of layer weights alone keeps its clock on the first layer's controller
-        // (which records nothing: nothing moves it).
-        let layer = weights.first().context("the bindings bind nothing")?;
-        controllers.push(session.project().performance.layer(*layer)?.controller);
-    }
-    let mut pass = Vec::with_capacity(controllers.len());
-    let mut grabs = Vec::with_capacity(controllers.len());
-    for set in &controllers {
-        let controller = session.project().setup.set(*set)?.controller_name.clone();
-        pass.push(TakeSettings {
-            controller: *set,
-            speed: script.speed,
-            start_frame: script.start_frame,
-            loop_range: range(script.loop_range),
-            punch: range(script.punch),
-            mode: script.mode,
-            smoothing: script.smoothing,
-            fps,
-            name: match &script.name {
-                Some(name) => format!("{name} · {controller}"),
-                None => format!("{controller} pass"),
-            },
-        });
-        grabs.push(session.grab(*set, script.start_frame)?);
-    }
-    let size = session.character().rest_extent();
-    let setup = &session.project().setup;
-    let mut drive = Drive::new(&table, setup, &grabs, script.camera.as_ref(), size)
+    let settings = PassSettings {
+        speed: script.speed,
+        start_frame: script.start_frame,
+        loop_range: range(script.loop_range),
+        punch: range(script.punch),
+        mode: script.mode,
+        smoothing: script.smoothing,
+        name: script.name.clone(),
+    };
+    let BindingsPass { mut drive, takes, weights } = session
+        .start_bindings_pass(&table, &settings, script.camera.as_ref(), 0.0)
         .with_context(|| path.display().to_string())?;
     let mut journal = Journal::open(&args.project, &opened_sha256)?;
-    session.arm_pass(pass.clone())?;
-    session.arm_weights(weights.clone())?;
-    session.start(0.0)?;
-    journal.begin_pass(&pass, &weights, 0.0)?;
+    journal.begin_pass(&takes, &weights, 0.0)?;
 
     // Samples at every event, and at every scene frame so returns and rates are sampled
     // between events.

@@ -43,7 +43,7 @@ pub use performance::{Layer, LayerId, LayerMode, LayerSource, Performance, Playb
 pub use project::{CharacterSource, Project, SOLVER_VERSION};
 pub use recorder::{Pass, Recorder, Take, TakeSettings, WeightTake};
 pub use rotation::RotationMode;
-pub use session::{Session, SessionError};
+pub use session::{BindingsPass, PassSettings, Session, SessionError};
 pub use setup::{
     Frame, Marker, MarkerAdded, MarkerOutputs, MarkerRegion, SetId, SetKind, SetOptions, Setup,
     SetupError, SpatialSet,

@@ -4,12 +4,13 @@
 
 use glam::{DAffine3, DVec3};
 
-use crate::bindings::{Drive, Grab};
+use crate::bindings::{BindingTable, Drive, DriveError, Grab};
+use crate::camera::Camera;
 use crate::character::Character;
 use crate::evaluator::{CompileError, EvalBuffers, Evaluator};
 use crate::history::{Command, CommandError, History, Touched};
 use crate::manipulator::{ManipulatorId, ManipulatorValue};
-use crate::performance::{LayerId, Playback};
+use crate::performance::{FrameRange, LayerId, LayerMode, Playback, Smoothing};
 use crate::project::Project;
 use crate::recorder::{Pass, Recorder, RecorderError, Take, TakeSample, TakeSettings, WeightTake};
 use crate::setup::SetId;
@@ -29,6 +30,58 @@ pub enum SessionError {
     /// No set has this id.
     #[error("no set {0:?}")]
     UnknownSet(SetId),
+    /// A pass of bindings could not start.
+    #[error(transparent)]
+    Drive(#[from] DriveError),
+    /// A pass of bindings with nothing bound.
+    #[error("nothing is bound: bind a source to a controller or a layer's weight first")]
+    NothingBound,
+}
+
+/// What every take of a pass of bindings shares (the frame rate is the project's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassSettings {
+    /// Scene seconds per wall second, 0.25–1.
+    pub speed: f64,
+    /// Scene frame the pass starts at.
+    pub start_frame: f64,
+    /// Loop recording: each cycle becomes a layer.
+    pub loop_range: Option<FrameRange>,
+    /// Punch-in/out: only this range is kept.
+    pub punch: Option<FrameRange>,
+    /// Layer mode (`None`: replace for a top controller's first playing layer).
+    pub mode: Option<LayerMode>,
+    /// Smoothing of the layers made.
+    pub smoothing: Smoothing,
+    /// Takes are named `"<name> · <controller>"`, or `"<controller> pass"` without one.
+    pub name: Option<String>,
+}
+
+impl PassSettings {
+    /// Speed 1 from `start_frame`, no loop or punch, the default mode and no smoothing.
+    pub fn at(start_frame: f64, speed: f64) -> Self {
+        Self {
+            speed,
+            start_frame,
+            loop_range: None,
+            punch: None,
+            mode: None,
+            smoothing: Smoothing::None,
+            name: None,
+        }
+    }
+}
+
+/// A pass of bindings as it started: the drive to feed input events to, and what the journal
+/// begins the pass with.
+#[derive(Debug, Clone)]
+pub struct BindingsPass {
+    /// Events in, controller positions and layer weights out.
+    pub drive: Drive,
+    /// One take per controller, in the order armed.
+    pub takes: Vec<TakeSettings>,
+    /// The layer weights recorded.
+    pub weights: Vec<LayerId>,
 }
 
 /// One project being edited and performed.
@@ -302,6 +355,55 @@ impl Session {
             self.project.performance.layer(*layer).map_err(CommandError::from)?;
         }
         Ok(self.recorder.arm_weights(layers)?)
+    }
+
+    /// Arms and starts, at wall time `wall_s`, a pass of `table`'s bindings on `settings`'
+    /// clock: a take per bound controller, grabbed where the layers put it at the start frame,
+    /// and every bound layer weight. A pass of layer weights alone keeps its clock on the first
+    /// layer's controller, which nothing moves, so it records nothing. `camera` is the view
+    /// for view-plane and view-ray rows. Live input and scripts both start passes here.
+    pub fn start_bindings_pass(
+        &mut self,
+        table: &BindingTable,
+        settings: &PassSettings,
+        camera: Option<&Camera>,
+        wall_s: f64,
+    ) -> Result<BindingsPass, SessionError> {
+        let weights = table.weight_layers();
+        let mut controllers = table.controllers();
+        if controllers.is_empty() {
+            let layer = weights.first().ok_or(SessionError::NothingBound)?;
+            let layer = self.project.performance.layer(*layer).map_err(CommandError::from)?;
+            controllers.push(layer.controller);
+        }
+        let fps = self.project.performance.timeline.fps;
+        let mut takes = Vec::with_capacity(controllers.len());
+        let mut grabs = Vec::with_capacity(controllers.len());
+        for set in &controllers {
+            let controller = &self.project.setup.set(*set).map_err(CommandError::from)?;
+            let name = match &settings.name {
+                Some(name) => format!("{name} · {}", controller.controller_name),
+                None => format!("{} pass", controller.controller_name),
+            };
+            takes.push(TakeSettings {
+                controller: *set,
+                speed: settings.speed,
+                start_frame: settings.start_frame,
+                loop_range: settings.loop_range,
+                punch: settings.punch,
+                mode: settings.mode,
+                smoothing: settings.smoothing,
+                fps,
+                name,
+            });
+            grabs.push(self.grab(*set, settings.start_frame)?);
+        }
+        let size = self.character.rest_extent();
+        let drive = Drive::new(table, &self.project.setup, &grabs, camera, size)?;
+        self.arm_pass(takes.clone())?;
+        self.arm_weights(weights.clone())?;
+        self.start(wall_s)?;
+        Ok(BindingsPass { drive, takes, weights })
     }
 
     /// Records the pass at wall time `wall_s`: each controller where `drive` puts it and each

@@ -6,8 +6,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::OnceLock;
 
-use esk_core::bindings::Drive;
-use esk_core::{Character, CharacterSource, Session};
+use esk_core::{Character, CharacterSource, PassSettings, Session};
 use esk_creatures::Creature;
 use esk_io::{Asf, Bvh, EventScript, GltfScene, Motion, Script};
 
@@ -198,26 +197,18 @@ fn events(data: &[u8]) -> bool {
         Ok(None) => return true,
         Err(error) => return said(&error),
     };
-    let mut grabs = Vec::new();
-    for set in table.controllers() {
-        match session.grab(set, script.start_frame) {
-            Ok(grab) => grabs.push(grab),
+    let settings = PassSettings::at(script.start_frame, script.speed);
+    let mut drive =
+        match session.start_bindings_pass(&table, &settings, script.camera.as_ref(), 0.0) {
+            Ok(pass) => pass.drive,
             Err(error) => return said(&error),
-        }
-    }
-    let setup = &session.project().setup;
-    let size = session.character().rest_extent();
-    let mut drive = match Drive::new(&table, setup, &grabs, script.camera.as_ref(), size) {
-        Ok(drive) => drive,
-        Err(error) => return said(&error),
-    };
+        };
     for event in &script.events {
         if let Err(error) = drive.event(event) {
             return said(&error);
         }
-        for grab in &grabs {
-            let local = drive.local(grab.controller, event.t, &grab.world_from_frame);
-            let _ = local.map(|p| p.is_finite());
+        if let Err(error) = session.drive(event.t, &drive) {
+            return said(&error);
         }
     }
     true

@@ -1,10 +1,8 @@
 //! Live input for bindings: each frame's device events feed learn mode or the pass in
 //! progress, through the same drive and recorder as `esk record --events`.
 
-use esk_core::bindings::{Binding, Drive, InputEvent, Source};
-use esk_core::performance::Smoothing;
-use esk_core::recorder::TakeSettings;
-use esk_core::{Command, SetId};
+use esk_core::bindings::{Binding, InputEvent, Source};
+use esk_core::{Command, PassSettings, SetId};
 
 use crate::app::Studio;
 use crate::devices::key_source;
@@ -115,84 +113,38 @@ impl Studio {
         }
     }
 
-    /// Arms and starts a pass on every bound controller from the playhead.
+    /// Arms and starts a pass on every bound controller (and layer weight) from the playhead.
     pub(crate) fn start_pass(&mut self, now: f64) {
         if self.session.recorder().take().is_some() {
             return;
-        }
-        let table = self.session.project().bindings.clone();
-        let weights = table.weight_layers();
-        let mut controllers = table.controllers();
-        // A pass of layer weights alone keeps its clock on the first layer's controller.
-        let clock = weights.first().and_then(|l| self.session.project().performance.layer(*l).ok());
-        match (controllers.is_empty(), clock) {
-            (false, _) => {}
-            (true, Some(layer)) => controllers.push(layer.controller),
-            (true, None) => {
-                self.status = "Nothing is bound: bind a source first".to_owned();
-                return;
-            }
         }
         if let Err(why) = self.open_journal() {
             self.status = format!("Cannot record: {why}; nothing was recorded");
             return;
         }
-        let start_frame = self.clock.frame.floor();
-        let fps = self.session.project().performance.timeline.fps;
-        let mut pass = Vec::with_capacity(controllers.len());
-        let mut grabs = Vec::with_capacity(controllers.len());
-        for set in &controllers {
-            let name = self
-                .session
-                .project()
-                .setup
-                .set(*set)
-                .map_or("pass".into(), |s| format!("{} pass", s.controller_name));
-            pass.push(TakeSettings {
-                controller: *set,
-                speed: self.clock.speed,
-                start_frame,
-                loop_range: None,
-                punch: None,
-                mode: None,
-                smoothing: Smoothing::None,
-                fps,
-                name,
-            });
-            match self.session.grab(*set, start_frame) {
-                Ok(grab) => grabs.push(grab),
-                Err(e) => {
-                    self.status = format!("Cannot record: {e}");
-                    return;
-                }
-            }
-        }
+        let table = self.session.project().bindings.clone();
+        let settings = PassSettings::at(self.clock.frame.floor(), self.clock.speed);
         let camera = self.view.camera();
-        let size = self.session.character().rest_extent();
-        let drive =
-            match Drive::new(&table, &self.session.project().setup, &grabs, Some(&camera), size) {
-                Ok(drive) => drive,
-                Err(e) => {
-                    self.status = format!("Cannot record: {e}");
-                    return;
-                }
-            };
-        if let Err(e) = self.session.arm_pass(pass.clone()).and_then(|()| self.session.start(now)) {
-            self.status = format!("Cannot record: {e}");
-            return;
-        }
+        let pass = match self.session.start_bindings_pass(&table, &settings, Some(&camera), now) {
+            Ok(pass) => pass,
+            Err(e) => {
+                self.status = format!("Cannot record: {e}");
+                return;
+            }
+        };
         if let Some(journal) = &mut self.recording.journal
-            && let Err(e) = journal.begin_pass(&pass, &weights, now)
+            && let Err(e) = journal.begin_pass(&pass.takes, &pass.weights, now)
         {
             self.status = format!("Journal: {e}");
         }
-        self.recording.pass = Some(LivePass { drive, start_s: now });
-        self.clock.playing = false;
         self.status = format!(
-            "Recording {} controller(s) at {:.2}x speed",
-            controllers.len(),
+            "Recording {} controller(s) and {} layer weight(s) at {:.2}x speed",
+            table.controllers().len(),
+            pass.weights.len(),
             self.clock.speed
         );
+        self.recording.pass = Some(LivePass { drive: pass.drive, start_s: now });
+        self.clock.playing = false;
     }
 
     /// Stops the pass: one layer per controller that moved, one undo step.

@@ -143,6 +143,9 @@ pub struct Drive {
     controllers: Vec<Driven>,
     weights: Vec<DrivenWeight>,
     last_t: f64,
+    /// Per controller, where it is just before an event and what its rate rows carry
+    /// (scratch, so an event allocates nothing).
+    before: Vec<(DVec3, DVec3)>,
 }
 
 impl Drive {
@@ -211,16 +214,15 @@ impl Drive {
             .bindings
             .iter()
             .map(|b| {
-                let (owner, direction) = match b.target.controller() {
-                    None => {
-                        let Target::LayerWeight { layer } = b.target else {
-                            unreachable!("only a weight has no controller")
-                        };
+                let (owner, direction) = match b.target {
+                    Target::LayerWeight { layer } => {
                         let w = weights.iter().position(|w| w.layer == layer).expect("added");
                         // A weight factor is a number: it rides on x, one unit per unit.
                         (Owner::Weight(w), DVec3::X)
                     }
-                    Some(set) => {
+                    Target::Axis { controller: set, .. }
+                    | Target::ViewPlane { controller: set, .. }
+                    | Target::ViewRay { controller: set } => {
                         let c = controllers
                             .iter()
                             .position(|c| c.set == set)
@@ -235,7 +237,7 @@ impl Drive {
                             Target::Axis { axis: Axis::Z, .. } => DVec3::Z,
                             Target::ViewPlane { direction: ScreenAxis::Right, .. } => world(view.0),
                             Target::ViewPlane { direction: ScreenAxis::Up, .. } => world(view.1),
-                            Target::ViewRay { .. } | Target::LayerWeight { .. } => world(view.2),
+                            _ => world(view.2),
                         };
                         (Owner::Controller(c), unit * size_m)
                     }
@@ -251,17 +253,8 @@ impl Drive {
                 }
             })
             .collect();
-        Ok(Self { rows, controllers, weights, last_t: 0.0 })
-    }
-
-    /// The bound controllers, in the order the table first names them.
-    pub fn controllers(&self) -> impl Iterator<Item = SetId> + '_ {
-        self.controllers.iter().map(|c| c.set)
-    }
-
-    /// The layers whose weight is bound, in the order the table first names them.
-    pub fn weight_layers(&self) -> impl Iterator<Item = LayerId> + '_ {
-        self.weights.iter().map(|w| w.layer)
+        let before = vec![(DVec3::ZERO, DVec3::ZERO); controllers.len()];
+        Ok(Self { rows, controllers, weights, last_t: 0.0, before })
     }
 
     /// Whether `set`'s controller was moved at all this pass (a source left its dead zone).
@@ -302,9 +295,9 @@ impl Drive {
         self.last_t = t;
         // Where each controller is just before the event, and how much of that its rate rows
         // carry: what a release returns from or keeps.
-        let before: Vec<(DVec3, DVec3)> = (0..self.controllers.len())
-            .map(|c| (self.position(c, t), self.rate_offsets(c, t)))
-            .collect();
+        for c in 0..self.controllers.len() {
+            self.before[c] = (self.position(c, t), self.rate_offsets(c, t));
+        }
         for row in self.rows.iter_mut().filter(|r| r.source == event.source) {
             row.raw = event.value;
             row.rate.event(t, row.shape.apply(row.raw));
@@ -320,7 +313,7 @@ impl Drive {
             if engaged == driven.engaged {
                 continue;
             }
-            let (position, rates) = before[c];
+            let (position, rates) = self.before[c];
             if engaged {
                 // Offsets start from wherever it is now (held, or part-way back).
                 driven.base = position;

@@ -121,10 +121,9 @@ pub fn spring_return(from: DVec3, rest: DVec3, elapsed: f64, duration: f64) -> D
     if duration.is_nan() || duration <= 0.0 || !elapsed.is_finite() {
         return rest;
     }
-    let omega = OMEGA_T / duration;
-    let t = elapsed.max(0.0);
-    let remaining = (1.0 + omega * t) * (-omega * t).exp();
-    rest + (from - rest) * remaining
+    // The same spring a bank switch's offset decays on, from rest: the share still to go.
+    let remaining = crate::inertialize::Decay { x0: 1.0, v0: 0.0, omega: OMEGA_T / duration };
+    rest + (from - rest) * remaining.at(elapsed)
 }
 
 #[cfg(test)]

@@ -206,6 +206,33 @@ impl Target {
         }
     }
 
+    /// What the target moves, for people: "Head x", "Head view right", "Head view ray",
+    /// "weight of layer 3 (gait)".
+    pub fn describe(&self, setup: &Setup, performance: &Performance) -> String {
+        let name = |set: SetId| setup.set(set).map_or("?", |s| s.controller_name.as_str());
+        match *self {
+            Target::Axis { controller, axis } => {
+                let axis = match axis {
+                    Axis::X => "x",
+                    Axis::Y => "y",
+                    Axis::Z => "z",
+                };
+                format!("{} {axis}", name(controller))
+            }
+            Target::ViewPlane { controller, direction: ScreenAxis::Right } => {
+                format!("{} view right", name(controller))
+            }
+            Target::ViewPlane { controller, direction: ScreenAxis::Up } => {
+                format!("{} view up", name(controller))
+            }
+            Target::ViewRay { controller } => format!("{} view ray", name(controller)),
+            Target::LayerWeight { layer } => {
+                let layer_name = performance.layer(layer).map_or("?", |l| l.name.as_str());
+                format!("weight of layer {} ({layer_name})", layer.0)
+            }
+        }
+    }
+
     /// Whether the target is a camera direction (needs a camera to perform).
     pub fn is_view(&self) -> bool {
         matches!(self, Target::ViewPlane { .. } | Target::ViewRay { .. })

@@ -7,14 +7,20 @@ use esk_core::inertialize::{Decay, Inertialization, ValueOffset, omega};
 use glam::{DQuat, DVec3};
 use proptest::prelude::*;
 
-/// ω for half-life h, by bisection on `(1 + ωh)·e^(−ωh) = ½`.
-fn omega_by_hand(h: f64) -> f64 {
-    let (mut lo, mut hi) = (0.1, 10.0);
+/// ω·T of a critically damped spring from rest that leaves `share` of its offset at T: the
+/// root of `(1 + x)·e^(−x) = share`, by bisection.
+pub(crate) fn spring_omega_t(share: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0_f64, 50.0_f64);
     for _ in 0..200 {
-        let mid: f64 = 0.5 * (lo + hi);
-        if (1.0 + mid) * (-mid).exp() > 0.5 { lo = mid } else { hi = mid }
+        let mid = 0.5 * (lo + hi);
+        if (1.0 + mid) * (-mid).exp() > share { lo = mid } else { hi = mid }
     }
-    0.5 * (lo + hi) / h
+    0.5 * (lo + hi)
+}
+
+/// ω for half-life h.
+fn omega_by_hand(h: f64) -> f64 {
+    spring_omega_t(0.5) / h
 }
 
 /// The spring's closed form, written out.

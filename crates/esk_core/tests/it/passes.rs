@@ -6,11 +6,10 @@ use esk_core::bindings::{
     RestPoint, Shape, Source, Target, pass_schedule,
 };
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
-use esk_core::performance::{FrameRange, Smoothing};
-use esk_core::recorder::TakeSettings;
+use esk_core::performance::FrameRange;
 use esk_core::{
-    Camera, CharacterSource, Command, Layer, LayerId, LayerMode, LayerSource, Project, Session,
-    SetId, Timeline,
+    Camera, CharacterSource, Command, Layer, LayerId, LayerMode, LayerSource, Pass, PassSettings,
+    Project, Session, SetId, Timeline,
 };
 use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use glam::{DVec2, DVec3};
@@ -47,48 +46,26 @@ fn row(from: &str, target: Target, mode: Mode, shape: Shape) -> Binding {
     Binding { source: source(from), target, mode, shape }
 }
 
-fn settings(controller: SetId, speed: f64) -> TakeSettings {
-    TakeSettings {
-        controller,
-        speed,
-        start_frame: 0.0,
-        loop_range: None,
-        punch: None,
-        mode: None,
-        smoothing: Smoothing::None,
-        fps: FPS as u32,
-        name: "pass".into(),
-    }
-}
-
-/// Performs one pass as `esk record --events` does; returns the drive and the new layers.
+/// Performs one pass as `esk record --events` does; returns the drive, what the pass recorded
+/// and the new layers.
 fn perform(
     session: &mut Session,
     table: &BindingTable,
     camera: Option<&Camera>,
     events: &[InputEvent],
     end_s: f64,
-    take: impl Fn(SetId) -> TakeSettings,
-) -> (Drive, Vec<LayerId>) {
-    let controllers = table.controllers();
-    let pass: Vec<TakeSettings> = controllers.iter().map(|c| take(*c)).collect();
-    let grabs: Vec<_> = controllers
-        .iter()
-        .map(|c| session.grab(*c, pass[0].start_frame).expect("the iguana demo performs"))
-        .collect();
-    let size = size(session);
-    let mut drive = Drive::new(table, &session.project().setup, &grabs, camera, size)
-        .expect("the iguana demo performs");
-    session.arm_pass(pass.clone()).expect("the iguana demo performs");
-    session.start(0.0).expect("the iguana demo performs");
-    for (t, event) in pass_schedule(events, end_s, FPS * pass[0].speed) {
+    settings: &PassSettings,
+) -> (Drive, Pass, Vec<LayerId>) {
+    let started = session.start_bindings_pass(table, settings, camera, 0.0);
+    let mut drive = started.expect("the iguana demo performs").drive;
+    for (t, event) in pass_schedule(events, end_s, FPS * settings.speed) {
         for event in &events[event] {
             drive.event(event).expect("the iguana demo performs");
         }
         session.drive(t, &drive).expect("the iguana demo performs");
     }
-    let (_, layers) = session.stop_pass(end_s).expect("the iguana demo performs");
-    (drive, layers)
+    let (pass, layers) = session.stop_pass(end_s).expect("the iguana demo performs");
+    (drive, pass, layers)
 }
 
 fn path_of(session: &Session, layer: LayerId) -> (f64, Vec<DVec3>) {
@@ -96,16 +73,6 @@ fn path_of(session: &Session, layer: LayerId) -> (f64, Vec<DVec3>) {
         LayerSource::Path(path) => (path.start_frame, path.positions.clone()),
         LayerSource::Keys(_) => panic!("a take"),
     }
-}
-
-/// `(1 + x)·e^(−x) = 1e-3` by bisection: ω·T of a spring that leaves a thousandth.
-fn omega_t() -> f64 {
-    let (mut lo, mut hi) = (1.0_f64, 20.0_f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if (1.0 + mid) * (-mid).exp() > 1e-3 { lo = mid } else { hi = mid }
-    }
-    0.5 * (lo + hi)
 }
 
 /// The value a source last took at or before `t` (0 before its first event).
@@ -153,7 +120,8 @@ fn a_two_stick_pass_at_half_speed_follows_the_binding_maths() {
     }
     events.sort_by(|a, b| a.t.total_cmp(&b.t));
     let end_s = 3.0;
-    let (_, layers) = perform(&mut session, &table, None, &events, end_s, |c| settings(c, 0.5));
+    let (_, _, layers) =
+        perform(&mut session, &table, None, &events, end_s, &PassSettings::at(0.0, 0.5));
     assert_eq!(layers.len(), 2, "one layer per bound controller");
     let rest = |s: SetId| session.project().setup.set(s).unwrap().controller;
 
@@ -182,7 +150,7 @@ fn a_two_stick_pass_at_half_speed_follows_the_binding_maths() {
         a * (t.min(1.2) - 0.1).max(0.0) + b * (t.min(2.0) - 1.2).max(0.0)
     };
     let from = integral(2.0);
-    let omega = omega_t() / 0.5;
+    let omega = crate::inertialize::spring_omega_t(1e-3) / 0.5;
     for (i, local) in nod.iter().enumerate() {
         let f = start + i as f64;
         let t = f / (FPS * 0.5);
@@ -288,8 +256,8 @@ fn a_trigger_on_the_view_ray_moves_the_controller_in_depth_only() {
             value: k as f64 / 60.0,
         })
         .collect();
-    let (_, layers) =
-        perform(&mut session, &table, Some(&camera), &events, 1.0, |c| settings(c, 1.0));
+    let (_, _, layers) =
+        perform(&mut session, &table, Some(&camera), &events, 1.0, &PassSettings::at(0.0, 1.0));
     assert_eq!(layers.len(), 1);
     let forward = camera.forward();
     let mut depth: f64 = 0.0;
@@ -333,7 +301,8 @@ fn held_keys_are_rate_axes_and_hold_keeps_the_place_let_go() {
         press(2.0, "key:w", 0.0),
         press(2.0, "key:a", 0.0),
     ];
-    let (_, layers) = perform(&mut session, &table, None, &events, 3.0, |c| settings(c, 1.0));
+    let (_, _, layers) =
+        perform(&mut session, &table, None, &events, 3.0, &PassSettings::at(0.0, 1.0));
     let (_, path) = path_of(&session, layers[0]);
     let rest = session.project().setup.set(mouth).unwrap().controller;
     let at = |t: f64| path[(t * FPS).round() as usize];
@@ -383,12 +352,11 @@ fn loop_and_punch_apply_to_the_whole_pass() {
     // Loop [10, 25) for 3 s at 1×: 90 frames, six cycles of 15 for each controller.
     let mut session = iguana();
     let table = table_for(&session);
-    let looped = |c| TakeSettings {
+    let looped = PassSettings {
         loop_range: Some(FrameRange::new(10.0, 25.0)),
-        start_frame: 10.0,
-        ..settings(c, 1.0)
+        ..PassSettings::at(10.0, 1.0)
     };
-    let (_, layers) = perform(&mut session, &table, None, &events, 2.99, looped);
+    let (_, _, layers) = perform(&mut session, &table, None, &events, 2.99, &looped);
     assert_eq!(layers.len(), 12, "six cycles × two controllers");
     let performance = &session.project().performance;
     for controller in [set(&session, "Crawling"), set(&session, "Tail")] {
@@ -402,8 +370,9 @@ fn loop_and_punch_apply_to_the_whole_pass() {
     assert_eq!(session.project().performance.layers().count(), 0, "one undo step");
 
     // Punch [20, 40): both layers keep that range only.
-    let punched = |c| TakeSettings { punch: Some(FrameRange::new(20.0, 40.0)), ..settings(c, 1.0) };
-    let (_, layers) = perform(&mut session, &table, None, &events, 2.99, punched);
+    let punched =
+        PassSettings { punch: Some(FrameRange::new(20.0, 40.0)), ..PassSettings::at(0.0, 1.0) };
+    let (_, _, layers) = perform(&mut session, &table, None, &events, 2.99, &punched);
     assert_eq!(layers.len(), 2);
     for id in layers {
         let layer = session.project().performance.layer(id).unwrap();
@@ -440,7 +409,8 @@ fn one_undo_takes_the_whole_pass_back_and_an_untouched_controller_gets_no_layer(
             })
         })
         .collect();
-    let (drive, layers) = perform(&mut session, &table, None, &events, 1.0, |c| settings(c, 1.0));
+    let (drive, _, layers) =
+        perform(&mut session, &table, None, &events, 1.0, &PassSettings::at(0.0, 1.0));
     assert!(drive.moved(head) && drive.moved(tail) && !drive.moved(mouth));
     assert_eq!(layers.len(), 2, "the button never pressed records nothing");
     assert_eq!(session.history().undo_labels().count(), 1, "one undo step");
@@ -450,7 +420,11 @@ fn one_undo_takes_the_whole_pass_back_and_an_untouched_controller_gets_no_layer(
 
 #[test]
 fn a_drive_refuses_what_it_cannot_perform() {
-    let session = iguana();
+    let mut session = iguana();
+    let nothing = BindingTable::default();
+    let started = session.start_bindings_pass(&nothing, &PassSettings::at(0.0, 1.0), None, 0.0);
+    assert!(matches!(started, Err(esk_core::SessionError::NothingBound)));
+    assert!(session.recorder().take().is_none(), "nothing armed");
     let head = set(&session, "Head");
     let table = BindingTable {
         bindings: vec![row(
@@ -475,7 +449,6 @@ fn a_drive_refuses_what_it_cannot_perform() {
             on_release: OnRelease::Return { to: RestPoint::Marker(99), duration_s: 1.0 },
         }],
     };
-    let mut session = session;
     let grab = session.grab(head, 0.0).unwrap();
     let setup = &session.project().setup;
     assert!(matches!(
@@ -529,21 +502,12 @@ fn a_trigger_on_a_layers_weight_records_a_keyed_fade_in_one_undo_step() {
         })
         .collect();
     events.push(InputEvent { t: 45.0 / FPS, source: source("gamepad:left_trigger"), value: 0.0 });
-    // The pass's clock rides on the layer's controller, which nothing moves.
-    let pass = vec![settings(crawling, 1.0)];
-    let grab = session.grab(crawling, 0.0).expect("grab");
-    let mut drive =
-        Drive::new(&table, &session.project().setup, &[grab], None, 1.0).expect("drive");
-    session.arm_pass(pass).expect("arm");
-    session.arm_weights(vec![crawl]).expect("arm the weight");
-    session.start(0.0).expect("start");
-    for (t, at) in pass_schedule(&events, 2.0, FPS) {
-        for event in &events[at] {
-            drive.event(event).expect("event");
-        }
-        session.drive(t, &drive).expect("sample");
-    }
-    let (done, layers) = session.stop_pass(2.0).expect("stop");
+    // A pass of the weight alone: its clock rides on the layer's controller, which nothing
+    // moves.
+    let (_, done, layers) =
+        perform(&mut session, &table, None, &events, 2.0, &PassSettings::at(0.0, 1.0));
+    assert_eq!(done.takes.len(), 1);
+    assert_eq!(done.takes[0].settings.controller, crawling);
     assert!(layers.is_empty(), "nothing moved a controller");
     assert!(done.takes[0].samples.is_empty());
     let curve = session.project().performance.layer(crawl).expect("crawl").weight_keys.clone();

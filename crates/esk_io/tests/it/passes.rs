@@ -4,15 +4,16 @@
 use std::path::{Path, PathBuf};
 
 use esk_core::bindings::{
-    Axis, Binding, BindingTable, ControllerRelease, Drive, InputEvent, Mode, OnRelease, RestPoint,
+    Axis, Binding, BindingTable, ControllerRelease, InputEvent, Mode, OnRelease, RestPoint,
     ScreenAxis, Shape, Target, pass_schedule,
 };
 use esk_core::performance::Smoothing;
 use esk_core::recorder::{Take, TakeSample, TakeSettings};
-use esk_core::{CharacterSource, Project, Session, SetId, Timeline};
-use esk_creatures::{GENERATOR_VERSION, iguana_setup};
+use esk_core::{Project, Session, SetId};
 use esk_io::project::{self, Journal, ProjectFileError, journal_path, parse_journal};
 use esk_io::{EventScript, EventsError};
+
+use crate::project::iguana_project;
 use glam::DVec3;
 
 fn scratch(test: &str) -> PathBuf {
@@ -20,13 +21,6 @@ fn scratch(test: &str) -> PathBuf {
     std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir
-}
-
-fn iguana_project() -> Project {
-    let (_, setup) = iguana_setup();
-    let source =
-        CharacterSource::Builtin { builtin: "iguana".into(), generator_version: GENERATOR_VERSION };
-    Project::new(source, setup, Timeline::default()).expect("project")
 }
 
 fn two_sticks(project: &Project) -> BindingTable {
@@ -120,9 +114,6 @@ fn one_undo_of_a_pass_gives_the_byte_identical_document() {
     let mut session = Session::new(project, character).unwrap();
     let before = project::to_json(session.project());
     let table = session.project().bindings.clone();
-    let controllers = table.controllers();
-    let pass: Vec<TakeSettings> = controllers.iter().map(|c| settings(*c, "pass")).collect();
-    let grabs: Vec<_> = controllers.iter().map(|c| session.grab(*c, 0.0).unwrap()).collect();
     let camera = esk_core::Camera {
         eye: DVec3::new(1.2, 0.8, 1.5),
         target: DVec3::new(0.0, 0.2, 0.0),
@@ -130,8 +121,9 @@ fn one_undo_of_a_pass_gives_the_byte_identical_document() {
         fov_y_deg: 40.0,
         viewport_px: glam::DVec2::new(1280.0, 720.0),
     };
-    let setup = &session.project().setup;
-    let mut drive = Drive::new(&table, setup, &grabs, Some(&camera), 1.0).unwrap();
+    let settings = esk_core::PassSettings::at(0.0, 1.0);
+    let mut drive =
+        session.start_bindings_pass(&table, &settings, Some(&camera), 0.0).unwrap().drive;
     let events: Vec<InputEvent> = (0..=40)
         .map(|k| InputEvent {
             t: k as f64 / 40.0,
@@ -139,8 +131,6 @@ fn one_undo_of_a_pass_gives_the_byte_identical_document() {
             value: if k < 30 { 0.8 } else { 0.0 },
         })
         .collect();
-    session.arm_pass(pass).unwrap();
-    session.start(0.0).unwrap();
     for (t, event) in pass_schedule(&events, 1.5, 30.0) {
         for event in &events[event] {
             drive.event(event).unwrap();

@@ -22,7 +22,7 @@ fn scratch(test: &str) -> PathBuf {
     dir
 }
 
-fn iguana_project() -> Project {
+pub(crate) fn iguana_project() -> Project {
     let (_, setup) = iguana_setup();
     let source =
         CharacterSource::Builtin { builtin: "iguana".into(), generator_version: GENERATOR_VERSION };

@@ -82,28 +82,6 @@ impl Default for BindingsState {
     }
 }
 
-fn target_text(ctx: &StudioCtx<'_>, target: &Target) -> String {
-    let name = |set: SetId| {
-        ctx.session.project().setup.set(set).map_or("?".to_owned(), |s| s.controller_name.clone())
-    };
-    match *target {
-        Target::Axis { controller, axis } => {
-            format!("{} {:?}", name(controller), axis).to_lowercase()
-        }
-        Target::ViewPlane { controller, direction: ScreenAxis::Right } => {
-            format!("{} view right", name(controller))
-        }
-        Target::ViewPlane { controller, direction: ScreenAxis::Up } => {
-            format!("{} view up", name(controller))
-        }
-        Target::ViewRay { controller } => format!("{} view ray", name(controller)),
-        Target::LayerWeight { layer } => {
-            let performance = &ctx.session.project().performance;
-            format!("weight of {}", performance.layer(layer).map_or("?", |l| l.name.as_str()))
-        }
-    }
-}
-
 /// The panel, on the right in Perform mode.
 pub(crate) fn bindings_panel(
     ctx: &StudioCtx<'_>,
@@ -177,7 +155,9 @@ fn rows(
         ui.horizontal(|ui| {
             let live = devices.value(&row.source);
             ui.label(RichText::new(row.source.to_string()).monospace());
-            ui.label(format!("-> {}", target_text(ctx, &row.target)));
+            let project = ctx.session.project();
+            let target = row.target.describe(&project.setup, &project.performance);
+            ui.label(format!("-> {target}"));
             let mode = match row.mode {
                 Mode::Absolute => "abs",
                 Mode::Rate => "rate",

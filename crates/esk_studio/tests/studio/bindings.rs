@@ -38,6 +38,8 @@ fn the_two_stick_preset_records_two_controllers_in_one_pass_from_gamepad_events(
         studio.inject_input("gamepad:right_y", 0.5).unwrap();
         harness.step();
     }
+    // The panel shows each source's live value beside its row.
+    harness.get_by_label("+0.50");
     harness.get_by_label("Stop pass").click();
     harness.run_steps(2);
 
@@ -189,4 +191,41 @@ fn undo_during_a_pass_ends_it_and_keeps_what_it_recorded() {
     assert!(harness.state().session().recorder().take().is_none(), "the pass ended");
     let now = harness.state().session().project().performance.layers().count();
     assert_eq!(now, layers + 1, "the Head's layer was kept, nothing was undone");
+}
+
+#[test]
+fn a_trigger_learned_on_a_layers_weight_records_a_keyed_fade() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    // Crawling is selected on opening; its top layer is the keyed gait.
+    let crawling = controller(&harness, "Crawling");
+    let performance = &harness.state().session().project().performance;
+    let (gait, _) = performance.layers_of(crawling).last().expect("the gait layer");
+    harness.get_by_label("layer weight").click();
+    harness.run_steps(1);
+    harness.get_by_label("Learn").click();
+    harness.run_steps(1);
+    harness.state_mut().inject_input("gamepad:right_trigger", 1.0).unwrap();
+    harness.run_steps(2);
+    let table = &harness.state().session().project().bindings;
+    assert_eq!(table.bindings[0].target, Target::LayerWeight { layer: gait });
+    harness.state_mut().inject_input("gamepad:right_trigger", 0.0).unwrap();
+    harness.run_steps(1);
+    let layers = harness.state().session().project().performance.layers().count();
+    harness.get_by_label("Record pass").click();
+    harness.run_steps(1);
+    for k in 1..=20 {
+        harness.state_mut().inject_input("gamepad:right_trigger", k as f64 / 20.0).unwrap();
+        harness.step();
+    }
+    harness.run_steps(5);
+    harness.get_by_label("Stop pass").click();
+    harness.run_steps(2);
+    let performance = &harness.state().session().project().performance;
+    assert_eq!(performance.layers().count(), layers, "a weight alone adds no layer");
+    let keys = performance.layer(gait).expect("gait").weight_keys.clone().expect("a keyed fade");
+    // The form's scale 0.25: the trigger held full ends the fade at 1.25.
+    let last = keys.keys.last().expect("keys")[1];
+    assert!((last - 1.25).abs() < 1e-9, "{:?}", keys.keys);
+    assert!(keys.keys.len() > 5, "the pull is keyed: {:?}", keys.keys);
 }
