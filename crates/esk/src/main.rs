@@ -1,6 +1,7 @@
 //! The `esk` command line: projects, performing, baking, the paper's demos, and the studio.
 
 mod bake_cmd;
+mod banks_cmd;
 mod bindings_cmd;
 mod characters;
 mod convert;
@@ -55,6 +56,8 @@ enum Command {
     Bindings(bindings_cmd::BindingsArgs),
     /// List a project's sets and manipulators, or remove a manipulator.
     Setup(setup_cmd::SetupArgs),
+    /// List a project's banks (motion categories) and bank switches, or edit them.
+    Banks(banks_cmd::BanksArgs),
     /// Propose a setup from a character's skeleton: mirror pairs, manipulators and sets.
     Suggest(suggest_cmd::SuggestArgs),
     /// Fold takes journaled before a crash into a project and save it.
@@ -99,6 +102,7 @@ fn main() -> ExitCode {
         Command::Bindings(args) => ("bindings", bindings_cmd::run(args)),
         Command::Recover(args) => ("recover", project_cmd::recover(args)),
         Command::Setup(args) => ("setup", setup_cmd::run(args)),
+        Command::Banks(args) => ("banks", banks_cmd::run(args)),
         Command::Suggest(args) => ("suggest", suggest_cmd::run(args)),
         Command::Studio { file } => ("studio", studio(file.as_deref())),
     };

@@ -53,9 +53,28 @@ fn pace(clock: &Instant, wall_s: f64) {
     }
 }
 
+/// Puts a script's bank switches in the lane, before its takes, so they record against the
+/// banks that will play; `false` when it has none.
+fn switch_banks(
+    session: &mut esk_core::Session,
+    switches: &[esk_io::switches::ScriptSwitch],
+    path: &Path,
+) -> Result<bool> {
+    if switches.is_empty() {
+        return Ok(false);
+    }
+    let project = session.project();
+    let lane = project.performance.bank_switches();
+    let lane = esk_io::switches::merge_switches(switches, &project.setup, lane, path)?;
+    session.execute(esk_core::Command::BankSwitches(lane))?;
+    println!("{}: {} bank switches", path.display(), switches.len());
+    Ok(true)
+}
+
 fn run_script(args: &RecordArgs, path: &Path) -> Result<()> {
     let script = Script::read(path)?;
     let project_cmd::Opening { mut session, opened_sha256, .. } = project_cmd::open(&args.project)?;
+    switch_banks(&mut session, &script.bank_switches, path)?;
     let mut journal = Journal::open(&args.project, &opened_sha256)?;
     let fps = session.project().performance.timeline.fps;
     let clock = Instant::now();
@@ -153,6 +172,7 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
         smoothing: script.smoothing,
         name: script.name.clone(),
     };
+    let switched = switch_banks(&mut session, &script.bank_switches, path)?;
     let BindingsPass { mut drive, takes, weights } = session
         .start_bindings_pass(&table, &settings, script.camera.as_ref(), 0.0)
         .with_context(|| path.display().to_string())?;
@@ -181,6 +201,10 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
     let recorder = session.recorder();
     journal.record_pass(recorder.takes(), recorder.weights(), end, true)?;
     let (done, layers) = session.stop_pass(end)?;
+    if switched && !layers.is_empty() {
+        // The switches and the pass: one undo step.
+        session.join_last_edits("Record pass with bank switches");
+    }
     bar.finish_and_clear();
     for take in done.takes.iter().filter(|t| t.samples.is_empty()) {
         if table.controllers().contains(&take.settings.controller) {

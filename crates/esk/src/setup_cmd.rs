@@ -1,5 +1,6 @@
-//! `esk setup PROJECT [ACTION]`: list a project's sets and manipulators, or remove a
-//! manipulator (out of its set first, marker columns included) through the history.
+//! `esk setup PROJECT [ACTION]`: list a project's banks, sets and manipulators, or edit them
+//! through the history: remove a manipulator (out of its sets first, marker columns
+//! included), mirror a set, add, rename and remove banks, move a set to a bank.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -59,10 +60,11 @@ pub fn run(args: &SetupArgs) -> Result<()> {
             let names: Vec<String> = setup.manipulators().map(|(_, m)| m.name.clone()).collect();
             bail!("no manipulator {name:?} (manipulators: {})", names.join(", "));
         };
-        let mut steps = Vec::new();
-        if let Some(set) = setup.set_of_manipulator(id) {
-            steps.push(Command::SetRemoveManipulator { set, manipulator: id });
-        }
+        let mut steps: Vec<Command> = setup
+            .sets_of_manipulator(id)
+            .into_iter()
+            .map(|set| Command::SetRemoveManipulator { set, manipulator: id })
+            .collect();
         steps.push(Command::ManipulatorRemove(id));
         if let Err(e) = session.execute(Command::Batch(steps)) {
             bail!("{}: removing {name:?}: {e}", args.project.display());
@@ -76,37 +78,43 @@ pub fn run(args: &SetupArgs) -> Result<()> {
 fn listing(session: &Session) -> String {
     let setup = &session.project().setup;
     let mut text = String::new();
-    for (id, set) in setup.sets() {
-        let (kind, members): (&str, Vec<String>) = match &set.kind {
-            SetKind::Individual { manipulators } => (
-                "individual",
-                manipulators
-                    .iter()
-                    .filter_map(|m| setup.manipulator(*m).ok().map(|m| m.name.clone()))
-                    .collect(),
-            ),
-            SetKind::Synchronizing { children } => (
-                "synchronizing",
-                children
-                    .iter()
-                    .filter_map(|c| setup.set(*c).ok().map(|s| s.controller_name.clone()))
-                    .collect(),
-            ),
-        };
-        let top = if setup.is_top(id) { ", top" } else { "" };
-        let _ = writeln!(
-            text,
-            "set {:>2} {:<20} controller {:<18} {kind}{top}, {} markers: {}",
-            id.0,
-            format!("{:?}", set.name),
-            format!("{:?}", set.controller_name),
-            set.markers.len(),
-            members.join(", ")
-        );
+    let banked = setup.banks().count() > 1;
+    for (bank_id, bank) in setup.banks() {
+        if banked {
+            let _ = writeln!(text, "bank {:>2} {:?}", bank_id.0, bank.name);
+        }
+        for (id, set) in setup.sets_in(bank_id) {
+            let (kind, members): (&str, Vec<String>) = match &set.kind {
+                SetKind::Individual { manipulators } => (
+                    "individual",
+                    manipulators
+                        .iter()
+                        .filter_map(|m| setup.manipulator(*m).ok().map(|m| m.name.clone()))
+                        .collect(),
+                ),
+                SetKind::Synchronizing { children } => (
+                    "synchronizing",
+                    children
+                        .iter()
+                        .filter_map(|c| setup.set(*c).ok().map(|s| s.controller_name.clone()))
+                        .collect(),
+                ),
+            };
+            let top = if setup.is_top(id) { ", top" } else { "" };
+            let _ = writeln!(
+                text,
+                "set {:>2} {:<20} controller {:<18} {kind}{top}, {} markers: {}",
+                id.0,
+                format!("{:?}", set.name),
+                format!("{:?}", set.controller_name),
+                set.markers.len(),
+                members.join(", ")
+            );
+        }
     }
     let free: Vec<String> = setup
         .manipulators()
-        .filter(|(id, _)| setup.set_of_manipulator(*id).is_none())
+        .filter(|(id, _)| setup.sets_of_manipulator(*id).is_empty())
         .map(|(_, m)| m.name.clone())
         .collect();
     let _ = writeln!(

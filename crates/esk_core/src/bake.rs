@@ -8,7 +8,7 @@ use esk_rig::{EulerOrder, Transform};
 use glam::DVec3;
 
 use crate::evaluator::{Evaluator, LANES};
-use crate::manipulator::ManipulatorKind;
+use crate::manipulator::{ManipulatorKind, ManipulatorValue};
 use crate::performance::{Playback, Timeline};
 use crate::rotation::unwrap_near;
 use crate::setup::Setup;
@@ -85,6 +85,28 @@ pub fn bake(
         })
         .collect();
     let mut joints = Vec::with_capacity(sampled.len());
+    if playback.has_switches() {
+        // Banks switch: frame by frame through the playback, which blends each switch.
+        let mut input = evaluator.rest_input();
+        let mut buffers = evaluator.buffers();
+        for (done, &frame) in sampled.iter().enumerate() {
+            playback.evaluate(evaluator, frame as f64, &mut input, &mut buffers);
+            joints.push(buffers.locals.clone());
+            for ((_, slot, order), curves) in manipulators.iter().zip(&mut channels) {
+                push_channels(curves, *order, buffers.values[*slot]);
+            }
+            progress(done + 1);
+        }
+        let interval = interval.max(1);
+        return Bake {
+            fps: timeline.fps,
+            frames,
+            sample_interval: interval,
+            sampled,
+            joints,
+            channels,
+        };
+    }
     // Frames are independent (an evaluation keeps no state): LANES of them at a time.
     let mut lanes = evaluator.lane_buffers();
     let mut inputs = [(); LANES].map(|_| evaluator.rest_input());
@@ -97,24 +119,28 @@ pub fn bake(
         for lane in 0..group.len() {
             joints.push(lanes.locals.iter().map(|l| l.lane(lane)).collect());
             for ((_, slot, order), curves) in manipulators.iter().zip(&mut channels) {
-                let value = lanes.values[*slot].lane(lane);
-                let mut angles = order.from_quat(value.rotation);
-                if let Some(previous) = curves.values.last() {
-                    let near = DVec3::new(previous[3], previous[4], previous[5]) * (PI / 180.0);
-                    angles = DVec3::new(
-                        unwrap_near(angles.x, near.x),
-                        unwrap_near(angles.y, near.y),
-                        unwrap_near(angles.z, near.z),
-                    );
-                }
-                let t = value.translation;
-                let r = angles * (180.0 / PI);
-                curves.values.push([t.x, t.y, t.z, r.x, r.y, r.z]);
+                push_channels(curves, *order, lanes.values[*slot].lane(lane));
             }
             progress(first + lane + 1);
         }
     }
     Bake { fps: timeline.fps, frames, sample_interval: interval.max(1), sampled, joints, channels }
+}
+
+/// Appends a manipulator value as translation and Euler degrees, unwrapped near the last.
+fn push_channels(curves: &mut ChannelCurves, order: EulerOrder, value: ManipulatorValue) {
+    let mut angles = order.from_quat(value.rotation);
+    if let Some(previous) = curves.values.last() {
+        let near = DVec3::new(previous[3], previous[4], previous[5]) * (PI / 180.0);
+        angles = DVec3::new(
+            unwrap_near(angles.x, near.x),
+            unwrap_near(angles.y, near.y),
+            unwrap_near(angles.z, near.z),
+        );
+    }
+    let t = value.translation;
+    let r = angles * (180.0 / PI);
+    curves.values.push([t.x, t.y, t.z, r.x, r.y, r.z]);
 }
 
 impl Bake {

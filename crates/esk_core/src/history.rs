@@ -5,6 +5,7 @@
 
 use glam::DVec3;
 
+use crate::banks::BankSwitch;
 use crate::bindings::{BindingError, BindingTable};
 use crate::character::Character;
 use crate::keys::{ControllerKey, KeyCurve, KeyError, keys_from_path};
@@ -15,7 +16,8 @@ use crate::performance::{
 };
 use crate::project::Project;
 use crate::setup::{
-    Marker, MarkerAdded, MarkerOutputs, SetId, SetOptions, Setup, SetupError, SpatialSet,
+    Bank, BankId, Marker, MarkerAdded, MarkerOutputs, SetId, SetOptions, Setup, SetupError,
+    SpatialSet,
 };
 
 /// One edit of a project.
@@ -41,6 +43,8 @@ pub enum Command {
     },
     /// Adds an individual set: a controller blending poses of `manipulators`.
     SetAddIndividual {
+        /// The bank it goes in.
+        bank: BankId,
         /// The controller's name, unique in the setup.
         name: String,
         /// The manipulators the set's markers pose.
@@ -48,7 +52,8 @@ pub enum Command {
         /// The controller's position in the set's frame.
         controller: DVec3,
     },
-    /// Adds a synchronizing set: a controller whose markers place its children's controllers.
+    /// Adds a synchronizing set, in its children's bank: a controller whose markers place
+    /// its children's controllers.
     SetAddSynchronizing {
         /// The controller's name, unique in the setup.
         name: String,
@@ -247,6 +252,29 @@ pub enum Command {
     Timeline(Timeline),
     /// Replaces the binding table (checked against the setup).
     Bindings(BindingTable),
+    /// Adds an empty bank (a motion category).
+    BankAdd {
+        /// Its name, unique in the setup.
+        name: String,
+    },
+    /// Renames a bank.
+    BankRename {
+        /// The bank.
+        bank: BankId,
+        /// The new name, unique in the setup.
+        name: String,
+    },
+    /// Deletes a bank without sets that no switch plays (a setup keeps one).
+    BankRemove(BankId),
+    /// Moves a top set and its hierarchy to another bank.
+    SetBank {
+        /// The top set.
+        set: SetId,
+        /// The bank it goes to.
+        bank: BankId,
+    },
+    /// Replaces the bank lane: every edit of a switch (add, move, retarget, delete, blend).
+    BankSwitches(Vec<BankSwitch>),
     /// Several edits as one undo step; all or nothing.
     Batch(Vec<Command>),
     /// Puts entries back as they were (the inverse of creations and deletions).
@@ -259,7 +287,9 @@ pub struct Snapshot {
     sets: Vec<(SetId, Option<SpatialSet>)>,
     manipulators: Vec<(ManipulatorId, Option<Manipulator>)>,
     layers: Vec<(LayerId, Option<(usize, Layer)>)>,
-    setup_counters: (u32, u32),
+    /// Every bank (few and small), so adding or removing one comes back exactly.
+    banks: std::collections::BTreeMap<BankId, Bank>,
+    setup_counters: [u32; 3],
     layer_counter: u32,
     /// The whole binding table (small), so removing a set can drop its rows and get them back.
     bindings: BindingTable,
@@ -287,6 +317,7 @@ impl Snapshot {
                     (*id, entry)
                 })
                 .collect(),
+            banks: project.setup.banks_snapshot(),
             setup_counters: project.setup.counters(),
             layer_counter: project.performance.next_layer_counter(),
             bindings: project.bindings.clone(),
@@ -308,6 +339,7 @@ impl Snapshot {
         for (id, m) in self.manipulators {
             project.setup.restore_manipulator(id, m);
         }
+        project.setup.restore_banks(self.banks);
         project.setup.restore_counters(self.setup_counters);
         for (id, layer) in self.layers {
             project.performance.layer_restore(id, layer);
@@ -412,6 +444,11 @@ impl Command {
             Command::KeyRemove { .. } => "Delete key",
             Command::Timeline(_) => "Change timeline",
             Command::Bindings(_) => "Change bindings",
+            Command::BankAdd { name } => return format!("Add bank {name}"),
+            Command::BankRename { .. } => "Rename bank",
+            Command::BankRemove(_) => "Delete bank",
+            Command::SetBank { .. } => "Move set to bank",
+            Command::BankSwitches(_) => "Edit bank switches",
             Command::Batch(commands) => {
                 return match commands.first() {
                     Some(first) if commands.len() == 1 => first.label(),
@@ -447,6 +484,7 @@ impl Command {
                 | KeyRemove { .. }
                 | Timeline(_)
                 | Bindings(_)
+                | BankSwitches(_)
         )
     }
 
@@ -476,8 +514,8 @@ impl Command {
             Command::IkAxes { manipulator, axes } => {
                 Command::IkAxes { manipulator, axes: setup.ik_set_axes(manipulator, axes)? }
             }
-            Command::SetAddIndividual { name, manipulators, controller } => {
-                let kind = NewSet::Individual(manipulators);
+            Command::SetAddIndividual { bank, name, manipulators, controller } => {
+                let kind = NewSet::Individual(bank, manipulators);
                 set_add(project, character, &name, kind, controller)?
             }
             Command::SetAddSynchronizing { name, children, controller } => {
@@ -573,6 +611,23 @@ impl Command {
                 table.validate(&project.setup, &project.performance)?;
                 Command::Bindings(std::mem::replace(&mut project.bindings, table))
             }
+            Command::BankAdd { name } => {
+                let before = Snapshot::take(project, &[], &[], &[]);
+                project.setup.bank_add(&name)?;
+                Command::Restore(Box::new(before))
+            }
+            Command::BankRename { bank, name } => {
+                Command::BankRename { bank, name: setup.bank_rename(bank, &name)? }
+            }
+            Command::BankRemove(bank) => bank_remove(project, bank)?,
+            Command::SetBank { set, bank } => {
+                let old = setup.set_move_to_bank(&character.skeleton, set, bank)?;
+                Command::SetBank { set, bank: old }
+            }
+            Command::BankSwitches(lane) => {
+                let known = |b: BankId| project.setup.bank(b).is_ok();
+                Command::BankSwitches(project.performance.bank_switches_set(lane, known)?)
+            }
             Command::Batch(commands) => return apply_batch(commands, project, character),
             Command::Restore(snapshot) => Command::Restore(Box::new(snapshot.restore(project))),
         };
@@ -596,7 +651,7 @@ fn manipulator_add(
 
 /// What a new set holds.
 enum NewSet {
-    Individual(Vec<ManipulatorId>),
+    Individual(BankId, Vec<ManipulatorId>),
     Synchronizing(Vec<SetId>),
 }
 
@@ -610,10 +665,24 @@ fn set_add(
     let mut before = Snapshot::take(project, &[], &[], &[]);
     let setup = &mut project.setup;
     let id = match kind {
-        NewSet::Individual(m) => setup.set_add_individual(character, name, m, controller)?,
+        NewSet::Individual(bank, m) => {
+            setup.set_add_individual_in(character, bank, name, m, controller)?
+        }
         NewSet::Synchronizing(c) => setup.set_add_synchronizing(character, name, c, controller)?,
     };
     before.sets.push((id, None));
+    Ok(Command::Restore(Box::new(before)))
+}
+
+/// A bank deleted: refused while a switch of the lane plays it.
+fn bank_remove(project: &mut Project, bank: BankId) -> Result<Command, CommandError> {
+    let name = project.setup.bank(bank)?.name.clone();
+    if project.performance.bank_switches().iter().any(|s| s.bank == bank) {
+        let why = "switches in the bank lane play it; delete them first";
+        return Err(SetupError::BankInUse(name, why).into());
+    }
+    let before = Snapshot::take(project, &[], &[], &[]);
+    project.setup.bank_remove(bank)?;
     Ok(Command::Restore(Box::new(before)))
 }
 

@@ -40,8 +40,11 @@ impl Decay {
     pub fn new(x0: f64, v0: f64, half_life_s: f64) -> Self {
         let omega = omega(half_life_s);
         let toward = -omega * x0;
+        if !(toward.is_finite() && v0.is_finite()) {
+            // A cut (ω infinite) or a value that is not a number: nothing to carry.
+            return Self { x0, v0: 0.0, omega };
+        }
         let v0 = if x0 >= 0.0 { v0.clamp(toward, 0.0) } else { v0.clamp(0.0, toward) };
-        let v0 = if v0.is_finite() { v0 } else { 0.0 };
         Self { x0, v0, omega }
     }
 

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod bake;
+pub mod banks;
 pub mod bindings;
 pub mod camera;
 mod character;
@@ -45,6 +46,6 @@ pub use recorder::{Pass, Recorder, Take, TakeSettings, WeightTake};
 pub use rotation::RotationMode;
 pub use session::{BindingsPass, PassSettings, Session, SessionError};
 pub use setup::{
-    Frame, Marker, MarkerAdded, MarkerOutputs, MarkerRegion, SetId, SetKind, SetOptions, Setup,
-    SetupError, SpatialSet,
+    Bank, BankId, FIRST_BANK_NAME, Frame, Marker, MarkerAdded, MarkerOutputs, MarkerRegion, SetId,
+    SetKind, SetOptions, Setup, SetupError, SpatialSet,
 };

@@ -7,7 +7,9 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use crate::evaluator::Evaluator;
+use crate::banks::{BankLaneError, BankSwitch, check_lane};
+use crate::evaluator::{EvalBuffers, Evaluator};
+use crate::inertialize::Inertialization;
 use crate::keys::{ControllerKey, KeyCurve, KeyError};
 use crate::setup::SetId;
 
@@ -454,6 +456,9 @@ pub enum LayerError {
     /// Removing the last key of a keyed layer.
     #[error("a keyed curve keeps at least one key")]
     LastKey,
+    /// The bank lane cannot be played.
+    #[error(transparent)]
+    BankLane(#[from] BankLaneError),
 }
 
 /// A refused key edit: the layer, or the key within it.
@@ -476,20 +481,38 @@ pub struct LayerEntry {
     pub layer: Layer,
 }
 
-/// Every layer of every controller, in stacking order (bottom first), and the clock.
+/// Every layer of every controller, in stacking order (bottom first), the bank lane and the
+/// clock. Each bank's layers are its controllers' layers; they play while it does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Performance {
     /// Frame rate, length and loop range.
     pub timeline: Timeline,
     layers: Vec<LayerEntry>,
     next_layer: u32,
+    bank_switches: Vec<BankSwitch>,
 }
 
 impl Performance {
     /// An empty performance on `timeline`.
     pub fn new(timeline: Timeline) -> Result<Self, LayerError> {
         timeline.check()?;
-        Ok(Self { timeline, layers: Vec::new(), next_layer: 0 })
+        Ok(Self { timeline, layers: Vec::new(), next_layer: 0, bank_switches: Vec::new() })
+    }
+
+    /// The bank lane: switches in strictly increasing frames.
+    pub fn bank_switches(&self) -> &[BankSwitch] {
+        &self.bank_switches
+    }
+
+    /// Replaces the bank lane after checking it (every bank one `known` accepts); returns the
+    /// old lane. Each timeline edit of a switch (move, retarget, delete, blend) is one of these.
+    pub fn bank_switches_set(
+        &mut self,
+        lane: Vec<BankSwitch>,
+        known: impl Fn(crate::BankId) -> bool,
+    ) -> Result<Vec<BankSwitch>, LayerError> {
+        check_lane(&lane, known)?;
+        Ok(std::mem::replace(&mut self.bank_switches, lane))
     }
 
     /// All layers, bottom first.
@@ -687,9 +710,11 @@ impl Performance {
         self.next_layer
     }
 
-    /// Checks every layer and the timeline (after loading a file).
+    /// Checks every layer, the timeline and the bank lane's order and values (after loading
+    /// a file; its banks are checked against the setup by [`crate::Project::validate`]).
     pub fn validate(&self) -> Result<(), (Option<LayerId>, LayerError)> {
         self.timeline.check().map_err(|e| (None, e))?;
+        check_lane(&self.bank_switches, |_| true).map_err(|e| (None, e.into()))?;
         for (index, LayerEntry { id, layer }) in self.layers.iter().enumerate() {
             layer.validate().map_err(|e| (Some(*id), e))?;
             if id.0 >= self.next_layer {
@@ -764,13 +789,29 @@ impl PlaybackLayer {
     }
 }
 
-/// A performance compiled against an evaluator: fills its input per scene frame without
-/// allocating.
+/// A performance compiled against an evaluator: fills its input per scene frame and
+/// evaluates the bank playing there, inertializing across its switches, without allocating.
 #[derive(Debug, Clone)]
 pub struct Playback {
     rest: Vec<DVec3>,
     layers: Vec<PlaybackLayer>,
+    switches: Vec<PlaybackSwitch>,
+    fps: f64,
 }
+
+/// A bank switch prepared for playback: the bank index and the offsets at the switch.
+#[derive(Debug, Clone)]
+struct PlaybackSwitch {
+    frame: f64,
+    bank: usize,
+    offsets: Inertialization,
+    /// Seconds after the switch from which the offsets are below 1e-12 of their start.
+    settled_s: f64,
+}
+
+/// Half-lives after which a switch's offset is negligible: `(1 + ωt)·e^(−ωt)` < 1e-13 for
+/// ωt ≥ 1.68 × 20.
+const SETTLED_HALF_LIVES: f64 = 20.0;
 
 impl Playback {
     /// Prepares every playing layer (mute and solo applied, smoothing run once). Layers of
@@ -787,7 +828,98 @@ impl Playback {
                 Some(prepare(layer, slot, !evaluator.is_top(slot), fps))
             })
             .collect();
-        Self { rest: evaluator.rest_input(), layers }
+        let mut playback = Self { rest: evaluator.rest_input(), layers, switches: Vec::new(), fps };
+        playback.prepare_switches(performance.bank_switches(), evaluator);
+        playback
+    }
+
+    /// Each switch's offsets: the output so far (earlier switches' offsets included) minus the
+    /// new bank's values, at the switch frame and one frame before for the velocity. Switches
+    /// to a bank the evaluator does not know are skipped.
+    fn prepare_switches(&mut self, lane: &[BankSwitch], evaluator: &Evaluator) {
+        let dt_s = 1.0 / self.fps;
+        let mut input = evaluator.rest_input();
+        let mut buffers = evaluator.buffers();
+        let mut values = |playback: &Self, frame: f64, bank: Option<usize>| {
+            playback.input_at(frame, &mut input);
+            match bank {
+                Some(bank) => evaluator.evaluate_values(bank, &input, &mut buffers),
+                None => playback.evaluate_values(evaluator, frame, &input, &mut buffers),
+            }
+            buffers.values.clone()
+        };
+        for switch in lane {
+            let Some(bank) = evaluator.bank_index(switch.bank) else { continue };
+            let (now, before) = (switch.frame, switch.frame - 1.0);
+            let old = [values(self, now, None), values(self, before, None)];
+            let new = [values(self, now, Some(bank)), values(self, before, Some(bank))];
+            let offsets = Inertialization::begin(
+                [&old[0], &old[1]],
+                [&new[0], &new[1]],
+                dt_s,
+                switch.half_life_s,
+            );
+            let settled_s = SETTLED_HALF_LIVES * switch.half_life_s;
+            self.switches.push(PlaybackSwitch { frame: now, bank, offsets, settled_s });
+        }
+    }
+
+    /// The bank index playing at `frame`: the last switch's at or before it, else the first.
+    pub fn bank_at(&self, frame: f64) -> usize {
+        self.switch_at(frame).map_or(0, |s| s.bank)
+    }
+
+    fn switch_at(&self, frame: f64) -> Option<&PlaybackSwitch> {
+        let index = self.switches.partition_point(|s| s.frame <= frame).checked_sub(1)?;
+        Some(&self.switches[index])
+    }
+
+    /// Evaluates scene frame `frame`: its input ([`Self::input_at`]) through the bank playing
+    /// there, with the last switch's offsets, then the rig. Allocates nothing.
+    pub fn evaluate(
+        &self,
+        evaluator: &Evaluator,
+        frame: f64,
+        input: &mut [DVec3],
+        buffers: &mut EvalBuffers,
+    ) {
+        self.input_at(frame, input);
+        self.evaluate_input(evaluator, frame, input, buffers);
+    }
+
+    /// [`Self::evaluate`] from an input the caller filled (and may have changed: a live drag).
+    pub fn evaluate_input(
+        &self,
+        evaluator: &Evaluator,
+        frame: f64,
+        input: &[DVec3],
+        buffers: &mut EvalBuffers,
+    ) {
+        self.evaluate_values(evaluator, frame, input, buffers);
+        evaluator.pose_from_values(buffers);
+    }
+
+    /// The manipulator values of [`Self::evaluate_input`], before the rig solve.
+    pub fn evaluate_values(
+        &self,
+        evaluator: &Evaluator,
+        frame: f64,
+        input: &[DVec3],
+        buffers: &mut EvalBuffers,
+    ) {
+        let switch = self.switch_at(frame);
+        evaluator.evaluate_values(switch.map_or(0, |s| s.bank), input, buffers);
+        if let Some(switch) = switch {
+            let t = (frame - switch.frame) / self.fps;
+            if t < switch.settled_s {
+                switch.offsets.apply(t, &mut buffers.values);
+            }
+        }
+    }
+
+    /// Whether the performance switches banks (a bake then evaluates frame by frame).
+    pub fn has_switches(&self) -> bool {
+        !self.switches.is_empty()
     }
 
     /// The evaluator input at scene frame `frame`: top controllers absolute, driven

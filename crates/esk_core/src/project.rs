@@ -101,6 +101,8 @@ impl Project {
                 return Err(ProjectError::LayerTarget { layer: id.0, set: layer.controller.0 });
             }
         }
+        crate::banks::check_lane(self.performance.bank_switches(), |b| self.setup.bank(b).is_ok())
+            .map_err(|e| ProjectError::Layer { layer: None, error: e.into() })?;
         self.bindings.validate(&self.setup, &self.performance)?;
         Ok(())
     }

@@ -205,10 +205,10 @@ impl Session {
         Ok(())
     }
 
-    /// Evaluates the performance at scene frame `frame`.
+    /// Evaluates the performance at scene frame `frame`: the bank playing there, blended
+    /// out of the last switch.
     pub fn evaluate_at(&mut self, frame: f64) -> &EvalBuffers {
-        self.playback.input_at(frame, &mut self.input);
-        self.evaluator.evaluate(&self.input, &mut self.buffers);
+        self.playback.evaluate(&self.evaluator, frame, &mut self.input, &mut self.buffers);
         &self.buffers
     }
 
@@ -221,7 +221,7 @@ impl Session {
                 self.input[slot] = *position;
             }
         }
-        self.evaluator.evaluate(&self.input, &mut self.buffers);
+        self.playback.evaluate_input(&self.evaluator, frame, &self.input, &mut self.buffers);
         &self.buffers
     }
 
@@ -243,7 +243,8 @@ impl Session {
                 None => {}
             }
         }
-        self.evaluator.evaluate(&self.input, &mut self.buffers);
+        let (playback, evaluator) = (&self.playback, &self.evaluator);
+        playback.evaluate_values(evaluator, frame, &self.input, &mut self.buffers);
         if driven {
             // A driven controller is its parent's output plus its input; the parent does not
             // depend on the child, so one more pass with the difference holds it exactly.
@@ -255,24 +256,21 @@ impl Session {
                     self.input[slot] = position - from_parent;
                 }
             }
-            self.evaluator.evaluate(&self.input, &mut self.buffers);
+            playback.evaluate_values(evaluator, frame, &self.input, &mut self.buffers);
         }
-        if !held_values.is_empty() {
-            for (manipulator, value) in held_values {
-                if let Some(slot) = self.evaluator.manipulator_slot(*manipulator) {
-                    self.buffers.values[slot] = *value;
-                }
+        for (manipulator, value) in held_values {
+            if let Some(slot) = self.evaluator.manipulator_slot(*manipulator) {
+                self.buffers.values[slot] = *value;
             }
-            self.evaluator.pose_from_values(&mut self.buffers);
         }
+        self.evaluator.pose_from_values(&mut self.buffers);
         &self.buffers
     }
 
     /// Evaluates scene frame `frame` into caller-owned buffers (from [`Evaluator::buffers`] and
     /// [`Evaluator::rest_input`]), leaving the session's own state alone: ghosts, previews.
     pub fn evaluate_into(&self, frame: f64, input: &mut [DVec3], buffers: &mut EvalBuffers) {
-        self.playback.input_at(frame, input);
-        self.evaluator.evaluate(input, buffers);
+        self.playback.evaluate(&self.evaluator, frame, input, buffers);
     }
 
     /// The evaluated state of the last [`Session::evaluate_at`].
@@ -342,8 +340,7 @@ impl Session {
         let (playback, evaluator) = (&self.playback, &self.evaluator);
         let (input, buffers) = (&mut self.input, &mut self.buffers);
         let sample = self.recorder.pointer(wall_s, world, |frame| {
-            playback.input_at(frame, input);
-            evaluator.evaluate(input, buffers);
+            evaluate_for(playback, evaluator, frame, &[slot], input, buffers);
             evaluator.world_from_frame(slot, &buffers.model_from_joint)
         })?;
         Ok(sample)
@@ -427,8 +424,7 @@ impl Session {
         let (playback, evaluator) = (&self.playback, &self.evaluator);
         let (input, buffers) = (&mut self.input, &mut self.buffers);
         let samples = self.recorder.sample(wall_s, |frame, locals, factors| {
-            playback.input_at(frame, input);
-            evaluator.evaluate(input, buffers);
+            evaluate_for(playback, evaluator, frame, &slots, input, buffers);
             for ((local, set), slot) in locals.iter_mut().zip(&sets).zip(&slots) {
                 if drive.moved(*set) {
                     let world_from_frame =
@@ -499,5 +495,25 @@ impl Session {
             self.execute(Command::Batch(commands))?;
         }
         Ok((first..first + count).map(LayerId).collect())
+    }
+}
+
+/// Evaluates scene frame `frame` for recording the sets in `slots`: as the lane plays there,
+/// or, when the first of them belongs to another bank, that bank (a controller's frame is
+/// its own bank's pose).
+fn evaluate_for(
+    playback: &Playback,
+    evaluator: &Evaluator,
+    frame: f64,
+    slots: &[usize],
+    input: &mut [DVec3],
+    buffers: &mut EvalBuffers,
+) {
+    match slots.first().map(|&slot| evaluator.bank_of(slot)) {
+        Some(bank) if bank != playback.bank_at(frame) => {
+            playback.input_at(frame, input);
+            evaluator.evaluate_bank(bank, input, buffers);
+        }
+        _ => playback.evaluate(evaluator, frame, input, buffers),
     }
 }

@@ -19,6 +19,19 @@ use crate::rotation::RotationMode;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct SetId(pub u32);
 
+/// Identifies a bank (one motion category: idle, walk, run…) within a setup; stable across
+/// edits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct BankId(pub u32);
+
+/// A motion category: a full hierarchy of sets over the manipulators every bank shares. Only
+/// one bank plays at a time; a manipulator no set of it drives holds its rest value there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Bank {
+    /// Display name, unique in the setup ("walk").
+    pub name: String,
+}
+
 /// What a set's markers drive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum SetKind {
@@ -83,6 +96,9 @@ pub struct SpatialSet {
     pub options: SetOptions,
     /// The controller's resting position in the set's frame.
     pub controller: DVec3,
+    /// The bank (motion category) the set belongs to; a synchronizing set and its children
+    /// share one.
+    pub bank: BankId,
 }
 
 /// The space a set's controller and markers live in (DESIGN §4).
@@ -185,6 +201,28 @@ pub enum SetupError {
     /// Manipulators belong to individual sets; a synchronizing set drives controllers.
     #[error("set {0:?} synchronizes other sets' controllers; manipulators go in individual sets")]
     NotIndividual(String),
+    /// No bank has this id.
+    #[error("no bank {0:?}")]
+    UnknownBank(BankId),
+    /// A bank name already taken, or empty.
+    #[error("a bank is already called {0:?} (bank names are unique and not empty)")]
+    BankName(String),
+    /// A bank that still holds sets, or the last bank.
+    #[error("bank {0:?} cannot be removed: {1}")]
+    BankInUse(String, &'static str),
+    /// A synchronizing set and its children in different banks.
+    #[error(
+        "set {child:?} is in another bank than its synchronizing set {set:?}; a hierarchy lives in one bank"
+    )]
+    BankMismatch {
+        /// The synchronizing set.
+        set: String,
+        /// The child in another bank.
+        child: String,
+    },
+    /// Moving a set that a synchronizing set drives (move the top of its hierarchy).
+    #[error("set {0:?} is driven by {1:?}: move the top of its hierarchy to another bank")]
+    NotTop(String, String),
     /// A manipulator that is not in the set.
     #[error("manipulator {manipulator:?} is not in set {set:?}")]
     NotInSet {
@@ -195,13 +233,32 @@ pub enum SetupError {
     },
 }
 
-/// The editable setup: manipulators and sets with stable ids.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+/// The editable setup: manipulators, sets and banks with stable ids.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Setup {
     manipulators: BTreeMap<ManipulatorId, Manipulator>,
     sets: BTreeMap<SetId, SpatialSet>,
+    banks: BTreeMap<BankId, Bank>,
     next_manipulator: u32,
     next_set: u32,
+    next_bank: u32,
+}
+
+/// The name of the one bank a new setup (or one from before banks) has.
+pub const FIRST_BANK_NAME: &str = "main";
+
+impl Default for Setup {
+    /// An empty setup with one bank, [`FIRST_BANK_NAME`].
+    fn default() -> Self {
+        Self {
+            manipulators: BTreeMap::new(),
+            sets: BTreeMap::new(),
+            banks: BTreeMap::from([(BankId(0), Bank { name: FIRST_BANK_NAME.to_owned() })]),
+            next_manipulator: 0,
+            next_set: 0,
+            next_bank: 1,
+        }
+    }
 }
 
 /// What `marker_add` did.
@@ -228,6 +285,126 @@ impl Setup {
     /// All sets, by id.
     pub fn sets(&self) -> impl Iterator<Item = (SetId, &SpatialSet)> {
         self.sets.iter().map(|(id, s)| (*id, s))
+    }
+
+    /// All banks, by id (the order number keys pick them in).
+    pub fn banks(&self) -> impl Iterator<Item = (BankId, &Bank)> {
+        self.banks.iter().map(|(id, b)| (*id, b))
+    }
+
+    /// One bank.
+    pub fn bank(&self, id: BankId) -> Result<&Bank, SetupError> {
+        self.banks.get(&id).ok_or(SetupError::UnknownBank(id))
+    }
+
+    /// The first bank by id: where sets go when no bank is named.
+    pub fn first_bank(&self) -> BankId {
+        *self.banks.keys().next().expect("a setup always has a bank")
+    }
+
+    /// The bank called `name`.
+    pub fn bank_by_name(&self, name: &str) -> Option<BankId> {
+        self.banks.iter().find(|(_, b)| b.name == name).map(|(id, _)| *id)
+    }
+
+    /// The sets of one bank, by id.
+    pub fn sets_in(&self, bank: BankId) -> impl Iterator<Item = (SetId, &SpatialSet)> {
+        self.sets().filter(move |(_, s)| s.bank == bank)
+    }
+
+    /// Adds an empty bank.
+    pub fn bank_add(&mut self, name: &str) -> Result<BankId, SetupError> {
+        self.check_bank_name(name)?;
+        let id = BankId(self.next_bank);
+        self.banks.insert(id, Bank { name: name.to_owned() });
+        self.next_bank += 1;
+        Ok(id)
+    }
+
+    /// Renames a bank; returns the old name.
+    pub fn bank_rename(&mut self, id: BankId, name: &str) -> Result<String, SetupError> {
+        self.bank(id)?;
+        if self.banks[&id].name != name {
+            self.check_bank_name(name)?;
+        }
+        let bank = self.banks.get_mut(&id).expect("checked above");
+        Ok(std::mem::replace(&mut bank.name, name.to_owned()))
+    }
+
+    /// Removes an empty bank that is not the last one.
+    pub fn bank_remove(&mut self, id: BankId) -> Result<Bank, SetupError> {
+        let name = self.bank(id)?.name.clone();
+        if self.sets.values().any(|s| s.bank == id) {
+            return Err(SetupError::BankInUse(name, "it holds sets; move or delete them first"));
+        }
+        if self.banks.len() == 1 {
+            return Err(SetupError::BankInUse(name, "a setup keeps at least one bank"));
+        }
+        Ok(self.banks.remove(&id).expect("checked above"))
+    }
+
+    fn check_bank_name(&self, name: &str) -> Result<(), SetupError> {
+        if name.trim().is_empty() || self.banks.values().any(|b| b.name == name) {
+            return Err(SetupError::BankName(name.to_owned()));
+        }
+        Ok(())
+    }
+
+    /// Moves a top set and every set below it to `bank`; returns the bank it was in. Refused
+    /// if a manipulator of the hierarchy is already driven by a set of `bank`, or the move
+    /// makes a cycle there.
+    pub fn set_move_to_bank(
+        &mut self,
+        skeleton: &Skeleton,
+        id: SetId,
+        bank: BankId,
+    ) -> Result<BankId, SetupError> {
+        let set = self.set(id)?;
+        let old = set.bank;
+        if let Some(parent) = self.parent(id) {
+            return Err(SetupError::NotTop(set.name.clone(), self.sets[&parent].name.clone()));
+        }
+        self.bank(bank)?;
+        let tree = self.hierarchy(id);
+        for &member in &tree {
+            if let SetKind::Individual { manipulators } = &self.sets[&member].kind {
+                for &m in manipulators {
+                    if let Some(owner) = self.set_of_manipulator(bank, m) {
+                        let name = self.manipulator(m)?.name.clone();
+                        return Err(SetupError::ManipulatorInUse(
+                            name,
+                            self.sets[&owner].name.clone(),
+                        ));
+                    }
+                }
+            }
+        }
+        let assign = |setup: &mut Self, to: BankId| {
+            for member in &tree {
+                setup.sets.get_mut(member).expect("listed").bank = to;
+            }
+        };
+        assign(self, bank);
+        if let Err(e) = self.evaluation_order(skeleton) {
+            assign(self, old);
+            return Err(e);
+        }
+        Ok(old)
+    }
+
+    /// `id` and every set below it, parents before children.
+    pub fn hierarchy(&self, id: SetId) -> Vec<SetId> {
+        let mut tree = vec![id];
+        let mut next = 0;
+        while next < tree.len() {
+            if let Some(SpatialSet { kind: SetKind::Synchronizing { children }, .. }) =
+                self.sets.get(&tree[next])
+            {
+                tree.extend(children.iter().copied());
+            }
+            next += 1;
+        }
+        tree
     }
 
     /// One manipulator.
@@ -293,7 +470,7 @@ impl Setup {
                 handle.name.clone(),
             ));
         }
-        if let Some(set) = self.set_of_manipulator(id) {
+        if let Some(&set) = self.sets_of_manipulator(id).first() {
             return Err(SetupError::ManipulatorInUse(
                 manipulator.name.clone(),
                 self.sets[&set].name.clone(),
@@ -332,14 +509,23 @@ impl Setup {
         }
     }
 
-    /// The individual set that drives `manipulator`, if any.
-    pub fn set_of_manipulator(&self, manipulator: ManipulatorId) -> Option<SetId> {
-        self.sets.iter().find_map(|(id, s)| match &s.kind {
-            SetKind::Individual { manipulators } if manipulators.contains(&manipulator) => {
-                Some(*id)
-            }
+    /// The individual set of `bank` that drives `manipulator`, if any (each bank drives a
+    /// manipulator from at most one set).
+    pub fn set_of_manipulator(&self, bank: BankId, manipulator: ManipulatorId) -> Option<SetId> {
+        self.sets_in(bank).find_map(|(id, s)| match &s.kind {
+            SetKind::Individual { manipulators } if manipulators.contains(&manipulator) => Some(id),
             _ => None,
         })
+    }
+
+    /// Every individual set that drives `manipulator`, one per bank at most.
+    pub fn sets_of_manipulator(&self, manipulator: ManipulatorId) -> Vec<SetId> {
+        self.sets()
+            .filter(|(_, s)| {
+                matches!(&s.kind, SetKind::Individual { manipulators } if manipulators.contains(&manipulator))
+            })
+            .map(|(id, _)| id)
+            .collect()
     }
 
     /// The synchronizing set that drives `set`'s controller, if any.
@@ -355,8 +541,8 @@ impl Setup {
         self.parent(set).is_none()
     }
 
-    /// Creates an individual set over `manipulators` with its controller at `controller`
-    /// (set frame).
+    /// Creates an individual set over `manipulators` in the first bank with its controller at
+    /// `controller` (set frame).
     pub fn set_add_individual(
         &mut self,
         character: &Character,
@@ -364,12 +550,27 @@ impl Setup {
         manipulators: Vec<ManipulatorId>,
         controller: DVec3,
     ) -> Result<SetId, SetupError> {
+        let bank = self.first_bank();
+        self.set_add_individual_in(character, bank, name, manipulators, controller)
+    }
+
+    /// Creates an individual set in `bank` over `manipulators` (none driven by another set of
+    /// that bank) with its controller at `controller` (set frame).
+    pub fn set_add_individual_in(
+        &mut self,
+        character: &Character,
+        bank: BankId,
+        name: &str,
+        manipulators: Vec<ManipulatorId>,
+        controller: DVec3,
+    ) -> Result<SetId, SetupError> {
+        self.bank(bank)?;
         if manipulators.is_empty() {
             return Err(SetupError::EmptySet);
         }
         for &m in &manipulators {
             let manipulator = self.manipulator(m)?;
-            if let Some(set) = self.set_of_manipulator(m) {
+            if let Some(set) = self.set_of_manipulator(bank, m) {
                 return Err(SetupError::ManipulatorInUse(
                     manipulator.name.clone(),
                     self.sets[&set].name.clone(),
@@ -377,10 +578,10 @@ impl Setup {
             }
         }
         let kind = SetKind::Individual { manipulators };
-        self.insert_checked(character, name, kind, controller)
+        self.insert_checked(character, bank, name, kind, controller)
     }
 
-    /// Creates a synchronizing set over the controllers of `children`.
+    /// Creates a synchronizing set over the controllers of `children`, in their bank.
     pub fn set_add_synchronizing(
         &mut self,
         character: &Character,
@@ -388,9 +589,10 @@ impl Setup {
         children: Vec<SetId>,
         controller: DVec3,
     ) -> Result<SetId, SetupError> {
-        if children.is_empty() {
+        let Some(&first) = children.first() else {
             return Err(SetupError::EmptySet);
-        }
+        };
+        let bank = self.set(first)?.bank;
         for &child in &children {
             let set = self.set(child)?;
             if let Some(parent) = self.parent(child) {
@@ -399,14 +601,21 @@ impl Setup {
                     self.sets[&parent].name.clone(),
                 ));
             }
+            if set.bank != bank {
+                return Err(SetupError::BankMismatch {
+                    set: name.to_owned(),
+                    child: set.name.clone(),
+                });
+            }
         }
         let kind = SetKind::Synchronizing { children };
-        self.insert_checked(character, name, kind, controller)
+        self.insert_checked(character, bank, name, kind, controller)
     }
 
     fn insert_checked(
         &mut self,
         character: &Character,
+        bank: BankId,
         name: &str,
         kind: SetKind,
         controller: DVec3,
@@ -422,6 +631,7 @@ impl Setup {
             markers: Vec::new(),
             options: SetOptions::default(),
             controller,
+            bank,
         };
         self.sets.insert(id, set);
         if let Err(e) = self.evaluation_order(&character.skeleton) {
@@ -441,7 +651,7 @@ impl Setup {
         value: ManipulatorValue,
     ) -> Result<(), SetupError> {
         let name = self.manipulator(manipulator)?.name.clone();
-        if let Some(owner) = self.set_of_manipulator(manipulator) {
+        if let Some(owner) = self.set_of_manipulator(self.set(id)?.bank, manipulator) {
             return Err(SetupError::ManipulatorInUse(name, self.sets[&owner].name.clone()));
         }
         if !value.translation.is_finite() || !value.rotation.is_finite() {
@@ -677,7 +887,8 @@ impl Setup {
     }
 
     /// Sets in evaluation order: the tree edges (synchronizing → child) and the frame edges (a
-    /// set after every set that drives an ancestor-or-self of its frame joint), or the cycle.
+    /// set after every set of its bank that drives an ancestor-or-self of its frame joint), or
+    /// the cycle. Restricted to one bank, it is that bank's order.
     pub fn evaluation_order(&self, skeleton: &Skeleton) -> Result<Vec<SetId>, SetupError> {
         let ids: Vec<SetId> = self.sets.keys().copied().collect();
         let mut after: BTreeMap<SetId, BTreeSet<SetId>> =
@@ -689,7 +900,9 @@ impl Setup {
                 }
             }
             if let Frame::Joint(frame) = self.frame(skeleton, id)? {
-                for &other in &ids {
+                // Banks never evaluate together, so frame edges stay inside a bank.
+                let bank = self.sets[&id].bank;
+                for &other in ids.iter().filter(|o| self.sets[o].bank == bank) {
                     let drives_frame = self
                         .driven_joints(skeleton, other)?
                         .iter()
@@ -765,13 +978,22 @@ impl Setup {
 /// Undo support: entries put back exactly as they were, id counters included, so an undone
 /// document serialises byte-identically.
 impl Setup {
-    pub(crate) fn counters(&self) -> (u32, u32) {
-        (self.next_manipulator, self.next_set)
+    pub(crate) fn counters(&self) -> [u32; 3] {
+        [self.next_manipulator, self.next_set, self.next_bank]
     }
 
-    pub(crate) fn restore_counters(&mut self, (next_manipulator, next_set): (u32, u32)) {
+    pub(crate) fn restore_counters(&mut self, [next_manipulator, next_set, next_bank]: [u32; 3]) {
         self.next_manipulator = next_manipulator;
         self.next_set = next_set;
+        self.next_bank = next_bank;
+    }
+
+    pub(crate) fn banks_snapshot(&self) -> BTreeMap<BankId, Bank> {
+        self.banks.clone()
+    }
+
+    pub(crate) fn restore_banks(&mut self, banks: BTreeMap<BankId, Bank>) {
+        self.banks = banks;
     }
 
     pub(crate) fn restore_set(&mut self, id: SetId, set: Option<SpatialSet>) {
@@ -830,13 +1052,30 @@ impl Setup {
                 }
             }
         }
-        let mut owner: BTreeMap<ManipulatorId, SetId> = BTreeMap::new();
+        if self.banks.is_empty() {
+            return Err((
+                "banks".to_owned(),
+                SetupError::BankInUse(String::new(), "a setup keeps at least one bank"),
+            ));
+        }
+        let mut names = BTreeSet::new();
+        for (id, bank) in &self.banks {
+            let at = || format!("bank {} ({:?})", id.0, bank.name);
+            if id.0 >= self.next_bank {
+                return Err((at(), SetupError::UnknownBank(*id)));
+            }
+            if bank.name.trim().is_empty() || !names.insert(bank.name.as_str()) {
+                return Err((at(), SetupError::BankName(bank.name.clone())));
+            }
+        }
+        let mut owner: BTreeMap<(BankId, ManipulatorId), SetId> = BTreeMap::new();
         let mut parent: BTreeMap<SetId, SetId> = BTreeMap::new();
         for (id, set) in &self.sets {
             let at = || format!("set {} ({:?})", id.0, set.name);
             if id.0 >= self.next_set {
                 return Err((at(), SetupError::UnknownSet(*id)));
             }
+            self.bank(set.bank).map_err(|e| (at(), e))?;
             if !set.controller.is_finite() {
                 return Err((at(), SetupError::NonFinite { what: "the controller position" }));
             }
@@ -847,7 +1086,7 @@ impl Setup {
                     }
                     for m in manipulators {
                         let name = &self.manipulator(*m).map_err(|e| (at(), e))?.name;
-                        if let Some(other) = owner.insert(*m, *id) {
+                        if let Some(other) = owner.insert((set.bank, *m), *id) {
                             let other = self.sets[&other].name.clone();
                             return Err((at(), SetupError::ManipulatorInUse(name.clone(), other)));
                         }
@@ -861,6 +1100,15 @@ impl Setup {
                         let child_set = self.set(*child).map_err(|e| (at(), e))?;
                         if child == id {
                             return Err((at(), SetupError::SelfReference(set.name.clone())));
+                        }
+                        if child_set.bank != set.bank {
+                            return Err((
+                                at(),
+                                SetupError::BankMismatch {
+                                    set: set.name.clone(),
+                                    child: child_set.name.clone(),
+                                },
+                            ));
                         }
                         if let Some(other) = parent.insert(*child, *id) {
                             let other = self.sets[&other].name.clone();

@@ -54,6 +54,10 @@ pub struct EventScript {
     pub duration_s: Option<f64>,
     /// The device events, in time order.
     pub events: Vec<InputEvent>,
+    /// Bank switches put in the bank lane with the pass (`[frame, "bank"]` or
+    /// `{"frame", "bank", "half_life_s"}`).
+    #[serde(default)]
+    pub bank_switches: Vec<crate::switches::ScriptSwitch>,
 }
 
 /// A binding as a script writes it: the controller by name, the axis as a word.

@@ -13,6 +13,7 @@ mod gltf_write;
 mod motion;
 pub mod project;
 pub mod script;
+pub mod switches;
 
 pub use asf::{Amc, Asf, AsfBone, AsfError, AsfFileError, CGSPEED_TO_ASF, Dof};
 pub use bvh::{

@@ -25,7 +25,7 @@ pub const PROJECT_FORMAT: &str = "esk-project";
 /// - 2: layers as a list of `{"id", "layer"}` in stacking order, so layers can be reordered.
 /// - 3: a binding table (`"bindings"`): input sources driving controllers, and what each
 ///   controller does on release.
-pub const PROJECT_VERSION: u32 = 3;
+pub const PROJECT_VERSION: u32 = 4;
 /// How often a take in progress reaches the disk at the latest, in seconds of event time.
 pub const JOURNAL_FLUSH_INTERVAL_S: f64 = 0.5;
 
@@ -242,6 +242,7 @@ pub fn migrate(
         value = match version {
             1 => v1_to_v2(value)?,
             2 => v2_to_v3(value)?,
+            3 => v3_to_v4(value)?,
             v => return Err(MigrationError::NoStep(v)),
         };
         version += 1;
@@ -281,6 +282,35 @@ fn v2_to_v3(mut value: serde_json::Value) -> Result<serde_json::Value, Migration
     })?;
     object.insert("bindings".to_owned(), serde_json::json!({ "bindings": [], "release": [] }));
     value["version"] = serde_json::json!(3);
+    Ok(value)
+}
+
+/// v3 → v4: one bank, [`esk_core::FIRST_BANK_NAME`], holding every set; an empty bank lane.
+fn v3_to_v4(mut value: serde_json::Value) -> Result<serde_json::Value, MigrationError> {
+    let field = |field, problem| MigrationError::Field { version: 3, field, problem };
+    let setup = value
+        .get_mut("setup")
+        .and_then(serde_json::Value::as_object_mut)
+        .ok_or(field("setup", "is missing or not an object"))?;
+    let sets = setup
+        .get_mut("sets")
+        .and_then(serde_json::Value::as_object_mut)
+        .ok_or(field("setup.sets", "is missing or not an object"))?;
+    for set in sets.values_mut() {
+        let set = set.as_object_mut().ok_or(field("setup.sets", "holds a non-object"))?;
+        set.insert("bank".to_owned(), serde_json::json!(0));
+    }
+    setup.insert(
+        "banks".to_owned(),
+        serde_json::json!({ "0": { "name": esk_core::FIRST_BANK_NAME } }),
+    );
+    setup.insert("next_bank".to_owned(), serde_json::json!(1));
+    let performance = value
+        .get_mut("performance")
+        .and_then(serde_json::Value::as_object_mut)
+        .ok_or(field("performance", "is missing or not an object"))?;
+    performance.insert("bank_switches".to_owned(), serde_json::json!([]));
+    value["version"] = serde_json::json!(4);
     Ok(value)
 }
 

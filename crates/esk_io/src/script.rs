@@ -15,6 +15,10 @@ pub struct Script {
     pub camera: Camera,
     /// The takes, performed in order.
     pub takes: Vec<ScriptTake>,
+    /// Bank switches put in the bank lane with the takes (`[frame, "bank"]` or
+    /// `{"frame", "bank", "half_life_s"}`).
+    #[serde(default)]
+    pub bank_switches: Vec<crate::switches::ScriptSwitch>,
 }
 
 /// One take: which controller, how, and the pointer path.

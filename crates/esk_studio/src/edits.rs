@@ -132,6 +132,7 @@ impl Studio {
     /// An individual set over the free manipulators on the selected joints and the picked ones.
     pub(crate) fn set_from_selection(&mut self) {
         let setup = &self.session.project().setup;
+        let bank = self.selection.bank(setup);
         let on_selected = |m: &Manipulator| {
             let joint = match m.kind {
                 ManipulatorKind::Joint { joint, .. } => Some(joint),
@@ -142,7 +143,7 @@ impl Studio {
         };
         let free: Vec<ManipulatorId> = setup
             .manipulators()
-            .filter(|(id, m)| setup.set_of_manipulator(*id).is_none() && on_selected(m))
+            .filter(|(id, m)| setup.set_of_manipulator(bank, *id).is_none() && on_selected(m))
             .map(|(id, _)| id)
             .collect();
         self.selection.picked.extend(free);
@@ -376,8 +377,9 @@ impl Studio {
         let kind = SetKind::Individual { manipulators: manipulators.clone() };
         let controller = self.new_controller(&kind, centre + lift);
         let name = self.next_set_name(&self.panels.design.set_name);
-        if self.execute(Command::SetAddIndividual { name: name.clone(), manipulators, controller })
-        {
+        let bank = self.selection.bank(&self.session.project().setup);
+        let add = Command::SetAddIndividual { bank, name: name.clone(), manipulators, controller };
+        if self.execute(add) {
             self.selection.set = self.session.project().setup.set_by_name(&name);
             self.reframe_if_hidden();
             self.selection.picked.clear();

@@ -5,7 +5,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
-use esk_core::{LayerId, ManipulatorId, ManipulatorValue, SetId};
+use esk_core::{BankId, LayerId, ManipulatorId, ManipulatorValue, SetId, Setup};
 use esk_io::project::Journal;
 use esk_rig::JointId;
 use glam::DVec3;
@@ -47,6 +47,15 @@ pub(crate) struct Selection {
     pub manipulator: Option<ManipulatorId>,
     /// Symmetric editing: a re-pose edits the mirror set's marker too.
     pub symmetric: bool,
+    /// The bank being edited (new sets go in it); `None` or a deleted bank: the first.
+    pub bank: Option<BankId>,
+}
+
+impl Selection {
+    /// The bank being edited, one the setup has.
+    pub fn bank(&self, setup: &Setup) -> BankId {
+        self.bank.filter(|b| setup.bank(*b).is_ok()).unwrap_or_else(|| setup.first_bank())
+    }
 }
 
 /// How a joint pick combines with the selection.

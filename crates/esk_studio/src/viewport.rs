@@ -688,7 +688,7 @@ fn paint_joints(
         };
         let Some(p) = view::to_screen(camera, rect, world) else { continue };
         let colour = setup
-            .set_of_manipulator(id)
+            .set_of_manipulator(ctx.selection.bank(setup), id)
             .and_then(|set| setup.sets().position(|(s, _)| s == set))
             .map_or(UNASSIGNED, view::set_colour);
         painter.circle(p, 4.5, colour, Stroke::new(1.0, Color32::from_gray(20)));

@@ -171,7 +171,7 @@ impl Evaluator {
         }
     }
 
-    /// [`Self::evaluate`] for `LANES` inputs at once: lane `i` of every output equals what
+    /// [`Self::evaluate`] (the first bank) for `LANES` inputs at once: lane `i` of every output equals what
     /// `evaluate(inputs[i], …)` writes, bit for bit (NaN payloads aside). Allocates nothing.
     /// Rigs with a chain longer than the lanes' chain solver takes run lane by lane.
     ///
@@ -222,7 +222,7 @@ impl Evaluator {
         for (controller, rest) in buffers.controllers.iter_mut().zip(&self.rest_controllers) {
             *controller = LVec3::splat(*rest);
         }
-        for &slot in &self.order {
+        for &slot in &self.orders[0] {
             let input = LVec3::from_lanes(inputs.map(|input| input[slot]));
             let x = match self.parents[slot] {
                 None => input,

@@ -15,7 +15,7 @@ use crate::manipulator::{
 use crate::rotation::{
     BRANCH_CUT_MARGIN, RotationMode, chordal_mean, from_log, to_log, unwrapped_euler,
 };
-use crate::setup::{Frame, MarkerOutputs, SetId, SetKind, Setup, SetupError, SpatialSet};
+use crate::setup::{BankId, Frame, MarkerOutputs, SetId, SetKind, Setup, SetupError, SpatialSet};
 
 mod lanes;
 pub use lanes::{LANES, LaneBuffers, LaneValue};
@@ -149,7 +149,12 @@ pub enum CompileError {
 pub struct Evaluator {
     skeleton: Skeleton,
     set_ids: Vec<SetId>,
-    order: Vec<usize>,
+    /// Bank ids by bank index (the setup's order).
+    bank_ids: Vec<BankId>,
+    /// Each set slot's bank index.
+    set_banks: Vec<usize>,
+    /// Per bank index, its set slots in evaluation order.
+    orders: Vec<Vec<usize>>,
     parents: Vec<Option<usize>>,
     frames: Vec<Frame>,
     rest_controllers: Vec<DVec3>,
@@ -196,7 +201,15 @@ impl Evaluator {
         let skeleton = &character.skeleton;
         let set_ids: Vec<SetId> = setup.sets().map(|(id, _)| id).collect();
         let slot_of = |id: SetId| set_ids.iter().position(|s| *s == id).expect("set listed");
-        let order = setup.evaluation_order(skeleton)?.into_iter().map(slot_of).collect();
+        let order: Vec<usize> =
+            setup.evaluation_order(skeleton)?.into_iter().map(slot_of).collect();
+        let bank_ids: Vec<BankId> = setup.banks().map(|(id, _)| id).collect();
+        let bank_index =
+            |id: BankId| bank_ids.iter().position(|b| *b == id).expect("validated bank");
+        let set_banks: Vec<usize> = setup.sets().map(|(_, s)| bank_index(s.bank)).collect();
+        let orders = (0..bank_ids.len())
+            .map(|b| order.iter().copied().filter(|&slot| set_banks[slot] == b).collect())
+            .collect();
         let manipulator_ids: Vec<ManipulatorId> = setup.manipulators().map(|(id, _)| id).collect();
         let manipulator_slot =
             |id: ManipulatorId| manipulator_ids.iter().position(|m| *m == id).expect("listed");
@@ -212,7 +225,9 @@ impl Evaluator {
                 .map(|id| setup.frame(skeleton, *id))
                 .collect::<Result<_, _>>()?,
             rest_controllers: setup.sets().map(|(_, s)| s.controller).collect(),
-            order,
+            bank_ids,
+            set_banks,
+            orders,
             sets: Vec::new(),
             reports: Vec::new(),
             base_values,
@@ -371,13 +386,35 @@ impl Evaluator {
             .collect()
     }
 
-    /// Evaluates one time step. `input[slot]` is the absolute position of a top controller,
-    /// or the additive offset of a driven one, in the set's frame. Allocates nothing.
+    /// Evaluates one time step of the first bank (every set of a one-bank setup).
+    /// `input[slot]` is the absolute position of a top controller, or the additive offset of a
+    /// driven one, in the set's frame. Allocates nothing.
     ///
     /// # Panics
     /// If `input` has fewer entries than there are sets, or `buffers` came from another
     /// evaluator.
     pub fn evaluate(&self, input: &[DVec3], buffers: &mut EvalBuffers) {
+        self.evaluate_bank(0, input, buffers);
+    }
+
+    /// [`Self::evaluate`] with the sets of bank index `bank` (see [`Self::bank_index`]): the
+    /// other banks' controllers stay at rest and the manipulators none of this bank's sets
+    /// drive hold their rest values.
+    ///
+    /// # Panics
+    /// As [`Self::evaluate`], or if `bank` is not below [`Self::banks`].
+    pub fn evaluate_bank(&self, bank: usize, input: &[DVec3], buffers: &mut EvalBuffers) {
+        self.evaluate_values(bank, input, buffers);
+        self.pose_from_values(buffers);
+    }
+
+    /// The cascade of bank index `bank` alone, controllers to manipulator values, without the
+    /// rig solve: for a caller that offsets the values (a bank switch's inertialization)
+    /// before [`Self::pose_from_values`].
+    ///
+    /// # Panics
+    /// As [`Self::evaluate_bank`].
+    pub fn evaluate_values(&self, bank: usize, input: &[DVec3], buffers: &mut EvalBuffers) {
         if buffers.channels.len() < self.max_channels {
             // Only after a refit added channels; never in steady state.
             buffers.channels.resize(self.max_channels, 0.0);
@@ -386,7 +423,7 @@ impl Evaluator {
         // Driven controllers start from rest each step, so a set without markers leaves its
         // children where they rest instead of accumulating offsets.
         buffers.controllers.copy_from_slice(&self.rest_controllers);
-        for &slot in &self.order {
+        for &slot in &self.orders[bank] {
             let x = match self.parents[slot] {
                 None => input[slot],
                 Some(_) => buffers.controllers[slot] + input[slot],
@@ -394,7 +431,6 @@ impl Evaluator {
             buffers.controllers[slot] = x;
             self.apply_set(slot, x, buffers);
         }
-        self.pose_from_values(buffers);
     }
 
     fn apply_set(&self, slot: usize, x: DVec3, buffers: &mut EvalBuffers) {
@@ -532,6 +568,26 @@ impl Evaluator {
     /// Set ids by slot.
     pub fn set_ids(&self) -> &[SetId] {
         &self.set_ids
+    }
+
+    /// How many banks the setup has (at least one).
+    pub fn banks(&self) -> usize {
+        self.bank_ids.len()
+    }
+
+    /// Dense index of a bank, as [`Self::evaluate_bank`] takes it.
+    pub fn bank_index(&self, id: BankId) -> Option<usize> {
+        self.bank_ids.iter().position(|b| *b == id)
+    }
+
+    /// Bank ids by bank index.
+    pub fn bank_ids(&self) -> &[BankId] {
+        &self.bank_ids
+    }
+
+    /// The bank index of the set in `slot`.
+    pub fn bank_of(&self, slot: usize) -> usize {
+        self.set_banks[slot]
     }
 
     /// Whether the set in `slot` is performed directly.

@@ -270,8 +270,13 @@ pub fn mirror_set(
     // whose mirror is its k-th member.
     let (target, order, filled): (SetId, Vec<usize>, bool) = match setup.set_by_name(&name) {
         None => {
-            let made =
-                scratch.set_add_individual(character, &name, ids.clone(), source.controller)?;
+            let made = scratch.set_add_individual_in(
+                character,
+                source.bank,
+                &name,
+                ids.clone(),
+                source.controller,
+            )?;
             (made, (0..ids.len()).collect(), false)
         }
         Some(existing) => {
@@ -298,7 +303,8 @@ pub fn mirror_set(
     if filled {
         commands.push(Command::SetController { set: target, position: controller });
     } else {
-        commands.push(Command::SetAddIndividual { name, manipulators: ids, controller });
+        let bank = source.bank;
+        commands.push(Command::SetAddIndividual { bank, name, manipulators: ids, controller });
     }
     for marker in &source.markers {
         let MarkerOutputs::Pose(values) = &marker.outputs else { continue };

@@ -788,9 +788,12 @@ impl Suggestion {
             set_ids[k] = Some(id);
             worlds[k] = world;
             commands.push(match kind_ids {
-                Members::Manipulators(manipulators) => {
-                    Command::SetAddIndividual { name: name.clone(), manipulators, controller }
-                }
+                Members::Manipulators(manipulators) => Command::SetAddIndividual {
+                    bank: scratch.first_bank(),
+                    name: name.clone(),
+                    manipulators,
+                    controller,
+                },
                 Members::Sets(children) => {
                     Command::SetAddSynchronizing { name: name.clone(), children, controller }
                 }

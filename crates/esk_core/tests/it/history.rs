@@ -73,6 +73,7 @@ fn twenty_mixed_edits_undo_byte_identically_and_redo_to_the_end() {
     let commands = vec![
         Command::ManipulatorAdd(locator("helper")),
         Command::SetAddIndividual {
+            bank: esk_core::BankId(0),
             name: "Extra".into(),
             manipulators: vec![next_manipulator],
             controller: DVec3::new(0.0, 1.0, 0.0),

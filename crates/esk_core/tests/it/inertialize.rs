@@ -50,8 +50,10 @@ fn one_channel_follows_the_closed_form_with_its_velocity_clamped() {
     }
     // A half-life halves an offset from rest.
     assert!((Decay::new(0.8, 0.0, h).at(h) - 0.4).abs() < 1e-12);
-    // No blend: gone at once.
+    // No blend: gone at once, a zero offset too (ω·x₀ would be ∞·0), and no panic on NaN.
     assert!(Decay::new(0.8, 0.0, 0.0).at(1e-9).abs() < 1e-300);
+    assert!(Decay::new(0.0, 3.0, 0.0).at(1e-9).abs() < 1e-300);
+    assert!(Decay::new(f64::NAN, 3.0, h).v0.abs() < 1e-300);
 }
 
 proptest! {

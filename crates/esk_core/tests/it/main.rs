@@ -2,6 +2,7 @@
 //! zero-allocation evaluation, and setup edits.
 
 mod alloc;
+mod banks;
 mod bindings;
 mod cycle;
 mod hierarchy;

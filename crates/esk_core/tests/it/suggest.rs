@@ -296,6 +296,7 @@ fn left_leg_session() -> (esk_core::Session, esk_core::SetId) {
     let at = glam::DVec3::new(0.3, 0.5, 0.2);
     session
         .execute(esk_core::Command::SetAddIndividual {
+            bank: esk_core::BankId(0),
             name: "Left leg".into(),
             manipulators: vec![leg],
             controller: at,
@@ -439,6 +440,7 @@ fn mirroring_into_an_empty_set_of_the_mirrors_name_fills_it_and_a_posed_one_is_r
     let r_leg = session.project().setup.manipulator_by_name("r_leg_ik").expect("r");
     session
         .execute(esk_core::Command::SetAddIndividual {
+            bank: esk_core::BankId(0),
             name: "Right leg".into(),
             manipulators: vec![r_leg],
             controller: glam::DVec3::new(-1.0, 2.0, 0.0),
@@ -477,6 +479,7 @@ fn a_set_with_a_midline_joint_cannot_be_mirrored_and_nothing_changes() {
     let spine = session.project().setup.manipulator_by_name("spine").expect("spine");
     session
         .execute(esk_core::Command::SetAddIndividual {
+            bank: esk_core::BankId(0),
             name: "Spine".into(),
             manipulators: vec![spine],
             controller: glam::DVec3::ZERO,

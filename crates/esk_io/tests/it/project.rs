@@ -86,7 +86,7 @@ fn the_v2_fixture_written_by_session_10s_code_opens_as_the_running_man_demo() {
         })
         .collect();
     assert_eq!(keys, [4, 4, 4]);
-    assert_eq!(opened.warnings, ["migrated from project version 2 to 3; saving writes version 3"]);
+    assert_eq!(opened.warnings, ["migrated from project version 2 to 4; saving writes version 4"]);
     assert_eq!(project.bindings, esk_core::bindings::BindingTable::default(), "none before v3");
 }
 
@@ -120,7 +120,12 @@ fn the_v3_fixture_written_by_session_11s_code_holds_the_running_man_and_its_bind
         table.release[0].on_release,
         esk_core::bindings::OnRelease::Return { duration_s, .. } if (duration_s - 0.3).abs() < 1e-15
     ));
-    assert!(opened.warnings.is_empty(), "{:?}", opened.warnings);
+    assert_eq!(opened.warnings, ["migrated from project version 3 to 4; saving writes version 4"]);
+    // Version 4 puts every set of an older file in one bank and leaves the bank lane empty.
+    let banks: Vec<&str> = project.setup.banks().map(|(_, b)| b.name.as_str()).collect();
+    assert_eq!(banks, [esk_core::FIRST_BANK_NAME]);
+    assert!(project.setup.sets().all(|(_, s)| s.bank == esk_core::BankId(0)));
+    assert!(project.performance.bank_switches().is_empty());
 }
 
 #[test]
@@ -176,7 +181,9 @@ fn corrupt_foreign_and_newer_files_give_clear_errors_and_are_never_overwritten()
     assert_refused_and_untouched(&foreign, |e| matches!(e, ProjectFileError::NotAProject { .. }));
 
     let newer = dir.join("newer.esk.json");
-    std::fs::write(&newer, good.replacen("\"version\": 3", "\"version\": 99", 1)).unwrap();
+    let current = format!("\"version\": {}", PROJECT_VERSION);
+    assert!(good.contains(&current));
+    std::fs::write(&newer, good.replacen(&current, "\"version\": 99", 1)).unwrap();
     assert_refused_and_untouched(&newer, |e| {
         matches!(e, ProjectFileError::Newer { version: 99, .. })
     });

@@ -345,11 +345,12 @@ fn add_manipulator_to_set(
     actions: &mut Vec<Action>,
 ) {
     let setup = &ctx.session.project().setup;
-    let mut free = setup.manipulators().filter(|(m, _)| setup.set_of_manipulator(*m).is_none());
-    if free.next().is_none() {
+    let Ok(bank) = setup.set(set).map(|s| s.bank) else { return };
+    let free =
+        || setup.manipulators().filter(move |(m, _)| setup.set_of_manipulator(bank, *m).is_none());
+    if free().next().is_none() {
         return;
     }
-    let free = || setup.manipulators().filter(|(m, _)| setup.set_of_manipulator(*m).is_none());
     ui.horizontal_wrapped(|ui| {
         let text = state
             .add_to_set
@@ -558,7 +559,8 @@ fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions:
     ui.separator();
     ui.label("Manipulators (pick to make a set):");
     for (id, manipulator) in setup.manipulators() {
-        let owner = setup.set_of_manipulator(id).and_then(|s| setup.set(s).ok());
+        let bank = ctx.selection.bank(setup);
+        let owner = setup.set_of_manipulator(bank, id).and_then(|s| setup.set(s).ok());
         ui.horizontal_wrapped(|ui| {
             let mut picked = ctx.selection.picked.contains(&id);
             if ui
