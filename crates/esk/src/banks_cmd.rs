@@ -74,7 +74,8 @@ fn command(project: &Project, action: &BanksAction) -> Result<Command> {
         }
         BanksAction::Switch { frame, bank: name, half_life } => {
             let mut lane = lane.to_vec();
-            let switch = BankSwitch { frame: *frame, bank: bank(project, name)?, half_life_s: *half_life };
+            let switch =
+                BankSwitch { frame: *frame, bank: bank(project, name)?, half_life_s: *half_life };
             insert(&mut lane, switch);
             Command::BankSwitches(lane)
         }

@@ -4,6 +4,7 @@
 mod testdata;
 
 mod bake;
+mod banks;
 mod corpus;
 mod imitate;
 mod record;

@@ -1,0 +1,133 @@
+//! `esk banks` edits banks and the bank lane through the history; `bank_switches` in an event
+//! script joins the pass's undo step; `esk bake` and `esk stats` play a banked performance.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use esk_io::project;
+
+use crate::esk;
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("banks-{test}"));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn run(command: &mut Command) -> String {
+    let output = command.output().expect("run esk");
+    assert!(
+        output.status.success(),
+        "{command:?} failed:\n{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn refused(command: &mut Command) -> String {
+    let output = command.output().expect("run esk");
+    assert!(!output.status.success(), "{command:?} must be refused");
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// The running-man demo saved as a project, with a second bank "still" holding the Head.
+fn running_man(dir: &Path) -> PathBuf {
+    let path = dir.join("run.esk.json");
+    run(esk().args(["demo", "running-man", "--project"]).arg(&path));
+    run(esk().arg("banks").arg(&path).args(["add", "still"]));
+    run(esk().arg("banks").arg(&path).args(["move", "Head", "still"]));
+    path
+}
+
+#[test]
+fn esk_banks_adds_moves_switches_and_refuses_by_name() {
+    let dir = scratch("cli");
+    let path = running_man(&dir);
+    let listing = run(esk().arg("banks").arg(&path));
+    assert!(listing.contains("\"main\"       Legs, Arms, Spine, Run"), "{listing}");
+    assert!(listing.contains("\"still\"      Head"), "{listing}");
+    run(esk().arg("banks").arg(&path).args(["switch", "10", "still", "--half-life", "0.2"]));
+    run(esk().arg("banks").arg(&path).args(["switch", "20", "main"]));
+    let json: serde_json::Value =
+        serde_json::from_str(&run(esk().arg("banks").arg(&path).arg("--json"))).expect("json");
+    let lane = json["bank_switches"].as_array().expect("lane");
+    let read: Vec<(f64, u64, f64)> = lane
+        .iter()
+        .map(|s| {
+            let f = |k: &str| s[k].as_f64().expect("number");
+            (f("frame"), s["bank"].as_u64().expect("id"), f("half_life_s"))
+        })
+        .collect();
+    assert_eq!(read, [(10.0, 1, 0.2), (20.0, 0, 0.15)]);
+
+    let before = std::fs::read(&path).expect("read");
+    for (args, says) in [
+        (vec!["switch", "5", "walk"], "no bank \"walk\" (banks: main, still)"),
+        (vec!["switch", "5", "still", "--half-life", "9"], "half-life 9 s is outside 0–5 s"),
+        (vec!["remove", "still"], "switches in the bank lane play it"),
+        (vec!["move", "Legs", "still"], "move the top of its hierarchy"),
+        (vec!["unswitch", "11"], "no switch at frame 11 (switches at: 10, 20)"),
+        (vec!["add", "main"], "a bank is already called \"main\""),
+    ] {
+        let stderr = refused(esk().arg("banks").arg(&path).args(&args));
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+        assert_eq!(std::fs::read(&path).expect("read"), before, "{args:?}: unchanged");
+    }
+    run(esk().arg("banks").arg(&path).args(["unswitch", "10"]));
+    let opened = project::open(&path).expect("opens");
+    let frames: Vec<f64> =
+        opened.project.performance.bank_switches().iter().map(|s| s.frame).collect();
+    assert_eq!(frames, [20.0]);
+}
+
+#[test]
+fn an_event_script_puts_its_switches_in_the_lane_with_the_pass() {
+    let dir = scratch("events");
+    let path = running_man(&dir);
+    let script = |switches: serde_json::Value| {
+        let events: Vec<serde_json::Value> = (0..=60)
+            .map(|k| {
+                let t = f64::from(k) / 60.0;
+                serde_json::json!({ "t": t, "source": "gamepad:left_x", "value": (3.0 * t).sin() })
+            })
+            .collect();
+        let script = serde_json::json!({
+            "bindings": [ { "source": "gamepad:left_x", "controller": "Run", "axis": "x", "scale": 0.1 } ],
+            "bank_switches": switches,
+            "events": events,
+        });
+        let file = dir.join("events.json");
+        std::fs::write(&file, serde_json::to_string(&script).expect("json")).expect("write");
+        file
+    };
+    let before = std::fs::read(&path).expect("read");
+    let bad = script(serde_json::json!([[4, "still"], [8, "nope"]]));
+    let stderr = refused(esk().arg("record").arg(&path).arg("--events").arg(&bad));
+    assert!(stderr.contains("events.json: bank_switches[1]: no bank \"nope\""), "{stderr}");
+    assert_eq!(std::fs::read(&path).expect("read"), before, "nothing recorded");
+
+    let good = script(
+        serde_json::json!([[4, "still"], { "frame": 8, "bank": "main", "half_life_s": 0.3 }]),
+    );
+    let out = run(esk().arg("record").arg(&path).arg("--events").arg(&good));
+    assert!(out.contains("2 bank switches"), "{out}");
+    let opened = project::open(&path).expect("opens");
+    let lane: Vec<(f64, u32, f64)> = opened
+        .project
+        .performance
+        .bank_switches()
+        .iter()
+        .map(|s| (s.frame, s.bank.0, s.half_life_s))
+        .collect();
+    assert_eq!(lane, [(4.0, 1, 0.15), (8.0, 0, 0.3)]);
+
+    // A banked performance bakes and its statistics read.
+    let bvh = dir.join("run.bvh");
+    run(esk().arg("bake").arg(&path).arg("--out").arg(&bvh));
+    let motion = esk_io::Bvh::read(&bvh, &esk_io::BvhImportOptions::default()).expect("a BVH");
+    assert_eq!(motion.frames, opened.project.performance.timeline.frames as usize);
+    let stats = run(esk().arg("stats").arg(&path));
+    assert!(stats.contains("keyframes"), "{stats}");
+}
