@@ -75,7 +75,7 @@ fn parse_key_poses(text: &str) -> Result<KeyPoses, String> {
     }
 }
 
-fn parse_map(text: &str) -> Result<(String, String), String> {
+pub fn parse_map(text: &str) -> Result<(String, String), String> {
     text.split_once('=')
         .map(|(a, b)| (a.trim().to_owned(), b.trim().to_owned()))
         .ok_or_else(|| format!("{text:?}: expected ROLE=JOINT"))
@@ -232,6 +232,18 @@ pub fn table(name: &str, r: &Imitation) -> String {
         t.push('\n');
         table2(&mut t, &variants, exaggerated);
     }
+    let hardy = r.variants.iter().find(|v| !v.exaggerated && v.kernel == "hardy" && v.tail);
+    let p = &r.puppet;
+    let _ = writeln!(
+        t,
+        "\ncycle puppet ({} phases on a ring, once round at constant speed): MAE {:.2} % of range \
+         halfway between markers (hardy+t imitation: {}); across the phase seam {:.2}× the \
+         clip's largest frame step",
+        p.phases,
+        p.mae_percent,
+        hardy.map_or("n/a".to_owned(), |h| format!("{:.2} %", h.mean_mae_percent)),
+        p.seam_ratio
+    );
     t
 }
 

@@ -3,7 +3,7 @@
 //! included), mirror a set, add, rename and remove banks, move a set to a bank.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
@@ -29,6 +29,25 @@ pub enum SetupAction {
     /// missing), the controller and every marker reflected across the character's mirror plane;
     /// the new set's name swaps the side word. One undoable edit, saved atomically.
     Mirror { set: String },
+    /// Make a cycle puppet from a clip on the project's own skeleton (a BVH or glTF clip of
+    /// the character): the clip's cycle at PHASES phases on a ring of markers, and the same
+    /// poses exaggerated ×1.5 on a ring 1.5× as wide, so circling the controller plays the
+    /// cycle (angle is phase, angular speed is speed, radius is amplitude). One undoable edit.
+    CycleSet {
+        clip: PathBuf,
+        /// The set's (and controller's) name.
+        #[arg(long)]
+        name: String,
+        /// The bank it goes in, made when missing (default: the first bank).
+        #[arg(long)]
+        bank: Option<String>,
+        /// Markers on the inner ring.
+        #[arg(long, default_value_t = esk_core::paper::puppet::DEFAULT_PHASES)]
+        phases: usize,
+        /// Joint for a body role when its name is not recognised, e.g. `--map hips=Root`.
+        #[arg(long, value_parser = crate::imitate::parse_map)]
+        map: Vec<(String, String)>,
+    },
 }
 
 pub fn run(args: &SetupArgs) -> Result<()> {
@@ -54,6 +73,9 @@ pub fn run(args: &SetupArgs) -> Result<()> {
         let name = esk_core::suggest::mirrored_name(set);
         eprintln!("{}: mirrored {set:?} as {name:?}; saved", args.project.display());
     }
+    if let Some(SetupAction::CycleSet { clip, name, bank, phases, map }) = &args.action {
+        cycle_set(&mut session, &args.project, clip, name, bank.as_deref(), *phases, map)?;
+    }
     if let Some(SetupAction::RemoveManipulator { name }) = &args.action {
         let setup = &session.project().setup;
         let Some(id) = setup.manipulator_by_name(name) else {
@@ -73,6 +95,76 @@ pub fn run(args: &SetupArgs) -> Result<()> {
         eprintln!("{}: removed manipulator {name:?}; saved", args.project.display());
     }
     print(&listing(&session))
+}
+
+fn cycle_set(
+    session: &mut Session,
+    project: &Path,
+    clip: &Path,
+    name: &str,
+    bank: Option<&str>,
+    phases: usize,
+    map: &[(String, String)],
+) -> Result<()> {
+    let motion = crate::convert::read_motion(clip, &esk_io::MotionReadOptions::default())?;
+    let character = session.character();
+    let names =
+        |s: &esk_rig::Skeleton| s.joints().map(|j| s.name(j).to_owned()).collect::<Vec<_>>();
+    let (theirs, ours) = (names(&motion.skeleton), names(&character.skeleton));
+    if theirs != ours {
+        let differ = match theirs.iter().zip(&ours).position(|(a, b)| a != b) {
+            Some(j) => {
+                format!("joint {j} is {:?} in the clip, {:?} in the character", theirs[j], ours[j])
+            }
+            None => format!("{} joints in the clip, {} in the character", theirs.len(), ours.len()),
+        };
+        bail!(
+            "{}: the clip's skeleton is not {}'s ({differ}); a cycle set is made from a clip of \
+             the character itself",
+            clip.display(),
+            project.display(),
+        );
+    }
+    let roles = esk_core::paper::imitate::map_roles(&character.skeleton, map)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", clip.display()))?;
+    let locals: Vec<Vec<esk_rig::Transform>> =
+        (0..motion.frames()).map(|f| motion.frame(f).to_vec()).collect();
+    let setup = &session.project().setup;
+    let bank = match bank {
+        Some(bank) => bank.to_owned(),
+        None => setup.bank(setup.first_bank())?.name.clone(),
+    };
+    let fps = 1.0 / motion.frame_time_s;
+    let made = esk_core::paper::puppet::cycle_set(
+        character,
+        setup,
+        (&locals, fps),
+        &roles,
+        name,
+        &bank,
+        phases,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", clip.display()))?;
+    if let Err(e) = session.execute(made.command) {
+        bail!("{}: making cycle set {name:?}: {e}", project.display());
+    }
+    project::save(project, session.project())?;
+    let cycle = &made.cycle;
+    eprintln!(
+        "{}: cycle set {name:?} in bank {bank:?}: the cycle of {} frames ({:.2} s) from frame {}, \
+         {} phases on a ring and its exaggeration{}; saved",
+        project.display(),
+        cycle.period,
+        cycle.period as f64 * motion.frame_time_s,
+        cycle.start,
+        cycle.poses.len(),
+        if made.added.is_empty() {
+            String::new()
+        } else {
+            format!(" (added manipulators {})", made.added.join(", "))
+        }
+    );
+    Ok(())
 }
 
 fn listing(session: &Session) -> String {

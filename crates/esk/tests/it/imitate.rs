@@ -145,3 +145,76 @@ fn imitates_robot_expressive_running() {
         &["gltf/RobotExpressive.glb", "--clip-name", "Running"],
     );
 }
+
+#[test]
+fn a_cycle_puppet_of_the_cmu_walk_plays_it_as_well_as_the_hardy_imitation() {
+    // Issue #19 §6: 8 phases on a ring, the controller once round at constant speed over the
+    // cycle; halfway between markers its error is no larger than the Hardy + tail imitation's
+    // (over every cycle frame) in the same run, and the phase seam changes the pose by no more
+    // than the clip's largest frame-to-frame change.
+    let Some(r) = imitate("puppet", &["bvh/cmu_02_01_walk.bvh"]) else { return };
+    let puppet = &r["puppet"];
+    assert_eq!(puppet["phases"], 8);
+    let mae = puppet["mae_percent"].as_f64().expect("mae");
+    let hardy = mean(&r, "hardy", true, false, "mean_mae_percent");
+    assert!(mae <= hardy, "puppet {mae:.2} % vs hardy+t {hardy:.2} %");
+    let seam = puppet["seam_ratio"].as_f64().expect("seam");
+    assert!(seam <= 1.0, "the seam changes {seam:.2}× the clip's largest frame step");
+}
+
+#[test]
+fn esk_setup_cycle_set_makes_a_ring_puppet_in_its_bank_and_refuses_another_skeleton() {
+    let Some(data) = testdata::data_dir("cycle-set") else { return };
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cycle-set");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("dir");
+    let project = dir.join("walk.esk.json");
+    let walk = data.join("bvh/cmu_02_01_walk.bvh");
+    let ok = |command: &mut std::process::Command| {
+        let output = command.output().expect("run esk");
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        String::from_utf8_lossy(&output.stderr).into_owned()
+    };
+    ok(esk().arg("new").arg(&project).arg("--character").arg(&walk).arg("--empty"));
+    let said = ok(esk()
+        .args(["setup"])
+        .arg(&project)
+        .arg("cycle-set")
+        .arg(&walk)
+        .args(["--name", "Walk", "--bank", "walk"]));
+    assert!(said.contains("cycle set \"Walk\" in bank \"walk\""), "{said}");
+    let opened = esk_io::project::open(&project).expect("opens");
+    let setup = &opened.project.setup;
+    let bank = setup.bank_by_name("walk").expect("the bank was made");
+    let set = setup.set(setup.set_by_name("Walk").expect("the set")).expect("set");
+    assert_eq!(set.bank, bank);
+    assert_eq!(set.markers.len(), 16, "8 phases, each on both rings");
+    // The inner ring: 8 markers round the controller's rest position in the x–z plane.
+    let radii: Vec<f64> =
+        set.markers.iter().map(|m| (m.position - set.controller).length()).collect();
+    for k in 0..8 {
+        assert!((radii[k + 8] / radii[k] - 1.5).abs() < 1e-12, "outer ring 1.5× the inner");
+        assert!((m_y(set, k) - set.controller.y).abs() < 1e-12);
+    }
+    // The run is another skeleton (its joints are named otherwise): refused, file unchanged.
+    let before = std::fs::read(&project).expect("read");
+    let output = esk()
+        .arg("setup")
+        .arg(&project)
+        .arg("cycle-set")
+        .arg(data.join("bvh/cmu_02_03_run.bvh"))
+        .args(["--name", "Run"])
+        .output()
+        .expect("run esk");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("joint 0 is \"hip\" in the clip, \"Hips\" in the character"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(&project).expect("read"), before);
+}
+
+fn m_y(set: &esk_core::SpatialSet, k: usize) -> f64 {
+    set.markers[k].position.y
+}

@@ -212,6 +212,9 @@ pub enum ImitateError {
     /// The imitation setup could not be compiled.
     #[error("compiling the imitation setup: {0}")]
     Compile(#[from] crate::evaluator::CompileError),
+    /// The cycle puppet's ring could not be made.
+    #[error("making the cycle puppet: {0}")]
+    Cycle(#[from] crate::cycle::CycleError),
 }
 
 /// Joint per role.
@@ -266,7 +269,7 @@ pub struct SetSummary {
 }
 
 /// The clip's manipulator values per frame (what the imitation must reproduce).
-fn values_at(
+pub(super) fn values_at(
     setup: &Setup,
     ids: &[ManipulatorId],
     model: &[DAffine3],
@@ -297,7 +300,7 @@ fn values_at(
 /// The imitation's manipulators and sets on the clip's skeleton: Spine (hips height and
 /// rotation, spine, chest), Legs and Arms (two-bone IK where the chain exists, joint rotations
 /// otherwise), Head.
-fn build_rig(
+pub(super) fn build_rig(
     character: &Character,
     roles: &RoleMap,
     options: ImitateOptions,
@@ -446,7 +449,7 @@ fn farthest_point_keys(poses: &[Vec<f64>], budget: usize) -> Vec<usize> {
 }
 
 /// One imitation set: its manipulators and how many key poses it may have.
-struct Group {
+pub(super) struct Group {
     name: String,
     manipulators: Vec<ManipulatorId>,
     budget: usize,
@@ -457,7 +460,7 @@ struct Group {
 /// The cycle: the lag in [0.4 s, 2.5 s] where the legs' pose best repeats, and the start
 /// frame in the clip's middle third. A leading T-pose frame (far from every other frame) is
 /// skipped.
-fn find_cycle(signal: &[Vec<f64>], fps: f64) -> Result<(usize, usize), ImitateError> {
+pub(super) fn find_cycle(signal: &[Vec<f64>], fps: f64) -> Result<(usize, usize), ImitateError> {
     let n = signal.len();
     let distance = |a: usize, b: usize| -> f64 {
         signal[a].iter().zip(&signal[b]).map(|(x, y)| (x - y).powi(2)).sum::<f64>()
@@ -671,6 +674,9 @@ pub struct Imitation {
     pub variants: Vec<VariantResult>,
     /// The dense channel curves of the Hardy + tail natural run and the clip (for CSV/plots).
     pub curves: Vec<ChannelCurve>,
+    /// A cycle puppet of the same cycle (every manipulator in one set, its markers on a ring)
+    /// played once round at constant speed.
+    pub puppet: super::puppet::PuppetResult,
 }
 
 /// What every variant of one imitation shares.
@@ -694,7 +700,11 @@ const KERNELS: [(&str, Kernel); 3] =
 
 /// Channel values of a manipulator as six numbers: translation and unwrapped Euler angles
 /// (radians; the joint's rotate order, XYZ for IK).
-fn channels_of(value: &ManipulatorValue, order: EulerOrder, near: Option<[f64; 6]>) -> [f64; 6] {
+pub(super) fn channels_of(
+    value: &ManipulatorValue,
+    order: EulerOrder,
+    near: Option<[f64; 6]>,
+) -> [f64; 6] {
     let mut e = order.from_quat(value.rotation);
     if let Some(near) = near {
         e = DVec3::new(
@@ -707,11 +717,45 @@ fn channels_of(value: &ManipulatorValue, order: EulerOrder, near: Option<[f64; 6
     [t.x, t.y, t.z, e.x, e.y, e.z]
 }
 
-fn order_of(m: &Manipulator) -> EulerOrder {
+pub(super) fn order_of(m: &Manipulator) -> EulerOrder {
     match m.kind {
         ManipulatorKind::Joint { rotate_order, .. } => rotate_order,
         _ => EulerOrder::Xyz,
     }
+}
+
+/// Upper plus lower leg at rest, scene units.
+pub(super) fn leg_length(character: &Character, roles: &RoleMap) -> f64 {
+    let r = &character.rest_model;
+    let p = |role: Role| r[roles[&role].index()].translation;
+    p(Role::LeftUpperLeg).distance(p(Role::LeftLowerLeg))
+        + p(Role::LeftLowerLeg).distance(p(Role::LeftFoot))
+}
+
+/// What the cycle is found from: per clip frame, the leg manipulators' channels (feet in hips
+/// space over the leg length, or leg joint rotations).
+pub(super) fn clip_signal(
+    groups: &[Group],
+    all_ids: &[ManipulatorId],
+    clip_values: &[Vec<ManipulatorValue>],
+    leg_length: f64,
+) -> Vec<Vec<f64>> {
+    let leg_ids: Vec<ManipulatorId> =
+        groups.iter().filter(|g| g.leg).flat_map(|g| g.manipulators.clone()).collect();
+    clip_values
+        .iter()
+        .map(|values| {
+            leg_ids
+                .iter()
+                .flat_map(|id| {
+                    let v = values[all_ids.iter().position(|i| i == id).expect("listed")];
+                    let t = v.translation / leg_length;
+                    let r = esk_rig::quat_log(v.rotation);
+                    [t.x, t.y, t.z, r.x, r.y, r.z]
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Imitates the clip `locals[frame][joint]` at `fps` on `character` (whose skeleton the clip
@@ -725,12 +769,7 @@ pub fn imitate(
 ) -> Result<Imitation, ImitateError> {
     let skeleton = &character.skeleton;
     let (setup0, groups) = build_rig(character, roles, options)?;
-    let leg_length = {
-        let r = &character.rest_model;
-        let p = |role: Role| r[roles[&role].index()].translation;
-        p(Role::LeftUpperLeg).distance(p(Role::LeftLowerLeg))
-            + p(Role::LeftLowerLeg).distance(p(Role::LeftFoot))
-    };
+    let leg_length = leg_length(character, roles);
     let mut model = vec![DAffine3::IDENTITY; skeleton.len()];
     let all_ids: Vec<ManipulatorId> = setup0.manipulators().map(|(id, _)| id).collect();
     let clip_values: Vec<Vec<ManipulatorValue>> = locals
@@ -740,23 +779,7 @@ pub fn imitate(
             values_at(&setup0, &all_ids, &model, frame)
         })
         .collect();
-    // The cycle from the leg channels (feet in hips space, or leg joint rotations).
-    let leg_ids: Vec<ManipulatorId> =
-        groups.iter().filter(|g| g.leg).flat_map(|g| g.manipulators.clone()).collect();
-    let signal: Vec<Vec<f64>> = clip_values
-        .iter()
-        .map(|values| {
-            leg_ids
-                .iter()
-                .flat_map(|id| {
-                    let v = values[all_ids.iter().position(|i| i == id).expect("listed")];
-                    let t = v.translation / leg_length;
-                    let r = esk_rig::quat_log(v.rotation);
-                    [t.x, t.y, t.z, r.x, r.y, r.z]
-                })
-                .collect()
-        })
-        .collect();
+    let signal = clip_signal(&groups, &all_ids, &clip_values, leg_length);
     let (start, period) = find_cycle(&signal, fps)?;
     let cycle: Vec<usize> = (start..start + period).collect();
 
@@ -817,6 +840,14 @@ pub fn imitate(
             }
         }
     }
+    let puppet = super::puppet::measure(
+        character,
+        &setup0,
+        &all_ids,
+        &clip_values,
+        (start, period),
+        leg_length,
+    )?;
     let sets = groups
         .iter()
         .zip(&key_frames)
@@ -838,6 +869,7 @@ pub fn imitate(
         sets,
         variants,
         curves,
+        puppet,
     })
 }
 

@@ -3,4 +3,5 @@
 
 pub mod imitate;
 pub mod metrics;
+pub mod puppet;
 pub mod stats;
