@@ -18,7 +18,8 @@ use crate::convert::write_atomically;
 #[derive(Debug, Args)]
 pub struct DemoArgs {
     /// Which demo: iguana (the crawling iguana, 8 sets, 700 frames), running-man,
-    /// running-man-exaggerated, fish or mouse.
+    /// running-man-exaggerated, fish, mouse, or story (the humanoid stands, walks, runs and
+    /// stops: four banks of sets, three switches, its figures checked).
     pub name: String,
     /// Write the baked animation here: `.glb` (the creature's skinned body with the clip, for
     /// Blender, Godot, Unity, three.js) or `.bvh`.
@@ -49,6 +50,11 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         esk_io::project::save(path, &project)?;
         eprintln!("saved the {} demo project to {}", demo.name(), path.display());
     }
+    let story = if demo == Demo::Story {
+        Some(esk_creatures::story::measure(&character, &project).context("measuring the story")?)
+    } else {
+        None
+    };
     let session = Session::new(project, character).context("compiling the demo")?;
     let stats = stats_with_progress(&session, 4, DEFAULT_RANGE_FRACTION)?;
     print!("{}", format_stats(demo.name(), &stats));
@@ -67,7 +73,66 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         let name = PathBuf::from(format!("{}.esk.json", demo.name()));
         eprintln!("{}", export(&session, &baked, &args.bake, path, &name)?);
     }
+    if let Some(figures) = &story {
+        let (text, failed) = story_report(figures);
+        print!("{text}");
+        if failed > 0 {
+            bail!("{failed} of the story's checks failed");
+        }
+    }
     Ok(())
+}
+
+/// The story's figures, each check with its bound; returns the text and how many failed.
+fn story_report(f: &esk_creatures::story::StoryFigures) -> (String, usize) {
+    let mut t = String::from("\nstory: stand, walk, run, stop (four banks, three switches)\n");
+    let mut failed = 0;
+    let mut check = |t: &mut String, ok: bool, line: String| {
+        failed += usize::from(!ok);
+        let _ = writeln!(t, "  {} {line}", if ok { "ok    " } else { "FAILED" });
+    };
+    let [stand, walk, run] = f.speeds;
+    check(
+        &mut t,
+        f.stands_still(),
+        format!("standing {stand:.4} m/s, under 1 % of walking ({walk:.3} m/s)"),
+    );
+    check(
+        &mut t,
+        f.runs_faster(),
+        format!("running {run:.3} m/s, {:.2}× walking (more than 1.3×)", run / walk),
+    );
+    let [w, r] = f.antiphase_deg;
+    check(
+        &mut t,
+        f.in_antiphase(),
+        format!("feet {w:.1}° apart walking, {r:.1}° running (180 ± 15°)"),
+    );
+    let [ws, rs] = f.slide;
+    let _ = writeln!(
+        t,
+        "  report stance-foot slide {:.1} % of body speed walking, {:.1} % running (no \
+         contacts yet: the puppet's blend of 12 phases)",
+        100.0 * ws,
+        100.0 * rs
+    );
+    for s in &f.switches {
+        check(
+            &mut t,
+            s.passes(),
+            format!(
+                "switch at frame {}: joints step {:.4} (banks up to {:.4}), velocity changes \
+                 {:.4} per frame (≤ {}× the banks' {:.4})",
+                s.frame,
+                s.step,
+                s.bank_step,
+                s.velocity_change,
+                esk_core::banks::VELOCITY_CHANGE_BOUND,
+                s.bank_velocity_change
+            ),
+        );
+    }
+    (t, failed)
 }
 
 /// Every manipulator channel per baked frame: tx ty tz in scene units, rx ry rz in degrees

@@ -30,12 +30,20 @@ pub enum Demo {
     Fish,
     /// A dancing mouse: three sets, a short take.
     Mouse,
+    /// The humanoid stands, walks, runs and stops: four banks, three switches (issue #19).
+    Story,
 }
 
 impl Demo {
     /// Every demo, in the order `esk demo --help` lists them.
-    pub const ALL: [Self; 5] =
-        [Self::Iguana, Self::RunningMan, Self::RunningManExaggerated, Self::Fish, Self::Mouse];
+    pub const ALL: [Self; 6] = [
+        Self::Iguana,
+        Self::RunningMan,
+        Self::RunningManExaggerated,
+        Self::Fish,
+        Self::Mouse,
+        Self::Story,
+    ];
 
     /// The name used on the command line.
     pub fn name(self) -> &'static str {
@@ -45,6 +53,7 @@ impl Demo {
             Self::RunningManExaggerated => "running-man-exaggerated",
             Self::Fish => "fish",
             Self::Mouse => "mouse",
+            Self::Story => "story",
         }
     }
 
@@ -57,7 +66,7 @@ impl Demo {
     pub fn creature(self) -> Creature {
         match self {
             Self::Iguana => Creature::Iguana,
-            Self::RunningMan | Self::RunningManExaggerated => Creature::Humanoid,
+            Self::RunningMan | Self::RunningManExaggerated | Self::Story => Creature::Humanoid,
             Self::Fish => Creature::Fish,
             Self::Mouse => Creature::Mouse,
         }
@@ -71,6 +80,7 @@ impl Demo {
             Self::RunningManExaggerated => crate::running::running_man(true),
             Self::Fish => crate::small::swimming_fish(),
             Self::Mouse => crate::small::dancing_mouse(),
+            Self::Story => crate::story::story(),
         }
     }
 }

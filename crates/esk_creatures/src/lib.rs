@@ -13,6 +13,7 @@ mod mouse;
 pub mod running;
 mod script;
 mod small;
+pub mod story;
 
 use esk_rig::{Skeleton, SkeletonBuilder, Transform};
 use glam::DVec3;

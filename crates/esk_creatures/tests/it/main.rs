@@ -6,6 +6,7 @@ mod demos;
 mod iguana;
 mod meshes;
 mod snapshots;
+mod story;
 
 /// The session's whole timeline baked every `interval` frames.
 pub fn bake_session(session: &esk_core::Session, interval: usize) -> esk_core::bake::Bake {

@@ -243,28 +243,53 @@ fn renders_of_every_creature_for_the_readme() {
 /// gait cycle apart in pairs, so the diagonal pairs of feet can be seen swapping.
 #[test]
 fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
+    let frames = [300, 306, 312, 318, 324, 330];
+    filmstrip(
+        esk_creatures::Demo::Iguana,
+        "pelvis",
+        &frames,
+        (300, 120, 0.95),
+        "iguana_filmstrip.png",
+    );
+}
+
+/// The story demo standing, walking, running and stopping, two frames of each part.
+#[test]
+fn a_filmstrip_of_the_story_for_the_readme() {
+    let frames = [20, 100, 112, 210, 218, 300, 350];
+    filmstrip(esk_creatures::Demo::Story, "hips", &frames, (150, 230, 0.8), "story_filmstrip.png");
+}
+
+/// Frames of `demo`'s baked clip skinned on the CPU, side by side in `docs/demos/<file>`, the
+/// camera following `follow` over the ground, framed by the first frame scaled by `zoom`.
+fn filmstrip(
+    demo: esk_creatures::Demo,
+    follow: &str,
+    frames: &[usize],
+    (width, height, zoom): (usize, usize, f64),
+    file: &str,
+) {
     use esk_core::Session;
-    use esk_creatures::Demo;
     use esk_rig::{local_to_model, skin_vertices, skinning_matrices};
     use glam::{DAffine3, DVec3, Vec3};
 
-    let (character, project) = Demo::Iguana.build();
+    let (character, project) = demo.build();
     let session = Session::new(project, character.clone()).expect("demo");
     let baked = crate::bake_session(&session, 1);
-    let mesh = Creature::Iguana.mesh();
+    let mesh = demo.creature().mesh();
     let joints: Vec<usize> = (0..character.skeleton.len()).collect();
     let inverse_bind: Vec<DAffine3> = character.rest_model.iter().map(|m| m.inverse()).collect();
     let bind_positions: Vec<Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
     let bind_normals: Vec<Vec3> = mesh.normals.iter().map(|n| n.as_vec3()).collect();
-    let (width, height, frames) = (300, 120, [300, 306, 312, 318, 324, 330]);
     let mut strip = vec![0u8; width * frames.len() * height * 3];
     let mut fit = None;
-    let pelvis = character.skeleton.find("pelvis").expect("pelvis").index();
+    let follow = character.skeleton.find(follow).expect("the joint to follow").index();
     for (k, &frame) in frames.iter().enumerate() {
         let mut model = vec![DAffine3::IDENTITY; character.skeleton.len()];
         local_to_model(&character.skeleton, &baked.joints[frame], &mut model);
-        // Follow the iguana as it travels: keep its pelvis in the middle of every frame.
-        let follow = DVec3::new(model[pelvis].translation.x, 0.0, model[pelvis].translation.z);
+        // Follow the creature as it travels: keep the joint in the middle of every frame.
+        let at = model[follow].translation;
+        let follow = DVec3::new(at.x, 0.0, at.z);
         let mut skin = vec![glam::Affine3A::IDENTITY; joints.len()];
         skinning_matrices(&model, &joints, &inverse_bind, &mut skin);
         let (mut positions, mut normals) = (bind_positions.clone(), bind_normals.clone());
@@ -282,10 +307,10 @@ fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
             triangles: mesh.triangles.clone(),
             influences: mesh.influences.clone(),
         };
-        // The first frame sets the framing (with room for the legs' swing) for all six.
+        // The first frame sets the framing (with room for the limbs' swing) for all.
         let (mut image, used) = render_fitted(&posed, width, height, fit);
         if fit.is_none() {
-            fit = Some((used.0, used.1 * 0.95));
+            fit = Some((used.0, used.1 * zoom));
             image = render_fitted(&posed, width, height, fit).0;
         }
         for y in 0..height {
@@ -296,7 +321,7 @@ fn a_filmstrip_of_the_crawling_iguana_for_the_readme() {
     }
     let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/demos");
     std::fs::create_dir_all(&docs).expect("docs folder");
-    let file = std::fs::File::create(docs.join("iguana_filmstrip.png")).expect("create");
+    let file = std::fs::File::create(docs.join(file)).expect("create");
     let mut encoder = png::Encoder::new(
         std::io::BufWriter::new(file),
         (width * frames.len()) as u32,

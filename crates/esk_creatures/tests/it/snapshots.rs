@@ -79,13 +79,22 @@ fn bake_hash(baked: &esk_core::bake::Bake, hash: &mut u64) {
 /// hash alone; an intended change of output updates it together with the snapshots above.
 #[test]
 fn demo_bakes_hash_to_the_same_bits() {
-    let mut hash = 0xcbf2_9ce4_8422_2325_u64;
-    for demo in Demo::ALL {
-        let (character, project) = demo.build();
-        let session = Session::new(project, character).expect("demo compiles");
-        for interval in [1, 4] {
-            bake_hash(&bake_session(&session, interval), &mut hash);
+    let hash = |demos: &[Demo]| {
+        let mut hash = 0xcbf2_9ce4_8422_2325_u64;
+        for demo in demos {
+            let (character, project) = demo.build();
+            let session = Session::new(project, character).expect("demo compiles");
+            for interval in [1, 4] {
+                bake_hash(&bake_session(&session, interval), &mut hash);
+            }
         }
-    }
-    assert_eq!(hash, 0xf759_bae5_f0b7_5a62, "bake hash {hash:#018x}");
+        hash
+    };
+    // The paper's demos, then the story (banks: frame by frame through the switches).
+    let (paper, story) = Demo::ALL.split_at(5);
+    assert_eq!(story, [Demo::Story]);
+    let paper = hash(paper);
+    assert_eq!(paper, 0xf759_bae5_f0b7_5a62, "bake hash {paper:#018x}");
+    let story = hash(story);
+    assert_eq!(story, 0x150f_e843_6d43_23e5, "story bake hash {story:#018x}");
 }
