@@ -168,6 +168,7 @@ pub fn open(path: &Path) -> Result<Opening> {
         recovered,
         recovered_passes,
         recovered_weights,
+        recovered_switches,
         sha256,
         ..
     } = project::open(path)?;
@@ -176,9 +177,13 @@ pub fn open(path: &Path) -> Result<Opening> {
     }
     let mut session = Session::new(project, character)?;
     let mut recovered_samples = Vec::new();
-    for (pass, weights) in recovered_passes.into_iter().zip(recovered_weights) {
+    let passes = recovered_passes.into_iter().zip(recovered_weights);
+    for ((pass, weights), switches) in passes.zip(recovered_switches) {
         let takes = &recovered[pass];
-        let layers = session.add_pass(takes, &weights)?;
+        let layers = session.add_pass(takes, &weights, &switches)?;
+        if !switches.is_empty() {
+            eprintln!("recovered {} bank switches made during the pass", switches.len());
+        }
         for take in takes {
             eprintln!(
                 "recovered take {:?} ({} samples) from {}",

@@ -4,6 +4,7 @@
 
 use glam::{DAffine3, DVec3};
 
+use crate::banks::{BankSwitch, insert};
 use crate::bindings::{BindingTable, Drive, DriveError, Grab};
 use crate::camera::Camera;
 use crate::character::Character;
@@ -13,7 +14,7 @@ use crate::manipulator::{ManipulatorId, ManipulatorValue};
 use crate::performance::{FrameRange, LayerId, LayerMode, Playback, Smoothing};
 use crate::project::Project;
 use crate::recorder::{Pass, Recorder, RecorderError, Take, TakeSample, TakeSettings, WeightTake};
-use crate::setup::SetId;
+use crate::setup::{BankId, SetId};
 
 /// Why a session could not start or an edit was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,6 +37,14 @@ pub enum SessionError {
     /// A pass of bindings with nothing bound.
     #[error("nothing is bound: bind a source to a controller or a layer's weight first")]
     NothingBound,
+    /// A switch to a bank the setup does not have, or at a frame that is not a frame.
+    #[error("cannot switch to bank {bank:?} at frame {frame}")]
+    Switch {
+        /// The bank asked for.
+        bank: BankId,
+        /// The frame asked for.
+        frame: f64,
+    },
 }
 
 /// What every take of a pass of bindings shares (the frame rate is the project's).
@@ -97,6 +106,19 @@ pub struct Session {
     input: Vec<DVec3>,
     /// Bumped by every edit, undo and redo: compare with a saved revision for "unsaved".
     revision: u64,
+    /// Bank switches made live: previewed while playing, recorded with a pass while one is.
+    live: LiveSwitches,
+}
+
+/// Switches of the bank lane made live, and the playback that shows them.
+#[derive(Debug, Clone, Default)]
+struct LiveSwitches {
+    /// The lane as previewed (the document's, from the first live switch on replaced).
+    lane: Vec<BankSwitch>,
+    /// What plays while previewing, `None` when nothing is.
+    playback: Option<Playback>,
+    /// The switches made while recording, for the pass.
+    recorded: Vec<BankSwitch>,
 }
 
 impl Session {
@@ -114,6 +136,7 @@ impl Session {
             history: History::new(),
             recorder: Recorder::new(),
             revision: 0,
+            live: LiveSwitches::default(),
         })
     }
 
@@ -201,27 +224,101 @@ impl Session {
         }
         if touched.setup || touched.performance {
             self.playback = Playback::new(&self.project.performance, &self.evaluator);
+            // A preview goes on over the edited document.
+            if self.live.playback.is_some() {
+                self.live.playback = Some(self.preview_playback(&self.live.lane));
+            }
         }
         Ok(())
+    }
+
+    /// What evaluation plays: the live preview of bank switches, else the performance.
+    fn playing(&self) -> &Playback {
+        self.live.playback.as_ref().unwrap_or(&self.playback)
+    }
+
+    /// Switches to `bank` from scene frame `frame` on, live: the lane plays it from there
+    /// (blended with the default half-life) in every evaluation until the preview ends
+    /// ([`Self::end_preview`]; edits keep it). While recording, the switch is also kept for the
+    /// pass, which adds it to the bank lane; otherwise it writes nothing. Returns the switch.
+    pub fn switch_bank(&mut self, frame: f64, bank: BankId) -> Result<BankSwitch, SessionError> {
+        if self.project.setup.bank(bank).is_err() || !(frame.is_finite() && frame >= 0.0) {
+            return Err(SessionError::Switch { bank, frame });
+        }
+        let switch = BankSwitch::new(frame, bank);
+        let mut lane = if self.live.playback.is_some() {
+            std::mem::take(&mut self.live.lane)
+        } else {
+            self.project.performance.bank_switches().to_vec()
+        };
+        lane.retain(|s| s.frame < frame);
+        lane.push(switch);
+        self.live.playback = Some(self.preview_playback(&lane));
+        self.live.lane = lane;
+        if matches!(self.recorder.state(), crate::recorder::RecorderState::Recording { .. }) {
+            self.live.recorded.push(switch);
+        }
+        Ok(switch)
+    }
+
+    /// The performance played with `lane` instead of its own.
+    fn preview_playback(&self, lane: &[BankSwitch]) -> Playback {
+        let mut performance = self.project.performance.clone();
+        match performance.bank_switches_set(lane.to_vec(), |_| true) {
+            Ok(_) => Playback::new(&performance, &self.evaluator),
+            Err(_) => self.playback.clone(),
+        }
+    }
+
+    /// Shows `bank` throughout (a cut at frame 0), writing nothing: what the design mode
+    /// edits. Showing it again costs nothing.
+    pub fn show_bank(&mut self, bank: BankId) {
+        let lane = [BankSwitch { frame: 0.0, bank, half_life_s: 0.0 }];
+        if self.live.playback.is_none() || self.live.lane != lane {
+            self.live.playback = Some(self.preview_playback(&lane));
+            self.live.lane = lane.to_vec();
+        }
+    }
+
+    /// Ends the preview of live switches: the document's lane plays again.
+    pub fn end_preview(&mut self) {
+        self.live.playback = None;
+    }
+
+    /// Whether live switches are being previewed.
+    pub fn previewing(&self) -> bool {
+        self.live.playback.is_some()
+    }
+
+    /// The bank playing at scene frame `frame` (the preview's, while one is on).
+    pub fn bank_at(&self, frame: f64) -> BankId {
+        self.evaluator.bank_ids()[self.bank_index_at(frame)]
+    }
+
+    /// [`Self::bank_at`] as the evaluator's bank index.
+    pub fn bank_index_at(&self, frame: f64) -> usize {
+        self.playing().bank_at(frame)
     }
 
     /// Evaluates the performance at scene frame `frame`: the bank playing there, blended
     /// out of the last switch.
     pub fn evaluate_at(&mut self, frame: f64) -> &EvalBuffers {
-        self.playback.evaluate(&self.evaluator, frame, &mut self.input, &mut self.buffers);
+        let playback = self.live.playback.as_ref().unwrap_or(&self.playback);
+        playback.evaluate(&self.evaluator, frame, &mut self.input, &mut self.buffers);
         &self.buffers
     }
 
     /// Evaluates at scene frame `frame` with some controllers held at `overrides` (set frame;
     /// absolute for top controllers, an offset for driven ones): a live drag or pose mode.
     pub fn evaluate_with(&mut self, frame: f64, overrides: &[(SetId, DVec3)]) -> &EvalBuffers {
-        self.playback.input_at(frame, &mut self.input);
+        let playback = self.live.playback.as_ref().unwrap_or(&self.playback);
+        playback.input_at(frame, &mut self.input);
         for (set, position) in overrides {
             if let Some(slot) = self.evaluator.slot(*set) {
                 self.input[slot] = *position;
             }
         }
-        self.playback.evaluate_input(&self.evaluator, frame, &self.input, &mut self.buffers);
+        playback.evaluate_input(&self.evaluator, frame, &self.input, &mut self.buffers);
         &self.buffers
     }
 
@@ -234,7 +331,8 @@ impl Session {
         held_controllers: &[(SetId, DVec3)],
         held_values: &[(ManipulatorId, ManipulatorValue)],
     ) -> &EvalBuffers {
-        self.playback.input_at(frame, &mut self.input);
+        let playback = self.live.playback.as_ref().unwrap_or(&self.playback);
+        playback.input_at(frame, &mut self.input);
         let mut driven = false;
         for &(set, position) in held_controllers {
             match self.evaluator.slot(set) {
@@ -243,7 +341,7 @@ impl Session {
                 None => {}
             }
         }
-        let (playback, evaluator) = (&self.playback, &self.evaluator);
+        let evaluator = &self.evaluator;
         playback.evaluate_values(evaluator, frame, &self.input, &mut self.buffers);
         if driven {
             // A driven controller is its parent's output plus its input; the parent does not
@@ -270,7 +368,7 @@ impl Session {
     /// Evaluates scene frame `frame` into caller-owned buffers (from [`Evaluator::buffers`] and
     /// [`Evaluator::rest_input`]), leaving the session's own state alone: ghosts, previews.
     pub fn evaluate_into(&self, frame: f64, input: &mut [DVec3], buffers: &mut EvalBuffers) {
-        self.playback.evaluate(&self.evaluator, frame, input, buffers);
+        self.playing().evaluate(&self.evaluator, frame, input, buffers);
     }
 
     /// The evaluated state of the last [`Session::evaluate_at`].
@@ -325,6 +423,7 @@ impl Session {
 
     /// Starts recording at wall time `wall_s`.
     pub fn start(&mut self, wall_s: f64) -> Result<(), SessionError> {
+        self.live.recorded.clear();
         Ok(self.recorder.start(wall_s)?)
     }
 
@@ -337,7 +436,8 @@ impl Session {
         };
         let set = take.settings.controller;
         let slot = self.evaluator.slot(set).ok_or(SessionError::UnknownSet(set))?;
-        let (playback, evaluator) = (&self.playback, &self.evaluator);
+        let (playback, evaluator) =
+            (self.live.playback.as_ref().unwrap_or(&self.playback), &self.evaluator);
         let (input, buffers) = (&mut self.input, &mut self.buffers);
         let sample = self.recorder.pointer(wall_s, world, |frame| {
             evaluate_for(playback, evaluator, frame, &[slot], input, buffers);
@@ -421,7 +521,8 @@ impl Session {
         for set in &sets {
             slots.push(self.evaluator.slot(*set).ok_or(SessionError::UnknownSet(*set))?);
         }
-        let (playback, evaluator) = (&self.playback, &self.evaluator);
+        let (playback, evaluator) =
+            (self.live.playback.as_ref().unwrap_or(&self.playback), &self.evaluator);
         let (input, buffers) = (&mut self.input, &mut self.buffers);
         let samples = self.recorder.sample(wall_s, |frame, locals, factors| {
             evaluate_for(playback, evaluator, frame, &slots, input, buffers);
@@ -446,7 +547,8 @@ impl Session {
     /// journal) and the new layers.
     pub fn stop_pass(&mut self, wall_s: f64) -> Result<(Pass, Vec<LayerId>), SessionError> {
         let pass = self.recorder.stop_pass(wall_s)?;
-        let ids = self.add_pass(&pass.takes, &pass.weights)?;
+        let switches = std::mem::take(&mut self.live.recorded);
+        let ids = self.add_pass(&pass.takes, &pass.weights, &switches)?;
         Ok((pass, ids))
     }
 
@@ -454,22 +556,26 @@ impl Session {
     /// the journal) and the new layers' ids.
     pub fn stop(&mut self, wall_s: f64) -> Result<(Take, Vec<LayerId>), SessionError> {
         let take = self.recorder.stop(wall_s)?;
-        let ids = self.add_take(&take)?;
+        let switches = std::mem::take(&mut self.live.recorded);
+        let ids = self.add_pass(std::slice::from_ref(&take), &[], &switches)?;
         Ok((take, ids))
     }
 
     /// Adds a take's layers (a finished or a recovered one) as one undoable edit.
     pub fn add_take(&mut self, take: &Take) -> Result<Vec<LayerId>, SessionError> {
-        self.add_pass(std::slice::from_ref(take), &[])
+        self.add_pass(std::slice::from_ref(take), &[], &[])
     }
 
     /// Adds what a pass recorded (finished or recovered) as one undoable edit: its takes'
-    /// layers and its weight takes' keyed factors (on the pass's clock, over the layers'
-    /// earlier keys). A weight take of a layer deleted since is skipped.
+    /// layers, its weight takes' keyed factors (on the pass's clock, over the layers' earlier
+    /// keys) and the bank switches made during it (each put in the lane, one at its frame
+    /// replaced). A weight take of a layer deleted since, or a switch to a bank deleted
+    /// since, is skipped.
     pub fn add_pass(
         &mut self,
         takes: &[Take],
         weights: &[WeightTake],
+        switches: &[BankSwitch],
     ) -> Result<Vec<LayerId>, SessionError> {
         let performance = &self.project.performance;
         let layers: Vec<_> = takes
@@ -490,6 +596,16 @@ impl Session {
                     commands.push(Command::LayerWeightKeys { layer: weight.layer, keys });
                 }
             }
+        }
+        let setup = &self.project.setup;
+        let known: Vec<&BankSwitch> =
+            switches.iter().filter(|s| setup.bank(s.bank).is_ok()).collect();
+        if !known.is_empty() {
+            let mut lane = performance.bank_switches().to_vec();
+            for switch in known {
+                insert(&mut lane, *switch);
+            }
+            commands.push(Command::BankSwitches(lane));
         }
         if !commands.is_empty() {
             self.execute(Command::Batch(commands))?;

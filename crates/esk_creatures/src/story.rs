@@ -198,8 +198,8 @@ impl Rig<'_> {
     }
 }
 
-/// Where every pose set's controller rests, in the hips' frame: above and in front of the head.
-const RING_CENTRE: DVec3 = DVec3::new(0.0, 1.0, 0.5);
+/// Where every pose set's controller rests, in the hips' frame: in front of the chest.
+const RING_CENTRE: DVec3 = DVec3::new(0.0, 0.5, 0.7);
 /// The gait rings' inner radius, metres.
 const RING_RADIUS: f64 = 0.25;
 

@@ -7,6 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use esk_core::LayerId;
+use esk_core::banks::BankSwitch;
 use esk_core::project::ProjectError;
 use esk_core::recorder::{Take, TakeSample, TakeSettings, WeightSample, WeightTake};
 use esk_core::{Character, CharacterSource, Project, SOLVER_VERSION};
@@ -109,6 +110,8 @@ pub struct Opened {
     pub recovered_passes: Vec<std::ops::Range<usize>>,
     /// Each recovered pass's layer weights (parallel to `recovered_passes`).
     pub recovered_weights: Vec<Vec<WeightTake>>,
+    /// Each recovered pass's live bank switches (parallel to `recovered_passes`).
+    pub recovered_switches: Vec<Vec<BankSwitch>>,
     /// SHA-256 of the file's bytes (the base a new journal refers to).
     pub sha256: String,
 }
@@ -422,13 +425,14 @@ pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
         ));
     }
     let sha256 = sha256_hex(&bytes);
-    let (mut recovered, mut recovered_passes, mut recovered_weights) =
-        (Vec::new(), Vec::new(), Vec::new());
+    let (mut recovered, mut recovered_passes, mut recovered_weights, mut recovered_switches) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if let Some(journal) = read_journal(&journal_path(path))? {
         if journal.base_sha256 == sha256 {
             recovered = journal.takes;
             recovered_passes = journal.passes;
             recovered_weights = journal.weights;
+            recovered_switches = journal.switches;
         } else {
             warnings.push(format!(
                 "ignored journal {}: it belongs to an earlier save of this project",
@@ -445,6 +449,7 @@ pub fn open(path: &Path) -> Result<Opened, ProjectFileError> {
         recovered,
         recovered_passes,
         recovered_weights,
+        recovered_switches,
         sha256,
     })
 }
@@ -528,8 +533,9 @@ pub fn journal_path(project_path: &Path) -> PathBuf {
     project_path.with_file_name(name)
 }
 
-/// The journal version this build writes: 2 numbers every take and groups a pass's takes.
-pub const JOURNAL_VERSION: u32 = 2;
+/// The journal version this build writes: 2 numbers every take and groups a pass's takes; 3
+/// adds the bank switches made live during a pass.
+pub const JOURNAL_VERSION: u32 = 3;
 
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -553,6 +559,8 @@ enum JournalLine {
     TakeSamples { take: u32, samples: Vec<TakeSample> },
     /// Samples of the weight take numbered `take`.
     WeightSamples { take: u32, samples: Vec<WeightSample> },
+    /// A bank switch made live during the current pass.
+    BankSwitch(BankSwitch),
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -587,6 +595,8 @@ pub struct JournalContents {
     pub passes: Vec<std::ops::Range<usize>>,
     /// Each pass's layer weights (parallel to `passes`).
     pub weights: Vec<Vec<WeightTake>>,
+    /// Each pass's live bank switches (parallel to `passes`).
+    pub switches: Vec<Vec<BankSwitch>>,
     /// A torn last line (the process died while writing it) was skipped.
     pub torn_tail: bool,
 }
@@ -615,6 +625,7 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
         takes: Vec::new(),
         passes: Vec::new(),
         weights: Vec::new(),
+        switches: Vec::new(),
         torn_tail: false,
     };
     // Take ids (version 2) → index in `contents.takes`, or (pass, index) of a weight take.
@@ -645,6 +656,7 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
             JournalLine::Take(settings) if index > 0 => {
                 contents.passes.push(takes.len()..takes.len() + 1);
                 contents.weights.push(Vec::new());
+                contents.switches.push(Vec::new());
                 takes.push(Take { settings, samples: Vec::new() });
             }
             JournalLine::Samples(samples) if index > 0 => match takes.last_mut() {
@@ -662,7 +674,12 @@ pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<JournalContents, Proje
                 }
                 contents.passes.push(first..takes.len());
                 contents.weights.push(Vec::new());
+                contents.switches.push(Vec::new());
             }
+            JournalLine::BankSwitch(switch) if index > 0 => match contents.switches.last_mut() {
+                Some(list) => list.push(switch),
+                None => return Err(journal_order(path, index)),
+            },
             JournalLine::PassWeights(weights) if index > 0 => {
                 let pass = contents.weights.len();
                 let Some(list) = contents.weights.last_mut() else {
@@ -811,6 +828,12 @@ impl Journal {
         }
         self.last_flush_wall_s = Some(wall_s);
         Ok(())
+    }
+
+    /// Writes a bank switch made live during the pass (synced at once: it is one line, made
+    /// by a key press).
+    pub fn bank_switch(&mut self, switch: &BankSwitch) -> Result<(), ProjectFileError> {
+        self.write_line(&JournalLine::BankSwitch(*switch))
     }
 
     /// Writes the take's new samples if the flush interval passed since the last write (or

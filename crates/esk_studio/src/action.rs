@@ -139,6 +139,11 @@ pub(crate) enum Action {
         path: PathBuf,
         frame: usize,
     },
+    /// A cycle puppet set named `name` from the clip at `path`, in the bank edited.
+    CycleSet {
+        path: PathBuf,
+        name: String,
+    },
     /// A controller key at the playhead, where the controller is now.
     AddKey,
     /// Starts a take on `set` (the wall clock `now`, seconds).
@@ -175,4 +180,9 @@ pub(crate) enum Action {
     RecoveryLater,
     /// Says something on the status line.
     Status(String),
+    /// The bank numbered `index` (0-based, the setup's order): in Perform a live switch at
+    /// the playhead, in Design the bank edited.
+    SwitchBank(usize),
+    /// The bank edited (new sets go in it; the design mode shows it).
+    EditBank(esk_core::BankId),
 }

@@ -509,6 +509,12 @@ impl Studio {
                 self.session.evaluate_with(frame, &overrides);
             }
             Mode::Design => {
+                // The design mode shows the bank it edits.
+                let setup = &self.session.project().setup;
+                if setup.banks().nth(1).is_some() || self.session.previewing() {
+                    let bank = self.selection.bank(setup);
+                    self.session.show_bank(bank);
+                }
                 let mut controllers: Vec<(SetId, DVec3)> = self
                     .posing
                     .controllers
@@ -552,8 +558,11 @@ impl Studio {
                 None => Vec::new(),
             };
             points.extend(buffers.model_from_joint.iter().map(|m| m.translation));
+            let bank = self.session.bank_index_at(self.clock.frame);
             points.extend(
-                view::controller_worlds(self.session.evaluator(), buffers).into_iter().map(|c| c.1),
+                view::controller_worlds(self.session.evaluator(), buffers, bank)
+                    .into_iter()
+                    .map(|c| c.1),
             );
             let aspect = f64::from(rect.aspect_ratio());
             self.view.camera = OrbitCamera::framing_points(&points, aspect, self.view.direction);
@@ -660,11 +669,29 @@ impl Studio {
                     self.posing = Posing::default();
                     self.recording.armed = false;
                     self.view.reframe = true;
+                    self.session.end_preview();
                 }
                 self.mode = mode;
             }
-            Action::Seek(frame) => self.clock.frame = frame.clamp(0.0, self.frames() - 1.0),
-            Action::Play(playing) => self.clock.playing = playing,
+            Action::Seek(frame) => {
+                self.clock.frame = frame.clamp(0.0, self.frames() - 1.0);
+                self.end_bank_preview();
+            }
+            Action::Play(playing) => {
+                self.clock.playing = playing;
+                if !playing {
+                    self.end_bank_preview();
+                }
+            }
+            Action::SwitchBank(index) => self.switch_bank(index),
+            Action::EditBank(bank) => {
+                self.selection.bank = Some(bank);
+                let name = self.session.project().setup.bank(bank).map(|b| b.name.clone());
+                self.status = format!("Editing bank {}", name.unwrap_or_default());
+                if self.mode == Mode::Design {
+                    self.session.show_bank(bank);
+                }
+            }
             Action::Speed(speed) => self.clock.speed = speed.clamp(0.25, 1.0),
             Action::Arm(armed) => {
                 self.recording.armed = armed;
@@ -744,6 +771,11 @@ impl Studio {
             Action::LimbPresets => self.add_limb_presets(),
             Action::PoseFromClip { path, frame } => {
                 self.status = match self.pose_from_clip(&path, frame) {
+                    Ok(message) | Err(message) => message,
+                };
+            }
+            Action::CycleSet { path, name } => {
+                self.status = match self.cycle_set_from_clip(&path, &name) {
                     Ok(message) | Err(message) => message,
                 };
             }
@@ -1012,6 +1044,55 @@ impl Studio {
         }
         self.clock.playing = false;
         self.status = format!("Recording at {:.2}x speed", self.clock.speed);
+    }
+
+    /// A number key: in Design the bank edited; in Perform a switch at the playhead, kept
+    /// with the take or pass being recorded (and journaled with it), else a preview.
+    fn switch_bank(&mut self, index: usize) {
+        let setup = &self.session.project().setup;
+        let Some((bank, name)) = setup.banks().nth(index).map(|(id, b)| (id, b.name.clone()))
+        else {
+            self.status = format!("There is no bank {}", index + 1);
+            return;
+        };
+        self.selection.bank = Some(bank);
+        if self.mode == Mode::Design {
+            self.session.show_bank(bank);
+            self.status = format!("Editing bank {} {name}", index + 1);
+            return;
+        }
+        let recording = matches!(
+            self.session.recorder().state(),
+            esk_core::recorder::RecorderState::Recording { .. }
+        );
+        match self.session.switch_bank(self.clock.frame.max(0.0), bank) {
+            Ok(switch) if recording => {
+                if let Some(journal) = &mut self.recording.journal
+                    && let Err(e) = journal.bank_switch(&switch)
+                {
+                    self.status = format!("Journal not written, save soon: {e}");
+                    return;
+                }
+                self.status =
+                    format!("{name} from frame {:.0}, recorded with the take", switch.frame);
+            }
+            Ok(switch) => {
+                self.status =
+                    format!("{name} from frame {:.0}: a preview, nothing written", switch.frame);
+            }
+            Err(e) => self.status = format!("{e}"),
+        }
+    }
+
+    /// Ends a preview of live bank switches, unless a take is recording them.
+    fn end_bank_preview(&mut self) {
+        let recording = matches!(
+            self.session.recorder().state(),
+            esk_core::recorder::RecorderState::Recording { .. }
+        );
+        if self.session.previewing() && !recording && self.mode == Mode::Perform {
+            self.session.end_preview();
+        }
     }
 
     /// Opens the take journal if it is not open yet: beside the project file, or for a

@@ -13,6 +13,44 @@ use glam::DAffine3;
 use crate::app::Studio;
 
 impl Studio {
+    /// A cycle puppet named `name` from the clip at `path` (of this character's skeleton, by
+    /// joint name) in the bank edited: one Undo step; the new set is selected.
+    pub fn cycle_set_from_clip(&mut self, path: &Path, name: &str) -> Result<String, String> {
+        let (motion, _) =
+            Motion::read(path, &MotionReadOptions::default()).map_err(|e| e.to_string())?;
+        let character = self.session.character();
+        let names =
+            |s: &esk_rig::Skeleton| s.joints().map(|j| s.name(j).to_owned()).collect::<Vec<_>>();
+        if names(&motion.skeleton) != names(&character.skeleton) {
+            return Err(format!(
+                "{}: a cycle set is made from a clip of this character; its joints differ",
+                path.display()
+            ));
+        }
+        let roles = esk_core::paper::imitate::map_roles(&character.skeleton, &[])
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let locals: Vec<Vec<esk_rig::Transform>> =
+            (0..motion.frames()).map(|f| motion.frame(f).to_vec()).collect();
+        let setup = &self.session.project().setup;
+        let bank = setup.bank(self.selection.bank(setup)).map_err(|e| e.to_string())?.name.clone();
+        let made = esk_core::paper::puppet::cycle_set(
+            character,
+            setup,
+            (&locals, 1.0 / motion.frame_time_s),
+            &roles,
+            name,
+            &bank,
+            esk_core::paper::puppet::DEFAULT_PHASES,
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+        let period = made.cycle.period;
+        if !self.execute(made.command) {
+            return Err(self.status.clone());
+        }
+        self.selection.set = self.session.project().setup.set_by_name(name);
+        Ok(format!("Cycle set {name} in {bank}: the clip's {period}-frame cycle on a ring"))
+    }
+
     /// Types the clip path and frame of the "Pose from clip" row.
     pub fn set_clip(&mut self, path: &Path, frame: usize) {
         self.panels.design.clip_path = path.display().to_string();

@@ -390,8 +390,9 @@ impl Studio {
     /// A synchronizing set over the picked top controllers, its controller above theirs.
     pub(crate) fn create_synchronizing_set(&mut self) {
         let children = self.selection.sync_children.clone();
+        let bank = self.session.bank_index_at(self.clock.frame);
         let worlds: Vec<DVec3> =
-            view::controller_worlds(self.session.evaluator(), self.session.buffers())
+            view::controller_worlds(self.session.evaluator(), self.session.buffers(), bank)
                 .into_iter()
                 .filter(|(id, _)| children.contains(id))
                 .map(|(_, w)| w)

@@ -14,6 +14,8 @@ pub(crate) enum Shortcut {
     FrameSelection,
     Make(NewManipulator),
     SetFromSelection,
+    /// The bank numbered so (0 for key 1).
+    Bank(usize),
 }
 
 impl Shortcut {
@@ -24,6 +26,7 @@ impl Shortcut {
             Self::FrameSelection => Action::FrameSelection,
             Self::Make(kind) => Action::MakeManipulators(kind),
             Self::SetFromSelection => Action::SetFromSelection,
+            Self::Bank(index) => Action::SwitchBank(index),
         }
     }
 }
@@ -42,6 +45,19 @@ pub(crate) struct Binding {
 }
 
 const BOTH: &[Mode] = &[Mode::Perform, Mode::Design];
+
+/// Number key `k + 1`: the bank numbered so.
+const fn bank(key: Key, index: usize) -> Binding {
+    Binding {
+        key,
+        command: false,
+        shift: false,
+        modes: BOTH,
+        shortcut: Shortcut::Bank(index),
+        what: "Perform: switch to that bank at the playhead (recorded with a take, else a \
+               preview while playing); Design: edit that bank",
+    }
+}
 const DESIGN: &[Mode] = &[Mode::Design];
 
 /// The keymap.
@@ -110,6 +126,15 @@ pub(crate) const KEYMAP: &[Binding] = &[
         shortcut: Shortcut::SetFromSelection,
         what: "a set over the selected joints' manipulators",
     },
+    bank(Key::Num1, 0),
+    bank(Key::Num2, 1),
+    bank(Key::Num3, 2),
+    bank(Key::Num4, 3),
+    bank(Key::Num5, 4),
+    bank(Key::Num6, 5),
+    bank(Key::Num7, 6),
+    bank(Key::Num8, 7),
+    bank(Key::Num9, 8),
 ];
 
 /// The key of a shortcut in `mode`, for buttons that name it ("IK to here (I)").

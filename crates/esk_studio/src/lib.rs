@@ -159,8 +159,9 @@ fn open_project(path: &Path) -> Result<(Session, Option<Body>, RigPose), StudioE
     };
     let rig = esk_io::project::rig_pose(file.as_deref(), &opened.character);
     let mut session = Session::new(opened.project, opened.character)?;
-    for (pass, weights) in opened.recovered_passes.into_iter().zip(&opened.recovered_weights) {
-        session.add_pass(&opened.recovered[pass], weights)?;
+    let passes = opened.recovered_passes.into_iter().zip(&opened.recovered_weights);
+    for ((pass, weights), switches) in passes.zip(&opened.recovered_switches) {
+        session.add_pass(&opened.recovered[pass], weights, switches)?;
     }
     Ok((session, body, rig))
 }

@@ -98,6 +98,7 @@ pub(crate) struct Clock {
 pub(crate) enum BottomPanel {
     Layers,
     Curves,
+    Banks,
 }
 
 /// How the viewport looks at the scene.

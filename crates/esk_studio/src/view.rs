@@ -133,12 +133,18 @@ pub fn to_screen(camera: &Camera, rect: Rect, world: DVec3) -> Option<Pos2> {
     camera.project(world).map(|p| rect.min + egui::vec2(p.x as f32, p.y as f32))
 }
 
-/// World positions of every set's controller in an evaluated state.
-pub fn controller_worlds(evaluator: &Evaluator, buffers: &EvalBuffers) -> Vec<(SetId, DVec3)> {
+/// World positions of the controllers of bank index `bank` (the one evaluated) in an
+/// evaluated state; the other banks' controllers are not in play.
+pub fn controller_worlds(
+    evaluator: &Evaluator,
+    buffers: &EvalBuffers,
+    bank: usize,
+) -> Vec<(SetId, DVec3)> {
     evaluator
         .set_ids()
         .iter()
         .enumerate()
+        .filter(|(slot, _)| evaluator.bank_of(*slot) == bank)
         .map(|(slot, id)| {
             let frame = evaluator.world_from_frame(slot, &buffers.model_from_joint);
             (*id, frame.transform_point3(buffers.controllers[slot]))
@@ -154,6 +160,8 @@ pub struct Highlight<'a> {
     pub outside: &'a [SetId],
     /// Draw the bones over the body.
     pub skeleton: bool,
+    /// The bank index evaluated: only its controllers are drawn.
+    pub bank: usize,
 }
 
 /// Draws the background and a ground grid at y = 0 around `centre`, beneath the body.
@@ -210,7 +218,7 @@ pub fn paint_overlay(
     (evaluator, buffers): (&Evaluator, &EvalBuffers),
     highlight: Highlight<'_>,
 ) {
-    let Highlight { selected, outside, skeleton: show_skeleton } = highlight;
+    let Highlight { selected, outside, skeleton: show_skeleton, bank } = highlight;
     let skeleton = evaluator.skeleton();
     let model = &buffers.model_from_joint;
     let bone = Stroke::new(2.0, Color32::from_rgba_unmultiplied(230, 230, 220, 200));
@@ -222,9 +230,9 @@ pub fn paint_overlay(
             painter.circle_filled(b, 2.5, Color32::from_rgb(200, 200, 190));
         }
     }
-    for (index, (id, world)) in controller_worlds(evaluator, buffers).into_iter().enumerate() {
+    for (id, world) in controller_worlds(evaluator, buffers, bank) {
         let Some(p) = to_screen(camera, rect, world) else { continue };
-        let colour = set_colour(index);
+        let colour = set_colour(evaluator.slot(id).unwrap_or(0));
         let radius = if setup.is_top(id) { 7.0 } else { 4.5 };
         painter.circle_filled(p, radius, colour);
         if outside.contains(&id) {

@@ -363,7 +363,8 @@ fn begin_grab(
         actions.push(Action::BeginPoseEdit);
         return Some(grab);
     }
-    let worlds = view::controller_worlds(ctx.session.evaluator(), ctx.session.buffers());
+    let bank = ctx.session.bank_index_at(ctx.clock.frame);
+    let worlds = view::controller_worlds(ctx.session.evaluator(), ctx.session.buffers(), bank);
     let setup = &ctx.session.project().setup;
     let Some((set, grab_world)) = view::pick(camera, rect, &worlds, setup, at, 14.0) else {
         if !design {
@@ -639,6 +640,7 @@ pub(crate) fn paint(
             selected: ctx.selected(),
             outside: ctx.outside,
             skeleton: ctx.view.show_skeleton || !state.renders_body(),
+            bank: ctx.session.bank_index_at(ctx.clock.frame),
         },
     );
     paint_trail(ctx, &state.trail, &painter, &camera);

@@ -253,3 +253,54 @@ fn every_bank_edit_undoes_byte_identically() {
     while history.redo(&mut project, &character).expect("redo").is_some() {}
     assert_eq!(&bytes(&project), states.last().expect("end"));
 }
+
+#[test]
+fn a_live_switch_previews_without_writing_and_a_recorded_one_joins_the_take() {
+    let (character, project, main, still) = two_banks();
+    let mut session = esk_core::Session::new(project, character).expect("compiles");
+    let before = bytes(session.project());
+    let leg = session.project().setup.manipulator_by_name("l_leg_ik").unwrap();
+    let slot = session.evaluator().manipulator_slot(leg).unwrap();
+    let running = session.evaluate_at(20.0).values[slot];
+    // While playing: a preview. Long after the switch the stance plays; nothing is written.
+    session.switch_bank(5.0, still).expect("a bank");
+    assert!(session.previewing());
+    assert_eq!(session.bank_at(20.0), still);
+    let standing = session.evaluate_at(20.0).values[slot];
+    assert!(crate::value_error(&running, &standing) > 0.05);
+    assert_eq!(bytes(session.project()), before, "a preview writes nothing");
+    session.end_preview();
+    assert_eq!(session.bank_at(20.0), main);
+    assert!(crate::value_error(&session.evaluate_at(20.0).values[slot], &running) < 1e-12);
+    assert!(session.switch_bank(5.0, BankId(9)).is_err(), "no such bank");
+
+    // While recording: the switch joins the take's undo step.
+    let head = session.project().setup.set_by_name("Head").unwrap();
+    let settings = esk_core::TakeSettings {
+        controller: head,
+        speed: 1.0,
+        start_frame: 0.0,
+        loop_range: None,
+        punch: None,
+        mode: None,
+        smoothing: esk_core::performance::Smoothing::None,
+        fps: session.project().performance.timeline.fps,
+        name: "nod".into(),
+    };
+    session.arm(settings).expect("armed");
+    session.start(0.0).expect("started");
+    let grab = session.controller_world_at(head, 0.0).unwrap();
+    for k in 0..=20 {
+        let t = f64::from(k) / 25.0;
+        if k == 10 {
+            session.switch_bank(10.0, still).expect("a bank");
+        }
+        session.pointer(t, grab + DVec3::Y * 0.01 * t).expect("sample");
+    }
+    session.stop(0.8).expect("stopped");
+    let lane = session.project().performance.bank_switches().to_vec();
+    assert_eq!(lane, [BankSwitch::new(10.0, still)]);
+    assert_eq!(session.project().performance.layers().count(), 4, "three keyed + the take");
+    session.undo().expect("undo").expect("a step");
+    assert_eq!(bytes(session.project()), before, "one step took the take and the switch");
+}

@@ -173,7 +173,7 @@ fn a_pass_journal_recovers_every_take_as_one_pass_and_old_journals_still_read() 
     journal.record_pass(&pass, &[], 2.5, true).unwrap();
     drop(journal);
     let text = std::fs::read_to_string(journal_path(&path)).unwrap();
-    assert!(text.starts_with("{\"journal\":{\"format\":\"esk-journal\",\"version\":2,"), "{text}");
+    assert!(text.starts_with("{\"journal\":{\"format\":\"esk-journal\",\"version\":3,"), "{text}");
     assert!(text.contains("{\"take_samples\":{\"take\":2,"), "take ids count on: {text}");
 
     let opened = project::open(&path).expect("open");
@@ -183,7 +183,7 @@ fn a_pass_journal_recovers_every_take_as_one_pass_and_old_journals_still_read() 
     let character = esk_creatures::Creature::Iguana.build().character;
     let mut session = Session::new(opened.project, character).unwrap();
     for range in opened.recovered_passes {
-        session.add_pass(&opened.recovered[range], &[]).unwrap();
+        session.add_pass(&opened.recovered[range], &[], &[]).unwrap();
     }
     assert_eq!(session.project().performance.layers().count(), 3);
     assert_eq!(session.history().undo_labels().count(), 2, "one undo step per pass");
@@ -390,7 +390,7 @@ fn a_weight_take_is_journaled_and_recovers_as_the_layers_keyed_weight() {
     let character = esk_creatures::Creature::Iguana.build().character;
     let mut session = Session::new(opened.project, character).unwrap();
     let (pass, weights) = (opened.recovered_passes[0].clone(), &opened.recovered_weights[0]);
-    let layers = session.add_pass(&opened.recovered[pass], weights).unwrap();
+    let layers = session.add_pass(&opened.recovered[pass], weights, &[]).unwrap();
     assert!(layers.is_empty(), "the clock take never moved");
     let keys = session.project().performance.layer(id).unwrap().weight_keys.clone().expect("keyed");
     // A straight fade from 1 at frame 0 to 0 at frame 10, a key a frame.
@@ -398,4 +398,46 @@ fn a_weight_take_is_journaled_and_recovers_as_the_layers_keyed_weight() {
     for k in 0..=10 {
         assert!((keys.at(k as f64) - (1.0 - k as f64 / 10.0)).abs() < 1e-12);
     }
+}
+
+#[test]
+fn a_live_bank_switch_is_journaled_with_its_pass_and_recovers_into_the_lane() {
+    let dir = scratch("switch-journal");
+    let path = dir.join("s.esk.json");
+    let mut project = iguana_project();
+    let idle = project.setup.bank_add("idle").expect("a bank");
+    let head = project.setup.set_by_controller("Head").expect("head");
+    let sha = project::save(&path, &project).expect("save");
+    let mut take = Take { settings: settings(head, "nod"), samples: Vec::new() };
+    let mut journal = Journal::open(&path, &sha).expect("journal");
+    journal.begin(&take.settings, 0.0).unwrap();
+    let switch = esk_core::banks::BankSwitch::new(12.0, idle);
+    for k in 0..30 {
+        let t = k as f64 / 30.0;
+        take.samples.push(TakeSample { frame: k as f64, cycle: 0, local: DVec3::Y * t });
+        if k == 12 {
+            journal.bank_switch(&switch).unwrap();
+        }
+        journal.record(&take, t, false).unwrap();
+    }
+    journal.record(&take, 1.0, true).unwrap();
+    drop(journal); // the process dies here: no save
+    let text = std::fs::read_to_string(journal_path(&path)).unwrap();
+    assert!(text.contains("\"version\":3"), "{text}");
+    assert!(text.contains("{\"bank_switch\":{\"frame\":12.0,\"bank\":1,\"half_life_s\":0.15}}"));
+    let opened = project::open(&path).expect("open");
+    assert_eq!(opened.recovered_switches, [vec![switch]]);
+    let character = esk_creatures::Creature::Iguana.build().character;
+    let mut session = Session::new(opened.project, character).unwrap();
+    let pass = opened.recovered_passes[0].clone();
+    let layers = session.add_pass(&opened.recovered[pass], &[], &opened.recovered_switches[0]);
+    assert_eq!(layers.unwrap().len(), 1);
+    assert_eq!(session.project().performance.bank_switches(), [switch]);
+    // A switch line before any pass is out of order, named by line.
+    let bad = format!(
+        "{{\"journal\":{{\"format\":\"esk-journal\",\"version\":3,\"base_sha256\":\"{sha}\"}}}}\n\
+         {{\"bank_switch\":{{\"frame\":1.0,\"bank\":1,\"half_life_s\":0.15}}}}\n{{\"pass\":[]}}\n"
+    );
+    let error = parse_journal(bad.as_bytes(), Path::new("s.journal")).expect_err("refused");
+    assert!(error.to_string().contains("s.journal:2:1: journal lines out of order"), "{error}");
 }

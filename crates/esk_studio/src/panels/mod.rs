@@ -1,6 +1,7 @@
 //! The panels around the viewport. Each draws over the frame's read-only [`StudioCtx`] and its
 //! own state, and writes [`Action`]s; none names the studio.
 
+pub(crate) mod banks;
 pub(crate) mod bindings;
 pub(crate) mod curves;
 pub(crate) mod design;
@@ -24,6 +25,7 @@ use crate::viewport::ViewportState;
 /// Every panel's own state (what is typed or open and not part of the document yet).
 #[derive(Debug)]
 pub(crate) struct Panels {
+    pub banks: banks::BanksState,
     pub bindings: bindings::BindingsState,
     pub design: design::DesignState,
     pub curves: curves::CurvesState,
@@ -37,6 +39,7 @@ pub(crate) struct Panels {
 impl Panels {
     pub fn new(path: Option<&Path>, body: Option<crate::Body>) -> Self {
         Self {
+            banks: Default::default(),
             bindings: Default::default(),
             design: Default::default(),
             curves: Default::default(),
@@ -180,6 +183,7 @@ pub(crate) fn timeline(ctx: &StudioCtx<'_>, ui: &mut egui::Ui, actions: &mut Vec
             let mut bottom = ctx.view.bottom;
             ui.selectable_value(&mut bottom, BottomPanel::Layers, "Layers");
             ui.selectable_value(&mut bottom, BottomPanel::Curves, "Curves");
+            ui.selectable_value(&mut bottom, BottomPanel::Banks, "Banks");
             if bottom != ctx.view.bottom {
                 actions.push(Action::Bottom(bottom));
             }
@@ -232,32 +236,54 @@ pub(crate) fn outliner(
     egui::Panel::left("outliner").resizable(true).default_size(240.0).show(ui, |ui| {
         ui.heading("Controllers");
         let setup = &ctx.session.project().setup;
-        let mut stack: Vec<(SetId, usize)> =
-            setup.sets().filter(|(id, _)| setup.is_top(*id)).map(|(id, _)| (id, 0)).collect();
-        stack.reverse();
-        while let Some((id, depth)) = stack.pop() {
-            let Ok(set) = setup.set(id) else { continue };
-            let index = setup.sets().position(|(i, _)| i == id).unwrap_or(0);
-            ui.horizontal(|ui| {
-                ui.add_space(14.0 * depth as f32);
-                let (swatch, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), Sense::hover());
-                ui.painter().circle_filled(swatch.center(), 4.5, view::set_colour(index));
-                if ui.selectable_label(ctx.selected() == Some(id), &set.controller_name).clicked() {
-                    actions.push(Action::Select(Some(id)));
+        let banked = setup.banks().nth(1).is_some();
+        let playing = ctx.session.bank_at(ctx.clock.frame);
+        for (k, (bank, about)) in setup.banks().enumerate() {
+            if banked {
+                let mut header = RichText::new(format!("{} {}", k + 1, about.name)).strong();
+                if bank == playing {
+                    header = header.color(Color32::from_rgb(140, 200, 255));
                 }
-                if ctx.mode == Mode::Design && setup.is_top(id) {
-                    let mut picked = ctx.selection.sync_children.contains(&id);
+                ui.label(header).on_hover_text(if bank == playing {
+                    "The bank playing at the playhead"
+                } else {
+                    "A bank: its controllers play while it does (number keys switch)"
+                });
+            }
+            let mut stack: Vec<(SetId, usize)> = setup
+                .sets_in(bank)
+                .filter(|(id, _)| setup.is_top(*id))
+                .map(|(id, _)| (id, usize::from(banked)))
+                .collect();
+            stack.reverse();
+            while let Some((id, depth)) = stack.pop() {
+                let Ok(set) = setup.set(id) else { continue };
+                let index = setup.sets().position(|(i, _)| i == id).unwrap_or(0);
+                ui.horizontal(|ui| {
+                    ui.add_space(14.0 * depth as f32);
+                    let (swatch, _) =
+                        ui.allocate_exact_size(egui::vec2(10.0, 10.0), Sense::hover());
+                    ui.painter().circle_filled(swatch.center(), 4.5, view::set_colour(index));
                     if ui
-                        .checkbox(&mut picked, format!("Sync {}", set.controller_name))
-                        .on_hover_text("Pick for a synchronizing set")
-                        .changed()
+                        .selectable_label(ctx.selected() == Some(id), &set.controller_name)
+                        .clicked()
                     {
-                        actions.push(Action::PickChild(id, picked));
+                        actions.push(Action::Select(Some(id)));
                     }
+                    if ctx.mode == Mode::Design && setup.is_top(id) {
+                        let mut picked = ctx.selection.sync_children.contains(&id);
+                        if ui
+                            .checkbox(&mut picked, format!("Sync {}", set.controller_name))
+                            .on_hover_text("Pick for a synchronizing set")
+                            .changed()
+                        {
+                            actions.push(Action::PickChild(id, picked));
+                        }
+                    }
+                });
+                if let SetKind::Synchronizing { children } = &set.kind {
+                    stack.extend(children.iter().rev().map(|c| (*c, depth + 1)));
                 }
-            });
-            if let SetKind::Synchronizing { children } = &set.kind {
-                stack.extend(children.iter().rev().map(|c| (*c, depth + 1)));
             }
         }
         if setup.sets().next().is_none() {
@@ -291,6 +317,10 @@ pub(crate) fn bottom_panel(
                 egui::ScrollArea::vertical().show(ui, |ui| layers(ctx, ui, actions));
             }
             BottomPanel::Curves => curves::curves(ctx, &mut panels.curves, ui, actions),
+            BottomPanel::Banks => {
+                egui::ScrollArea::vertical()
+                    .show(ui, |ui| banks::banks(ctx, &mut panels.banks, ui, actions));
+            }
         }
     });
 }

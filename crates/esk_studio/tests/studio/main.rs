@@ -7,6 +7,7 @@
 mod testdata;
 
 mod alloc;
+mod banks;
 mod bindings;
 mod depth;
 mod design;

@@ -1,0 +1,238 @@
+//! The Banks tab below the viewport: the setup's banks (motion categories) numbered as the
+//! number keys pick them, and the bank lane as a strip over the timeline — each switch a flag
+//! to drag in time, and the selected one's bank and blend to change or delete. Every change is
+//! one command (`BankSwitches`, `BankAdd`, …), so Undo takes it back exactly.
+
+use egui::{Color32, Pos2, Rect, RichText, Sense, Stroke};
+use esk_core::banks::{BankSwitch, insert};
+use esk_core::inertialize::DEFAULT_HALF_LIFE_S;
+use esk_core::{BankId, Command};
+
+use crate::action::Action;
+use crate::ctx::StudioCtx;
+use crate::view;
+
+/// What the tab holds between frames.
+#[derive(Debug, Default)]
+pub(crate) struct BanksState {
+    /// The name typed for a new bank, or for renaming the edited one.
+    pub name: String,
+    /// The switch selected on the lane (index into the lane).
+    pub selected: Option<usize>,
+    /// A switch being dragged: its index and the frame it is dragged to.
+    pub dragging: Option<(usize, f64)>,
+}
+
+/// The lane strip's height, points.
+const LANE_HEIGHT: f32 = 30.0;
+
+/// The banks and the lane.
+pub(crate) fn banks(
+    ctx: &StudioCtx<'_>,
+    state: &mut BanksState,
+    ui: &mut egui::Ui,
+    actions: &mut Vec<Action>,
+) {
+    let setup = &ctx.session.project().setup;
+    let editing = ctx.selection.bank(setup);
+    let playing = ctx.session.bank_at(ctx.clock.frame);
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Banks:");
+        for (k, (id, bank)) in setup.banks().enumerate() {
+            let sets = setup.sets_in(id).count();
+            let mut text = RichText::new(format!("{} {} ({sets})", k + 1, bank.name));
+            if id == playing {
+                text = text.strong();
+            }
+            let hover = format!(
+                "Key {}: in Perform a switch to {} at the playhead, in Design edit it. {sets} \
+                 sets.{}",
+                k + 1,
+                bank.name,
+                if id == playing { " Playing at the playhead." } else { "" }
+            );
+            if ui.selectable_label(id == editing, text).on_hover_text(hover).clicked() {
+                actions.push(Action::EditBank(id));
+            }
+        }
+        ui.separator();
+        ui.add(egui::TextEdit::singleline(&mut state.name).desired_width(90.0).hint_text("name"));
+        let name = state.name.trim().to_owned();
+        let ok = !name.is_empty() && setup.bank_by_name(&name).is_none();
+        if ui.add_enabled(ok, egui::Button::new("Add bank")).clicked() {
+            actions.push(Action::Edit(Command::BankAdd { name: name.clone() }));
+            state.name.clear();
+        }
+        if ui.add_enabled(ok, egui::Button::new("Rename")).clicked() {
+            actions.push(Action::Edit(Command::BankRename { bank: editing, name }));
+            state.name.clear();
+        }
+        if ui.button("Delete bank").on_hover_text("A bank without sets nothing plays").clicked() {
+            actions.push(Action::Edit(Command::BankRemove(editing)));
+        }
+        if let Some(set) = ctx.selected().filter(|s| setup.is_top(*s))
+            && setup.set(set).is_ok_and(|s| s.bank != editing)
+            && ui
+                .button("Move set here")
+                .on_hover_text("The selected top set and its hierarchy go to the edited bank")
+                .clicked()
+        {
+            actions.push(Action::Edit(Command::SetBank { set, bank: editing }));
+        }
+    });
+    let lane = ctx.session.project().performance.bank_switches();
+    if state.selected.is_some_and(|k| k >= lane.len()) {
+        state.selected = None;
+    }
+    switch_fields(ctx, state, ui, actions);
+    strip(ctx, state, ui, actions);
+}
+
+/// Adding a switch at the playhead, and the selected switch's bank, blend and deletion.
+fn switch_fields(
+    ctx: &StudioCtx<'_>,
+    state: &mut BanksState,
+    ui: &mut egui::Ui,
+    actions: &mut Vec<Action>,
+) {
+    let setup = &ctx.session.project().setup;
+    let lane = ctx.session.project().performance.bank_switches();
+    ui.horizontal(|ui| {
+        let editing = ctx.selection.bank(setup);
+        let name = setup.bank(editing).map_or("?", |b| b.name.as_str());
+        if ui
+            .button(format!("Switch to {name} at the playhead"))
+            .on_hover_text("A switch in the lane (one at this frame is replaced)")
+            .clicked()
+        {
+            let mut next = lane.to_vec();
+            let at = insert(&mut next, BankSwitch::new(ctx.clock.frame.round(), editing));
+            state.selected = Some(at);
+            actions.push(Action::Edit(Command::BankSwitches(next)));
+        }
+        let Some(k) = state.selected else {
+            ui.label(format!("{} switches; click one to edit it", lane.len()));
+            return;
+        };
+        let switch = lane[k];
+        ui.separator();
+        ui.label(format!("Switch at frame {:.0} to", switch.frame));
+        let mut bank = switch.bank;
+        for (id, b) in setup.banks() {
+            ui.selectable_value(&mut bank, id, &b.name);
+        }
+        let mut half_life = switch.half_life_s;
+        let blend = ui
+            .add(
+                egui::DragValue::new(&mut half_life)
+                    .range(0.0..=esk_core::banks::MAX_HALF_LIFE_S)
+                    .speed(0.01)
+                    .suffix(" s half-life"),
+            )
+            .on_hover_text(format!(
+                "How fast the old bank's pose decays into the new one (0: a cut; default {DEFAULT_HALF_LIFE_S} s)"
+            ));
+        let mut next = lane.to_vec();
+        if bank != switch.bank {
+            next[k].bank = bank;
+            actions.push(Action::Edit(Command::BankSwitches(next.clone())));
+        } else if blend.changed() && (half_life - switch.half_life_s).abs() > 0.0 {
+            next[k].half_life_s = half_life;
+            actions.push(Action::Edit(Command::BankSwitches(next.clone())));
+        }
+        if ui.button("Delete switch").clicked() {
+            next.remove(k);
+            state.selected = None;
+            actions.push(Action::Edit(Command::BankSwitches(next)));
+        }
+    });
+}
+
+/// The strip over the timeline: each bank's span in its colour, a flag per switch (click to
+/// select, drag to move), the playhead.
+fn strip(
+    ctx: &StudioCtx<'_>,
+    state: &mut BanksState,
+    ui: &mut egui::Ui,
+    actions: &mut Vec<Action>,
+) {
+    let setup = &ctx.session.project().setup;
+    let lane = ctx.session.project().performance.bank_switches();
+    let frames = ctx.frames().max(2.0);
+    let width = ui.available_width().max(100.0);
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(width, LANE_HEIGHT), Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, Color32::from_gray(32));
+    let x_of = |frame: f64| rect.left() + (frame / (frames - 1.0)) as f32 * rect.width();
+    let frame_of = |x: f32| (f64::from((x - rect.left()) / rect.width()) * (frames - 1.0)).round();
+    let index_of = |bank: BankId| setup.banks().position(|(id, _)| id == bank).unwrap_or(0);
+    let first = setup.first_bank();
+    // Each bank's span in its colour, from its switch to the next.
+    let mut spans = vec![(0.0, first)];
+    spans.extend(lane.iter().map(|s| (s.frame, s.bank)));
+    for (k, (start, bank)) in spans.iter().enumerate() {
+        let end = spans.get(k + 1).map_or(frames - 1.0, |s| s.0);
+        let span = Rect::from_x_y_ranges(x_of(*start)..=x_of(end), rect.y_range());
+        let colour = view::set_colour(index_of(*bank)).gamma_multiply(0.35);
+        painter.rect_filled(span, 0.0, colour);
+        let name = setup.bank(*bank).map_or("?", |b| b.name.as_str());
+        painter.text(
+            span.left_center() + egui::vec2(14.0, 0.0),
+            egui::Align2::LEFT_CENTER,
+            name,
+            egui::FontId::proportional(12.0),
+            Color32::from_gray(210),
+        );
+    }
+    for (k, switch) in lane.iter().enumerate() {
+        let frame = match state.dragging {
+            Some((d, to)) if d == k => to,
+            _ => switch.frame,
+        };
+        let x = x_of(frame);
+        let flag =
+            Rect::from_center_size(Pos2::new(x, rect.center().y), egui::vec2(10.0, LANE_HEIGHT));
+        let response = ui
+            .interact(flag, ui.scope_id().with(("bank switch", k)), Sense::click_and_drag())
+            .on_hover_text(format!(
+                "frame {:.0}: switch to {} (half-life {} s); drag to move",
+                switch.frame,
+                setup.bank(switch.bank).map_or("?", |b| b.name.as_str()),
+                switch.half_life_s
+            ));
+        if response.clicked() || response.drag_started() {
+            state.selected = Some(k);
+        }
+        if response.dragged()
+            && let Some(pointer) = response.interact_pointer_pos()
+        {
+            state.dragging = Some((k, frame_of(pointer.x).clamp(0.0, frames - 1.0)));
+        }
+        if response.drag_stopped()
+            && let Some((_, to)) = state.dragging.take()
+            && (to - switch.frame).abs() > 0.0
+        {
+            let mut moved: Vec<BankSwitch> = lane.to_vec();
+            let switch = moved.remove(k);
+            let at = insert(&mut moved, BankSwitch { frame: to, ..switch });
+            state.selected = Some(at);
+            actions.push(Action::Edit(Command::BankSwitches(moved)));
+        }
+        let selected = state.selected == Some(k);
+        let colour = view::set_colour(index_of(switch.bank));
+        painter.line_segment(
+            [Pos2::new(x, rect.top()), Pos2::new(x, rect.bottom())],
+            Stroke::new(if selected { 3.0 } else { 2.0 }, colour),
+        );
+        painter.circle_filled(
+            Pos2::new(x, rect.top() + 6.0),
+            if selected { 5.5 } else { 4.0 },
+            colour,
+        );
+    }
+    let head = x_of(ctx.clock.frame);
+    painter.line_segment(
+        [Pos2::new(head, rect.top()), Pos2::new(head, rect.bottom())],
+        Stroke::new(1.0, Color32::WHITE),
+    );
+}
