@@ -109,12 +109,26 @@ fn story_report(f: &esk_creatures::story::StoryFigures) -> (String, usize) {
         format!("feet {w:.1}° apart walking, {r:.1}° running (180 ± 15°)"),
     );
     let [ws, rs] = f.slide;
-    let _ = writeln!(
-        t,
-        "  report stance-foot slide {:.1} % of body speed walking, {:.1} % running (no \
-         contacts yet: the puppet's blend of 12 phases)",
-        100.0 * ws,
-        100.0 * rs
+    let [wu, ru] = f.slide_unpinned;
+    check(
+        &mut t,
+        ws < 0.01 && rs < 0.01,
+        format!(
+            "stance-foot slide {:.2} % of body speed walking, {:.2} % running (under 1 %; \
+             without contacts {:.1} % and {:.1} %)",
+            100.0 * ws,
+            100.0 * rs,
+            100.0 * wu,
+            100.0 * ru
+        ),
+    );
+    let (spans, speed) = f.contacts;
+    check(
+        &mut t,
+        spans > 0 && speed < 1e-6,
+        format!(
+            "{spans} contact spans, the pinned foot at most {speed:.1e} m/s inside them (under 1e-6)"
+        ),
     );
     for s in &f.switches {
         check(

@@ -41,6 +41,8 @@ pub struct Bake {
     pub joints: Vec<Vec<Transform>>,
     /// Per manipulator, in the setup's order.
     pub channels: Vec<ChannelCurves>,
+    /// Frames a key reduction keeps (each contact's edges and the ends of its blends).
+    pub keep: Vec<usize>,
 }
 
 /// The frames a bake of `frames` frames every `interval` evaluates.
@@ -85,8 +87,8 @@ pub fn bake(
         })
         .collect();
     let mut joints = Vec::with_capacity(sampled.len());
-    if playback.has_switches() {
-        // Banks switch: frame by frame through the playback, which blends each switch.
+    if playback.frame_by_frame() {
+        // Banks switch or feet are pinned: frame by frame through the playback.
         let mut input = evaluator.rest_input();
         let mut buffers = evaluator.buffers();
         for (done, &frame) in sampled.iter().enumerate() {
@@ -98,6 +100,7 @@ pub fn bake(
             progress(done + 1);
         }
         let interval = interval.max(1);
+        let keep = playback.key_frames(frames);
         return Bake {
             fps: timeline.fps,
             frames,
@@ -105,6 +108,7 @@ pub fn bake(
             sampled,
             joints,
             channels,
+            keep,
         };
     }
     // Frames are independent (an evaluation keeps no state): LANES of them at a time.
@@ -124,7 +128,8 @@ pub fn bake(
             progress(first + lane + 1);
         }
     }
-    Bake { fps: timeline.fps, frames, sample_interval: interval.max(1), sampled, joints, channels }
+    let sample_interval = interval.max(1);
+    Bake { fps: timeline.fps, frames, sample_interval, sampled, joints, channels, keep: Vec::new() }
 }
 
 /// Appends a manipulator value as translation and Euler degrees, unwrapped near the last.

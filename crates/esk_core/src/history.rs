@@ -275,6 +275,8 @@ pub enum Command {
     },
     /// Replaces the bank lane: every edit of a switch (add, move, retarget, delete, blend).
     BankSwitches(Vec<BankSwitch>),
+    /// Replaces the contacts (found again, or a span edited).
+    Contacts(crate::contacts::Contacts),
     /// Several edits as one undo step; all or nothing.
     Batch(Vec<Command>),
     /// Puts entries back as they were (the inverse of creations and deletions).
@@ -449,6 +451,7 @@ impl Command {
             Command::BankRemove(_) => "Delete bank",
             Command::SetBank { .. } => "Move set to bank",
             Command::BankSwitches(_) => "Edit bank switches",
+            Command::Contacts(_) => "Edit contacts",
             Command::Batch(commands) => {
                 return match commands.first() {
                     Some(first) if commands.len() == 1 => first.label(),
@@ -485,6 +488,7 @@ impl Command {
                 | Timeline(_)
                 | Bindings(_)
                 | BankSwitches(_)
+                | Contacts(_)
         )
     }
 
@@ -627,6 +631,15 @@ impl Command {
             Command::BankSwitches(lane) => {
                 let known = |b: BankId| project.setup.bank(b).is_ok();
                 Command::BankSwitches(project.performance.bank_switches_set(lane, known)?)
+            }
+            Command::Contacts(contacts) => {
+                for track in &contacts.tracks {
+                    let m = project.setup.manipulator(track.manipulator)?;
+                    if !matches!(m.kind, crate::ManipulatorKind::Ik(_)) {
+                        return Err(SetupError::NotIk(m.name.clone()).into());
+                    }
+                }
+                Command::Contacts(project.performance.contacts_set(contacts)?)
             }
             Command::Batch(commands) => return apply_batch(commands, project, character),
             Command::Restore(snapshot) => Command::Restore(Box::new(snapshot.restore(project))),

@@ -14,6 +14,7 @@ pub mod banks;
 pub mod bindings;
 pub mod camera;
 mod character;
+pub mod contacts;
 pub mod cycle;
 mod evaluator;
 pub mod history;

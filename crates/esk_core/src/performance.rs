@@ -8,6 +8,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::banks::{BankLaneError, BankSwitch, check_lane};
+use crate::contacts::{ContactError, ContactSpan, Contacts};
 use crate::evaluator::{EvalBuffers, Evaluator};
 use crate::inertialize::Inertialization;
 use crate::keys::{ControllerKey, KeyCurve, KeyError};
@@ -459,6 +460,9 @@ pub enum LayerError {
     /// The bank lane cannot be played.
     #[error(transparent)]
     BankLane(#[from] BankLaneError),
+    /// The contacts cannot be played.
+    #[error(transparent)]
+    Contacts(#[from] ContactError),
 }
 
 /// A refused key edit: the layer, or the key within it.
@@ -490,13 +494,31 @@ pub struct Performance {
     layers: Vec<LayerEntry>,
     next_layer: u32,
     bank_switches: Vec<BankSwitch>,
+    contacts: Contacts,
 }
 
 impl Performance {
     /// An empty performance on `timeline`.
     pub fn new(timeline: Timeline) -> Result<Self, LayerError> {
         timeline.check()?;
-        Ok(Self { timeline, layers: Vec::new(), next_layer: 0, bank_switches: Vec::new() })
+        Ok(Self {
+            timeline,
+            layers: Vec::new(),
+            next_layer: 0,
+            bank_switches: Vec::new(),
+            contacts: Contacts::default(),
+        })
+    }
+
+    /// Where planted feet are pinned to the ground.
+    pub fn contacts(&self) -> &Contacts {
+        &self.contacts
+    }
+
+    /// Replaces the contacts after checking their settings and spans; returns the old ones.
+    pub fn contacts_set(&mut self, contacts: Contacts) -> Result<Contacts, LayerError> {
+        contacts.check()?;
+        Ok(std::mem::replace(&mut self.contacts, contacts))
     }
 
     /// The bank lane: switches in strictly increasing frames.
@@ -715,6 +737,7 @@ impl Performance {
     pub fn validate(&self) -> Result<(), (Option<LayerId>, LayerError)> {
         self.timeline.check().map_err(|e| (None, e))?;
         check_lane(&self.bank_switches, |_| true).map_err(|e| (None, e.into()))?;
+        self.contacts.check().map_err(|e| (None, e.into()))?;
         for (index, LayerEntry { id, layer }) in self.layers.iter().enumerate() {
             layer.validate().map_err(|e| (Some(*id), e))?;
             if id.0 >= self.next_layer {
@@ -796,6 +819,10 @@ pub struct Playback {
     rest: Vec<DVec3>,
     layers: Vec<PlaybackLayer>,
     switches: Vec<PlaybackSwitch>,
+    /// Per contact track: its IK handle's manipulator slot and each span with its pin.
+    pins: Vec<(usize, Vec<(ContactSpan, DVec3)>)>,
+    /// The contacts' blend, for their weights.
+    contacts: Contacts,
     fps: f64,
 }
 
@@ -828,9 +855,56 @@ impl Playback {
                 Some(prepare(layer, slot, !evaluator.is_top(slot), fps))
             })
             .collect();
-        let mut playback = Self { rest: evaluator.rest_input(), layers, switches: Vec::new(), fps };
+        let mut playback = Self {
+            rest: evaluator.rest_input(),
+            layers,
+            switches: Vec::new(),
+            pins: Vec::new(),
+            contacts: performance.contacts().clone(),
+            fps,
+        };
         playback.prepare_switches(performance.bank_switches(), evaluator);
+        playback.pins = playback.prepare_pins(evaluator);
         playback
+    }
+
+    /// Each contact span's pin: where its IK handle's end joint stands, on average over the
+    /// span, as the performance plays without contacts. Tracks of a manipulator the evaluator
+    /// has no IK handle for are skipped.
+    fn prepare_pins(&self, evaluator: &Evaluator) -> Vec<(usize, Vec<(ContactSpan, DVec3)>)> {
+        let mut input = evaluator.rest_input();
+        let mut buffers = evaluator.buffers();
+        let mut pins = Vec::with_capacity(self.contacts.tracks.len());
+        for track in &self.contacts.tracks {
+            let Some(slot) = evaluator.manipulator_slot(track.manipulator) else { continue };
+            let Some(end) = evaluator.ik_end(slot) else { continue };
+            let spans = track
+                .spans
+                .iter()
+                .map(|span| {
+                    let (first, last) = (span.start.ceil() as i64, span.end.floor() as i64);
+                    let last = last.max(first);
+                    let mut sum = DVec3::ZERO;
+                    for f in first..=last {
+                        self.evaluate(evaluator, f as f64, &mut input, &mut buffers);
+                        sum += buffers.model_from_joint[end.index()].translation;
+                    }
+                    (*span, sum / (last - first + 1) as f64)
+                })
+                .collect();
+            pins.push((slot, spans));
+        }
+        pins
+    }
+
+    /// Where manipulator slot `slot`'s IK target is pinned at `frame`, and how firmly.
+    fn pin(&self, slot: usize, frame: f64) -> Option<(DVec3, f64)> {
+        let (_, spans) = self.pins.iter().find(|(s, _)| *s == slot)?;
+        spans
+            .iter()
+            .map(|(span, at)| (*at, self.contacts.weight(span, frame)))
+            .filter(|(_, w)| *w > 0.0)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
     }
 
     /// Each switch's offsets: the output so far (earlier switches' offsets included) minus the
@@ -896,7 +970,11 @@ impl Playback {
         buffers: &mut EvalBuffers,
     ) {
         self.evaluate_values(evaluator, frame, input, buffers);
-        evaluator.pose_from_values(buffers);
+        if self.pins.is_empty() {
+            evaluator.pose_from_values(buffers);
+        } else {
+            evaluator.pose_from_values_pinned(buffers, |slot| self.pin(slot, frame));
+        }
     }
 
     /// The manipulator values of [`Self::evaluate_input`], before the rig solve.
@@ -917,9 +995,28 @@ impl Playback {
         }
     }
 
-    /// Whether the performance switches banks (a bake then evaluates frame by frame).
-    pub fn has_switches(&self) -> bool {
-        !self.switches.is_empty()
+    /// Frames below `frames` where a contact's pin takes hold or lets go (each span's ends and
+    /// its blends' outer ends), ascending: a key reduction keeps them.
+    pub fn key_frames(&self, frames: usize) -> Vec<usize> {
+        let b = self.contacts.settings.blend_frames;
+        let mut keep: Vec<usize> = self
+            .pins
+            .iter()
+            .flat_map(|(_, spans)| spans.iter())
+            .flat_map(|(s, _)| [s.start - b, s.start, s.end, s.end + b])
+            .filter(|f| *f >= 0.0)
+            .map(|f| f.round() as usize)
+            .filter(|f| *f < frames)
+            .collect();
+        keep.sort_unstable();
+        keep.dedup();
+        keep
+    }
+
+    /// Whether the performance switches banks or pins feet (a bake then evaluates frame by
+    /// frame, through [`Self::evaluate`]).
+    pub fn frame_by_frame(&self) -> bool {
+        !self.switches.is_empty() || !self.pins.is_empty()
     }
 
     /// The evaluator input at scene frame `frame`: top controllers absolute, driven

@@ -103,6 +103,14 @@ impl Project {
         }
         crate::banks::check_lane(self.performance.bank_switches(), |b| self.setup.bank(b).is_ok())
             .map_err(|e| ProjectError::Layer { layer: None, error: e.into() })?;
+        for track in &self.performance.contacts().tracks {
+            let error = match self.setup.manipulator(track.manipulator) {
+                Ok(m) if matches!(m.kind, crate::ManipulatorKind::Ik(_)) => continue,
+                Ok(m) => SetupError::NotIk(m.name.clone()),
+                Err(error) => error,
+            };
+            return Err(ProjectError::Setup { at: "contacts".to_owned(), error });
+        }
         self.bindings.validate(&self.setup, &self.performance)?;
         Ok(())
     }

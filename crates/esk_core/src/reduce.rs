@@ -70,15 +70,22 @@ impl Ord for Cost {
 
 /// Reduces `track` to keys within `tolerance` (in the track's error unit).
 pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
+    reduce_keeping(track, tolerance, &[])
+}
+
+/// [`reduce`] that never removes the frames in `keep` (a contact's edges, where the motion
+/// changes character).
+pub fn reduce_keeping(track: &impl Track, tolerance: f64, keep: &[usize]) -> Reduced {
     let n = track.frames();
     if n <= 2 {
         return Reduced { keys: (0..n).collect(), max_error: 0.0 };
     }
+    let kept: Vec<bool> = (0..n).map(|i| keep.contains(&i)).collect();
     // A track within tolerance of its end-to-end chord needs no more keys. (Bottom-up alone can
     // stall above two keys on such a track; the shortcut keeps the count monotone: a larger
     // tolerance only widens the cases it takes.)
     let chord = segment_error(track, 0, n - 1, tolerance);
-    if chord <= tolerance {
+    if chord <= tolerance && !kept[1..n - 1].contains(&true) {
         return Reduced { keys: vec![0, n - 1], max_error: chord };
     }
     let mut prev: Vec<usize> = (0..n).map(|i| i.saturating_sub(1)).collect();
@@ -88,7 +95,7 @@ pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
     // heap entries after a neighbour changed.
     let mut stamp = vec![0u32; n];
     let mut heap = BinaryHeap::with_capacity(n);
-    for i in 1..n - 1 {
+    for i in (1..n - 1).filter(|&i| !kept[i]) {
         heap.push(Reverse((Cost(segment_error(track, i - 1, i + 1, tolerance)), i, 0u32)));
     }
     let mut segment_max = vec![0.0f64; n];
@@ -105,7 +112,7 @@ pub fn reduce(track: &impl Track, tolerance: f64) -> Reduced {
         prev[b] = a;
         segment_max[a] = cost;
         for neighbour in [a, b] {
-            if neighbour != 0 && neighbour != n - 1 {
+            if neighbour != 0 && neighbour != n - 1 && !kept[neighbour] {
                 stamp[neighbour] += 1;
                 let c = segment_error(track, prev[neighbour], next[neighbour], tolerance);
                 heap.push(Reverse((Cost(c), neighbour, stamp[neighbour])));
@@ -429,6 +436,16 @@ pub fn reduce_joints(
     tolerance: JointTolerance,
     parent_world_scale: Option<&[Vec<f64>]>,
 ) -> Vec<ReducedJoint> {
+    reduce_joints_keeping(frames, tolerance, parent_world_scale, &[])
+}
+
+/// [`reduce_joints`] keeping a key at every frame of `keep` on every joint.
+pub fn reduce_joints_keeping(
+    frames: &[Vec<Transform>],
+    tolerance: JointTolerance,
+    parent_world_scale: Option<&[Vec<f64>]>,
+    keep: &[usize],
+) -> Vec<ReducedJoint> {
     let joints = frames.first().map_or(0, Vec::len);
     (0..joints)
         .map(|j| {
@@ -443,26 +460,30 @@ pub fn reduce_joints(
                 parent_world_scale.map(|p| p.iter().map(|f| f[j]).collect());
             match tolerance {
                 JointTolerance::Value { translation, rotation_deg } => ReducedJoint {
-                    translation: reduce(
+                    translation: reduce_keeping(
                         &TranslationTrack { values: &translations, parent_scale: None },
                         translation,
+                        keep,
                     ),
-                    rotation: reduce(
+                    rotation: reduce_keeping(
                         &RotationTrack { values: &rotations, visual_reach: None },
                         rotation_deg,
+                        keep,
                     ),
                 },
                 JointTolerance::Visual { displacement, reach } => ReducedJoint {
-                    translation: reduce(
+                    translation: reduce_keeping(
                         &TranslationTrack {
                             values: &translations,
                             parent_scale: parent_scale.as_deref(),
                         },
                         displacement,
+                        keep,
                     ),
-                    rotation: reduce(
+                    rotation: reduce_keeping(
                         &RotationTrack { values: &rotations, visual_reach: Some(reach) },
                         displacement,
+                        keep,
                     ),
                 },
             }

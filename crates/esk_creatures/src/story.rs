@@ -15,6 +15,7 @@ use glam::{DQuat, DVec3};
 use crate::Creature;
 use crate::demos::builtin_source;
 use esk_core::banks::BankSwitch;
+use esk_core::contacts::{ContactSettings, detect};
 use esk_core::cycle::ring_markers;
 use esk_core::performance::{Layer, LayerMode, LayerSource, RecordedPath, Timeline};
 use esk_core::project::Project;
@@ -358,6 +359,10 @@ pub fn story() -> (Character, Project) {
         })
         .collect();
     project.performance.bank_switches_set(lane, |_| true).expect("a valid lane");
+    // The feet's contacts, found from the motion as it plays, pin the stance foot.
+    let settings = ContactSettings::for_size(character.rest_extent());
+    let contacts = detect(&character, &project, settings).expect("the story compiles");
+    project.performance.contacts_set(contacts).expect("detected contacts are valid");
     (character, project)
 }
 
@@ -371,8 +376,13 @@ pub struct StoryFigures {
     /// running.
     pub antiphase_deg: [f64; 2],
     /// The stance foot's mean speed over the ground as a share of the body's, walking and
-    /// running (the lower foot, while within 1 cm of the lowest a foot gets in the window).
+    /// running (the lower foot, while within 1 cm of the lowest a foot gets in the window),
+    /// with the contacts pinning it.
     pub slide: [f64; 2],
+    /// The same without contacts.
+    pub slide_unpinned: [f64; 2],
+    /// The contact spans, and the largest world speed of a foot inside one (scene units/s).
+    pub contacts: (usize, f64),
     /// Every switch's continuity.
     pub switches: Vec<esk_core::banks::SwitchContinuity>,
 }
@@ -400,8 +410,25 @@ fn windows() -> [(f64, f64); 3] {
     [(0.0, walk_at), (walk_at + 1.0, run_at - 0.6), (run_at + 0.7, stop_at - 1.0)]
 }
 
-/// Measures the story as evaluated from `project` (its own performance, not the design).
+/// Measures the story as evaluated from `project` (its own performance, not the design), and
+/// again with its contacts cleared for the slide they remove.
 pub fn measure(
+    character: &Character,
+    project: &Project,
+) -> Result<StoryFigures, esk_core::CompileError> {
+    let mut unpinned = project.clone();
+    let none = esk_core::contacts::Contacts {
+        tracks: Vec::new(),
+        ..project.performance.contacts().clone()
+    };
+    unpinned.performance.contacts_set(none).expect("no spans");
+    let without = measure_one(character, &unpinned)?;
+    let mut figures = measure_one(character, project)?;
+    figures.slide_unpinned = without.slide;
+    Ok(figures)
+}
+
+fn measure_one(
     character: &Character,
     project: &Project,
 ) -> Result<StoryFigures, esk_core::CompileError> {
@@ -454,10 +481,33 @@ pub fn measure(
         }
         sum / n.max(1) as f64 / body
     };
+    // Inside every contact span, how fast the pinned foot moves.
+    let contacts = project.performance.contacts();
+    let mut pinned_speed = 0.0_f64;
+    let mut spans = 0;
+    for track in &contacts.tracks {
+        let slot = evaluator.manipulator_slot(track.manipulator);
+        let Some(end) = slot.and_then(|s| evaluator.ik_end(s)) else { continue };
+        let foot = if end.index() == left {
+            1
+        } else if end.index() == right {
+            2
+        } else {
+            continue;
+        };
+        for span in &track.spans {
+            spans += 1;
+            for f in span.start as usize..span.end as usize {
+                pinned_speed = pinned_speed.max(at[f + 1][foot].distance(at[f][foot]) * fps);
+            }
+        }
+    }
     Ok(StoryFigures {
         speeds,
         antiphase_deg: [antiphase(walk, Gait::WALK.period_s), antiphase(run, Gait::RUN.period_s)],
         slide: [slide(walk, speeds[1]), slide(run, speeds[2])],
+        slide_unpinned: [0.0; 2],
+        contacts: (spans, pinned_speed),
         switches: esk_core::banks::switch_continuity(character, project)?,
     })
 }

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use esk_core::bake::Bake;
-use esk_core::reduce::{JointTolerance, Reduced, ReducedJoint, reduce_joints};
+use esk_core::reduce::{JointTolerance, Reduced, ReducedJoint, reduce_joints_keeping};
 use esk_core::{Character, CharacterSource};
 use esk_creatures::Creature;
 use esk_creatures::mesh::CreatureMesh;
@@ -103,7 +103,7 @@ pub fn encode(
             },
         };
         let scales = parent_world_scales(character, &dense);
-        Some(reduce_joints(&dense, tolerance, Some(&scales)))
+        Some(reduce_joints_keeping(&dense, tolerance, Some(&scales), &baked.keep))
     } else if baked.sample_interval > 1 {
         let keys = Reduced { keys: baked.sampled.clone(), max_error: 0.0 };
         Some(

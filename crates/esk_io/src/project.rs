@@ -288,7 +288,8 @@ fn v2_to_v3(mut value: serde_json::Value) -> Result<serde_json::Value, Migration
     Ok(value)
 }
 
-/// v3 → v4: one bank, [`esk_core::FIRST_BANK_NAME`], holding every set; an empty bank lane.
+/// v3 → v4: one bank, [`esk_core::FIRST_BANK_NAME`], holding every set; an empty bank lane;
+/// no contacts.
 fn v3_to_v4(mut value: serde_json::Value) -> Result<serde_json::Value, MigrationError> {
     let field = |field, problem| MigrationError::Field { version: 3, field, problem };
     let setup = value
@@ -313,6 +314,9 @@ fn v3_to_v4(mut value: serde_json::Value) -> Result<serde_json::Value, Migration
         .and_then(serde_json::Value::as_object_mut)
         .ok_or(field("performance", "is missing or not an object"))?;
     performance.insert("bank_switches".to_owned(), serde_json::json!([]));
+    let contacts =
+        serde_json::to_value(esk_core::contacts::Contacts::default()).expect("contacts serialise");
+    performance.insert("contacts".to_owned(), contacts);
     value["version"] = serde_json::json!(4);
     Ok(value)
 }

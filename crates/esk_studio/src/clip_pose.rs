@@ -51,10 +51,11 @@ impl Studio {
         Ok(format!("Cycle set {name} in {bank}: the clip's {period}-frame cycle on a ring"))
     }
 
-    /// Types the clip path and frame of the "Pose from clip" row.
+    /// Types the clip path and frame of the "Pose from clip" row (and the Banks tab's cycle clip).
     pub fn set_clip(&mut self, path: &Path, frame: usize) {
         self.panels.design.clip_path = path.display().to_string();
         self.panels.design.clip_frame = frame;
+        self.panels.banks.clip = path.display().to_string();
     }
 
     /// Holds the selected set's manipulators at frame `frame` of the clip in `path`; says how

@@ -462,6 +462,17 @@ impl Evaluator {
     /// The rig solve alone: joint manipulator values into locals, forward kinematics, then IK
     /// in skeleton order, from whatever `buffers.values` holds (pose mode edits them directly).
     pub fn pose_from_values(&self, buffers: &mut EvalBuffers) {
+        self.pose_from_values_pinned(buffers, |_| None);
+    }
+
+    /// [`Self::pose_from_values`] with IK targets pinned: `pin(slot)` of an IK handle's
+    /// manipulator slot gives a world (model-space) point and a weight in 0…1, and the handle's
+    /// target moves that far toward it (a foot held where it touched the ground).
+    pub fn pose_from_values_pinned(
+        &self,
+        buffers: &mut EvalBuffers,
+        pin: impl Fn(usize) -> Option<(DVec3, f64)>,
+    ) {
         let skeleton = &self.skeleton;
         buffers.locals.copy_from_slice(skeleton.rest());
         for &(slot, joint) in &self.joints {
@@ -502,8 +513,13 @@ impl Evaluator {
                 }
                 CompiledPole::None => None,
             };
+            let target = space.transform_point3(value.translation);
+            let target = match pin(ik.slot) {
+                Some((world, weight)) => target.lerp(world, weight),
+                None => target,
+            };
             let goal = IkGoal {
-                target: space.transform_point3(value.translation),
+                target,
                 end_rotation: Some(space_rotation * value.rotation),
                 pole,
                 softness: ik.softness,
@@ -616,6 +632,11 @@ impl Evaluator {
     /// IK handle manipulator slots, in solve order (matching [`EvalBuffers::ik`]).
     pub fn ik_handles(&self) -> impl Iterator<Item = usize> + '_ {
         self.ik.iter().map(|ik| ik.slot)
+    }
+
+    /// The end joint of the IK handle in manipulator slot `slot`.
+    pub fn ik_end(&self, slot: usize) -> Option<JointId> {
+        self.ik.iter().find(|ik| ik.slot == slot).and_then(|ik| ik.chain.last().copied())
     }
 
     /// The outputs to register as a new marker of `id`: the set's manipulator values (or child

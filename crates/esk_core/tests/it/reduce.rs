@@ -2,7 +2,8 @@
 //! the tolerance (property tests), and joint tracks by geodesic angle.
 
 use esk_core::reduce::{
-    ChannelGroup, FittedHermiteGroup, JointTolerance, Reduced, fitted_slopes, reduce, reduce_joints,
+    ChannelGroup, FittedHermiteGroup, JointTolerance, Reduced, fitted_slopes, reduce,
+    reduce_joints, reduce_keeping,
 };
 use esk_rig::Transform;
 use glam::{DQuat, DVec3};
@@ -161,6 +162,16 @@ fn a_line_needs_two_keys_and_a_corner_three() {
 }
 
 #[test]
+fn kept_frames_stay_keys_and_the_rest_still_reduces() {
+    let line: Vec<f64> = (0..50).map(|i| 0.5 * i as f64 - 3.0).collect();
+    let group = ChannelGroup { channels: vec![&line], scales: vec![1.0] };
+    assert_eq!(reduce_keeping(&group, 1e-9, &[12, 30]).keys, vec![0, 12, 30, 49]);
+    let corner: Vec<f64> = (0..50).map(|i| (i as f64 - 20.0).abs()).collect();
+    let group = ChannelGroup { channels: vec![&corner], scales: vec![1.0] };
+    assert_eq!(reduce_keeping(&group, 1e-9, &[5]).keys, vec![0, 5, 20, 49]);
+}
+
+#[test]
 fn joint_rotations_reduce_by_geodesic_angle_across_the_hemisphere() {
     // A steady 0.05 rad/frame spin about y, stored with alternating quaternion signs: slerp of
     // the hemisphere-aligned track keeps 2 keys; a kink at frame 30 adds one.
@@ -235,6 +246,7 @@ fn absolute_group_tolerances_read_translations_in_scene_units_and_rotations_in_d
                 order: esk_rig::EulerOrder::Xyz,
                 values,
             }],
+            keep: Vec::new(),
         }
     };
     let tolerance = GroupTolerance::Absolute { translation: 0.005, rotation_deg: 0.5 };

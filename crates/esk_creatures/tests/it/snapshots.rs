@@ -96,5 +96,5 @@ fn demo_bakes_hash_to_the_same_bits() {
     let paper = hash(paper);
     assert_eq!(paper, 0xf759_bae5_f0b7_5a62, "bake hash {paper:#018x}");
     let story = hash(story);
-    assert_eq!(story, 0x7c5b_5a84_a9fc_6380, "story bake hash {story:#018x}");
+    assert_eq!(story, 0x809c_28b6_4ca3_5a94, "story bake hash {story:#018x}");
 }

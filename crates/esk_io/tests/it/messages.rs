@@ -168,7 +168,7 @@ fn gltf_messages() {
     );
 }
 
-const PROJECT: &str = r#"{"format":"esk-project","version":4,"solver_version":2,"character":{"builtin":"iguana","generator_version":1},"setup":{"manipulators":{},"sets":{},"banks":{"0":{"name":"main"}},"next_manipulator":0,"next_set":0,"next_bank":1},"performance":{"timeline":{"fps":30,"frames":10},"layers":[],"next_layer":0,"bank_switches":[]},"bindings":{"bindings":[]}}"#;
+const PROJECT: &str = r#"{"format":"esk-project","version":4,"solver_version":2,"character":{"builtin":"iguana","generator_version":1},"setup":{"manipulators":{},"sets":{},"banks":{"0":{"name":"main"}},"next_manipulator":0,"next_set":0,"next_bank":1},"performance":{"timeline":{"fps":30,"frames":10},"layers":[],"next_layer":0,"bank_switches":[],"contacts":{"settings":{"band":0.02,"speed":0.15,"hysteresis":1.5,"min_frames":3.0,"blend_frames":3.0},"tracks":[]}},"bindings":{"bindings":[]}}"#;
 
 fn project_message(text: &str) -> String {
     full(&project::parse(text, Path::new("walk.esk.json")).expect_err(text))

@@ -21,6 +21,9 @@ pub(crate) struct BanksState {
     pub selected: Option<usize>,
     /// A switch being dragged: its index and the frame it is dragged to.
     pub dragging: Option<(usize, f64)>,
+    /// A clip of the character to make a cycle set from, and the set's name.
+    pub clip: String,
+    pub cycle_name: String,
 }
 
 /// The lane strip's height, points.
@@ -86,6 +89,41 @@ pub(crate) fn banks(
     }
     switch_fields(ctx, state, ui, actions);
     strip(ctx, state, ui, actions);
+    cycle_set(ctx, state, ui, actions);
+}
+
+/// "Cycle set": a cycle puppet from a clip of the character, in the bank edited.
+fn cycle_set(
+    ctx: &StudioCtx<'_>,
+    state: &mut BanksState,
+    ui: &mut egui::Ui,
+    actions: &mut Vec<Action>,
+) {
+    let setup = &ctx.session.project().setup;
+    let bank = setup.bank(ctx.selection.bank(setup)).map_or("?", |b| b.name.as_str());
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Cycle from clip");
+        ui.add(
+            egui::TextEdit::singleline(&mut state.clip).desired_width(200.0).hint_text("walk.bvh"),
+        );
+        ui.add(
+            egui::TextEdit::singleline(&mut state.cycle_name).desired_width(70.0).hint_text("Walk"),
+        );
+        let name = state.cycle_name.trim();
+        let name = if name.is_empty() { "Walk" } else { name };
+        if ui
+            .button(format!("Cycle set in {bank}"))
+            .on_hover_text(
+                "A set from the clip's cycle: its poses on a ring of markers and exaggerated on \
+                 a wider one, so circling the controller plays the cycle (a clip of this \
+                 character: .bvh, .glb or .amc)",
+            )
+            .clicked()
+        {
+            let path = std::path::PathBuf::from(state.clip.trim());
+            actions.push(Action::CycleSet { path, name: name.to_owned() });
+        }
+    });
 }
 
 /// Adding a switch at the playhead, and the selected switch's bank, blend and deletion.

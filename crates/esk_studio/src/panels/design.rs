@@ -41,8 +41,6 @@ pub(crate) struct DesignState {
     /// A clip to take a pose from, and its frame.
     pub clip_path: String,
     pub clip_frame: usize,
-    /// The name of a cycle set made from the clip.
-    pub cycle_name: String,
     /// A joint picked in the viewport: the joint list opens and scrolls to it once.
     pub scroll_to: Option<JointId>,
     /// A proposed setup waiting for Apply, with a tick per item.
@@ -339,39 +337,6 @@ fn clip_pose(state: &mut DesignState, ui: &mut egui::Ui, actions: &mut Vec<Actio
     });
 }
 
-/// "Cycle set": a cycle puppet from the clip in the clip field (of this character), in the
-/// bank edited.
-fn cycle_set(
-    ctx: &StudioCtx<'_>,
-    state: &mut DesignState,
-    ui: &mut egui::Ui,
-    actions: &mut Vec<Action>,
-) {
-    let setup = &ctx.session.project().setup;
-    let bank = setup.bank(ctx.selection.bank(setup)).map_or("?", |b| b.name.as_str());
-    ui.horizontal_wrapped(|ui| {
-        ui.label("Clip");
-        ui.add(egui::TextEdit::singleline(&mut state.clip_path).desired_width(150.0));
-        ui.add(
-            egui::TextEdit::singleline(&mut state.cycle_name).desired_width(70.0).hint_text("Walk"),
-        );
-        let name = state.cycle_name.trim();
-        let name = if name.is_empty() { "Walk" } else { name };
-        if ui
-            .button(format!("Cycle set in {bank}"))
-            .on_hover_text(
-                "A set from the clip's cycle: its poses on a ring of markers and exaggerated on \
-                 a wider one, so circling the controller plays the cycle (a clip of this \
-                 character: .bvh, .glb or .amc)",
-            )
-            .clicked()
-        {
-            let path = std::path::PathBuf::from(state.clip_path.trim());
-            actions.push(Action::CycleSet { path, name: name.to_owned() });
-        }
-    });
-}
-
 fn add_manipulator_to_set(
     ctx: &StudioCtx<'_>,
     state: &mut DesignState,
@@ -589,7 +554,6 @@ fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions:
     let setup = &ctx.session.project().setup;
     let skeleton = &ctx.session.character().skeleton;
     suggestion(state, ui, actions);
-    cycle_set(ctx, state, ui, actions);
     selected_joints(ctx, ui, actions);
     joint_list(ctx, state, ui, actions);
     ui.separator();

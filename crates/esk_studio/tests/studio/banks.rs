@@ -147,7 +147,8 @@ fn the_design_panel_makes_a_cycle_set_from_a_clip_of_the_character_in_the_edited
     harness.state_mut().set_mode(esk_studio::Mode::Design);
     harness.run_steps(2);
     harness.state_mut().set_clip(&clip, 0);
-    harness.run_steps(2);
+    harness.get_by_label("Banks").click();
+    harness.run_steps(3);
     harness.get_by_label("Cycle set in main").click();
     harness.run_steps(2);
     let status = harness.state().status().to_owned();
