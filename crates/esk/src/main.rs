@@ -4,6 +4,7 @@ mod bake_cmd;
 mod banks_cmd;
 mod bindings_cmd;
 mod characters;
+mod contacts_cmd;
 mod convert;
 mod demo;
 mod imitate;
@@ -58,6 +59,8 @@ enum Command {
     Setup(setup_cmd::SetupArgs),
     /// List a project's banks (motion categories) and bank switches, or edit them.
     Banks(banks_cmd::BanksArgs),
+    /// List where planted feet are pinned to the ground, find them again, or clear them.
+    Contacts(contacts_cmd::ContactsArgs),
     /// Propose a setup from a character's skeleton: mirror pairs, manipulators and sets.
     Suggest(suggest_cmd::SuggestArgs),
     /// Fold takes journaled before a crash into a project and save it.
@@ -103,6 +106,7 @@ fn main() -> ExitCode {
         Command::Recover(args) => ("recover", project_cmd::recover(args)),
         Command::Setup(args) => ("setup", setup_cmd::run(args)),
         Command::Banks(args) => ("banks", banks_cmd::run(args)),
+        Command::Contacts(args) => ("contacts", contacts_cmd::run(args)),
         Command::Suggest(args) => ("suggest", suggest_cmd::run(args)),
         Command::Studio { file } => ("studio", studio(file.as_deref())),
     };

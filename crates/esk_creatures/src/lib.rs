@@ -10,6 +10,7 @@ mod humanoid;
 mod iguana;
 pub mod mesh;
 mod mouse;
+mod rig;
 pub mod running;
 mod script;
 mod small;

@@ -6,58 +6,20 @@ use glam::{DQuat, DVec3};
 
 use crate::Creature;
 use crate::demos::builtin_source;
+use crate::rig::Rig;
 use esk_core::Character;
 use esk_core::history::Command;
 use esk_core::keys::{ControllerKey, Interpolation, KeyCurve};
 use esk_core::performance::{Layer, LayerId, LayerMode, LayerSource, Timeline};
 use esk_core::project::Project;
 use esk_core::session::Session;
-use esk_core::{ManipulatorId, ManipulatorValue};
-use esk_core::{Marker, MarkerOutputs, SetId, Setup};
+
+use esk_core::{MarkerOutputs, SetId, Setup};
 
 /// Frames per running cycle.
 pub const RUN_CYCLE_FRAMES: f64 = 25.0;
 /// How much the exaggerated run scales the keys about their centroid.
 pub const EXAGGERATION: f64 = 1.5;
-
-struct Rig<'a> {
-    character: &'a Character,
-    setup: Setup,
-}
-
-impl Rig<'_> {
-    fn id(&self, name: &str) -> ManipulatorId {
-        self.setup.manipulator_by_name(name).unwrap_or_else(|| panic!("manipulator {name}"))
-    }
-
-    fn rest(&self, name: &str) -> ManipulatorValue {
-        let m = self.setup.manipulator(self.id(name)).expect("exists");
-        m.rest_value(&self.character.skeleton, &self.character.rest_model)
-    }
-
-    fn set(&mut self, name: &str, manipulators: &[&str], controller: DVec3) -> SetId {
-        let ids = manipulators.iter().map(|m| self.id(m)).collect();
-        self.setup.set_add_individual(self.character, name, ids, controller).expect("valid set")
-    }
-
-    fn marker(&mut self, set: SetId, position: DVec3, outputs: MarkerOutputs) {
-        self.setup.marker_add(set, Marker { position, outputs }).expect("valid marker");
-    }
-
-    /// An IK target `offset` from the rest target, the end joint turned by `rotation`.
-    fn target(&self, handle: &str, offset: DVec3, rotation: DQuat) -> ManipulatorValue {
-        let rest = self.rest(handle);
-        ManipulatorValue {
-            translation: rest.translation + offset,
-            rotation: rotation * rest.rotation,
-        }
-    }
-
-    fn turned(&self, joint: &str, rotation: DQuat) -> ManipulatorValue {
-        let rest = self.rest(joint);
-        ManipulatorValue { translation: rest.translation, rotation: rotation * rest.rotation }
-    }
-}
 
 /// Run phase `k` of 4 on a circle about `centre` in the YZ plane.
 fn on_circle(centre: DVec3, radius: f64, k: usize) -> DVec3 {

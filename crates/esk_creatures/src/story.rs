@@ -14,12 +14,13 @@ use glam::{DQuat, DVec3};
 
 use crate::Creature;
 use crate::demos::builtin_source;
+use crate::rig::Rig;
 use esk_core::banks::BankSwitch;
 use esk_core::contacts::{ContactSettings, detect};
 use esk_core::cycle::ring_markers;
 use esk_core::performance::{Layer, LayerMode, LayerSource, RecordedPath, Timeline};
 use esk_core::project::Project;
-use esk_core::{BankId, Character, ManipulatorId, ManipulatorValue, Marker, MarkerOutputs, Setup};
+use esk_core::{BankId, Character, ManipulatorValue, Marker, MarkerOutputs, Setup};
 
 /// Frame rate of the story.
 pub const STORY_FPS: u32 = 30;
@@ -105,26 +106,7 @@ fn hanging(side: f64, rest: DVec3) -> DVec3 {
     DVec3::new(side * 0.21, -0.06, 0.06) - rest
 }
 
-struct Rig<'a> {
-    character: &'a Character,
-    setup: Setup,
-}
-
 impl Rig<'_> {
-    fn id(&self, name: &str) -> ManipulatorId {
-        self.setup.manipulator_by_name(name).unwrap_or_else(|| panic!("manipulator {name}"))
-    }
-
-    fn rest(&self, name: &str) -> ManipulatorValue {
-        let m = self.setup.manipulator(self.id(name)).expect("exists");
-        m.rest_value(&self.character.skeleton, &self.character.rest_model)
-    }
-
-    fn moved(&self, name: &str, offset: DVec3, turn: DQuat) -> ManipulatorValue {
-        let rest = self.rest(name);
-        ManipulatorValue { translation: rest.translation + offset, rotation: turn * rest.rotation }
-    }
-
     /// The pose of [`POSED`] at `phase` of `gait` (left foot touching down at 0, the right
     /// half a cycle later; each hand swings against its own side's foot).
     fn gait_pose(&self, gait: &Gait, phase: f64) -> Vec<ManipulatorValue> {
@@ -133,16 +115,16 @@ impl Rig<'_> {
             let rest = self.rest(name).translation;
             let foot = gait.foot(foot_phase).z / (gait.stance_m / 2.0);
             let swing = DVec3::new(0.0, 0.04 * foot.abs(), -gait.arm_swing_m / 2.0 * foot);
-            self.moved(name, hanging(side, rest) + swing, DQuat::IDENTITY)
+            self.target(name, hanging(side, rest) + swing, DQuat::IDENTITY)
         };
         vec![
-            self.moved("spine", DVec3::ZERO, DQuat::from_rotation_x(gait.lean)),
-            self.moved("chest", DVec3::ZERO, DQuat::from_rotation_y(twist)),
-            self.moved("head", DVec3::ZERO, DQuat::from_rotation_x(-gait.lean / 2.0)),
+            self.target("spine", DVec3::ZERO, DQuat::from_rotation_x(gait.lean)),
+            self.target("chest", DVec3::ZERO, DQuat::from_rotation_y(twist)),
+            self.target("head", DVec3::ZERO, DQuat::from_rotation_x(-gait.lean / 2.0)),
             hand(1.0, "l_arm_ik", phase),
             hand(-1.0, "r_arm_ik", phase + 0.5),
-            self.moved("l_leg_ik", gait.foot(phase), DQuat::IDENTITY),
-            self.moved("r_leg_ik", gait.foot(phase + 0.5), DQuat::IDENTITY),
+            self.target("l_leg_ik", gait.foot(phase), DQuat::IDENTITY),
+            self.target("r_leg_ik", gait.foot(phase + 0.5), DQuat::IDENTITY),
         ]
     }
 
@@ -152,16 +134,16 @@ impl Rig<'_> {
         let hand = |side: f64, name: &str| {
             let rest = self.rest(name).translation;
             let offset = hanging(side, rest) + DVec3::new(side * hands.x, hands.y, hands.z);
-            self.moved(name, offset, DQuat::IDENTITY)
+            self.target(name, offset, DQuat::IDENTITY)
         };
         vec![
-            self.moved("spine", DVec3::ZERO, DQuat::IDENTITY),
-            self.moved("chest", DVec3::ZERO, DQuat::IDENTITY),
-            self.moved("head", DVec3::ZERO, DQuat::from_rotation_x(-chin)),
+            self.target("spine", DVec3::ZERO, DQuat::IDENTITY),
+            self.target("chest", DVec3::ZERO, DQuat::IDENTITY),
+            self.target("head", DVec3::ZERO, DQuat::from_rotation_x(-chin)),
             hand(1.0, "l_arm_ik"),
             hand(-1.0, "r_arm_ik"),
-            self.moved("l_leg_ik", DVec3::X * apart, DQuat::IDENTITY),
-            self.moved("r_leg_ik", DVec3::X * -apart, DQuat::IDENTITY),
+            self.target("l_leg_ik", DVec3::X * apart, DQuat::IDENTITY),
+            self.target("r_leg_ik", DVec3::X * -apart, DQuat::IDENTITY),
         ]
     }
 

@@ -139,6 +139,8 @@ pub(crate) enum Action {
         path: PathBuf,
         frame: usize,
     },
+    /// Finds the planted feet's contacts from the motion (replacing the ones there).
+    DetectContacts,
     /// A cycle puppet set named `name` from the clip at `path`, in the bank edited.
     CycleSet {
         path: PathBuf,

@@ -774,6 +774,7 @@ impl Studio {
                     Ok(message) | Err(message) => message,
                 };
             }
+            Action::DetectContacts => self.detect_contacts(),
             Action::CycleSet { path, name } => {
                 self.status = match self.cycle_set_from_clip(&path, &name) {
                     Ok(message) | Err(message) => message,
@@ -1081,6 +1082,32 @@ impl Studio {
                     format!("{name} from frame {:.0}: a preview, nothing written", switch.frame);
             }
             Err(e) => self.status = format!("{e}"),
+        }
+    }
+
+    /// Finds the contacts again from the motion without the ones there (one Undo step).
+    fn detect_contacts(&mut self) {
+        let project = self.session.project();
+        let mut bare = project.clone();
+        let contacts = project.performance.contacts();
+        // A project that never looked for contacts gets settings for its character's size.
+        let untouched = contacts.tracks.is_empty()
+            && contacts.settings == esk_core::contacts::ContactSettings::default();
+        let settings = if untouched {
+            esk_core::contacts::ContactSettings::for_size(self.session.character().rest_extent())
+        } else {
+            contacts.settings
+        };
+        let none = esk_core::contacts::Contacts { settings, tracks: Vec::new() };
+        bare.performance.contacts_set(none).expect("the project's own settings are valid");
+        match esk_core::contacts::detect(self.session.character(), &bare, settings) {
+            Ok(found) => {
+                let spans: usize = found.tracks.iter().map(|t| t.spans.len()).sum();
+                if self.execute(Command::Contacts(found)) {
+                    self.status = format!("Found {spans} contact spans: the feet are pinned there");
+                }
+            }
+            Err(e) => self.status = format!("Contacts: {e}"),
         }
     }
 

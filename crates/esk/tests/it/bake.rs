@@ -3,24 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::{esk, testdata};
+use crate::{esk, run, testdata};
 
 fn scratch(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bake-{test}"));
-    std::fs::remove_dir_all(&dir).ok();
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
-
-fn ok(command: &mut std::process::Command) -> String {
-    let output = command.output().expect("run esk");
-    assert!(
-        output.status.success(),
-        "{command:?}: {}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
+    crate::scratch("bake", test)
 }
 
 fn assert_valid(test: &str, glb: &Path) {
@@ -39,7 +25,7 @@ fn every_demo_bakes_to_a_validator_clean_glb_and_prints_its_tables() {
     let dir = scratch("demos");
     for name in ["running-man", "running-man-exaggerated", "fish", "mouse"] {
         let glb = dir.join(format!("{name}.glb"));
-        let out = ok(esk().args(["demo", name, "--out"]).arg(&glb));
+        let out = run(esk().args(["demo", name, "--out"]).arg(&glb));
         assert!(
             out.contains("Eq. 11 keyframes") && out.contains("Key groups after reduction"),
             "{out}"
@@ -54,17 +40,17 @@ fn every_demo_bakes_to_a_validator_clean_glb_and_prints_its_tables() {
 fn stats_counts_eq11_the_papers_way_with_one_manipulator_removed() {
     let dir = scratch("stats");
     let project = dir.join("iguana.esk.json");
-    ok(esk().args(["new", "--demo", "iguana"]).arg(&project));
+    run(esk().args(["new", "--demo", "iguana"]).arg(&project));
     let json: serde_json::Value =
-        serde_json::from_str(&ok(esk().arg("stats").arg(&project).arg("--json"))).unwrap();
+        serde_json::from_str(&run(esk().arg("stats").arg(&project).arg("--json"))).unwrap();
     assert_eq!(
         json["eq11_paper"],
         serde_json::json!([[1, 18200], [4, 4550]]),
         "(700, 6, 13, 1) and (…, 4)"
     );
-    ok(esk().arg("setup").arg(&project).args(["remove-manipulator", "dewlap"]));
+    run(esk().arg("setup").arg(&project).args(["remove-manipulator", "dewlap"]));
     let json: serde_json::Value =
-        serde_json::from_str(&ok(esk().arg("stats").arg(&project).arg("--json"))).unwrap();
+        serde_json::from_str(&run(esk().arg("stats").arg(&project).arg("--json"))).unwrap();
     assert_eq!(json["manipulators"], 12);
     assert_eq!(json["eq11_paper"], serde_json::json!([[1, 16800], [4, 4200]]));
     assert!(json["reduced_max_fraction"].as_f64().unwrap() <= 0.01, "within 1 % of each range");
@@ -74,20 +60,20 @@ fn stats_counts_eq11_the_papers_way_with_one_manipulator_removed() {
 fn sparse_and_reduced_bakes_keep_fewer_keys_and_stay_valid() {
     let dir = scratch("reduce");
     let project = dir.join("fish.esk.json");
-    ok(esk().args(["new", "--demo", "fish"]).arg(&project));
+    run(esk().args(["new", "--demo", "fish"]).arg(&project));
     let keys = |glb: &Path| -> usize {
         let scene = esk_io::GltfScene::read(glb).expect("glb");
         scene.clips[0].channels.iter().map(|c| c.times.len()).sum()
     };
     let dense = dir.join("dense.glb");
-    ok(esk().arg("bake").arg(&project).arg("--out").arg(&dense));
+    run(esk().arg("bake").arg(&project).arg("--out").arg(&dense));
     let sparse = dir.join("sample4.glb");
-    ok(esk().arg("bake").arg(&project).arg("--out").arg(&sparse).args(["--sample", "4"]));
+    run(esk().arg("bake").arg(&project).arg("--out").arg(&sparse).args(["--sample", "4"]));
     let reduced = dir.join("reduced.glb");
-    let out = ok(esk().arg("bake").arg(&project).arg("--out").arg(&reduced).arg("--reduce"));
+    let out = run(esk().arg("bake").arg(&project).arg("--out").arg(&reduced).arg("--reduce"));
     assert!(out.contains("keys kept"), "{out}");
     let visual = dir.join("visual.glb");
-    ok(esk().arg("bake").arg(&project).arg("--out").arg(&visual).args([
+    run(esk().arg("bake").arg(&project).arg("--out").arg(&visual).args([
         "--reduce",
         "--visual-tol",
         "0.002",
@@ -99,7 +85,7 @@ fn sparse_and_reduced_bakes_keep_fewer_keys_and_stay_valid() {
         assert_valid("bake", glb);
     }
     let bvh = dir.join("fish.bvh");
-    ok(esk().arg("bake").arg(&project).arg("--out").arg(&bvh));
+    run(esk().arg("bake").arg(&project).arg("--out").arg(&bvh));
     let read = esk_io::Bvh::read(&bvh, &esk_io::BvhImportOptions::default()).expect("bvh");
     assert_eq!(read.frames, 120);
 }
@@ -108,7 +94,7 @@ fn sparse_and_reduced_bakes_keep_fewer_keys_and_stay_valid() {
 fn plot_draws_controller_inputs_above_the_generated_curves() {
     let dir = scratch("plot");
     let project = dir.join("mouse.esk.json");
-    ok(esk().args(["new", "--demo", "mouse"]).arg(&project));
+    run(esk().args(["new", "--demo", "mouse"]).arg(&project));
     let png_path = dir.join("curves.png");
     let out = esk()
         .arg("plot")
@@ -141,9 +127,9 @@ fn a_gltf_character_bakes_with_its_meshes_and_skins() {
     let dir = scratch("gltf-character");
     let project = dir.join("robot.esk.json");
     let character = data.join("gltf/RobotExpressive.glb");
-    ok(esk().arg("new").arg("--character").arg(&character).arg(&project));
+    run(esk().arg("new").arg("--character").arg(&character).arg(&project));
     let glb = dir.join("robot.glb");
-    ok(esk().arg("bake").arg(&project).arg("--out").arg(&glb));
+    run(esk().arg("bake").arg(&project).arg("--out").arg(&glb));
     // No errors, and no warning the file did not already have (RobotExpressive's skinned mesh
     // nodes sit under other nodes, which the validator warns about).
     let report = |file: &Path| -> Option<serde_json::Value> {

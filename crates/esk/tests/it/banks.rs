@@ -6,24 +6,10 @@ use std::process::Command;
 
 use esk_io::project;
 
-use crate::esk;
+use crate::{esk, run};
 
 fn scratch(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("banks-{test}"));
-    std::fs::remove_dir_all(&dir).ok();
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
-
-fn run(command: &mut Command) -> String {
-    let output = command.output().expect("run esk");
-    assert!(
-        output.status.success(),
-        "{command:?} failed:\n{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
+    crate::scratch("banks", test)
 }
 
 fn refused(command: &mut Command) -> String {
@@ -130,4 +116,27 @@ fn an_event_script_puts_its_switches_in_the_lane_with_the_pass() {
     assert_eq!(motion.frames, opened.project.performance.timeline.frames as usize);
     let stats = run(esk().arg("stats").arg(&path));
     assert!(stats.contains("keyframes"), "{stats}");
+}
+
+#[test]
+fn esk_contacts_lists_clears_and_finds_the_storys_contacts_again() {
+    let dir = scratch("contacts");
+    let path = dir.join("story.esk.json");
+    run(esk().args(["demo", "story", "--project"]).arg(&path));
+    let json = |path: &Path| -> serde_json::Value {
+        serde_json::from_str(&run(esk().arg("contacts").arg(path).arg("--json"))).expect("json")
+    };
+    let found = json(&path);
+    let tracks = found["tracks"].as_array().expect("tracks").len();
+    assert_eq!(tracks, 2, "both planted legs");
+    let listing = run(esk().arg("contacts").arg(&path));
+    assert!(listing.contains("l_leg_ik") && listing.contains("r_leg_ik"), "{listing}");
+    run(esk().arg("contacts").arg(&path).arg("clear"));
+    assert!(json(&path)["tracks"].as_array().expect("tracks").is_empty());
+    run(esk().arg("contacts").arg(&path).arg("detect"));
+    assert_eq!(json(&path), found, "found again as the demo found them");
+    let before = std::fs::read(&path).expect("read");
+    let stderr = refused(esk().arg("contacts").arg(&path).args(["detect", "--hysteresis", "0.5"]));
+    assert!(stderr.contains("hysteresis ≥ 1"), "{stderr}");
+    assert_eq!(std::fs::read(&path).expect("read"), before);
 }

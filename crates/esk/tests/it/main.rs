@@ -16,6 +16,26 @@ pub fn esk() -> Command {
     Command::new(env!("CARGO_BIN_EXE_esk"))
 }
 
+/// A fresh folder for `group`'s `test` under the target's test scratch space.
+pub fn scratch(group: &str, test: &str) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{group}-{test}"));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+/// Runs `command`, which must succeed; its standard output.
+pub fn run(command: &mut Command) -> String {
+    let output = command.output().expect("run esk");
+    assert!(
+        output.status.success(),
+        "{command:?} failed:\n{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
 /// Built with `--no-default-features`, `esk studio` refuses with the way to get it back
 /// (`.ci/run` runs this with `cargo test -p esk --no-default-features --test it`).
 #[cfg(not(feature = "studio"))]

@@ -2,31 +2,16 @@
 //! mid-take and mid-save: every journaled sample comes back and the previous save is intact.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use esk_core::LayerSource;
 use esk_io::project::{self, journal_path, read_journal};
 
-use crate::esk;
+use crate::{esk, run};
 
 fn scratch(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("record-{test}"));
-    std::fs::remove_dir_all(&dir).ok();
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
-
-fn run(command: &mut Command) -> String {
-    let output = command.output().expect("run esk");
-    assert!(
-        output.status.success(),
-        "{:?} failed:\n{}{}",
-        command,
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
+    crate::scratch("record", test)
 }
 
 fn new_iguana(dir: &Path, name: &str) -> PathBuf {

@@ -24,6 +24,8 @@ pub(crate) struct BanksState {
     /// A clip of the character to make a cycle set from, and the set's name.
     pub clip: String,
     pub cycle_name: String,
+    /// The contact span selected: its track and index.
+    pub span: Option<(usize, usize)>,
 }
 
 /// The lane strip's height, points.
@@ -89,7 +91,79 @@ pub(crate) fn banks(
     }
     switch_fields(ctx, state, ui, actions);
     strip(ctx, state, ui, actions);
+    contacts(ctx, state, ui, actions);
     cycle_set(ctx, state, ui, actions);
+}
+
+/// The contacts: a bar per span on a strip per planted foot, under the lane; found again,
+/// cleared, or a span deleted, each one Undo step.
+fn contacts(
+    ctx: &StudioCtx<'_>,
+    state: &mut BanksState,
+    ui: &mut egui::Ui,
+    actions: &mut Vec<Action>,
+) {
+    let project = ctx.session.project();
+    let contacts = project.performance.contacts();
+    if state.span.is_some_and(|(t, s)| contacts.tracks.get(t).is_none_or(|t| s >= t.spans.len())) {
+        state.span = None;
+    }
+    let count: usize = contacts.tracks.iter().map(|t| t.spans.len()).sum();
+    ui.horizontal(|ui| {
+        ui.label(format!("Contacts: {count} spans"));
+        if ui
+            .button("Find contacts")
+            .on_hover_text(
+                "Where each planted foot is low and slow, found from the motion: pinned there",
+            )
+            .clicked()
+        {
+            actions.push(Action::DetectContacts);
+        }
+        if ui.add_enabled(count > 0, egui::Button::new("Clear contacts")).clicked() {
+            let cleared = esk_core::contacts::Contacts { tracks: Vec::new(), ..contacts.clone() };
+            actions.push(Action::Edit(Command::Contacts(cleared)));
+        }
+        if let Some((t, s)) = state.span {
+            let span = contacts.tracks[t].spans[s];
+            ui.label(format!("span {}-{}", span.start, span.end));
+            if ui.button("Delete span").clicked() {
+                let mut next = contacts.clone();
+                next.tracks[t].spans.remove(s);
+                next.tracks.retain(|t| !t.spans.is_empty());
+                state.span = None;
+                actions.push(Action::Edit(Command::Contacts(next)));
+            }
+        }
+    });
+    let frames = ctx.frames().max(2.0);
+    for (t, track) in contacts.tracks.iter().enumerate() {
+        let name = project.setup.manipulator(track.manipulator).map_or("?", |m| m.name.as_str());
+        let width = ui.available_width().max(100.0);
+        let (rect, _) = ui.allocate_exact_size(egui::vec2(width, 10.0), Sense::hover());
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 1.0, Color32::from_gray(28));
+        let x_of = |frame: f64| rect.left() + (frame / (frames - 1.0)) as f32 * rect.width();
+        for (s, span) in track.spans.iter().enumerate() {
+            let bar = Rect::from_x_y_ranges(
+                x_of(span.start)..=x_of(span.end).max(x_of(span.start) + 2.0),
+                rect.y_range(),
+            );
+            let selected = state.span == Some((t, s));
+            let colour = if selected {
+                Color32::from_rgb(250, 210, 90)
+            } else {
+                Color32::from_rgb(120, 170, 120)
+            };
+            painter.rect_filled(bar, 1.0, colour);
+            let response = ui
+                .interact(bar, ui.scope_id().with(("contact", t, s)), Sense::click())
+                .on_hover_text(format!("{name}: pinned from frame {} to {}", span.start, span.end));
+            if response.clicked() {
+                state.span = Some((t, s));
+            }
+        }
+    }
 }
 
 /// "Cycle set": a cycle puppet from a clip of the character, in the bank edited.

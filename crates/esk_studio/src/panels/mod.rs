@@ -318,8 +318,8 @@ pub(crate) fn bottom_panel(
             }
             BottomPanel::Curves => curves::curves(ctx, &mut panels.curves, ui, actions),
             BottomPanel::Banks => {
-                // Room for the banks, the switch's fields, the lane and the cycle row.
-                ui.set_min_height(140.0);
+                // Room for the banks, the switch's fields, the lane, the contacts, the cycle row.
+                ui.set_min_height(190.0);
                 egui::ScrollArea::vertical()
                     .show(ui, |ui| banks::banks(ctx, &mut panels.banks, ui, actions));
             }

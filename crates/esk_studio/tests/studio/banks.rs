@@ -161,3 +161,25 @@ fn the_design_panel_makes_a_cycle_set_from_a_clip_of_the_character_in_the_edited
     harness.run_steps(2);
     assert!(harness.state().session().project().setup.set_by_name("Walk").is_none(), "one step");
 }
+
+#[test]
+fn the_banks_tab_clears_and_finds_the_contacts_again_each_one_undo_step() {
+    let mut harness = story();
+    harness.get_by_label("Banks").click();
+    harness.run_steps(3);
+    let found = harness.state().session().project().performance.contacts().clone();
+    let spans: usize = found.tracks.iter().map(|t| t.spans.len()).sum();
+    harness.get_by_label(&format!("Contacts: {spans} spans"));
+    harness.get_by_label("Clear contacts").click();
+    harness.run_steps(2);
+    assert!(harness.state().session().project().performance.contacts().tracks.is_empty());
+    harness.get_by_label("Find contacts").click();
+    harness.run_steps(2);
+    assert_eq!(*harness.state().session().project().performance.contacts(), found);
+    for expected in [0, spans] {
+        harness.get_by_label("Undo").click();
+        harness.run_steps(2);
+        let contacts = harness.state().session().project().performance.contacts().clone();
+        assert_eq!(contacts.tracks.iter().map(|t| t.spans.len()).sum::<usize>(), expected);
+    }
+}
