@@ -349,3 +349,31 @@ fn ik_space_axes_default_for_old_files_and_round_trip() {
     assert!(planted.iter().all(|n| n.contains("leg")));
     assert_eq!(reopened.project, fresh);
 }
+
+#[test]
+fn a_banked_project_with_its_lane_and_contacts_round_trips_bit_exactly() {
+    let dir = scratch("banked");
+    let path = dir.join("story.esk.json");
+    let (_, project) = esk_creatures::Demo::Story.build();
+    assert_eq!(project.setup.banks().count(), 4);
+    assert!(!project.performance.bank_switches().is_empty());
+    assert!(!project.performance.contacts().tracks.is_empty());
+    project::save(&path, &project).expect("save");
+    let bytes = std::fs::read(&path).expect("read");
+    let opened = project::open(&path).expect("open");
+    assert!(opened.warnings.is_empty(), "{:?}", opened.warnings);
+    assert_eq!(opened.project, project);
+    project::save(&path, &opened.project).expect("save again");
+    assert_eq!(std::fs::read(&path).expect("read"), bytes, "the same bytes");
+    // A switch to a bank the file does not have is named.
+    let text = String::from_utf8(bytes).expect("utf-8");
+    let broken = text.replacen(
+        "\"bank\": 1,\n        \"half_life_s\"",
+        "\"bank\": 9,\n        \"half_life_s\"",
+        1,
+    );
+    assert_ne!(broken, text, "the lane's first switch");
+    std::fs::write(&path, broken).expect("write");
+    let error = project::open(&path).expect_err("refused");
+    assert!(error.to_string().contains("bank switch 0 names bank 9"), "{error}");
+}
