@@ -30,11 +30,16 @@ pub enum SetupAction {
     /// the new set's name swaps the side word. One undoable edit, saved atomically.
     Mirror { set: String },
     /// Make a cycle puppet from a clip on the project's own skeleton (a BVH or glTF clip of
-    /// the character): the clip's cycle at PHASES phases on a ring of markers, and the same
-    /// poses exaggerated ×1.5 on a ring 1.5× as wide, so circling the controller plays the
-    /// cycle (angle is phase, angular speed is speed, radius is amplitude). One undoable edit.
+    /// the character), or from a layer (a looped take or a keyed layer, `--layer ID`): the
+    /// cycle at PHASES phases on a ring of markers, and the same poses exaggerated ×1.5 on a
+    /// ring 1.5× as wide, so circling the controller plays the cycle (angle is phase, angular
+    /// speed is speed, radius is amplitude). One undoable edit.
     CycleSet {
-        clip: PathBuf,
+        #[arg(required_unless_present = "layer", conflicts_with = "layer")]
+        clip: Option<PathBuf>,
+        /// A layer of the project whose span is the cycle (its controller's manipulators).
+        #[arg(long)]
+        layer: Option<u32>,
         /// The set's (and controller's) name.
         #[arg(long)]
         name: String,
@@ -73,8 +78,23 @@ pub fn run(args: &SetupArgs) -> Result<()> {
         let name = esk_core::suggest::mirrored_name(set);
         eprintln!("{}: mirrored {set:?} as {name:?}; saved", args.project.display());
     }
-    if let Some(SetupAction::CycleSet { clip, name, bank, phases, map }) = &args.action {
-        cycle_set(&mut session, &args.project, clip, name, bank.as_deref(), *phases, map)?;
+    if let Some(SetupAction::CycleSet { clip, layer, name, bank, phases, map }) = &args.action {
+        match (clip, layer) {
+            (Some(clip), _) => {
+                cycle_set(&mut session, &args.project, clip, name, bank.as_deref(), *phases, map)?;
+            }
+            (None, Some(layer)) => {
+                layer_cycle_set(
+                    &mut session,
+                    &args.project,
+                    *layer,
+                    name,
+                    bank.as_deref(),
+                    *phases,
+                )?;
+            }
+            (None, None) => bail!("give a clip or --layer ID"),
+        }
     }
     if let Some(SetupAction::RemoveManipulator { name }) = &args.action {
         let setup = &session.project().setup;
@@ -163,6 +183,45 @@ fn cycle_set(
         } else {
             format!(" (added manipulators {})", made.added.join(", "))
         }
+    );
+    Ok(())
+}
+
+fn layer_cycle_set(
+    session: &mut Session,
+    project: &Path,
+    layer: u32,
+    name: &str,
+    bank: Option<&str>,
+    phases: usize,
+) -> Result<()> {
+    let setup = &session.project().setup;
+    let bank = match bank {
+        Some(bank) => bank.to_owned(),
+        None => setup.bank(setup.first_bank())?.name.clone(),
+    };
+    let layer = esk_core::LayerId(layer);
+    let made = esk_core::cycle::layer_cycle_set(
+        session.character(),
+        session.project(),
+        layer,
+        (name, &bank),
+        phases,
+    );
+    let (command, frames) = match made {
+        Ok(made) => made,
+        Err(e) => bail!("{}: a cycle set from layer {}: {e}", project.display(), layer.0),
+    };
+    if let Err(e) = session.execute(command) {
+        bail!("{}: making cycle set {name:?}: {e}", project.display());
+    }
+    project::save(project, session.project())?;
+    eprintln!(
+        "{}: cycle set {name:?} in bank {bank:?} from layer {}'s {frames}-frame cycle, {} \
+         phases on a ring and its exaggeration; saved",
+        project.display(),
+        layer.0,
+        phases.max(3)
     );
     Ok(())
 }

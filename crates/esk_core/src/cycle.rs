@@ -5,11 +5,15 @@
 
 use glam::DVec3;
 
+use crate::character::Character;
 use crate::keys::{ControllerKey, Interpolation, KeyCurve};
 use crate::manipulator::ManipulatorValue;
+use crate::performance::LayerId;
 use crate::rotation::{chordal_mean, from_log, to_log};
 use crate::suggest::symmetry::swap_side;
-use crate::{Command, Marker, MarkerOutputs, SetId, SetKind, Setup, SetupError};
+use crate::{
+    BankId, Command, ManipulatorId, Marker, MarkerOutputs, SetId, SetKind, Setup, SetupError,
+};
 
 /// Why a cycle cannot be made from the markers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -48,6 +52,12 @@ pub enum CycleError {
     /// The document refused an edit.
     #[error(transparent)]
     Setup(#[from] SetupError),
+    /// The layer to make a cycle of is not there or has no cycle.
+    #[error("{0}")]
+    Layer(String),
+    /// The setup does not compile.
+    #[error(transparent)]
+    Compile(#[from] crate::CompileError),
 }
 
 /// The outer ring's radius, as a multiple of the inner ring's.
@@ -178,4 +188,111 @@ pub fn marker_cycle(setup: &Setup, set: SetId, frames: f64) -> Result<KeyCurve, 
         .map(|(k, m)| ControllerKey::new(k as f64 * step, m.position))
         .collect();
     Ok(KeyCurve::new(keys, Interpolation::CatmullRom).cyclic(frames))
+}
+
+/// The bank called `name`, added to `scratch` (and the add to `commands`) when missing.
+pub(crate) fn bank_named(
+    scratch: &mut Setup,
+    commands: &mut Vec<Command>,
+    name: &str,
+) -> Result<BankId, SetupError> {
+    if let Some(id) = scratch.bank_by_name(name) {
+        return Ok(id);
+    }
+    commands.push(Command::BankAdd { name: name.to_owned() });
+    scratch.bank_add(name)
+}
+
+/// A cycle puppet of `poses` (one per phase, over `ids`) as edits appended to `commands`: an
+/// individual set `name` in `bank` with its controller resting at `centre_world` (the rings'
+/// centre) and [`ring_markers`] of `radius` about it. `scratch` is the setup as the commands
+/// so far leave it; the new set is made there too. Returns its id.
+#[allow(clippy::too_many_arguments)] // the edit's every part, named
+pub(crate) fn ring_set(
+    character: &Character,
+    scratch: &mut Setup,
+    commands: &mut Vec<Command>,
+    bank: BankId,
+    name: &str,
+    ids: Vec<ManipulatorId>,
+    poses: &[Vec<ManipulatorValue>],
+    (centre_world, radius): (DVec3, f64),
+) -> Result<SetId, CycleError> {
+    let set = scratch.set_add_individual_in(character, bank, name, ids.clone(), centre_world)?;
+    let centre = match scratch.frame(&character.skeleton, set)? {
+        crate::Frame::World => centre_world,
+        crate::Frame::Joint(j) => esk_rig::rigid(&character.rest_model[j.index()])
+            .inverse()
+            .transform_point3(centre_world),
+    };
+    commands.push(Command::SetAddIndividual {
+        bank,
+        name: name.to_owned(),
+        manipulators: ids,
+        controller: centre,
+    });
+    for marker in ring_markers(poses, centre, radius)? {
+        commands.push(Command::MarkerAdd { set, marker });
+    }
+    Ok(set)
+}
+
+/// A cycle puppet of a layer's cycle — a looped take or a keyed layer — as one edit: the
+/// manipulators its controller's hierarchy drives, sampled at `phases` phases over the
+/// layer's span as the performance plays, made a set `name` in bank `bank` (made when
+/// missing; it cannot be the layer's own bank, where those manipulators are taken). Returns
+/// the edit and the cycle's length in frames.
+pub fn layer_cycle_set(
+    character: &Character,
+    project: &crate::Project,
+    layer: LayerId,
+    (name, bank): (&str, &str),
+    phases: usize,
+) -> Result<(Command, f64), CycleError> {
+    let performance = &project.performance;
+    let found = performance.layer(layer).map_err(|e| CycleError::Layer(e.to_string()))?;
+    let span = found.span();
+    if span.len().is_nan() || span.len() < 2.0 {
+        return Err(CycleError::Layer(format!("layer {} spans {} frames", layer.0, span.len())));
+    }
+    let setup = &project.setup;
+    let mut ids: Vec<ManipulatorId> = Vec::new();
+    for set in setup.hierarchy(found.controller) {
+        if let Ok(crate::SpatialSet { kind: SetKind::Individual { manipulators }, .. }) =
+            setup.set(set)
+        {
+            for m in manipulators {
+                if !ids.contains(m) {
+                    ids.push(*m);
+                }
+            }
+        }
+    }
+    if ids.is_empty() {
+        return Err(CycleError::Layer(format!(
+            "layer {}'s controller drives no manipulator",
+            layer.0
+        )));
+    }
+    let evaluator = crate::Evaluator::new(character, setup)?;
+    let playback = crate::Playback::new(performance, &evaluator);
+    let slots: Vec<usize> = ids.iter().filter_map(|m| evaluator.manipulator_slot(*m)).collect();
+    let mut input = evaluator.rest_input();
+    let mut buffers = evaluator.buffers();
+    let n = phases.max(3);
+    let poses: Vec<Vec<ManipulatorValue>> = (0..n)
+        .map(|k| {
+            let frame = span.start + span.len() * k as f64 / n as f64;
+            playback.evaluate(&evaluator, frame, &mut input, &mut buffers);
+            slots.iter().map(|s| buffers.values[*s]).collect()
+        })
+        .collect();
+    let mut scratch = setup.clone();
+    let mut commands = Vec::new();
+    let bank = bank_named(&mut scratch, &mut commands, bank)?;
+    let extent = character.rest_extent();
+    let root = character.rest_model.first().map_or(DVec3::ZERO, |m| m.translation);
+    let rings = (root + DVec3::Y * 0.6 * extent, 0.15 * extent);
+    ring_set(character, &mut scratch, &mut commands, bank, name, ids, &poses, rings)?;
+    Ok((Command::Batch(commands), span.len()))
 }

@@ -140,3 +140,22 @@ fn esk_contacts_lists_clears_and_finds_the_storys_contacts_again() {
     assert!(stderr.contains("hysteresis ≥ 1"), "{stderr}");
     assert_eq!(std::fs::read(&path).expect("read"), before);
 }
+
+#[test]
+fn esk_setup_cycle_set_from_a_layer_fills_a_bank_and_refuses_the_layers_own() {
+    let dir = scratch("layer-cycle");
+    let path = dir.join("run.esk.json");
+    run(esk().args(["demo", "running-man", "--project"]).arg(&path));
+    let args = ["cycle-set", "--layer", "0", "--name", "Puppet", "--bank", "puppet"];
+    run(esk().arg("setup").arg(&path).args(args));
+    let listing = run(esk().arg("banks").arg(&path));
+    assert!(listing.contains("\"puppet\"     Puppet"), "{listing}");
+    let before = std::fs::read(&path).expect("read");
+    let args = ["cycle-set", "--layer", "0", "--name", "Again", "--bank", "main"];
+    let stderr = refused(esk().arg("setup").arg(&path).args(args));
+    assert!(stderr.contains("is used by \"Legs\""), "{stderr}");
+    assert_eq!(std::fs::read(&path).expect("read"), before);
+    let stderr =
+        refused(esk().arg("setup").arg(&path).args(["cycle-set", "--layer", "9", "--name", "X"]));
+    assert!(stderr.contains("no layer"), "{stderr}");
+}

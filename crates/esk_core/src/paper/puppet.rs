@@ -232,13 +232,7 @@ pub fn cycle_set(
     let (rig, _) = build_rig(character, roles, options)?;
     let mut scratch = setup.clone();
     let mut commands = Vec::new();
-    let bank_id = match scratch.bank_by_name(bank) {
-        Some(id) => id,
-        None => {
-            commands.push(Command::BankAdd { name: bank.to_owned() });
-            scratch.bank_add(bank)?
-        }
-    };
+    let bank_id = crate::cycle::bank_named(&mut scratch, &mut commands, bank)?;
     let mut ids = Vec::new();
     let mut added = Vec::new();
     for (_, wanted) in rig.manipulators() {
@@ -257,22 +251,16 @@ pub fn cycle_set(
     let cycle = clip_cycle(character, &scratch, &ids, locals, fps, roles, phases)?;
     let leg = leg_length(character, roles);
     let hips = character.rest_model[roles[&super::imitate::Role::Hips].index()].translation;
-    let (centre, radius) = (hips + DVec3::Y * 1.2 * leg, 0.5 * leg);
-    let set = scratch.set_add_individual_in(character, bank_id, name, ids.clone(), centre)?;
-    let centre = match scratch.frame(skeleton, set)? {
-        crate::Frame::World => centre,
-        crate::Frame::Joint(j) => {
-            esk_rig::rigid(&character.rest_model[j.index()]).inverse().transform_point3(centre)
-        }
-    };
-    commands.push(Command::SetAddIndividual {
-        bank: bank_id,
-        name: name.to_owned(),
-        manipulators: ids,
-        controller: centre,
-    });
-    for marker in ring_markers(&cycle.poses, centre, radius)? {
-        commands.push(Command::MarkerAdd { set, marker });
-    }
+    let rings = (hips + DVec3::Y * 1.2 * leg, 0.5 * leg);
+    crate::cycle::ring_set(
+        character,
+        &mut scratch,
+        &mut commands,
+        bank_id,
+        name,
+        ids,
+        &cycle.poses,
+        rings,
+    )?;
     Ok(CycleSet { command: Command::Batch(commands), cycle, added })
 }

@@ -304,3 +304,44 @@ fn a_live_switch_previews_without_writing_and_a_recorded_one_joins_the_take() {
     session.undo().expect("undo").expect("a step");
     assert_eq!(bytes(session.project()), before, "one step took the take and the switch");
 }
+
+#[test]
+fn a_cycle_set_from_a_keyed_layer_plays_the_run_round_its_ring() {
+    let (character, project) = Demo::RunningMan.build();
+    let run = project.setup.set_by_name("Run").expect("run");
+    let (layer, _) = project.performance.layers_of(run).next().expect("the run's keys");
+    let (edit, frames) =
+        esk_core::cycle::layer_cycle_set(&character, &project, layer, ("Puppet", "puppet"), 8)
+            .expect("a cycle");
+    assert!((frames - 25.0).abs() < 1e-12, "the keyed cycle's period");
+    let mut session = esk_core::Session::new(project.clone(), character).unwrap();
+    session.execute(edit).expect("applies");
+    let setup = &session.project().setup;
+    let puppet_bank = setup.bank_by_name("puppet").expect("made");
+    let puppet = setup.set_by_name("Puppet").expect("made");
+    let set = setup.set(puppet).expect("set");
+    assert_eq!((set.bank, set.markers.len()), (puppet_bank, 16));
+    // Once round the inner ring over the cycle: halfway between markers the puppet's feet are
+    // within 1 cm of the run's (its 8 phases blend a cycle 4 keyed phases made).
+    let evaluator = session.evaluator().clone();
+    let playback = session.playback().clone();
+    let bank = evaluator.bank_index(puppet_bank).expect("bank");
+    let slot = evaluator.slot(puppet).expect("slot");
+    let leg = evaluator.manipulator_slot(setup.manipulator_by_name("l_leg_ik").unwrap()).unwrap();
+    let inner = (set.markers[0].position - set.controller).length();
+    let (mut input, mut buffers) = (evaluator.rest_input(), evaluator.buffers());
+    let (mut run_input, mut run_buffers) = (evaluator.rest_input(), evaluator.buffers());
+    let mut worst: f64 = 0.0;
+    for k in 0..8 {
+        let frame = 25.0 * (k as f64 + 0.5) / 8.0;
+        let angle = std::f64::consts::TAU * frame / 25.0;
+        input[slot] = set.controller + inner * DVec3::new(angle.cos(), 0.0, angle.sin());
+        evaluator.evaluate_bank(bank, &input, &mut buffers);
+        playback.evaluate(&evaluator, frame, &mut run_input, &mut run_buffers);
+        let gap = buffers.values[leg].translation.distance(run_buffers.values[leg].translation);
+        worst = worst.max(gap);
+    }
+    assert!(worst < 0.01, "the left foot target is {worst} m off the run");
+    session.undo().expect("undo").expect("a step");
+    assert_eq!(bytes(session.project()), bytes(&project), "one undo step");
+}
