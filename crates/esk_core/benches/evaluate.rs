@@ -154,16 +154,58 @@ fn crowd(c: &mut Criterion) {
     group.finish();
 }
 
+/// The story demo through its playback across the walk → run switch (frames 160–190: the
+/// inertialized offsets and the contact pins at work) against the same frames of its first
+/// bank with the lane and contacts cleared: what banks and contacts cost an evaluation.
+fn banks(c: &mut Criterion) {
+    let (character, project) = esk_creatures::Demo::Story.build();
+    let evaluator = Evaluator::new(&character, &project.setup).expect("compile");
+    let story = esk_core::Playback::new(&project.performance, &evaluator);
+    let mut plain = project.performance.clone();
+    plain.bank_switches_set(Vec::new(), |_| true).expect("empty lane");
+    let contacts = esk_core::contacts::Contacts { tracks: Vec::new(), ..plain.contacts().clone() };
+    plain.contacts_set(contacts).expect("no contacts");
+    let plain = esk_core::Playback::new(&plain, &evaluator);
+    let mut input = evaluator.rest_input();
+    let mut buffers = evaluator.buffers();
+    let mut group = c.benchmark_group("story");
+    group.throughput(Throughput::Elements(1));
+    for (name, playback) in [("plain_first_bank", &plain), ("switch_and_contacts", &story)] {
+        let mut frame = 0usize;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                frame = (frame + 1) % 30;
+                let at = 160.0 + frame as f64;
+                playback.evaluate(&evaluator, black_box(at), &mut input, &mut buffers);
+                black_box(&buffers.model_from_joint);
+            })
+        });
+    }
+    group.finish();
+}
+
 fn main() {
     let mut criterion = Criterion::default().configure_from_args();
     single(&mut criterion);
     crowd(&mut criterion);
+    banks(&mut criterion);
     criterion.final_summary();
     report();
 }
 
 /// Prints the derived figures from criterion's own estimates of this run.
 fn report() {
+    if let (Some(plain), Some(story)) =
+        (estimate_ns("story/plain_first_bank"), estimate_ns("story/switch_and_contacts"))
+    {
+        println!(
+            "story across a switch with contacts: {:.3} µs per frame, {:.2}× its first bank \
+             without lane or contacts ({:.3} µs)",
+            story / 1e3,
+            story / plain,
+            plain / 1e3
+        );
+    }
     let Some(one) = estimate_ns("iguana/evaluate_one") else { return };
     println!("\n== esk_core evaluation summary ==");
     println!(
