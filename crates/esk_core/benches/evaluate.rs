@@ -161,7 +161,7 @@ fn banks(c: &mut Criterion) {
     let (character, project) = esk_creatures::Demo::Story.build();
     let evaluator = Evaluator::new(&character, &project.setup).expect("compile");
     let story = esk_core::Playback::new(&project.performance, &evaluator);
-    let mut plain = project.performance.clone();
+    let mut plain = project.performance;
     plain.bank_switches_set(Vec::new(), |_| true).expect("empty lane");
     let contacts = esk_core::contacts::Contacts { tracks: Vec::new(), ..plain.contacts().clone() };
     plain.contacts_set(contacts).expect("no contacts");
