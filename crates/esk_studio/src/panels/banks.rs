@@ -26,6 +26,8 @@ pub(crate) struct BanksState {
     pub cycle_name: String,
     /// The contact span selected: its track and index.
     pub span: Option<(usize, usize)>,
+    /// A span edge being dragged: track, span, which end (start: `true`) and the frame.
+    pub edge: Option<(usize, usize, bool, f64)>,
 }
 
 /// The lane strip's height, points.
@@ -161,6 +163,52 @@ fn contacts(
                 .on_hover_text(format!("{name}: pinned from frame {} to {}", span.start, span.end));
             if response.clicked() {
                 state.span = Some((t, s));
+            }
+            // Each end drags in time, between its neighbours, one Undo step on release.
+            for start in [true, false] {
+                let frame = match state.edge {
+                    Some((et, es, estart, at)) if (et, es, estart) == (t, s, start) => at,
+                    _ if start => span.start,
+                    _ => span.end,
+                };
+                let x = x_of(frame);
+                let grip =
+                    Rect::from_center_size(Pos2::new(x, rect.center().y), egui::vec2(6.0, 10.0));
+                let which = if start { "start" } else { "end" };
+                let response = ui
+                    .interact(
+                        grip,
+                        ui.scope_id().with(("contact edge", t, s, start)),
+                        Sense::drag(),
+                    )
+                    .on_hover_text(format!("{name}: drag the span's {which} (frame {frame})"));
+                if response.dragged()
+                    && let Some(pointer) = response.interact_pointer_pos()
+                {
+                    let to = (f64::from((pointer.x - rect.left()) / rect.width()) * (frames - 1.0))
+                        .round();
+                    let (lo, hi) = if start {
+                        (s.checked_sub(1).map_or(0.0, |p| track.spans[p].end + 1.0), span.end)
+                    } else {
+                        (span.start, track.spans.get(s + 1).map_or(frames - 1.0, |n| n.start - 1.0))
+                    };
+                    state.edge = Some((t, s, start, to.clamp(lo, hi)));
+                }
+                if response.drag_stopped()
+                    && let Some((_, _, _, to)) = state.edge.take()
+                {
+                    let mut next = contacts.clone();
+                    let edited = &mut next.tracks[t].spans[s];
+                    if start {
+                        edited.start = to
+                    } else {
+                        edited.end = to
+                    }
+                    if next != *contacts {
+                        state.span = Some((t, s));
+                        actions.push(Action::Edit(Command::Contacts(next)));
+                    }
+                }
             }
         }
     }

@@ -182,4 +182,23 @@ fn the_banks_tab_clears_and_finds_the_contacts_again_each_one_undo_step() {
         let contacts = harness.state().session().project().performance.contacts().clone();
         assert_eq!(contacts.tracks.iter().map(|t| t.spans.len()).sum::<usize>(), expected);
     }
+    // Dragging a span's start later edits that span alone, one Undo step.
+    let leg = harness.state().session().project().setup.manipulator_by_name("l_leg_ik").unwrap();
+    let track = found.tracks.iter().position(|t| t.manipulator == leg).expect("left foot");
+    let span = found.tracks[track].spans[1];
+    let label = format!("l_leg_ik: drag the span's start (frame {})", span.start);
+    let grip = harness.get_by_label(&label).rect().center();
+    crate::drag(&mut harness, grip, grip + egui::vec2(12.0, 0.0), 6);
+    let edited = harness.state().session().project().performance.contacts().clone();
+    let moved = edited.tracks[track].spans[1];
+    assert!(
+        moved.start > span.start && moved.start <= span.end && (moved.end - span.end).abs() < 1e-12,
+        "{moved:?}"
+    );
+    let mut expected = found.clone();
+    expected.tracks[track].spans[1].start = moved.start;
+    assert_eq!(edited, expected, "only that span's start");
+    harness.get_by_label("Undo").click();
+    harness.run_steps(2);
+    assert_eq!(*harness.state().session().project().performance.contacts(), found);
 }
