@@ -185,6 +185,7 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
     let schedule = pass_schedule(&script.events, end, f64::from(fps) * script.speed);
     let bar = progress(schedule.len(), "pass");
     let clock = Instant::now();
+    let mut journaled = 0;
     for (t, events) in schedule {
         for i in events {
             let here = || format!("{}: events[{i}]", path.display());
@@ -194,6 +195,11 @@ fn run_events(args: &RecordArgs, path: &Path) -> Result<()> {
             pace(&clock, t);
         }
         session.drive(t, &drive)?;
+        // A bound button's bank switch is journaled as it happens.
+        for switch in &session.recorded_switches()[journaled..] {
+            journal.bank_switch(switch)?;
+        }
+        journaled = session.recorded_switches().len();
         let recorder = session.recorder();
         journal.record_pass(recorder.takes(), recorder.weights(), t, false)?;
         bar.inc(1);

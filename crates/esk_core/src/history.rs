@@ -694,6 +694,12 @@ fn bank_remove(project: &mut Project, bank: BankId) -> Result<Command, CommandEr
         let why = "switches in the bank lane play it; delete them first";
         return Err(SetupError::BankInUse(name, why).into());
     }
+    let switches_to =
+        |b: &crate::bindings::Binding| b.target == crate::bindings::Target::Bank { bank };
+    if project.bindings.bindings.iter().any(switches_to) {
+        let why = "a binding switches to it; unbind it first";
+        return Err(SetupError::BankInUse(name, why).into());
+    }
     let before = Snapshot::take(project, &[], &[], &[]);
     project.setup.bank_remove(bank)?;
     Ok(Command::Restore(Box::new(before)))

@@ -119,6 +119,8 @@ struct LiveSwitches {
     playback: Option<Playback>,
     /// The switches made while recording, for the pass.
     recorded: Vec<BankSwitch>,
+    /// How many of the pass's bound bank presses are switched already.
+    presses: usize,
 }
 
 impl Session {
@@ -280,6 +282,11 @@ impl Session {
         }
     }
 
+    /// The bank switches made while recording so far (for the journal).
+    pub fn recorded_switches(&self) -> &[BankSwitch] {
+        &self.live.recorded
+    }
+
     /// Ends the preview of live switches: the document's lane plays again.
     pub fn end_preview(&mut self) {
         self.live.playback = None;
@@ -424,6 +431,7 @@ impl Session {
     /// Starts recording at wall time `wall_s`.
     pub fn start(&mut self, wall_s: f64) -> Result<(), SessionError> {
         self.live.recorded.clear();
+        self.live.presses = 0;
         Ok(self.recorder.start(wall_s)?)
     }
 
@@ -539,6 +547,15 @@ impl Session {
                 }
             }
         })?;
+        // A bound button pressed since the last call switches banks where the scene was then.
+        let wall_start = wall_s - elapsed;
+        let presses = drive.bank_presses();
+        let new: Vec<(f64, BankId)> = presses[self.live.presses.min(presses.len())..].to_vec();
+        self.live.presses = presses.len();
+        for (t, bank) in new {
+            let frame = self.recorder.scene_time(wall_start + t).map_or(0.0, |(f, _)| f);
+            self.switch_bank(frame, bank)?;
+        }
         Ok(samples)
     }
 
@@ -549,6 +566,10 @@ impl Session {
         let pass = self.recorder.stop_pass(wall_s)?;
         let switches = std::mem::take(&mut self.live.recorded);
         let ids = self.add_pass(&pass.takes, &pass.weights, &switches)?;
+        if !switches.is_empty() {
+            // The lane holds them now: it plays as the document says.
+            self.live.playback = None;
+        }
         Ok((pass, ids))
     }
 
@@ -558,6 +579,9 @@ impl Session {
         let take = self.recorder.stop(wall_s)?;
         let switches = std::mem::take(&mut self.live.recorded);
         let ids = self.add_pass(std::slice::from_ref(&take), &[], &switches)?;
+        if !switches.is_empty() {
+            self.live.playback = None;
+        }
         Ok((take, ids))
     }
 

@@ -79,6 +79,9 @@ pub struct ScriptBinding {
     /// `weight`: the layer's id (as `esk layers` lists them).
     #[serde(default)]
     pub layer: Option<u32>,
+    /// `bank`: the bank a press switches to, by name.
+    #[serde(default)]
+    pub bank: Option<String>,
     /// `x`, `y`, `z` (its set frame), `view_ray`, `view_plane`, or `weight` (a layer's).
     pub axis: ScriptAxis,
     /// `absolute` or `rate`.
@@ -114,6 +117,8 @@ pub enum ScriptAxis {
     ViewPlane,
     /// A layer's weight, as a keyed factor from 1.
     Weight,
+    /// A bank switch: each press (the value reaching one half) switches to `bank`.
+    Bank,
 }
 
 /// A controller's release, by name.
@@ -215,9 +220,10 @@ impl EventScript {
             if !plane && (!sources.0 || sources.1) {
                 return Err(at(here(), "takes one source (source_x, source_y: view_plane)".into()));
             }
-            let weight = b.axis == ScriptAxis::Weight;
-            if weight != b.layer.is_some() || weight == b.controller.is_some() {
-                let message = "takes a controller, or for axis weight a layer";
+            let (weight, bank) = (b.axis == ScriptAxis::Weight, b.axis == ScriptAxis::Bank);
+            let names_one = b.controller.is_some() != (weight || bank);
+            if weight != b.layer.is_some() || bank != b.bank.is_some() || !names_one {
+                let message = "takes a controller, for axis weight a layer, for axis bank a bank";
                 return Err(at(here(), message.into()));
             }
             let view = matches!(b.axis, ScriptAxis::ViewRay | ScriptAxis::ViewPlane);
@@ -263,6 +269,17 @@ impl EventScript {
             };
         };
         for (i, b) in bindings.iter().enumerate() {
+            if let Some(name) = &b.bank {
+                let Some(bank) = setup.bank_by_name(name) else {
+                    let names: Vec<&str> = setup.banks().map(|(_, b)| b.name.as_str()).collect();
+                    let message = format!("no bank {name:?} (banks: {})", names.join(", "));
+                    return Err(at(format!("bindings[{i}]"), message));
+                };
+                let source = b.source.clone().expect("checked when parsed");
+                let target = Target::Bank { bank };
+                table.bindings.push(Binding { source, target, mode: b.mode, shape: b.shape() });
+                continue;
+            }
             if let Some(layer) = b.layer {
                 let target = Target::LayerWeight { layer: LayerId(layer) };
                 let source = b.source.clone().expect("checked when parsed");
@@ -285,7 +302,9 @@ impl EventScript {
                     push(&b.source, Target::Axis { controller: set, axis });
                 }
                 ScriptAxis::ViewRay => push(&b.source, Target::ViewRay { controller: set }),
-                ScriptAxis::Weight => unreachable!("a weight binding names a layer (checked)"),
+                ScriptAxis::Weight | ScriptAxis::Bank => {
+                    unreachable!("a weight or bank binding names a layer or bank (checked)")
+                }
                 ScriptAxis::ViewPlane => {
                     let right = ScreenAxis::Right;
                     push(&b.source_x, Target::ViewPlane { controller: set, direction: right });

@@ -1038,6 +1038,7 @@ impl Studio {
             self.status = format!("Cannot record: {e}");
             return;
         }
+        self.recording.switches_journaled = 0;
         if let Some(journal) = &mut self.recording.journal
             && let Err(e) = journal.begin(&settings, now)
         {
@@ -1068,14 +1069,9 @@ impl Studio {
         );
         match self.session.switch_bank(self.clock.frame.max(0.0), bank) {
             Ok(switch) if recording => {
-                if let Some(journal) = &mut self.recording.journal
-                    && let Err(e) = journal.bank_switch(&switch)
-                {
-                    self.status = format!("Journal not written, save soon: {e}");
-                    return;
-                }
                 self.status =
                     format!("{name} from frame {:.0}, recorded with the take", switch.frame);
+                self.journal_switches();
             }
             Ok(switch) => {
                 self.status =
@@ -1109,6 +1105,22 @@ impl Studio {
             }
             Err(e) => self.status = format!("Contacts: {e}"),
         }
+    }
+
+    /// Journals the bank switches the take or pass made since the last call (a number key's,
+    /// a bound button's).
+    pub(crate) fn journal_switches(&mut self) {
+        let switches = self.session.recorded_switches();
+        let fresh = &switches[self.recording.switches_journaled.min(switches.len())..];
+        if let Some(journal) = &mut self.recording.journal {
+            for switch in fresh {
+                if let Err(e) = journal.bank_switch(switch) {
+                    self.status = format!("Journal not written, save soon: {e}");
+                    return;
+                }
+            }
+        }
+        self.recording.switches_journaled = switches.len();
     }
 
     /// Ends a preview of live bank switches, unless a take is recording them.

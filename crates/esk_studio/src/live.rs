@@ -69,6 +69,8 @@ impl Studio {
             if let Err(e) = self.session.drive(now, &pass.drive) {
                 self.status = format!("Recording: {e}");
             }
+            // A bound button may have switched banks.
+            self.journal_switches();
             let recorder = self.session.recorder();
             if let Some(journal) = &mut self.recording.journal
                 && let Err(e) =
@@ -144,6 +146,7 @@ impl Studio {
             self.clock.speed
         );
         self.recording.pass = Some(LivePass { drive: pass.drive, start_s: now });
+        self.recording.switches_journaled = 0;
         self.clock.playing = false;
     }
 

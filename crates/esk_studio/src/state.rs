@@ -150,6 +150,8 @@ pub(crate) struct Recording {
     pub learn: Option<LearnRow>,
     /// Keys a pass or learn mode took as sources this frame (so they are no shortcuts).
     pub keys_taken: Vec<egui::Key>,
+    /// How many of the take's or pass's bank switches the journal has.
+    pub switches_journaled: usize,
 }
 
 /// A pass of bindings in progress.

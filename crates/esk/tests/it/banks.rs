@@ -159,3 +159,42 @@ fn esk_setup_cycle_set_from_a_layer_fills_a_bank_and_refuses_the_layers_own() {
         refused(esk().arg("setup").arg(&path).args(["cycle-set", "--layer", "9", "--name", "X"]));
     assert!(stderr.contains("no layer"), "{stderr}");
 }
+
+#[test]
+fn a_bound_button_switches_banks_during_a_pass_and_the_lane_keeps_it() {
+    let dir = scratch("button");
+    let path = running_man(&dir);
+    let mut events: Vec<serde_json::Value> = (0..=60)
+        .map(|k| {
+            let t = f64::from(k) / 60.0;
+            serde_json::json!({ "t": t, "source": "gamepad:left_x", "value": (3.0 * t).sin() })
+        })
+        .collect();
+    // The south button pressed at 0.5 s (and held), released at 0.7 s: one press.
+    events.push(serde_json::json!({ "t": 0.5, "source": "gamepad:south", "value": 1.0 }));
+    events.push(serde_json::json!({ "t": 0.7, "source": "gamepad:south", "value": 0.0 }));
+    events.sort_by(|a, b| a["t"].as_f64().unwrap().total_cmp(&b["t"].as_f64().unwrap()));
+    let script = serde_json::json!({
+        "speed": 0.5,
+        "bindings": [
+            { "source": "gamepad:left_x", "controller": "Run", "axis": "x", "scale": 0.1 },
+            { "source": "gamepad:south", "axis": "bank", "bank": "still" }
+        ],
+        "events": events,
+    });
+    let file = dir.join("button.json");
+    std::fs::write(&file, serde_json::to_string(&script).expect("json")).expect("write");
+    run(esk().arg("record").arg(&path).arg("--events").arg(&file));
+    let opened = project::open(&path).expect("opens");
+    let lane = opened.project.performance.bank_switches();
+    // 0.5 s at 0.5× and 25 fps is scene frame 6.25.
+    assert_eq!(lane.len(), 1, "{lane:?}");
+    assert!((lane[0].frame - 6.25).abs() < 1e-9, "{lane:?}");
+    assert_eq!(lane[0].bank, opened.project.setup.bank_by_name("still").unwrap());
+    // A bank row needs a bank the project has.
+    let bad =
+        serde_json::to_string(&script).unwrap().replace("\"bank\":\"still\"", "\"bank\":\"nope\"");
+    std::fs::write(&file, bad).expect("write");
+    let stderr = refused(esk().arg("record").arg(&path).arg("--events").arg(&file));
+    assert!(stderr.contains("bindings[1]: no bank \"nope\""), "{stderr}");
+}

@@ -13,7 +13,7 @@ use super::table::{Axis, BindingTable, Mode, OnRelease, RestPoint, ScreenAxis, S
 use super::{RateIntegral, Shape, spring_return};
 use crate::camera::Camera;
 use crate::performance::LayerId;
-use crate::setup::{SetId, Setup};
+use crate::setup::{BankId, SetId, Setup};
 
 /// One timed input value, as a device adapter or a script produces it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -81,6 +81,7 @@ pub enum DriveError {
 enum Owner {
     Controller(usize),
     Weight(usize),
+    Bank(BankId),
 }
 
 #[derive(Debug, Clone)]
@@ -146,6 +147,8 @@ pub struct Drive {
     /// Per controller, where it is just before an event and what its rate rows carry
     /// (scratch, so an event allocates nothing).
     before: Vec<(DVec3, DVec3)>,
+    /// Bank presses so far: wall time (from the pass's start) and the bank.
+    presses: Vec<(f64, BankId)>,
 }
 
 impl Drive {
@@ -215,6 +218,7 @@ impl Drive {
             .iter()
             .map(|b| {
                 let (owner, direction) = match b.target {
+                    Target::Bank { bank } => (Owner::Bank(bank), DVec3::ZERO),
                     Target::LayerWeight { layer } => {
                         let w = weights.iter().position(|w| w.layer == layer).expect("added");
                         // A weight factor is a number: it rides on x, one unit per unit.
@@ -254,7 +258,7 @@ impl Drive {
             })
             .collect();
         let before = vec![(DVec3::ZERO, DVec3::ZERO); controllers.len()];
-        Ok(Self { rows, controllers, weights, last_t: 0.0, before })
+        Ok(Self { rows, controllers, weights, last_t: 0.0, before, presses: Vec::new() })
     }
 
     /// Whether `set`'s controller was moved at all this pass (a source left its dead zone).
@@ -275,6 +279,12 @@ impl Drive {
         let t = t.max(self.last_t);
         let rows = self.rows.iter().filter(|r| r.owner == Owner::Weight(w));
         Some((1.0 + rows.map(|r| r.offset(t).x).sum::<f64>()).max(0.0))
+    }
+
+    /// Every bank press so far, in time order: wall seconds from the pass's start, and the
+    /// bank switched to.
+    pub fn bank_presses(&self) -> &[(f64, BankId)] {
+        &self.presses
     }
 
     /// Whether any row listens to `source`.
@@ -299,6 +309,12 @@ impl Drive {
             self.before[c] = (self.position(c, t), self.rate_offsets(c, t));
         }
         for row in self.rows.iter_mut().filter(|r| r.source == event.source) {
+            if let Owner::Bank(bank) = row.owner
+                && row.raw < 0.5
+                && event.value >= 0.5
+            {
+                self.presses.push((t, bank));
+            }
             row.raw = event.value;
             row.rate.event(t, row.shape.apply(row.raw));
             if let Owner::Weight(w) = row.owner

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Shape;
 use crate::performance::{LayerId, Performance};
-use crate::setup::{SetId, Setup};
+use crate::setup::{BankId, SetId, Setup};
 
 /// What kind of device a source is on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -193,6 +193,11 @@ pub enum Target {
         /// The layer.
         layer: LayerId,
     },
+    /// A bank switch: each press (the source reaching one half from below) switches to it.
+    Bank {
+        /// The bank.
+        bank: BankId,
+    },
 }
 
 impl Target {
@@ -202,7 +207,7 @@ impl Target {
             Target::Axis { controller, .. }
             | Target::ViewPlane { controller, .. }
             | Target::ViewRay { controller } => Some(controller),
-            Target::LayerWeight { .. } => None,
+            Target::LayerWeight { .. } | Target::Bank { .. } => None,
         }
     }
 
@@ -229,6 +234,9 @@ impl Target {
             Target::LayerWeight { layer } => {
                 let layer_name = performance.layer(layer).map_or("?", |l| l.name.as_str());
                 format!("weight of layer {} ({layer_name})", layer.0)
+            }
+            Target::Bank { bank } => {
+                format!("switch to bank {}", setup.bank(bank).map_or("?", |b| b.name.as_str()))
             }
         }
     }
@@ -341,6 +349,14 @@ pub enum BindingError {
         /// What is wrong.
         what: String,
     },
+    /// A row switches to a bank that does not exist.
+    #[error("{at}: no bank {bank}")]
+    NoBank {
+        /// `bindings[i]`.
+        at: String,
+        /// The bank id named.
+        bank: u32,
+    },
     /// Two release rows for one controller.
     #[error("{at}: a second release for set {set}")]
     DuplicateRelease {
@@ -388,6 +404,7 @@ impl BindingTable {
     pub fn forget(&mut self, set: Option<SetId>, layers: &[LayerId]) {
         self.bindings.retain(|b| match b.target {
             Target::LayerWeight { layer } => !layers.contains(&layer),
+            Target::Bank { .. } => true,
             _ => b.target.controller() != set,
         });
         self.release.retain(|r| Some(r.controller) != set);
@@ -401,6 +418,11 @@ impl BindingTable {
                 Target::LayerWeight { layer } => {
                     if performance.layer(layer).is_err() {
                         return Err(BindingError::NoLayer { at: at(), layer: layer.0 });
+                    }
+                }
+                Target::Bank { bank } => {
+                    if setup.bank(bank).is_err() {
+                        return Err(BindingError::NoBank { at: at(), bank: bank.0 });
                     }
                 }
                 _ => {

@@ -339,7 +339,7 @@ fn an_event_script_binds_a_layers_weight_by_id() {
     both["controller"] = "Head".into();
     let error = script(both).expect_err("both").to_string();
     assert!(
-        error.contains("fade.json: bindings[0]: takes a controller, or for axis weight a layer"),
+        error.contains("fade.json: bindings[0]: takes a controller, for axis weight a layer, for axis bank a bank"),
         "{error}"
     );
 }

@@ -24,11 +24,13 @@ pub(crate) enum Aim {
     ViewRay,
     /// The weight of the selected controller's top layer (a performed fade).
     Weight,
+    /// A switch to the bank edited (each press).
+    Bank,
 }
 
 impl Aim {
-    const ALL: [Aim; 7] =
-        [Aim::X, Aim::Y, Aim::Z, Aim::ViewRight, Aim::ViewUp, Aim::ViewRay, Aim::Weight];
+    const ALL: [Aim; 8] =
+        [Aim::X, Aim::Y, Aim::Z, Aim::ViewRight, Aim::ViewUp, Aim::ViewRay, Aim::Weight, Aim::Bank];
 
     fn label(self) -> &'static str {
         match self {
@@ -39,12 +41,18 @@ impl Aim {
             Aim::ViewUp => "view up",
             Aim::ViewRay => "view ray",
             Aim::Weight => "layer weight",
+            Aim::Bank => "bank switch",
         }
     }
 
-    /// The target on `controller` (`top_layer`: its top layer, for a weight); `None` for a
-    /// weight of a controller without layers.
-    fn target(self, controller: SetId, top_layer: Option<esk_core::LayerId>) -> Option<Target> {
+    /// The target on `controller` (`top_layer`: its top layer, for a weight; `bank`: the bank
+    /// edited, for a switch); `None` for a weight of a controller without layers.
+    fn target(
+        self,
+        controller: SetId,
+        top_layer: Option<esk_core::LayerId>,
+        bank: esk_core::BankId,
+    ) -> Option<Target> {
         let axis = |axis| Target::Axis { controller, axis };
         let plane = |direction| Target::ViewPlane { controller, direction };
         Some(match self {
@@ -55,6 +63,7 @@ impl Aim {
             Aim::ViewUp => plane(ScreenAxis::Up),
             Aim::ViewRay => Target::ViewRay { controller },
             Aim::Weight => Target::LayerWeight { layer: top_layer? },
+            Aim::Bank => Target::Bank { bank },
         })
     }
 }
@@ -215,7 +224,8 @@ fn new_binding(
             .labelled_by(dead.id);
     });
     let top_layer = ctx.session.project().performance.layers_of(selected).last().map(|(id, _)| id);
-    let row = state.aim.target(selected, top_layer).map(|target| LearnRow {
+    let bank = ctx.selection.bank(&ctx.session.project().setup);
+    let row = state.aim.target(selected, top_layer, bank).map(|target| LearnRow {
         target,
         mode: state.mode,
         shape: Shape { dead_zone: state.dead_zone, scale: state.scale, ..Shape::default() },

@@ -202,3 +202,52 @@ fn the_banks_tab_clears_and_finds_the_contacts_again_each_one_undo_step() {
     harness.run_steps(2);
     assert_eq!(*harness.state().session().project().performance.contacts(), found);
 }
+
+#[test]
+fn a_learned_button_switches_banks_during_a_pass_one_undo_step_with_it() {
+    let mut harness = story();
+    harness.state_mut().set_frame(60.0);
+    harness.get_by_label("Walk").click();
+    harness.run_steps(2);
+    harness.get_by_label("Two sticks").click();
+    harness.run_steps(3);
+    // Learn the south button as a switch to the bank edited (the first, "stand").
+    harness.get_by_label("bank switch").click();
+    harness.run_steps(3);
+    harness.get_by_label("Learn").click();
+    harness.run_steps(2);
+    harness.state_mut().inject_input("gamepad:south", 1.0).unwrap();
+    harness.run_steps(2);
+    harness.state_mut().inject_input("gamepad:south", 0.0).unwrap();
+    harness.run_steps(2);
+    let table = &harness.state().session().project().bindings;
+    let stand = bank(&harness, "stand");
+    assert!(
+        table.bindings.iter().any(|b| b.target == esk_core::bindings::Target::Bank { bank: stand }),
+        "{}: {:?}",
+        harness.state().status(),
+        table.bindings.last()
+    );
+    let lane_before = lane(&harness);
+    harness.get_by_label("Record pass").click();
+    harness.run_steps(2);
+    for k in 0..30 {
+        let studio = harness.state_mut();
+        studio.inject_input("gamepad:left_x", 0.5 * (f64::from(k) / 5.0).sin()).unwrap();
+        if k == 10 {
+            studio.inject_input("gamepad:south", 1.0).unwrap();
+        }
+        if k == 14 {
+            studio.inject_input("gamepad:south", 0.0).unwrap();
+        }
+        harness.step();
+    }
+    harness.get_by_label("Stop pass").click();
+    harness.run_steps(2);
+    let switches = lane(&harness);
+    assert_eq!(switches.len(), lane_before.len() + 1, "{}", harness.state().status());
+    assert!(switches.iter().any(|s| s.bank == stand && s.frame > 60.0 && s.frame < 90.0));
+    harness.get_by_label("Undo").click();
+    harness.run_steps(2);
+    assert_eq!(lane(&harness), lane_before, "one Undo: the pass and its switch");
+}
