@@ -524,3 +524,112 @@ fn inverse_one_norm(lu: &PartialPivLu<f64>, n: usize) -> f64 {
     lu.solve_in_place(alternating.as_mut());
     estimate.max(2.0 * one_norm(&alternating) / (3.0 * n as f64))
 }
+
+/// A fitted interpolant as plain data: what a file stores and a runtime evaluates
+/// (`docs/runtime/`). At `x`, channel `c` is
+/// `Σ_i φ(|(x − origin)·s − centres[i]|; widths[i])·w[i][c] + [constant] w[k][c] +
+/// Σ_a (tail_axes[a]·(x − origin))·w[k + constant + a][c]`, with `s = inv_kernel_scale` and
+/// `w` the rows of `coefficients` (`channels` to a row): kernel weights, then the constant,
+/// then one row per tail axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RbfData {
+    /// The kernel `φ`, in [`Kernel::eval`]'s sign convention.
+    pub kernel: Kernel,
+    /// The centres' mean, in the set frame.
+    pub origin: DVec3,
+    /// One over the scale that maps the set frame into kernel coordinates.
+    pub inv_kernel_scale: f64,
+    /// Centres in kernel coordinates, `(marker − origin) · inv_kernel_scale`.
+    pub centres: Vec<DVec3>,
+    /// Each centre's width in kernel coordinates (kernels without one ignore it).
+    pub widths: Vec<f64>,
+    /// Tail axes, each already divided by the scale: `u_a(x) = tail_axes[a] · (x − origin)`.
+    pub tail_axes: Vec<DVec3>,
+    /// Whether the tail has a constant term.
+    pub has_constant: bool,
+    /// Output channels.
+    pub channels: usize,
+    /// Row-major `(centres + constant + tail axes) × channels`.
+    pub coefficients: Vec<f64>,
+}
+
+/// Interpolant data that does not fit together, naming the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {problem}")]
+pub struct RbfDataError {
+    /// The field, as [`RbfData`] names it.
+    pub field: &'static str,
+    /// What is wrong with it.
+    pub problem: String,
+}
+
+impl Rbf {
+    /// The interpolant as data (exactly: [`Rbf::from_data`] gives it back bit for bit).
+    pub fn data(&self) -> RbfData {
+        RbfData {
+            kernel: self.kernel,
+            origin: self.origin,
+            inv_kernel_scale: self.inv_kernel_scale,
+            centres: self.centres.clone(),
+            widths: self.widths.clone(),
+            tail_axes: self.tail_axes.clone(),
+            has_constant: self.has_constant,
+            channels: self.channels,
+            coefficients: self.coefficients.clone(),
+        }
+    }
+
+    /// An interpolant from data a file held, after checking that its sizes agree and every
+    /// number is finite (widths ≥ 0, the scale > 0, at most three tail axes).
+    pub fn from_data(data: RbfData) -> Result<Self, RbfDataError> {
+        let bad = |field, problem: String| Err(RbfDataError { field, problem });
+        let finite3 = |v: &[DVec3]| v.iter().all(|p| p.is_finite());
+        if !(data.inv_kernel_scale.is_finite() && data.inv_kernel_scale > 0.0) {
+            return bad(
+                "inv_kernel_scale",
+                format!("{} is not finite and > 0", data.inv_kernel_scale),
+            );
+        }
+        if !data.origin.is_finite() {
+            return bad("origin", "is not finite".into());
+        }
+        if !finite3(&data.centres) {
+            return bad("centres", "a centre is not finite".into());
+        }
+        if data.widths.len() != data.centres.len() {
+            let problem =
+                format!("{} widths for {} centres", data.widths.len(), data.centres.len());
+            return bad("widths", problem);
+        }
+        if data.widths.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+            return bad("widths", "a width is not finite and ≥ 0".into());
+        }
+        if data.tail_axes.len() > 3 || !finite3(&data.tail_axes) {
+            return bad("tail_axes", "more than three axes, or one not finite".into());
+        }
+        let rows = data.centres.len() + usize::from(data.has_constant) + data.tail_axes.len();
+        if data.channels == 0 || data.coefficients.len() != rows * data.channels {
+            let problem = format!(
+                "{} coefficients for {rows} rows of {} channels",
+                data.coefficients.len(),
+                data.channels
+            );
+            return bad("coefficients", problem);
+        }
+        if data.coefficients.iter().any(|c| !c.is_finite()) {
+            return bad("coefficients", "a coefficient is not finite".into());
+        }
+        Ok(Self {
+            kernel: data.kernel,
+            centres: data.centres,
+            widths: data.widths,
+            origin: data.origin,
+            inv_kernel_scale: data.inv_kernel_scale,
+            tail_axes: data.tail_axes,
+            has_constant: data.has_constant,
+            channels: data.channels,
+            coefficients: data.coefficients,
+        })
+    }
+}

@@ -24,6 +24,6 @@ mod kernel;
 pub use faer;
 pub use fit::{
     FitError, FitOptions, FitReport, MIN_RELATIVE_WIDTH, RCOND_RIDGE_THRESHOLD, RIDGE_FRACTION,
-    Rbf, Ridge, SPAN_RANK_TOLERANCE, Tail, try_fit,
+    Rbf, RbfData, RbfDataError, Ridge, SPAN_RANK_TOLERANCE, Tail, try_fit,
 };
 pub use kernel::{Kernel, WidthPolicy, nearest_neighbour_distances, widths};

@@ -5,6 +5,7 @@
 #[allow(dead_code)] // shared helpers; this crate needs only the data folder
 mod testdata;
 
+mod data;
 mod figures;
 mod oracle;
 mod properties;
