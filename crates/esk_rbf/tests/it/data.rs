@@ -22,7 +22,7 @@ fn fitted(kernel: Kernel, tail: Tail) -> Rbf {
             DVec3::new((1.7 * t).sin(), (0.9 * t).cos() * 0.5, 0.3 * t - 1.0)
         })
         .collect();
-    let values = esk_rbf::faer::Mat::<f64>::from_fn(10, 3, |i, c| {
+    let values = faer::Mat::<f64>::from_fn(10, 3, |i, c| {
         let p = centres[i];
         [p.x * p.y + 0.2, (p.z + 1.0).powi(2), (3.0 * p.x).sin()][c]
     });
@@ -61,7 +61,8 @@ fn every_kernel_and_tail_comes_back_from_its_data_bit_for_bit() {
 #[test]
 fn data_that_does_not_fit_together_is_refused_by_field() {
     let good = fitted(Kernel::Multiquadric, Tail::Affine).data();
-    let cases: [(&str, fn(&mut RbfData)); 6] = [
+    type Spoil = fn(&mut RbfData);
+    let cases: [(&str, Spoil); 6] = [
         ("widths", |d| {
             d.widths.pop();
         }),
