@@ -43,6 +43,21 @@ impl ContactSettings {
         }
     }
 
+    /// The pin's weight at `frame` for a span: 1 inside, a smoothstep over the blend frames
+    /// on either side, 0 beyond.
+    pub fn weight(&self, span: &ContactSpan, frame: f64) -> f64 {
+        let blend = self.blend_frames;
+        if frame >= span.start && frame <= span.end {
+            return 1.0;
+        }
+        if blend <= 0.0 {
+            return 0.0;
+        }
+        let away = if frame < span.start { span.start - frame } else { frame - span.end };
+        let u = (1.0 - away / blend).clamp(0.0, 1.0);
+        u * u * (3.0 - 2.0 * u)
+    }
+
     fn check(&self) -> Result<(), ContactError> {
         let positive = [self.band, self.speed, self.min_frames];
         if positive.iter().any(|v| !(v.is_finite() && *v > 0.0))
@@ -123,21 +138,6 @@ impl Contacts {
             }
         }
         Ok(())
-    }
-
-    /// The pin's weight at `frame` for a span: 1 inside, a smoothstep over the blend frames
-    /// on either side, 0 beyond.
-    pub fn weight(&self, span: &ContactSpan, frame: f64) -> f64 {
-        let blend = self.settings.blend_frames;
-        if frame >= span.start && frame <= span.end {
-            return 1.0;
-        }
-        if blend <= 0.0 {
-            return 0.0;
-        }
-        let away = if frame < span.start { span.start - frame } else { frame - span.end };
-        let u = (1.0 - away / blend).clamp(0.0, 1.0);
-        u * u * (3.0 - 2.0 * u)
     }
 }
 
@@ -250,7 +250,7 @@ mod tests {
 
     #[test]
     fn the_weight_is_one_inside_and_a_smoothstep_either_side() {
-        let contacts = Contacts::default();
+        let contacts = ContactSettings::default();
         let span = ContactSpan { start: 10.0, end: 20.0 };
         assert!((contacts.weight(&span, 15.0) - 1.0).abs() < 1e-15);
         assert!(contacts.weight(&span, 6.9).abs() < 1e-15);

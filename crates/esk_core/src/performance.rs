@@ -8,7 +8,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::banks::{BankLaneError, BankSwitch, check_lane};
-use crate::contacts::{ContactError, ContactSpan, Contacts};
+use crate::contacts::{ContactError, ContactSettings, ContactSpan, Contacts};
 use crate::evaluator::{EvalBuffers, Evaluator};
 use crate::inertialize::Inertialization;
 use crate::keys::{ControllerKey, KeyCurve, KeyError};
@@ -821,8 +821,8 @@ pub struct Playback {
     switches: Vec<PlaybackSwitch>,
     /// Per contact track: its IK handle's manipulator slot and each span with its pin.
     pins: Vec<(usize, Vec<(ContactSpan, DVec3)>)>,
-    /// The contacts' blend, for their weights.
-    contacts: Contacts,
+    /// How the contacts blend, for their weights.
+    contact_settings: ContactSettings,
     fps: f64,
 }
 
@@ -860,22 +860,26 @@ impl Playback {
             layers,
             switches: Vec::new(),
             pins: Vec::new(),
-            contacts: performance.contacts().clone(),
+            contact_settings: performance.contacts().settings,
             fps,
         };
         playback.prepare_switches(performance.bank_switches(), evaluator);
-        playback.pins = playback.prepare_pins(evaluator);
+        playback.pins = playback.prepare_pins(performance.contacts(), evaluator);
         playback
     }
 
     /// Each contact span's pin: where its IK handle's end joint stands, on average over the
     /// span, as the performance plays without contacts. Tracks of a manipulator the evaluator
     /// has no IK handle for are skipped.
-    fn prepare_pins(&self, evaluator: &Evaluator) -> Vec<(usize, Vec<(ContactSpan, DVec3)>)> {
+    fn prepare_pins(
+        &self,
+        contacts: &Contacts,
+        evaluator: &Evaluator,
+    ) -> Vec<(usize, Vec<(ContactSpan, DVec3)>)> {
         let mut input = evaluator.rest_input();
         let mut buffers = evaluator.buffers();
-        let mut pins = Vec::with_capacity(self.contacts.tracks.len());
-        for track in &self.contacts.tracks {
+        let mut pins = Vec::with_capacity(contacts.tracks.len());
+        for track in &contacts.tracks {
             let Some(slot) = evaluator.manipulator_slot(track.manipulator) else { continue };
             let Some(end) = evaluator.ik_end(slot) else { continue };
             let spans = track
@@ -902,7 +906,7 @@ impl Playback {
         let (_, spans) = self.pins.iter().find(|(s, _)| *s == slot)?;
         spans
             .iter()
-            .map(|(span, at)| (*at, self.contacts.weight(span, frame)))
+            .map(|(span, at)| (*at, self.contact_settings.weight(span, frame)))
             .filter(|(_, w)| *w > 0.0)
             .max_by(|a, b| a.1.total_cmp(&b.1))
     }
@@ -998,7 +1002,7 @@ impl Playback {
     /// Frames below `frames` where a contact's pin takes hold or lets go (each span's ends and
     /// its blends' outer ends), ascending: a key reduction keeps them.
     pub fn key_frames(&self, frames: usize) -> Vec<usize> {
-        let b = self.contacts.settings.blend_frames;
+        let b = self.contact_settings.blend_frames;
         let mut keep: Vec<usize> = self
             .pins
             .iter()

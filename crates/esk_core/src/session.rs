@@ -123,6 +123,14 @@ struct LiveSwitches {
     presses: usize,
 }
 
+impl LiveSwitches {
+    /// What plays: the preview, else `document` (a field apart from the session's buffers,
+    /// so evaluation can borrow both).
+    fn over<'a>(&'a self, document: &'a Playback) -> &'a Playback {
+        self.playback.as_ref().unwrap_or(document)
+    }
+}
+
 impl Session {
     /// Compiles `project` against `character`.
     pub fn new(project: Project, character: Character) -> Result<Self, SessionError> {
@@ -236,7 +244,7 @@ impl Session {
 
     /// What evaluation plays: the live preview of bank switches, else the performance.
     fn playing(&self) -> &Playback {
-        self.live.playback.as_ref().unwrap_or(&self.playback)
+        self.live.over(&self.playback)
     }
 
     /// Switches to `bank` from scene frame `frame` on, live: the lane plays it from there
@@ -310,7 +318,7 @@ impl Session {
     /// Evaluates the performance at scene frame `frame`: the bank playing there, blended
     /// out of the last switch.
     pub fn evaluate_at(&mut self, frame: f64) -> &EvalBuffers {
-        let playback = self.live.playback.as_ref().unwrap_or(&self.playback);
+        let playback = self.live.over(&self.playback);
         playback.evaluate(&self.evaluator, frame, &mut self.input, &mut self.buffers);
         &self.buffers
     }
@@ -318,7 +326,7 @@ impl Session {
     /// Evaluates at scene frame `frame` with some controllers held at `overrides` (set frame;
     /// absolute for top controllers, an offset for driven ones): a live drag or pose mode.
     pub fn evaluate_with(&mut self, frame: f64, overrides: &[(SetId, DVec3)]) -> &EvalBuffers {
-        let playback = self.live.playback.as_ref().unwrap_or(&self.playback);
+        let playback = self.live.over(&self.playback);
         playback.input_at(frame, &mut self.input);
         for (set, position) in overrides {
             if let Some(slot) = self.evaluator.slot(*set) {
@@ -338,7 +346,7 @@ impl Session {
         held_controllers: &[(SetId, DVec3)],
         held_values: &[(ManipulatorId, ManipulatorValue)],
     ) -> &EvalBuffers {
-        let playback = self.live.playback.as_ref().unwrap_or(&self.playback);
+        let playback = self.live.over(&self.playback);
         playback.input_at(frame, &mut self.input);
         let mut driven = false;
         for &(set, position) in held_controllers {
@@ -444,8 +452,7 @@ impl Session {
         };
         let set = take.settings.controller;
         let slot = self.evaluator.slot(set).ok_or(SessionError::UnknownSet(set))?;
-        let (playback, evaluator) =
-            (self.live.playback.as_ref().unwrap_or(&self.playback), &self.evaluator);
+        let (playback, evaluator) = (self.live.over(&self.playback), &self.evaluator);
         let (input, buffers) = (&mut self.input, &mut self.buffers);
         let sample = self.recorder.pointer(wall_s, world, |frame| {
             evaluate_for(playback, evaluator, frame, &[slot], input, buffers);
@@ -529,8 +536,7 @@ impl Session {
         for set in &sets {
             slots.push(self.evaluator.slot(*set).ok_or(SessionError::UnknownSet(*set))?);
         }
-        let (playback, evaluator) =
-            (self.live.playback.as_ref().unwrap_or(&self.playback), &self.evaluator);
+        let (playback, evaluator) = (self.live.over(&self.playback), &self.evaluator);
         let (input, buffers) = (&mut self.input, &mut self.buffers);
         let samples = self.recorder.sample(wall_s, |frame, locals, factors| {
             evaluate_for(playback, evaluator, frame, &slots, input, buffers);

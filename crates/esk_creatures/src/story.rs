@@ -407,9 +407,11 @@ pub fn measure(
     let without = measure_one(character, &unpinned)?;
     let mut figures = measure_one(character, project)?;
     figures.slide_unpinned = without.slide;
+    figures.switches = esk_core::banks::switch_continuity(character, project)?;
     Ok(figures)
 }
 
+/// The figures measured on one playing of `project` (its switches left to [`measure`]).
 fn measure_one(
     character: &Character,
     project: &Project,
@@ -490,6 +492,6 @@ fn measure_one(
         slide: [slide(walk, speeds[1]), slide(run, speeds[2])],
         slide_unpinned: [0.0; 2],
         contacts: (spans, pinned_speed),
-        switches: esk_core::banks::switch_continuity(character, project)?,
+        switches: Vec::new(),
     })
 }

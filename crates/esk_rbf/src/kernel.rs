@@ -28,6 +28,17 @@ pub enum Kernel {
 }
 
 impl Kernel {
+    /// Every kernel.
+    pub const ALL: [Self; 7] = [
+        Self::Multiquadric,
+        Self::InverseMultiquadric,
+        Self::InverseQuadratic,
+        Self::Gaussian,
+        Self::Linear,
+        Self::Cubic,
+        Self::ThinPlate,
+    ];
+
     /// Whether the kernel has a width parameter `d`.
     pub fn has_width(self) -> bool {
         matches!(
@@ -164,16 +175,7 @@ mod tests {
 
     #[test]
     fn squared_distance_form_matches_the_kernel() {
-        let kernels = [
-            Kernel::Multiquadric,
-            Kernel::InverseMultiquadric,
-            Kernel::InverseQuadratic,
-            Kernel::Gaussian,
-            Kernel::Linear,
-            Kernel::Cubic,
-            Kernel::ThinPlate,
-        ];
-        for kernel in kernels {
+        for kernel in Kernel::ALL {
             for r in [0.0, 1e-3, 0.5, 1.0, 2.7, 40.0] {
                 let (a, b) = (kernel.eval(r, 1.3), kernel.eval_squared(r * r, 1.3));
                 assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{kernel:?} at {r}: {a} vs {b}");

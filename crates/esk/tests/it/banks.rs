@@ -198,3 +198,34 @@ fn a_bound_button_switches_banks_during_a_pass_and_the_lane_keeps_it() {
     let stderr = refused(esk().arg("record").arg(&path).arg("--events").arg(&file));
     assert!(stderr.contains("bindings[1]: no bank \"nope\""), "{stderr}");
 }
+
+#[test]
+fn a_drag_script_puts_its_switches_in_the_lane_with_its_takes() {
+    let dir = scratch("drag-script");
+    let path = running_man(&dir);
+    let drags: Vec<[f64; 3]> = (0..=30).map(|k| [f64::from(k) / 30.0, f64::from(k), 0.0]).collect();
+    let script = |switches: serde_json::Value| {
+        let script = serde_json::json!({
+            "camera": { "eye": [0.0, 1.2, 4.0], "target": [0.0, 1.0, 0.0], "up": [0.0, 1.0, 0.0],
+                        "fov_y_deg": 40.0, "viewport_px": [1280.0, 720.0] },
+            "takes": [ { "controller": "Run", "drag_px": drags } ],
+            "bank_switches": switches,
+        });
+        let file = dir.join("drags.json");
+        std::fs::write(&file, serde_json::to_string(&script).expect("json")).expect("write");
+        file
+    };
+    let before = std::fs::read(&path).expect("read");
+    let bad = script(serde_json::json!([[10, "nope"]]));
+    let stderr = refused(esk().arg("record").arg(&path).arg("--script").arg(&bad));
+    assert!(stderr.contains("drags.json: bank_switches[0]: no bank \"nope\""), "{stderr}");
+    assert_eq!(std::fs::read(&path).expect("read"), before, "nothing recorded");
+    let good = script(serde_json::json!([[10, "still"]]));
+    let out = run(esk().arg("record").arg(&path).arg("--script").arg(&good));
+    assert!(out.contains("1 bank switches"), "{out}");
+    let opened = project::open(&path).expect("opens");
+    let lane: Vec<(f64, u32)> =
+        opened.project.performance.bank_switches().iter().map(|s| (s.frame, s.bank.0)).collect();
+    assert_eq!(lane, [(10.0, 1)]);
+    assert_eq!(opened.project.performance.layers().count(), 4, "three keyed + the take");
+}

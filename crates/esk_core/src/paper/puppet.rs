@@ -166,6 +166,15 @@ pub(super) fn measure(
     }
     let before = channels(&played(-0.5), None);
     let after = channels(&played(0.5), Some(&before));
+    // Halfway between markers: the clip's channels and the puppet's, once each.
+    let halfway: Vec<_> = (0..phases)
+        .map(|k| {
+            let u = period as f64 * (k as f64 + 0.5) / phases as f64;
+            let reference = channels(&value_at(values, start, period, u), None);
+            let puppet_pose = channels(&played(u), Some(&reference));
+            (reference, puppet_pose)
+        })
+        .collect();
     let mut sum = 0.0;
     let mut count = 0usize;
     let mut seam_ratio = 0.0_f64;
@@ -178,13 +187,7 @@ pub(super) fn measure(
             if hi - lo < 1e-9 {
                 continue; // the clip never moves it
             }
-            let mut error = 0.0;
-            for k in 0..phases {
-                let u = period as f64 * (k as f64 + 0.5) / phases as f64;
-                let reference = channels(&value_at(values, start, period, u), None);
-                let puppet_pose = channels(&played(u), Some(&reference));
-                error += (puppet_pose[i][c] - reference[i][c]).abs();
-            }
+            let error: f64 = halfway.iter().map(|(r, p)| (p[i][c] - r[i][c]).abs()).sum();
             sum += 100.0 * error / (phases as f64 * (hi - lo));
             count += 1;
             let step =

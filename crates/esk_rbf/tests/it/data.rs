@@ -4,16 +4,6 @@
 use esk_rbf::{FitOptions, Kernel, Rbf, RbfData, Tail, try_fit};
 use glam::DVec3;
 
-const KERNELS: [Kernel; 7] = [
-    Kernel::Multiquadric,
-    Kernel::InverseMultiquadric,
-    Kernel::InverseQuadratic,
-    Kernel::Gaussian,
-    Kernel::Linear,
-    Kernel::Cubic,
-    Kernel::ThinPlate,
-];
-
 fn fitted(kernel: Kernel, tail: Tail) -> Rbf {
     // Ten scattered markers and three channels of a smooth function.
     let centres: Vec<DVec3> = (0..10)
@@ -38,7 +28,7 @@ fn eval(rbf: &Rbf, x: DVec3) -> [f64; 3] {
 
 #[test]
 fn every_kernel_and_tail_comes_back_from_its_data_bit_for_bit() {
-    for kernel in KERNELS {
+    for kernel in Kernel::ALL {
         for tail in [Tail::None, Tail::Constant, Tail::Affine] {
             let rbf = fitted(kernel, tail);
             let data = rbf.data();

@@ -33,6 +33,33 @@ pub(crate) struct BanksState {
 /// The lane strip's height, points.
 const LANE_HEIGHT: f32 = 30.0;
 
+/// A strip the width of the panel standing for the timeline's frames.
+struct Strip {
+    rect: Rect,
+    frames: f64,
+}
+
+impl Strip {
+    /// A strip `height` points tall on a dark ground, for a timeline of `frames` frames.
+    fn new(ui: &mut egui::Ui, height: f32, frames: f64) -> (Self, egui::Painter) {
+        let width = ui.available_width().max(100.0);
+        let (rect, _) = ui.allocate_exact_size(egui::vec2(width, height), Sense::hover());
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 2.0, Color32::from_gray(30));
+        (Self { rect, frames: frames.max(2.0) }, painter)
+    }
+
+    fn x_of(&self, frame: f64) -> f32 {
+        self.rect.left() + (frame / (self.frames - 1.0)) as f32 * self.rect.width()
+    }
+
+    /// The whole frame under `x`, on the timeline.
+    fn frame_of(&self, x: f32) -> f64 {
+        let frame = f64::from((x - self.rect.left()) / self.rect.width()) * (self.frames - 1.0);
+        frame.round().clamp(0.0, self.frames - 1.0)
+    }
+}
+
 /// The banks and the lane.
 pub(crate) fn banks(
     ctx: &StudioCtx<'_>,
@@ -138,14 +165,11 @@ fn contacts(
             }
         }
     });
-    let frames = ctx.frames().max(2.0);
     for (t, track) in contacts.tracks.iter().enumerate() {
         let name = project.setup.manipulator(track.manipulator).map_or("?", |m| m.name.as_str());
-        let width = ui.available_width().max(100.0);
-        let (rect, _) = ui.allocate_exact_size(egui::vec2(width, 10.0), Sense::hover());
-        let painter = ui.painter_at(rect);
-        painter.rect_filled(rect, 1.0, Color32::from_gray(28));
-        let x_of = |frame: f64| rect.left() + (frame / (frames - 1.0)) as f32 * rect.width();
+        let (strip, painter) = Strip::new(ui, 10.0, ctx.frames());
+        let (rect, frames) = (strip.rect, strip.frames);
+        let x_of = |frame: f64| strip.x_of(frame);
         for (s, span) in track.spans.iter().enumerate() {
             let bar = Rect::from_x_y_ranges(
                 x_of(span.start)..=x_of(span.end).max(x_of(span.start) + 2.0),
@@ -185,8 +209,7 @@ fn contacts(
                 if response.dragged()
                     && let Some(pointer) = response.interact_pointer_pos()
                 {
-                    let to = (f64::from((pointer.x - rect.left()) / rect.width()) * (frames - 1.0))
-                        .round();
+                    let to = strip.frame_of(pointer.x);
                     let (lo, hi) = if start {
                         (s.checked_sub(1).map_or(0.0, |p| track.spans[p].end + 1.0), span.end)
                     } else {
@@ -318,13 +341,9 @@ fn strip(
 ) {
     let setup = &ctx.session.project().setup;
     let lane = ctx.session.project().performance.bank_switches();
-    let frames = ctx.frames().max(2.0);
-    let width = ui.available_width().max(100.0);
-    let (rect, _) = ui.allocate_exact_size(egui::vec2(width, LANE_HEIGHT), Sense::hover());
-    let painter = ui.painter_at(rect);
-    painter.rect_filled(rect, 2.0, Color32::from_gray(32));
-    let x_of = |frame: f64| rect.left() + (frame / (frames - 1.0)) as f32 * rect.width();
-    let frame_of = |x: f32| (f64::from((x - rect.left()) / rect.width()) * (frames - 1.0)).round();
+    let (strip, painter) = Strip::new(ui, LANE_HEIGHT, ctx.frames());
+    let (rect, frames) = (strip.rect, strip.frames);
+    let x_of = |frame: f64| strip.x_of(frame);
     let index_of = |bank: BankId| setup.banks().position(|(id, _)| id == bank).unwrap_or(0);
     let first = setup.first_bank();
     // Each bank's span in its colour, from its switch to the next.
@@ -366,7 +385,7 @@ fn strip(
         if response.dragged()
             && let Some(pointer) = response.interact_pointer_pos()
         {
-            state.dragging = Some((k, frame_of(pointer.x).clamp(0.0, frames - 1.0)));
+            state.dragging = Some((k, strip.frame_of(pointer.x)));
         }
         if response.drag_stopped()
             && let Some((_, to)) = state.dragging.take()
