@@ -2,7 +2,7 @@
 //! channel masks and their values.
 
 use esk_rig::{EulerOrder, JointId, Skeleton, Transform, rigid};
-use glam::{DAffine3, DQuat, DVec3};
+use glam::DAffine3;
 use serde::{Deserialize, Serialize};
 
 /// Identifies a manipulator within a setup; stable across edits.
@@ -56,16 +56,7 @@ pub enum Pole {
     None,
 }
 
-/// Which axes an IK handle's target and end orientation are measured along.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum SpaceAxes {
-    /// The space joint's: the target turns with it (a hand that stays on the hip).
-    #[default]
-    Joint,
-    /// Model space's: the target follows only the space joint's position, so a planted foot
-    /// stays put on the ground while the pelvis yaws and rolls above it.
-    Model,
-}
+pub use esk_runtime::{ManipulatorValue, SpaceAxes};
 
 /// An IK handle: a chain from `start` down to `end`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -134,23 +125,6 @@ pub struct Manipulator {
     pub kind: ManipulatorKind,
     /// Channels sets drive; the others keep their base value.
     pub mask: ChannelMask,
-}
-
-/// A manipulator's six channels as a rigid transform in its parent frame: the joint's parent for
-/// a joint, the space joint for an IK handle, the parent joint for a locator.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ManipulatorValue {
-    /// tx ty tz, in the parent frame's units.
-    pub translation: DVec3,
-    /// rx ry rz as a unit quaternion.
-    pub rotation: DQuat,
-}
-
-impl ManipulatorValue {
-    /// The rigid map `parent_from_manipulator`.
-    pub fn to_affine(&self) -> DAffine3 {
-        DAffine3::from_rotation_translation(self.rotation, self.translation)
-    }
 }
 
 impl Manipulator {

@@ -1,6 +1,11 @@
 //! Radial kernels and the policies that pick their widths.
 
+use alloc::vec;
+use alloc::vec::Vec;
+
 use glam::DVec3;
+#[cfg(not(feature = "std"))]
+use num_traits::Float;
 use serde::{Deserialize, Serialize};
 
 /// A radial basis function `φ(r)`, with a per-centre width `d` where the kernel has one.
@@ -93,6 +98,7 @@ impl Kernel {
     /// The exponent `p` with `φ(r/s; d/s) = φ(r; d) / s^p` up to terms the tail absorbs, or
     /// `None` when scaling the argument would change the interpolant: thin-plate picks up an
     /// `r²` term that only an affine tail's side conditions cancel.
+    #[cfg(feature = "fit")]
     pub(crate) fn homogeneity(self, affine_tail: bool) -> Option<i32> {
         match self {
             Self::Multiquadric | Self::Linear => Some(1),

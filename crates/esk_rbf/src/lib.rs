@@ -17,13 +17,24 @@
 //! ```
 
 #![warn(missing_docs)]
+// Evaluation builds without std and without the solver (the runtime's `no_std` player): turn
+// off the default features `std` and `fit`. Maths then come from libm through
+// `num_traits::Float`; with std they are std's, bit for bit.
+#![cfg_attr(not(feature = "std"), no_std)]
 
+extern crate alloc;
+
+#[cfg(feature = "fit")]
 mod fit;
 mod kernel;
+mod rbf;
 
+#[cfg(feature = "fit")]
 pub use faer;
+#[cfg(feature = "fit")]
 pub use fit::{
     FitError, FitOptions, FitReport, MIN_RELATIVE_WIDTH, RCOND_RIDGE_THRESHOLD, RIDGE_FRACTION,
-    Rbf, RbfData, RbfDataError, Ridge, SPAN_RANK_TOLERANCE, Tail, try_fit,
+    Ridge, SPAN_RANK_TOLERANCE, Tail, try_fit,
 };
 pub use kernel::{Kernel, WidthPolicy, nearest_neighbour_distances, widths};
+pub use rbf::{Rbf, RbfData, RbfDataError};

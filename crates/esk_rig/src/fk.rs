@@ -31,7 +31,7 @@ pub fn local_to_model(
 pub fn local_to_model_range(
     skeleton: &Skeleton,
     locals: &[Transform],
-    range: std::ops::Range<usize>,
+    range: core::ops::Range<usize>,
     model_from_joint: &mut [DAffine3],
 ) {
     for i in range {

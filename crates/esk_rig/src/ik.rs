@@ -3,6 +3,8 @@
 //! rotations and refresh the chain's model transforms.
 
 use glam::{DAffine3, DMat3, DQuat, DVec2, DVec3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float;
 use serde::{Deserialize, Serialize};
 
 use crate::math::{Transform, rotation_of};
@@ -228,7 +230,7 @@ fn curl(points: &mut [DVec3], current: impl Fn(usize) -> DVec3, total: f64, goal
         (f, 2.0 * sum.dot(slope))
     };
     let tolerance = 2.0 * distance.max(1e-300) * 1e-12 * total;
-    let (mut low, mut high) = (0.0, std::f64::consts::TAU / bones as f64);
+    let (mut low, mut high) = (0.0, core::f64::consts::TAU / bones as f64);
     // Whether a full turn of curl brings the end inside the target's distance, asked only when
     // Newton strays (it seldom does from the guess below).
     let mut bracketed = None;

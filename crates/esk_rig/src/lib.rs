@@ -2,6 +2,11 @@
 //! inverse kinematics and CPU skinning. Every stage is a function over caller-owned buffers.
 
 #![warn(missing_docs)]
+// The evaluation maths builds without std (the runtime's `no_std` player): maths functions then
+// come from libm through `num_traits::Float`. With std they are std's, bit for bit.
+#![cfg_attr(not(feature = "std"), no_std)]
+
+extern crate alloc;
 
 mod fk;
 mod ik;

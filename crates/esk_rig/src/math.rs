@@ -1,6 +1,8 @@
 //! Transforms and rotation maps: TRS, the six Euler orders, quaternion log/exp, hemispheres.
 
 use glam::{DAffine3, DMat3, DQuat, DVec3, EulerRot};
+#[cfg(not(feature = "std"))]
+use num_traits::Float;
 use serde::{Deserialize, Serialize};
 
 /// A joint's local transform: scale, then rotation, then translation (glTF's TRS).
@@ -230,7 +232,7 @@ fn symmetric_eigenvalues(a: DMat3) -> [f64; 3] {
     let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
     let phi = r.acos() / 3.0;
     let e1 = q + 2.0 * p * phi.cos();
-    let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    let e3 = q + 2.0 * p * (phi + 2.0 * core::f64::consts::PI / 3.0).cos();
     [e1, 3.0 * q - e1 - e3, e3]
 }
 

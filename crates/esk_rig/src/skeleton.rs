@@ -1,7 +1,11 @@
 //! A skeleton: joints in depth-first order with parents and rest transforms, built and
 //! validated once.
 
-use std::collections::HashMap;
+use alloc::borrow::ToOwned;
+use alloc::collections::BTreeMap;
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
 
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +31,7 @@ pub struct Skeleton {
     rest: Vec<Transform>,
     /// One past the last joint of each joint's subtree (depth-first order makes it contiguous).
     subtree_end: Vec<u32>,
-    by_name: HashMap<String, JointId>,
+    by_name: BTreeMap<String, JointId>,
 }
 
 /// Why a skeleton could not be built.
@@ -89,7 +93,7 @@ impl SkeletonBuilder {
         if self.joints.is_empty() {
             return Err(SkeletonError::Empty);
         }
-        let mut index = HashMap::new();
+        let mut index = BTreeMap::new();
         for (i, (name, _, rest)) in self.joints.iter().enumerate() {
             if name.is_empty() || index.insert(name.as_str(), i).is_some() {
                 return Err(SkeletonError::BadName { index: i, name: name.clone() });
@@ -114,7 +118,7 @@ impl SkeletonBuilder {
         let order = depth_first(&roots, &children);
         if order.len() != self.joints.len() {
             // Joints unreachable from any root sit on a parent cycle.
-            let seen: std::collections::HashSet<usize> = order.iter().copied().collect();
+            let seen: alloc::collections::BTreeSet<usize> = order.iter().copied().collect();
             let stuck = (0..self.joints.len()).find(|i| !seen.contains(i)).unwrap_or(0);
             return Err(SkeletonError::Cycle { name: self.joints[stuck].0.clone() });
         }
@@ -209,7 +213,7 @@ impl Skeleton {
 
     /// Joints from `joint` up to its root, `joint` first.
     pub fn ancestry(&self, joint: JointId) -> impl Iterator<Item = JointId> + '_ {
-        std::iter::successors(Some(joint), |j| self.parent(*j))
+        core::iter::successors(Some(joint), |j| self.parent(*j))
     }
 
     /// Number of ancestors of `joint` (0 for a root).
@@ -236,7 +240,7 @@ impl Skeleton {
     }
 
     /// The joints of `joint`'s subtree (itself included) as an index range.
-    pub fn subtree(&self, joint: JointId) -> std::ops::Range<usize> {
+    pub fn subtree(&self, joint: JointId) -> core::ops::Range<usize> {
         joint.index()..self.subtree_end[joint.index()] as usize
     }
 

@@ -1,76 +1,25 @@
 //! The compiled runtime form of a setup and the cascade of Eq. 5 over caller-owned buffers:
 //! top controllers → synchronizing sets → individual sets → rig solve → model-space joints.
+//! The compiled form is an [`esk_runtime::Program`]: what a file's `ESK_spatial_keyframes`
+//! extension carries and a game evaluates, so a file plays exactly as the studio does.
 
 use esk_rbf::{FitError, FitReport, Rbf, try_fit};
-use esk_rig::{
-    EulerOrder, FabrikOptions, IkGoal, IkReport, JointId, Skeleton, Transform,
-    local_to_model_range, rigid, rotation_of, solve_chain, solve_two_bone,
+use esk_rig::{EulerOrder, JointId, Skeleton, rigid};
+use esk_runtime::{
+    Channel, ControllerOutput, FormatError, IkData, ManipulatorData, ManipulatorKindData,
+    ManipulatorOutput, OutputsData, PoleData, Program, ProgramData, RotationOutput, SetData,
 };
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::character::Character;
 use crate::manipulator::{
-    ChannelMask, IkHandle, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole, SpaceAxes,
+    ChannelMask, IkHandle, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
 };
-use crate::rotation::{
-    BRANCH_CUT_MARGIN, RotationMode, chordal_mean, from_log, to_log, unwrapped_euler,
-};
+use crate::rotation::{BRANCH_CUT_MARGIN, RotationMode, chordal_mean, to_log, unwrapped_euler};
 use crate::setup::{BankId, Frame, MarkerOutputs, SetId, SetKind, Setup, SetupError, SpatialSet};
 
-mod lanes;
-pub use lanes::{LANES, LaneBuffers, LaneValue};
-
-/// Where one output scalar comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Channel {
-    /// Not driven by the set: the base value stays.
-    Free,
-    /// Equal at every marker: copied, never interpolated.
-    Constant(f64),
-    /// Column of the set's interpolant.
-    Interpolated(usize),
-}
-
-impl Channel {
-    #[inline]
-    fn read(self, channels: &[f64], base: f64) -> f64 {
-        match self {
-            Self::Free => base,
-            Self::Constant(v) => v,
-            Self::Interpolated(c) => channels[c],
-        }
-    }
-}
-
-#[derive(Debug, Clone)]
-enum RotationOutput {
-    Free,
-    Log { reference: DQuat, channels: [Channel; 3] },
-    Quaternion { channels: [Channel; 4] },
-    Euler { order: EulerOrder, channels: [Channel; 3] },
-}
-
-#[derive(Debug, Clone)]
-struct ManipulatorOutput {
-    slot: usize,
-    translation: [Channel; 3],
-    rotation: RotationOutput,
-}
-
-#[derive(Debug, Clone)]
-enum Outputs {
-    Pose(Vec<ManipulatorOutput>),
-    Controllers(Vec<(usize, [Channel; 3])>),
-}
-
-#[derive(Debug, Clone)]
-struct CompiledSet {
-    /// `None` when nothing varies across markers (or there are none).
-    rbf: Option<Rbf>,
-    /// False for a set without markers: its outputs are left unchanged.
-    active: bool,
-    outputs: Outputs,
-}
+pub use esk_runtime::Buffers as EvalBuffers;
+pub use esk_runtime::lanes::{LANES, LaneBuffers, LaneValue};
 
 /// How a set's solve went, for the user.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -90,44 +39,6 @@ pub struct SetReport {
     pub medoid_reference: Vec<String>,
 }
 
-#[derive(Debug, Clone)]
-enum CompiledPole {
-    InSpace(DVec3),
-    Locator { slot: usize, parent: Option<JointId> },
-    None,
-}
-
-/// Where an IK solve gets a joint's model rotation.
-#[derive(Debug, Clone, Copy)]
-enum RotationSource {
-    /// The model root's parent space.
-    Identity,
-    /// Decomposed once per evaluation, before the solves, into `EvalBuffers::rotations`:
-    /// joints outside every IK subtree, which no solve moves.
-    Shared(usize),
-    /// Decomposed when needed: a chain solved earlier may have moved the joint.
-    Fresh(JointId),
-}
-
-#[derive(Debug, Clone)]
-struct CompiledIk {
-    slot: usize,
-    chain: Vec<JointId>,
-    /// Chain joints' rest positions in the chain parent's frame: the solvers' starting pose.
-    rest_in_parent: Vec<DVec3>,
-    space: Option<JointId>,
-    axes: SpaceAxes,
-    space_rotation: RotationSource,
-    parent_rotation: RotationSource,
-    pole: CompiledPole,
-    softness: f64,
-    /// This chain's slice of [`EvalBuffers::ik_points`].
-    points: std::ops::Range<usize>,
-    /// Joints below the chain's first joint that are not in the chain, as ranges: composed
-    /// after the solve.
-    followers: Vec<std::ops::Range<usize>>,
-}
-
 /// Why a setup could not be compiled.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompileError {
@@ -142,57 +53,21 @@ pub enum CompileError {
         /// Why its interpolant could not be fitted.
         error: FitError,
     },
+    /// The compiled program failed its own checks (a bug: the setup was valid).
+    #[error("compiled program: {0}")]
+    Program(FormatError),
 }
 
 /// A setup compiled against a character: immutable and shareable across a crowd.
 #[derive(Debug, Clone)]
 pub struct Evaluator {
-    skeleton: Skeleton,
+    program: Program,
     set_ids: Vec<SetId>,
     /// Bank ids by bank index (the setup's order).
     bank_ids: Vec<BankId>,
-    /// Each set slot's bank index.
-    set_banks: Vec<usize>,
-    /// Per bank index, its set slots in evaluation order.
-    orders: Vec<Vec<usize>>,
-    parents: Vec<Option<usize>>,
     frames: Vec<Frame>,
-    rest_controllers: Vec<DVec3>,
-    sets: Vec<CompiledSet>,
     reports: Vec<SetReport>,
     manipulator_ids: Vec<ManipulatorId>,
-    base_values: Vec<ManipulatorValue>,
-    joints: Vec<(usize, JointId)>,
-    ik: Vec<CompiledIk>,
-    /// Joint ranges composed before IK (everything outside IK subtrees).
-    fk_before_ik: Vec<std::ops::Range<usize>>,
-    /// Joints whose model rotations the solves share ([`RotationSource::Shared`]).
-    shared_rotation_joints: Vec<JointId>,
-    max_channels: usize,
-    ik_points_len: usize,
-    /// Whether [`Self::evaluate_lanes`] can run its lanes together (else lane by lane).
-    lanes_rig: bool,
-}
-
-/// The working state and result of an evaluation; allocated once, reused every frame. It
-/// carries nothing from one evaluation to the next (the pose is a function of the input), so
-/// a crowd shares one per thread and copies out what each member keeps.
-#[derive(Debug, Clone)]
-pub struct EvalBuffers {
-    /// Every set's controller position after the cascade, in its set's frame.
-    pub controllers: Vec<DVec3>,
-    /// Every manipulator's value after the cascade.
-    pub values: Vec<ManipulatorValue>,
-    /// Joint local transforms after the rig solve.
-    pub locals: Vec<Transform>,
-    /// `model_from_joint` after the rig solve.
-    pub model_from_joint: Vec<DAffine3>,
-    /// One report per IK handle, in [`Evaluator::ik_handles`] order.
-    pub ik: Vec<IkReport>,
-    channels: Vec<f64>,
-    /// Working space of the long-chain solves, one point per chain joint.
-    ik_points: Vec<DVec3>,
-    rotations: Vec<DQuat>,
 }
 
 impl Evaluator {
@@ -206,184 +81,86 @@ impl Evaluator {
         let bank_ids: Vec<BankId> = setup.banks().map(|(id, _)| id).collect();
         let bank_index =
             |id: BankId| bank_ids.iter().position(|b| *b == id).expect("validated bank");
-        let set_banks: Vec<usize> = setup.sets().map(|(_, s)| bank_index(s.bank)).collect();
-        let orders = (0..bank_ids.len())
-            .map(|b| order.iter().copied().filter(|&slot| set_banks[slot] == b).collect())
-            .collect();
         let manipulator_ids: Vec<ManipulatorId> = setup.manipulators().map(|(id, _)| id).collect();
         let manipulator_slot =
             |id: ManipulatorId| manipulator_ids.iter().position(|m| *m == id).expect("listed");
-        let base_values = setup
-            .manipulators()
-            .map(|(_, m)| m.rest_value(skeleton, &character.rest_model))
-            .collect();
-        let mut evaluator = Self {
-            skeleton: skeleton.clone(),
-            parents: set_ids.iter().map(|id| setup.parent(*id).map(slot_of)).collect(),
-            frames: set_ids
-                .iter()
-                .map(|id| setup.frame(skeleton, *id))
-                .collect::<Result<_, _>>()?,
-            rest_controllers: setup.sets().map(|(_, s)| s.controller).collect(),
-            bank_ids,
-            set_banks,
-            orders,
-            sets: Vec::new(),
-            reports: Vec::new(),
-            base_values,
-            joints: Vec::new(),
-            ik: Vec::new(),
-            fk_before_ik: Vec::new(),
-            shared_rotation_joints: Vec::new(),
-            max_channels: 0,
-            ik_points_len: 0,
-            lanes_rig: true,
-            set_ids: set_ids.clone(),
-            manipulator_ids: manipulator_ids.clone(),
-        };
-        for (_, set) in setup.sets() {
-            let (compiled, report) = compile_set(setup, set, &slot_of, &manipulator_slot)?;
-            evaluator.push_set(compiled, report);
+        let frames: Vec<Frame> =
+            set_ids.iter().map(|id| setup.frame(skeleton, *id)).collect::<Result<_, _>>()?;
+        let mut sets = Vec::with_capacity(set_ids.len());
+        let mut reports = Vec::with_capacity(set_ids.len());
+        for (slot, (id, set)) in setup.sets().enumerate() {
+            let (mut data, report) = compile_set(setup, set, &slot_of, &manipulator_slot)?;
+            data.parent = setup.parent(id).map(slot_of);
+            data.bank = bank_index(set.bank);
+            data.frame = match frames[slot] {
+                Frame::World => None,
+                Frame::Joint(j) => Some(j.index()),
+            };
+            sets.push(data);
+            reports.push(report);
         }
-        evaluator.compile_rig(character, setup, &manipulator_slot);
-        Ok(evaluator)
+        let banks = setup
+            .banks()
+            .enumerate()
+            .map(|(b, (_, bank))| esk_runtime::BankData {
+                name: bank.name.clone(),
+                order: order.iter().copied().filter(|&slot| sets[slot].bank == b).collect(),
+            })
+            .collect();
+        let joints = skeleton
+            .joints()
+            .map(|j| esk_runtime::JointData {
+                name: skeleton.name(j).to_owned(),
+                node: None,
+                parent: skeleton.parent(j).map(JointId::index),
+                rest: skeleton.rest()[j.index()],
+            })
+            .collect();
+        let manipulators = setup
+            .manipulators()
+            .map(|(_, m)| ManipulatorData {
+                name: m.name.clone(),
+                rest: m.rest_value(skeleton, &character.rest_model),
+                kind: manipulator_kind(character, setup, m.kind, &manipulator_slot),
+            })
+            .collect();
+        let data =
+            ProgramData { version: esk_runtime::VERSION.into(), joints, manipulators, sets, banks };
+        let program = Program::from_data(&data).map_err(CompileError::Program)?;
+        Ok(Self { program, set_ids, bank_ids, frames, reports, manipulator_ids })
     }
 
     /// Refits one set after its markers or options changed (structure unchanged).
     pub fn refit_set(&mut self, setup: &Setup, id: SetId) -> Result<(), CompileError> {
         let slot = self.slot(id).ok_or(SetupError::UnknownSet(id))?;
-        let set_ids = self.set_ids.clone();
-        let manipulator_ids = self.manipulator_ids.clone();
-        let slot_of = |id: SetId| set_ids.iter().position(|s| *s == id).expect("set listed");
+        let slot_of = |id: SetId| self.set_ids.iter().position(|s| *s == id).expect("set listed");
         let manipulator_slot =
-            |id: ManipulatorId| manipulator_ids.iter().position(|m| *m == id).expect("listed");
-        let (compiled, report) = compile_set(setup, setup.set(id)?, &slot_of, &manipulator_slot)?;
-        self.max_channels = self.max_channels.max(compiled.rbf.as_ref().map_or(0, Rbf::channels));
-        self.sets[slot] = compiled;
+            |id: ManipulatorId| self.manipulator_ids.iter().position(|m| *m == id).expect("listed");
+        let (data, report) = compile_set(setup, setup.set(id)?, &slot_of, &manipulator_slot)?;
+        self.program.replace_set(slot, &data).map_err(CompileError::Program)?;
         self.reports[slot] = report;
-        self.rest_controllers[slot] = setup.set(id)?.controller;
         Ok(())
     }
 
-    fn push_set(&mut self, compiled: CompiledSet, report: SetReport) {
-        self.max_channels = self.max_channels.max(compiled.rbf.as_ref().map_or(0, Rbf::channels));
-        self.sets.push(compiled);
-        self.reports.push(report);
-    }
-
-    fn compile_rig(
-        &mut self,
-        character: &Character,
-        setup: &Setup,
-        manipulator_slot: &dyn Fn(ManipulatorId) -> usize,
-    ) {
-        let skeleton = &character.skeleton;
-        for (slot, (_, manipulator)) in setup.manipulators().enumerate() {
-            match manipulator.kind {
-                ManipulatorKind::Joint { joint, .. } => self.joints.push((slot, joint)),
-                ManipulatorKind::Ik(ik) => {
-                    let chain = skeleton.chain(ik.start, ik.end).expect("validated chain");
-                    let pole = match ik.pole {
-                        Pole::Rest => rest_pole(character, &chain, &ik),
-                        Pole::Locator(id) => {
-                            let parent = match setup.manipulator(id).map(|m| m.kind) {
-                                Ok(ManipulatorKind::Locator { parent, .. }) => parent,
-                                _ => None,
-                            };
-                            CompiledPole::Locator { slot: manipulator_slot(id), parent }
-                        }
-                        Pole::None => CompiledPole::None,
-                    };
-                    let points = self.ik_points_len..self.ik_points_len + chain.len();
-                    self.ik_points_len += chain.len();
-                    let parent = skeleton.parent(chain[0]);
-                    let parent_rest =
-                        parent.map_or(DAffine3::IDENTITY, |p| character.rest_model[p.index()]);
-                    let rest_in_parent = chain
-                        .iter()
-                        .map(|j| {
-                            parent_rest
-                                .inverse()
-                                .transform_point3(character.rest_model[j.index()].translation)
-                        })
-                        .collect();
-                    let compiled = CompiledIk {
-                        slot,
-                        chain,
-                        rest_in_parent,
-                        space: ik.space,
-                        axes: ik.axes,
-                        space_rotation: RotationSource::Identity,
-                        parent_rotation: RotationSource::Identity,
-                        pole,
-                        softness: ik.softness,
-                        points,
-                        followers: Vec::new(),
-                    };
-                    self.ik.push(compiled);
-                }
-                ManipulatorKind::Locator { .. } => {}
-            }
-        }
-        self.lanes_rig =
-            self.ik.iter().all(|ik| ik.chain.len() <= esk_rig::lanes::MAX_CHAIN_BONES + 1);
-        // Parents' chains first, so a chain hanging below another sees its solved pose.
-        self.ik.sort_by_key(|ik| ik.chain[0]);
-        // Forward kinematics before IK covers only joints outside every IK subtree; the
-        // solvers recompose their subtrees.
-        let mut in_ik = vec![false; skeleton.len()];
-        for ik in &self.ik {
-            skeleton.subtree(ik.chain[0]).for_each(|j| in_ik[j] = true);
-        }
-        self.fk_before_ik = runs(skeleton.len(), |j| !in_ik[j]);
-        let shared = &mut self.shared_rotation_joints;
-        let mut source = |joint: Option<JointId>| match joint {
-            None => RotationSource::Identity,
-            Some(j) if in_ik[j.index()] => RotationSource::Fresh(j),
-            Some(j) => {
-                RotationSource::Shared(shared.iter().position(|s| *s == j).unwrap_or_else(|| {
-                    shared.push(j);
-                    shared.len() - 1
-                }))
-            }
-        };
-        for ik in &mut self.ik {
-            ik.space_rotation = match ik.axes {
-                SpaceAxes::Joint => source(ik.space),
-                SpaceAxes::Model => RotationSource::Identity,
-            };
-            ik.parent_rotation = source(skeleton.parent(ik.chain[0]));
-            let subtree = skeleton.subtree(ik.chain[0]);
-            let offset = subtree.start;
-            let mut follows = vec![true; subtree.len()];
-            ik.chain.iter().for_each(|c| follows[c.index() - offset] = false);
-            ik.followers = runs(follows.len(), |j| follows[j])
-                .into_iter()
-                .map(|r| r.start + offset..r.end + offset)
-                .collect();
-        }
+    /// The compiled program: what a file's runtime extension carries.
+    pub fn program(&self) -> &Program {
+        &self.program
     }
 
     /// Buffers sized for this evaluator.
     pub fn buffers(&self) -> EvalBuffers {
-        EvalBuffers {
-            controllers: self.rest_controllers.clone(),
-            values: self.base_values.clone(),
-            locals: self.skeleton.rest().to_vec(),
-            model_from_joint: vec![DAffine3::IDENTITY; self.skeleton.len()],
-            ik: vec![IkReport { reached: true, error: 0.0, iterations: 0 }; self.ik.len()],
-            channels: vec![0.0; self.max_channels],
-            ik_points: vec![DVec3::ZERO; self.ik_points_len],
-            rotations: vec![DQuat::IDENTITY; self.shared_rotation_joints.len()],
-        }
+        self.program.buffers()
+    }
+
+    /// Buffers for [`Self::evaluate_lanes`].
+    pub fn lane_buffers(&self) -> LaneBuffers {
+        self.program.lane_buffers()
     }
 
     /// The input that leaves every controller at rest: top controllers at their resting
     /// positions, driven controllers with zero offset.
     pub fn rest_input(&self) -> Vec<DVec3> {
-        (0..self.set_ids.len())
-            .map(|i| if self.parents[i].is_none() { self.rest_controllers[i] } else { DVec3::ZERO })
-            .collect()
+        self.program.rest_input()
     }
 
     /// Evaluates one time step of the first bank (every set of a one-bank setup).
@@ -394,7 +171,7 @@ impl Evaluator {
     /// If `input` has fewer entries than there are sets, or `buffers` came from another
     /// evaluator.
     pub fn evaluate(&self, input: &[DVec3], buffers: &mut EvalBuffers) {
-        self.evaluate_bank(0, input, buffers);
+        self.program.evaluate_bank(0, input, buffers);
     }
 
     /// [`Self::evaluate`] with the sets of bank index `bank` (see [`Self::bank_index`]): the
@@ -404,8 +181,7 @@ impl Evaluator {
     /// # Panics
     /// As [`Self::evaluate`], or if `bank` is not below [`Self::banks`].
     pub fn evaluate_bank(&self, bank: usize, input: &[DVec3], buffers: &mut EvalBuffers) {
-        self.evaluate_values(bank, input, buffers);
-        self.pose_from_values(buffers);
+        self.program.evaluate_bank(bank, input, buffers);
     }
 
     /// The cascade of bank index `bank` alone, controllers to manipulator values, without the
@@ -415,54 +191,26 @@ impl Evaluator {
     /// # Panics
     /// As [`Self::evaluate_bank`].
     pub fn evaluate_values(&self, bank: usize, input: &[DVec3], buffers: &mut EvalBuffers) {
-        if buffers.channels.len() < self.max_channels {
-            // Only after a refit added channels; never in steady state.
-            buffers.channels.resize(self.max_channels, 0.0);
-        }
-        buffers.values.copy_from_slice(&self.base_values);
-        // Driven controllers start from rest each step, so a set without markers leaves its
-        // children where they rest instead of accumulating offsets.
-        buffers.controllers.copy_from_slice(&self.rest_controllers);
-        for &slot in &self.orders[bank] {
-            let x = match self.parents[slot] {
-                None => input[slot],
-                Some(_) => buffers.controllers[slot] + input[slot],
-            };
-            buffers.controllers[slot] = x;
-            self.apply_set(slot, x, buffers);
-        }
+        self.program.evaluate_values(bank, input, buffers);
     }
 
-    fn apply_set(&self, slot: usize, x: DVec3, buffers: &mut EvalBuffers) {
-        let set = &self.sets[slot];
-        if !set.active {
-            return;
-        }
-        if let Some(rbf) = &set.rbf {
-            rbf.eval_into(x, &mut buffers.channels);
-        }
-        let channels = &buffers.channels;
-        match &set.outputs {
-            Outputs::Controllers(children) => {
-                for (child, axes) in children {
-                    let base = self.rest_controllers[*child];
-                    buffers.controllers[*child] = read3(axes, channels, base);
-                }
-            }
-            Outputs::Pose(outputs) => {
-                for out in outputs {
-                    let value = &mut buffers.values[out.slot];
-                    value.translation = read3(&out.translation, channels, value.translation);
-                    value.rotation = read_rotation(&out.rotation, channels, value.rotation);
-                }
-            }
-        }
+    /// [`Self::evaluate`] for `LANES` inputs at once, bit for bit as each alone
+    /// ([`Program::evaluate_lanes`]).
+    pub fn evaluate_lanes(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
+        self.program.evaluate_lanes(inputs, buffers);
+    }
+
+    /// [`Self::evaluate_lanes`] as compiled for the baseline target, whatever the CPU offers:
+    /// for tests that check both entry points.
+    #[doc(hidden)]
+    pub fn evaluate_lanes_baseline(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
+        self.program.evaluate_lanes_baseline(inputs, buffers);
     }
 
     /// The rig solve alone: joint manipulator values into locals, forward kinematics, then IK
     /// in skeleton order, from whatever `buffers.values` holds (pose mode edits them directly).
     pub fn pose_from_values(&self, buffers: &mut EvalBuffers) {
-        self.pose_from_values_pinned(buffers, |_| None);
+        self.program.pose_from_values(buffers);
     }
 
     /// [`Self::pose_from_values`] with IK targets pinned: `pin(slot)` of an IK handle's
@@ -473,102 +221,12 @@ impl Evaluator {
         buffers: &mut EvalBuffers,
         pin: impl Fn(usize) -> Option<(DVec3, f64)>,
     ) {
-        let skeleton = &self.skeleton;
-        buffers.locals.copy_from_slice(skeleton.rest());
-        for &(slot, joint) in &self.joints {
-            let value = buffers.values[slot];
-            let local = &mut buffers.locals[joint.index()];
-            local.translation = value.translation;
-            local.rotation = value.rotation;
-        }
-        for range in &self.fk_before_ik {
-            local_to_model_range(
-                skeleton,
-                &buffers.locals,
-                range.clone(),
-                &mut buffers.model_from_joint,
-            );
-        }
-        for (rotation, joint) in buffers.rotations.iter_mut().zip(&self.shared_rotation_joints) {
-            *rotation = rotation_of(&buffers.model_from_joint[joint.index()]);
-        }
-        for (i, ik) in self.ik.iter().enumerate() {
-            let value = buffers.values[ik.slot];
-            let model = &buffers.model_from_joint;
-            let rotation = |source: RotationSource| match source {
-                RotationSource::Identity => DQuat::IDENTITY,
-                RotationSource::Shared(r) => buffers.rotations[r],
-                RotationSource::Fresh(j) => rotation_of(&model[j.index()]),
-            };
-            let space_rotation = rotation(ik.space_rotation);
-            let space = DAffine3::from_rotation_translation(
-                space_rotation,
-                ik.space.map_or(DVec3::ZERO, |s| model[s.index()].translation),
-            );
-            let pole = match ik.pole {
-                CompiledPole::InSpace(p) => Some(space.transform_point3(p)),
-                CompiledPole::Locator { slot, parent } => {
-                    let frame = parent.map_or(DAffine3::IDENTITY, |p| model[p.index()]);
-                    Some(frame.transform_point3(buffers.values[slot].translation))
-                }
-                CompiledPole::None => None,
-            };
-            let target = space.transform_point3(value.translation);
-            let target = match pin(ik.slot) {
-                Some((world, weight)) => target.lerp(world, weight),
-                None => target,
-            };
-            let goal = IkGoal {
-                target,
-                end_rotation: Some(space_rotation * value.rotation),
-                pole,
-                softness: ik.softness,
-                parent_rotation: Some(rotation(ik.parent_rotation)),
-            };
-            // The chain starts from its rest pose under its (already composed) parent; the
-            // solvers read only these translations of the chain joints.
-            let parent = skeleton
-                .parent(ik.chain[0])
-                .map_or(DAffine3::IDENTITY, |p| buffers.model_from_joint[p.index()]);
-            for (j, rest) in ik.chain.iter().zip(&ik.rest_in_parent) {
-                buffers.model_from_joint[j.index()].translation = parent.transform_point3(*rest);
-            }
-            buffers.ik[i] = if let [a, b, c] = ik.chain[..] {
-                solve_two_bone(
-                    skeleton,
-                    [a, b, c],
-                    &goal,
-                    &mut buffers.locals,
-                    &mut buffers.model_from_joint,
-                )
-            } else {
-                let points = &mut buffers.ik_points[ik.points.clone()];
-                let options = FabrikOptions::default();
-                solve_chain(
-                    skeleton,
-                    &ik.chain,
-                    &goal,
-                    &options,
-                    points,
-                    &mut buffers.locals,
-                    &mut buffers.model_from_joint,
-                )
-            };
-            // The solver updated the chain; the rest of the subtree below its first joint follows.
-            for range in &ik.followers {
-                local_to_model_range(
-                    skeleton,
-                    &buffers.locals,
-                    range.clone(),
-                    &mut buffers.model_from_joint,
-                );
-            }
-        }
+        self.program.pose_from_values_pinned(buffers, pin);
     }
 
     /// The skeleton this evaluator drives.
     pub fn skeleton(&self) -> &Skeleton {
-        &self.skeleton
+        self.program.skeleton()
     }
 
     /// Dense index of a set in inputs and [`EvalBuffers::controllers`].
@@ -603,12 +261,12 @@ impl Evaluator {
 
     /// The bank index of the set in `slot`.
     pub fn bank_of(&self, slot: usize) -> usize {
-        self.set_banks[slot]
+        self.program.bank_of(slot)
     }
 
     /// Whether the set in `slot` is performed directly.
     pub fn is_top(&self, slot: usize) -> bool {
-        self.parents[slot].is_none()
+        self.program.is_top(slot)
     }
 
     /// The frame of the set in `slot`.
@@ -631,12 +289,12 @@ impl Evaluator {
 
     /// IK handle manipulator slots, in solve order (matching [`EvalBuffers::ik`]).
     pub fn ik_handles(&self) -> impl Iterator<Item = usize> + '_ {
-        self.ik.iter().map(|ik| ik.slot)
+        self.program.ik_handles()
     }
 
     /// The end joint of the IK handle in manipulator slot `slot`.
     pub fn ik_end(&self, slot: usize) -> Option<JointId> {
-        self.ik.iter().find(|ik| ik.slot == slot).and_then(|ik| ik.chain.last().copied())
+        self.program.ik_end(slot)
     }
 
     /// The outputs to register as a new marker of `id`: the set's manipulator values (or child
@@ -666,65 +324,52 @@ impl Evaluator {
     }
 }
 
-/// The maximal runs of `0..len` where `keep` holds.
-fn runs(len: usize, keep: impl Fn(usize) -> bool) -> Vec<std::ops::Range<usize>> {
-    let mut runs = Vec::new();
-    let mut start = None;
-    for j in 0..=len {
-        match (start, j < len && keep(j)) {
-            (None, true) => start = Some(j),
-            (Some(s), false) => {
-                runs.push(s..j);
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    runs
-}
-
-#[inline]
-fn read3(axes: &[Channel; 3], channels: &[f64], base: DVec3) -> DVec3 {
-    DVec3::new(
-        axes[0].read(channels, base.x),
-        axes[1].read(channels, base.y),
-        axes[2].read(channels, base.z),
-    )
-}
-
-#[inline]
-fn read_rotation(rotation: &RotationOutput, channels: &[f64], base: DQuat) -> DQuat {
-    read_rotation_with(rotation, |c, base| c.read(channels, base), base)
-}
-
-/// [`read_rotation`] with each channel read by `read(channel, base)`.
-#[inline]
-fn read_rotation_with(
-    rotation: &RotationOutput,
-    read: impl Fn(Channel, f64) -> f64,
-    base: DQuat,
-) -> DQuat {
-    let read3 = |axes: &[Channel; 3], base: DVec3| {
-        DVec3::new(read(axes[0], base.x), read(axes[1], base.y), read(axes[2], base.z))
-    };
-    match rotation {
-        RotationOutput::Free => base,
-        RotationOutput::Log { reference, channels: axes } => {
-            from_log(*reference, read3(axes, DVec3::ZERO))
-        }
-        RotationOutput::Quaternion { channels: c } => {
-            let q = DQuat::from_xyzw(
-                read(c[0], base.x),
-                read(c[1], base.y),
-                read(c[2], base.z),
-                read(c[3], base.w),
-            );
-            let length = q.length();
-            if length > 1e-12 && length.is_finite() { q / length } else { base }
-        }
-        RotationOutput::Euler { order, channels: axes } => {
-            let base_angles = order.from_quat(base);
-            order.to_quat(read3(axes, base_angles))
+/// A manipulator's kind as the program carries it: an IK handle's chain, rest pose and pole.
+fn manipulator_kind(
+    character: &Character,
+    setup: &Setup,
+    kind: ManipulatorKind,
+    manipulator_slot: &dyn Fn(ManipulatorId) -> usize,
+) -> ManipulatorKindData {
+    let skeleton = &character.skeleton;
+    match kind {
+        ManipulatorKind::Joint { joint, .. } => ManipulatorKindData::Joint { joint: joint.index() },
+        ManipulatorKind::Locator { .. } => ManipulatorKindData::Locator,
+        ManipulatorKind::Ik(ik) => {
+            let chain = skeleton.chain(ik.start, ik.end).expect("validated chain");
+            let pole = match ik.pole {
+                Pole::Rest => rest_pole(character, &chain, &ik),
+                Pole::Locator(id) => {
+                    let parent = match setup.manipulator(id).map(|m| m.kind) {
+                        Ok(ManipulatorKind::Locator { parent, .. }) => parent,
+                        _ => None,
+                    };
+                    PoleData::Locator {
+                        manipulator: manipulator_slot(id),
+                        parent: parent.map(JointId::index),
+                    }
+                }
+                Pole::None => PoleData::None,
+            };
+            let parent = skeleton.parent(chain[0]);
+            let parent_rest =
+                parent.map_or(DAffine3::IDENTITY, |p| character.rest_model[p.index()]);
+            let rest_in_parent = chain
+                .iter()
+                .map(|j| {
+                    parent_rest
+                        .inverse()
+                        .transform_point3(character.rest_model[j.index()].translation)
+                })
+                .collect();
+            ManipulatorKindData::Ik(IkData {
+                chain: chain.iter().map(|j| j.index()).collect(),
+                rest_in_parent,
+                space: ik.space.map(JointId::index),
+                axes: ik.axes,
+                pole,
+                softness: ik.softness,
+            })
         }
     }
 }
@@ -759,7 +404,7 @@ fn compile_set(
     set: &SpatialSet,
     slot_of: &dyn Fn(SetId) -> usize,
     manipulator_slot: &dyn Fn(ManipulatorId) -> usize,
-) -> Result<(CompiledSet, SetReport), CompileError> {
+) -> Result<(SetData, SetReport), CompileError> {
     let k = set.markers.len();
     let mut columns = Columns { markers: k, data: Vec::new(), constants: 0 };
     let mut report = SetReport { markers: k, ..SetReport::default() };
@@ -779,10 +424,10 @@ fn compile_set(
                 .map(|(c, child)| {
                     let axes =
                         columns.add3(|a| positions.iter().map(|p| p[c][a]).collect(), [true; 3]);
-                    (slot_of(*child), axes)
+                    ControllerOutput { set: slot_of(*child), axes }
                 })
                 .collect();
-            Outputs::Controllers(outputs)
+            OutputsData::Controllers(outputs)
         }
         SetKind::Individual { manipulators } => {
             let poses: Vec<&Vec<ManipulatorValue>> = set
@@ -816,12 +461,12 @@ fn compile_set(
                     &mut report,
                 );
                 outputs.push(ManipulatorOutput {
-                    slot: manipulator_slot(*id),
+                    manipulator: manipulator_slot(*id),
                     translation,
                     rotation,
                 });
             }
-            Outputs::Pose(outputs)
+            OutputsData::Pose(outputs)
         }
     };
     report.interpolated_channels = columns.data.len();
@@ -836,7 +481,18 @@ fn compile_set(
         report.fit = Some(fit);
         Some(rbf)
     };
-    Ok((CompiledSet { rbf, active: k > 0, outputs }, report))
+    // Placement in the hierarchy, bank and frame are the caller's to fill.
+    let data = SetData {
+        name: set.name.clone(),
+        parent: None,
+        bank: 0,
+        frame: None,
+        rest: set.controller,
+        active: k > 0,
+        rbf: rbf.as_ref().map(Rbf::data),
+        outputs,
+    };
+    Ok((data, report))
 }
 
 fn compile_rotation(
@@ -877,18 +533,18 @@ fn compile_rotation(
 }
 
 /// A pole in the handle's space frame, out from the rest pose's knee along its bend.
-fn rest_pole(character: &Character, chain: &[JointId], ik: &IkHandle) -> CompiledPole {
+fn rest_pole(character: &Character, chain: &[JointId], ik: &IkHandle) -> PoleData {
     let [a, b, c] = match chain {
         [a, b, c] => [*a, *b, *c].map(|j| character.rest_model[j.index()].translation),
-        _ => return CompiledPole::None,
+        _ => return PoleData::None,
     };
     let axis = (c - a).normalize_or_zero();
     let bend = (b - a) - axis * (b - a).dot(axis);
     let length = a.distance(b) + b.distance(c);
     let Some(bend) = bend.try_normalize() else {
-        return CompiledPole::None;
+        return PoleData::None;
     };
     let pole_model = b + bend * length;
     let space_model = ik.space_frame(&character.rest_model);
-    CompiledPole::InSpace(space_model.inverse().transform_point3(pole_model))
+    PoleData::InSpace(space_model.inverse().transform_point3(pole_model))
 }

@@ -3,9 +3,11 @@
 //! antiparallel arc, FABRIK beyond the current pose's reach) run the scalar code for just the
 //! lanes that take them.
 
-use std::f64::consts::TAU;
+use core::f64::consts::TAU;
 
 use glam::DVec3;
+#[cfg(not(feature = "std"))]
+use num_traits::Float;
 
 use super::{LAffine, LQuat, LTransform, LVec3, Lanes, Mask};
 use crate::ik::{MAX_CACHED_BONES, TWO_BONE_TOLERANCE, fabrik, soft_reach};
@@ -38,7 +40,7 @@ fn not(mask: Mask) -> Mask {
 
 #[inline(always)]
 fn and(a: Mask, b: Mask) -> Mask {
-    std::array::from_fn(|i| a[i] && b[i])
+    core::array::from_fn(|i| a[i] && b[i])
 }
 
 /// glam's `try_normalize`: the unit vector and where it exists.
@@ -97,7 +99,7 @@ pub fn solve_two_bone_lanes(
     let [a, b, c] = chain.map(|j| model_from_joint[j.index()].translation);
     let (upper, lower) = (a.distance(b), b.distance(c));
     // The scalar solver leaves a chain with a zero-length bone as it is: so do its lanes.
-    let degenerate: Mask = std::array::from_fn(|i| upper.0[i] <= 0.0 || lower.0[i] <= 0.0);
+    let degenerate: Mask = core::array::from_fn(|i| upper.0[i] <= 0.0 || lower.0[i] <= 0.0);
     let kept = any(degenerate).then(|| {
         let j = chain.map(|j| j.index());
         (j.map(|j| locals[j]), j.map(|j| model_from_joint[j]))
@@ -106,7 +108,7 @@ pub fn solve_two_bone_lanes(
     let distance = to_target.length();
     let min_reach = (upper - lower).abs();
     let max_reach = upper + lower;
-    let reach = Lanes(std::array::from_fn(|i| {
+    let reach = Lanes(core::array::from_fn(|i| {
         soft_reach(distance.0[i], min_reach.0[i], max_reach.0[i], goal.softness)
     }));
     let (aim_target, target_ok) = try_normalize(to_target);
@@ -283,7 +285,7 @@ fn curl_lanes(points: &mut [LVec3], current: &[LVec3], total: Lanes, goal: &LIkG
     let chord = current[n - 1] - root;
     let (along, along_ok) = try_normalize(chord);
     let mut failed = not(along_ok);
-    failed = std::array::from_fn(|i| failed[i] || distance.0[i] > chord.length().0[i]);
+    failed = core::array::from_fn(|i| failed[i] || distance.0[i] > chord.length().0[i]);
     let mut interior = LVec3::ZERO;
     for c in &current[1..n - 1] {
         interior += *c - root;
@@ -294,7 +296,7 @@ fn curl_lanes(points: &mut [LVec3], current: &[LVec3], total: Lanes, goal: &LIkG
     if let Some(pole) = goal.pole {
         let (pole_side, pole_ok) = perpendicular_part(pole - root, along);
         side = LVec3::select(pole_ok, pole_side, side);
-        have_side = std::array::from_fn(|i| pole_ok[i] || have_side[i]);
+        have_side = core::array::from_fn(|i| pole_ok[i] || have_side[i]);
     }
     any_orthonormal_into(along, and(not(have_side), not(failed)), &mut side);
     let axis = side.cross(along);
@@ -341,7 +343,7 @@ fn curl_lanes(points: &mut [LVec3], current: &[LVec3], total: Lanes, goal: &LIkG
     let slope0 = Lanes::splat(2.0) * sum.dot(first);
     let curvature0 = Lanes::splat(2.0) * (first.dot(first) + sum.dot(second));
     let discriminant = slope0 * slope0 - Lanes::splat(2.0) * curvature0 * f0;
-    let mut theta = Lanes(std::array::from_fn(|i| {
+    let mut theta = Lanes(core::array::from_fn(|i| {
         let (slope0, curvature0, discriminant) = (slope0.0[i], curvature0.0[i], discriminant.0[i]);
         let guess = if curvature0 < 0.0 && discriminant >= 0.0 {
             (-slope0 - discriminant.sqrt()) / curvature0
@@ -443,7 +445,7 @@ fn aim_chain_lanes(
     let mut parent =
         skeleton.parent(chain[0]).map_or(LAffine::IDENTITY, |p| model_from_joint[p.index()]);
     let mut parent_rotation = parent_rotation.unwrap_or_else(|| {
-        LQuat::from_lanes(std::array::from_fn(|i| rotation_of(&parent.lane(i))))
+        LQuat::from_lanes(core::array::from_fn(|i| rotation_of(&parent.lane(i))))
     });
     for (i, pair) in chain.windows(2).enumerate() {
         let (joint, child) = (pair[0].index(), pair[1].index());
@@ -488,7 +490,7 @@ fn finish_lanes(
     let model = parent.mul_affine(&locals[end.index()].to_affine());
     model_from_joint[end.index()] = model;
     let error = model.translation.distance(goal.target);
-    std::array::from_fn(|i| {
+    core::array::from_fn(|i| {
         let error = error.0[i];
         let reached = error <= tolerance * length.0[i].max(1e-300);
         IkReport { reached, error, iterations: iterations[i] }

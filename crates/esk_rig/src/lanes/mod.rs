@@ -4,9 +4,11 @@
 //! as the scalar path does (NaN payloads aside); the compiler maps the lane-wise loops onto
 //! SIMD registers (two lanes per SSE2 register, four per AVX register).
 
-use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
+use core::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
 use glam::{DAffine3, DMat3, DQuat, DVec3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float;
 
 use crate::Transform;
 
@@ -56,7 +58,7 @@ impl Lanes {
     /// `f` applied to the lanes of `self` and `other` pairwise.
     #[inline(always)]
     pub fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        Self(std::array::from_fn(|i| f(self.0[i], other.0[i])))
+        Self(core::array::from_fn(|i| f(self.0[i], other.0[i])))
     }
 
     /// Square root per lane.
@@ -86,25 +88,25 @@ impl Lanes {
     /// `a` where `mask`, else `b`.
     #[inline(always)]
     pub fn select(mask: Mask, a: Self, b: Self) -> Self {
-        Self(std::array::from_fn(|i| if mask[i] { a.0[i] } else { b.0[i] }))
+        Self(core::array::from_fn(|i| if mask[i] { a.0[i] } else { b.0[i] }))
     }
 
     /// `self < other` per lane.
     #[inline(always)]
     pub fn lt(self, other: Self) -> Mask {
-        std::array::from_fn(|i| self.0[i] < other.0[i])
+        core::array::from_fn(|i| self.0[i] < other.0[i])
     }
 
     /// `self >= other` per lane.
     #[inline(always)]
     pub fn ge(self, other: Self) -> Mask {
-        std::array::from_fn(|i| self.0[i] >= other.0[i])
+        core::array::from_fn(|i| self.0[i] >= other.0[i])
     }
 
     /// `self > other` per lane.
     #[inline(always)]
     pub fn gt(self, other: Self) -> Mask {
-        std::array::from_fn(|i| self.0[i] > other.0[i])
+        core::array::from_fn(|i| self.0[i] > other.0[i])
     }
 }
 
@@ -596,7 +598,7 @@ impl LTransform {
 pub fn local_to_model_range_lanes(
     parents: &[Option<crate::JointId>],
     locals: &[LTransform],
-    range: std::ops::Range<usize>,
+    range: core::ops::Range<usize>,
     model_from_joint: &mut [LAffine],
 ) {
     for i in range {

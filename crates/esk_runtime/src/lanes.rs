@@ -1,7 +1,11 @@
 //! The cascade of Eq. 5 for [`LANES`] independent inputs at once — crowd members, or frames of
 //! a bake (evaluation keeps no state, so frames are independent). Each lane follows the scalar
-//! [`Evaluator::evaluate`] operation for operation, so it returns the same bits; the work is laid
+//! [`Program::evaluate_bank`] operation for operation, so it returns the same bits; the work is laid
 //! out lane-wise so the compiler can keep it in SIMD registers.
+
+use alloc::boxed::Box;
+use alloc::vec;
+use alloc::vec::Vec;
 
 use esk_rig::lanes::{
     LAffine, LIkGoal, LQuat, LTransform, LVec3, Lanes, local_to_model_range_lanes,
@@ -9,12 +13,12 @@ use esk_rig::lanes::{
 };
 use esk_rig::{FabrikOptions, IkReport, Transform, quat_exp, rotation_of};
 use glam::{DAffine3, DVec3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float;
 
-use super::{
-    Channel, CompiledPole, EvalBuffers, Evaluator, Outputs, RotationOutput, RotationSource,
-    read_rotation_with,
-};
-use crate::manipulator::ManipulatorValue;
+use crate::data::{Channel, ManipulatorValue, OutputsData, RotationOutput};
+use crate::eval::{Buffers, read_rotation_with};
+use crate::program::{CompiledPole, Program, RotationSource};
 
 pub use esk_rig::lanes::LANES;
 
@@ -38,8 +42,8 @@ impl LaneValue {
     }
 }
 
-/// The working state and results of [`Evaluator::evaluate_lanes`], the lanes' counterpart of
-/// [`EvalBuffers`]; allocated once, reused, carrying nothing from one evaluation to the next.
+/// The working state and results of [`Program::evaluate_lanes`], the lanes' counterpart of
+/// [`Buffers`]; allocated once, reused, carrying nothing from one evaluation to the next.
 #[derive(Debug, Clone)]
 pub struct LaneBuffers {
     /// Every set's controller position after the cascade, in its set's frame.
@@ -50,13 +54,13 @@ pub struct LaneBuffers {
     pub locals: Vec<LTransform>,
     /// `model_from_joint` after the rig solve.
     pub model_from_joint: Vec<LAffine>,
-    /// One report per IK handle and lane, in [`Evaluator::ik_handles`] order.
+    /// One report per IK handle and lane, in [`Program::ik_handles`] order.
     pub ik: Vec<[IkReport; LANES]>,
     channels: Vec<[f64; LANES]>,
     ik_points: Vec<LVec3>,
     rotations: Vec<LQuat>,
     /// Lane by lane through the scalar path, for rigs the lanes' solvers do not take.
-    scalar: Option<Box<EvalBuffers>>,
+    scalar: Option<Box<Buffers>>,
 }
 
 impl LaneBuffers {
@@ -70,8 +74,8 @@ impl LaneBuffers {
         out.iter_mut().zip(&self.locals).for_each(|(o, l)| *o = l.lane(i));
     }
 
-    /// Lane `i` as scalar buffers (every public field of [`EvalBuffers`]).
-    pub fn lane_into(&self, i: usize, out: &mut EvalBuffers) {
+    /// Lane `i` as scalar buffers (every public field of [`Buffers`]).
+    pub fn lane_into(&self, i: usize, out: &mut Buffers) {
         out.controllers.iter_mut().zip(&self.controllers).for_each(|(o, c)| *o = c.lane(i));
         out.values.iter_mut().zip(&self.values).for_each(|(o, v)| *o = v.lane(i));
         self.locals_into(i, &mut out.locals);
@@ -80,7 +84,7 @@ impl LaneBuffers {
     }
 
     /// Writes scalar buffers into lane `i`.
-    fn set_lane(&mut self, i: usize, from: &EvalBuffers) {
+    fn set_lane(&mut self, i: usize, from: &Buffers) {
         self.controllers.iter_mut().zip(&from.controllers).for_each(|(o, c)| o.set_lane(i, *c));
         for (o, v) in self.values.iter_mut().zip(&from.values) {
             o.translation.set_lane(i, v.translation);
@@ -95,32 +99,30 @@ impl LaneBuffers {
     }
 }
 
-impl Channel {
-    #[inline(always)]
-    fn read_lanes(self, channels: &[[f64; LANES]], base: Lanes) -> Lanes {
-        match self {
-            Self::Free => base,
-            Self::Constant(v) => Lanes::splat(v),
-            Self::Interpolated(c) => Lanes(channels[c]),
-        }
+#[inline(always)]
+fn read_lanes(channel: Channel, channels: &[[f64; LANES]], base: Lanes) -> Lanes {
+    match channel {
+        Channel::Free => base,
+        Channel::Constant(v) => Lanes::splat(v),
+        Channel::Interpolated(c) => Lanes(channels[c]),
     }
+}
 
-    #[inline(always)]
-    fn read_lane(self, channels: &[[f64; LANES]], lane: usize, base: f64) -> f64 {
-        match self {
-            Self::Free => base,
-            Self::Constant(v) => v,
-            Self::Interpolated(c) => channels[c][lane],
-        }
+#[inline(always)]
+fn read_lane(channel: Channel, channels: &[[f64; LANES]], lane: usize, base: f64) -> f64 {
+    match channel {
+        Channel::Free => base,
+        Channel::Constant(v) => v,
+        Channel::Interpolated(c) => channels[c][lane],
     }
 }
 
 #[inline(always)]
 fn read3_lanes(axes: &[Channel; 3], channels: &[[f64; LANES]], base: LVec3) -> LVec3 {
     LVec3::new(
-        axes[0].read_lanes(channels, base.x),
-        axes[1].read_lanes(channels, base.y),
-        axes[2].read_lanes(channels, base.z),
+        read_lanes(axes[0], channels, base.x),
+        read_lanes(axes[1], channels, base.y),
+        read_lanes(axes[2], channels, base.z),
     )
 }
 
@@ -129,7 +131,7 @@ fn read3_lanes(axes: &[Channel; 3], channels: &[[f64; LANES]], base: LVec3) -> L
 fn quat_exp_lanes(v: LVec3) -> LQuat {
     let angle = v.length();
     let half = Lanes::splat(0.5) * angle;
-    let pairs = half.0.map(f64::sin_cos);
+    let pairs = half.0.map(|h| h.sin_cos());
     let (sine, cosine) = (Lanes(pairs.map(|p| p.0)), Lanes(pairs.map(|p| p.1)));
     let scale = sine / angle;
     let mut q = LQuat { x: v.x * scale, y: v.y * scale, z: v.z * scale, w: cosine };
@@ -143,18 +145,18 @@ fn quat_exp_lanes(v: LVec3) -> LQuat {
 fn read_rotation_lanes(rotation: &RotationOutput, channels: &[[f64; LANES]], base: LQuat) -> LQuat {
     match rotation {
         RotationOutput::Free => base,
-        // crate::rotation::from_log, lane-wise.
+        // The log map's `reference · exp(v)`, lane-wise.
         RotationOutput::Log { reference, channels: axes } => {
             LQuat::splat(*reference) * quat_exp_lanes(read3_lanes(axes, channels, LVec3::ZERO))
         }
         // Rare (a fallback, or Euler channels): the scalar code lane by lane.
-        _ => LQuat::from_lanes(std::array::from_fn(|i| {
-            read_rotation_with(rotation, |c, base| c.read_lane(channels, i, base), base.lane(i))
+        _ => LQuat::from_lanes(core::array::from_fn(|i| {
+            read_rotation_with(rotation, |c, base| read_lane(c, channels, i, base), base.lane(i))
         })),
     }
 }
 
-impl Evaluator {
+impl Program {
     /// Buffers for [`Self::evaluate_lanes`].
     pub fn lane_buffers(&self) -> LaneBuffers {
         let joints = self.skeleton.len();
@@ -171,14 +173,15 @@ impl Evaluator {
         }
     }
 
-    /// [`Self::evaluate`] (the first bank) for `LANES` inputs at once: lane `i` of every output equals what
-    /// `evaluate(inputs[i], …)` writes, bit for bit (NaN payloads aside). Allocates nothing.
-    /// Rigs with a chain longer than the lanes' chain solver takes run lane by lane.
+    /// [`Self::evaluate_bank`] of the first bank for `LANES` inputs at once: lane `i` of every
+    /// output equals what `evaluate_bank(0, inputs[i], …)` writes, bit for bit (NaN payloads
+    /// aside). Allocates nothing. Rigs with a chain longer than the lanes' chain solver takes
+    /// run lane by lane.
     ///
     /// # Panics
-    /// As [`Self::evaluate`], for any input.
+    /// As [`Self::evaluate_bank`], for any input.
     pub fn evaluate_lanes(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX, checked on the line above.
             #[allow(unsafe_code)]
@@ -189,7 +192,7 @@ impl Evaluator {
 
     /// [`Self::evaluate_lanes`] compiled for AVX: four lanes in one register. It adds no fused
     /// multiply-add (Rust never contracts), so every lane still rounds as the scalar path.
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", feature = "std"))]
     #[target_feature(enable = "avx")]
     fn evaluate_lanes_avx(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
         self.evaluate_lanes_here(inputs, buffers);
@@ -207,7 +210,7 @@ impl Evaluator {
     fn evaluate_lanes_here(&self, inputs: [&[DVec3]; LANES], buffers: &mut LaneBuffers) {
         if let Some(mut scalar) = buffers.scalar.take() {
             for (i, input) in inputs.iter().enumerate() {
-                self.evaluate(input, &mut scalar);
+                self.evaluate_bank(0, input, &mut scalar);
                 buffers.set_lane(i, &scalar);
             }
             buffers.scalar = Some(scalar);
@@ -241,19 +244,19 @@ impl Evaluator {
             return;
         }
         if let Some(rbf) = &set.rbf {
-            rbf.eval_lanes_into(std::array::from_fn(|i| x.lane(i)), &mut buffers.channels);
+            rbf.eval_lanes_into(core::array::from_fn(|i| x.lane(i)), &mut buffers.channels);
         }
         let channels = &buffers.channels;
         match &set.outputs {
-            Outputs::Controllers(children) => {
-                for (child, axes) in children {
-                    let base = LVec3::splat(self.rest_controllers[*child]);
-                    buffers.controllers[*child] = read3_lanes(axes, channels, base);
+            OutputsData::Controllers(children) => {
+                for child in children {
+                    let base = LVec3::splat(self.rest_controllers[child.set]);
+                    buffers.controllers[child.set] = read3_lanes(&child.axes, channels, base);
                 }
             }
-            Outputs::Pose(outputs) => {
+            OutputsData::Pose(outputs) => {
                 for out in outputs {
-                    let value = &mut buffers.values[out.slot];
+                    let value = &mut buffers.values[out.manipulator];
                     value.translation = read3_lanes(&out.translation, channels, value.translation);
                     value.rotation = read_rotation_lanes(&out.rotation, channels, value.rotation);
                 }
@@ -354,5 +357,5 @@ impl Evaluator {
 
 /// [`rotation_of`] lane by lane (it branches on the matrix; a few joints a frame).
 fn rotation_lanes(model: &LAffine) -> LQuat {
-    LQuat::from_lanes(std::array::from_fn(|i| rotation_of(&model.lane(i))))
+    LQuat::from_lanes(core::array::from_fn(|i| rotation_of(&model.lane(i))))
 }
