@@ -46,6 +46,11 @@ pub struct BakeOptions {
     /// points 10 % of the character's size out along its axes.
     #[arg(long)]
     pub visual_tol: Option<f64>,
+    /// Also write the sets, fitted, as the glTF extension ESK_spatial_keyframes, so a game or a
+    /// web page can pose the character from its controllers live (docs/runtime/). The baked
+    /// clip stays for viewers that ignore it.
+    #[arg(long)]
+    pub runtime: bool,
 }
 
 pub fn run_bake(args: &BakeArgs) -> Result<()> {
@@ -117,6 +122,7 @@ pub fn export(
         format,
         clip_name,
         Some(project_dir),
+        options.runtime.then(|| session.evaluator().program()),
     )?;
     for warning in &exported.warnings {
         eprintln!("warning: {warning}");

@@ -10,6 +10,7 @@ use esk_core::{Character, CharacterSource};
 use esk_creatures::Creature;
 use esk_creatures::mesh::CreatureMesh;
 use esk_rig::{JointId, local_to_model};
+use esk_runtime::Program;
 use glam::DAffine3;
 
 use crate::{BvhWriteOptions, GltfClip, GltfScene, Motion, write_scene_glb};
@@ -74,7 +75,10 @@ pub enum ExportError {
 /// Encodes a bake of `character`, which `source` names. A glTF character file is found
 /// relative to `project_dir` and carried whole (meshes, skins, materials and textures kept as
 /// on any rewrite); without a directory, or for a BVH character, the `.glb` holds the skeleton
-/// and the clip.
+/// and the clip. With `runtime`, a `.glb` also carries the compiled sets as the
+/// `ESK_spatial_keyframes` extension (`docs/runtime/`), its joints bound to the file's nodes.
+// The arguments are what a file needs, each from a different owner (project, bake, dialog).
+#[allow(clippy::too_many_arguments)]
 pub fn encode(
     character: &Character,
     source: &CharacterSource,
@@ -83,6 +87,7 @@ pub fn encode(
     format: Format,
     clip_name: &str,
     project_dir: Option<&Path>,
+    runtime: Option<&Program>,
 ) -> Result<Exported, ExportError> {
     let skeleton = &character.skeleton;
     let dense = baked.dense_joints();
@@ -123,10 +128,19 @@ pub fn encode(
             // A node carrying a skinned mesh ignores its own transform (glTF 5.29.3).
             clip.channels.retain(|c| scene.nodes.get(c.node).is_none_or(|n| n.skin.is_none()));
             scene.clips = vec![clip];
+            if let Some(program) = runtime {
+                let mut program = program.clone();
+                program.set_nodes(skeleton.joints().map(|j| Some(node_of(j))).collect());
+                let data = serde_json::to_value(program.data()).expect("program data serialises");
+                scene.root_extensions.insert(esk_runtime::EXTENSION_NAME.to_owned(), data);
+            }
             write_scene_glb(&scene)
         }
         Format::Bvh => {
-            let (text, warnings) = motion.to_bvh(&BvhWriteOptions::default());
+            let (text, mut warnings) = motion.to_bvh(&BvhWriteOptions::default());
+            if runtime.is_some() {
+                warnings.push("a .bvh cannot carry the live sets: write a .glb for them".into());
+            }
             (text.into_bytes(), warnings)
         }
     };
@@ -229,6 +243,7 @@ fn scene_of(
                 generator: None,
                 version: "2.0".into(),
                 extensions_used: Vec::new(),
+                root_extensions: serde_json::Map::new(),
                 nodes: crate::GltfNode::from_skeleton(skeleton),
                 skins: Vec::new(),
                 meshes: Vec::new(),

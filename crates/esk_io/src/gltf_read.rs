@@ -215,6 +215,9 @@ pub struct GltfScene {
     pub generator: Option<String>,
     pub version: String,
     pub extensions_used: Vec<String>,
+    /// Root-level extension objects a writer adds (`ESK_spatial_keyframes`), each also named
+    /// in `extensionsUsed`; a read leaves it empty (the writer's own are written fresh).
+    pub root_extensions: serde_json::Map<String, serde_json::Value>,
     pub nodes: Vec<GltfNode>,
     pub skins: Vec<GltfSkin>,
     pub meshes: Vec<GltfMesh>,
@@ -288,6 +291,7 @@ impl GltfScene {
             generator: asset.generator.clone(),
             version: asset.version.clone(),
             extensions_used: document.extensions_used().map(str::to_owned).collect(),
+            root_extensions: serde_json::Map::new(),
             nodes: nodes(document, path)?,
             skins: Vec::new(),
             meshes: Vec::new(),
@@ -1281,6 +1285,7 @@ impl GltfScene {
             generator: Some(concat!("esk ", env!("CARGO_PKG_VERSION")).to_owned()),
             version: "2.0".to_owned(),
             extensions_used: Vec::new(),
+            root_extensions: serde_json::Map::new(),
             nodes,
             skins: vec![skin],
             meshes: vec![GltfMesh {

@@ -98,6 +98,7 @@ pub fn write_glb(motion: &Motion, clip_name: &str) -> Vec<u8> {
         generator: None,
         version: "2.0".to_owned(),
         extensions_used: Vec::new(),
+        root_extensions: serde_json::Map::new(),
         nodes,
         skins: Vec::new(),
         meshes: Vec::new(),
@@ -263,8 +264,13 @@ pub fn write_scene_glb(scene: &crate::GltfScene) -> (Vec<u8>, Vec<String>) {
             document[key] = json!(value);
         }
     }
-    if !look.extensions_used.is_empty() {
-        document["extensionsUsed"] = json!(look.extensions_used);
+    let mut extensions_used = look.extensions_used.clone();
+    extensions_used.extend(scene.root_extensions.keys().cloned());
+    if !extensions_used.is_empty() {
+        document["extensionsUsed"] = json!(extensions_used);
+    }
+    if !scene.root_extensions.is_empty() {
+        document["extensions"] = Value::Object(scene.root_extensions.clone());
     }
     if !look.extensions_required.is_empty() {
         document["extensionsRequired"] = json!(look.extensions_required);

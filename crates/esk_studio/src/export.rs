@@ -27,6 +27,8 @@ pub struct ExportDialog {
     /// Evaluate every N frames.
     pub sample: usize,
     pub options: ExportOptions,
+    /// Also write the live sets (the runtime extension).
+    pub runtime: bool,
     job: Option<Job>,
     /// The last export's summary or error.
     pub last: Option<Result<String, String>>,
@@ -48,6 +50,7 @@ impl ExportDialog {
             path: path.display().to_string(),
             sample: 1,
             options: ExportOptions::default(),
+            runtime: false,
             job: None,
             last: None,
         }
@@ -77,7 +80,7 @@ impl ExportDialog {
         let character = session.character().clone();
         let frames = timeline.frames as usize;
         let sample = self.sample.max(1);
-        let options = self.options;
+        let (options, runtime) = (self.options, self.runtime);
         let done = Arc::new(AtomicUsize::new(0));
         let progress = Arc::clone(&done);
         let handle = std::thread::spawn(move || {
@@ -86,8 +89,10 @@ impl ExportDialog {
                 progress.store(n, Ordering::Relaxed)
             });
             let dir = project_dir.as_deref();
-            let exported = encode(&character, &source, &baked, &options, format, &clip, dir)
-                .map_err(|e| e.to_string())?;
+            let program = runtime.then(|| evaluator.program());
+            let exported =
+                encode(&character, &source, &baked, &options, format, &clip, dir, program)
+                    .map_err(|e| e.to_string())?;
             esk_io::project::write_atomically(&out, &exported.bytes)
                 .map_err(|e| format!("{}: {e}", out.display()))?;
             let mut summary = format!("Exported {} to {}", exported.summary, out.display());

@@ -13,4 +13,5 @@ mod passes;
 mod project;
 #[path = "../../../../support/proposals.rs"]
 mod proposals;
+mod runtime;
 mod suggest;

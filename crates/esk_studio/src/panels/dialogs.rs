@@ -43,6 +43,10 @@ pub(crate) fn export_window(
                 (false, tol) => *tol = None,
             }
         }
+        ui.checkbox(&mut dialog.runtime, "Live sets (runtime extension)").on_hover_text(
+            "Also write the fitted sets into the .glb (ESK_spatial_keyframes), so a game or a \
+             web page can pose the character from its controllers; the baked clip stays",
+        );
         if ui.add_enabled(!dialog.running(), egui::Button::new("Bake and export")).clicked() {
             actions.push(Action::Export);
         }

@@ -212,6 +212,7 @@ fn a_pose_comes_from_a_frame_of_an_imported_clip() {
         esk_io::export::Format::Bvh,
         "crawl",
         None,
+        None,
     )
     .expect("encode");
     std::fs::write(&clip, &bvh.bytes).expect("write");

@@ -1,0 +1,222 @@
+//! The runtime extension end to end: every demo written with its live sets
+//! (`ESK_spatial_keyframes`), validator-clean, read back by `esk_runtime` from the file's bytes
+//! alone and evaluating as esk's evaluator does; a damaged extension refused with its JSON path
+//! while the baked clip still reads; and the conformance set in `docs/runtime/conformance/`.
+
+use std::path::{Path, PathBuf};
+
+use esk_core::bake::bake;
+use esk_core::{Evaluator, Session};
+use esk_creatures::Demo;
+use esk_io::GltfScene;
+use esk_io::export::{ExportOptions, Format, encode};
+use esk_runtime::{LoadError, Program, load_glb};
+use glam::{DAffine3, DVec3};
+use serde_json::{Value, json};
+
+use crate::testdata;
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("runtime-{test}"));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+/// A demo baked over a few frames (the clip is the fallback; the extension is under test) and
+/// written as a `.glb` with its live sets.
+fn written(demo: Demo) -> (Session, Vec<u8>) {
+    let (character, project) = demo.build();
+    let session = Session::new(project, character).expect("session");
+    let project = session.project();
+    let mut timeline = project.performance.timeline;
+    timeline.frames = timeline.frames.min(3);
+    let baked = bake(session.evaluator(), session.playback(), &project.setup, &timeline, 1, |_| {});
+    let exported = encode(
+        session.character(),
+        &project.character,
+        &baked,
+        &ExportOptions::default(),
+        Format::Glb,
+        demo.name(),
+        None,
+        Some(session.evaluator().program()),
+    )
+    .expect("encode");
+    (session, exported.bytes)
+}
+
+/// A small deterministic generator (xorshift), uniform in [−1, 1).
+struct Scatter(u64);
+
+impl Scatter {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    fn vec3(&mut self, half_width: f64) -> DVec3 {
+        DVec3::new(self.next(), self.next(), self.next()) * half_width
+    }
+}
+
+/// Scattered inputs: top controllers within ±half the character's size of rest on each axis,
+/// driven ones offset by up to a tenth of it.
+fn scattered(program: &Program, size: f64, count: usize, seed: u64) -> Vec<Vec<DVec3>> {
+    let mut scatter = Scatter(seed);
+    let rest = program.rest_input();
+    (0..count)
+        .map(|_| {
+            rest.iter()
+                .enumerate()
+                .map(|(slot, r)| {
+                    let half = if program.is_top(slot) { 0.5 * size } else { 0.1 * size };
+                    *r + scatter.vec3(half)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn largest_difference(a: &[DAffine3], b: &[DAffine3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(a, b)| {
+            let (a, b) = (a.to_cols_array(), b.to_cols_array());
+            (0..12).map(move |i| (a[i] - b[i]).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn every_demo_runs_from_its_file_as_esk_evaluates_it() {
+    let dir = scratch("demos");
+    for demo in Demo::ALL {
+        let (session, bytes) = written(demo);
+        let glb = dir.join(format!("{}.glb", demo.name()));
+        std::fs::write(&glb, &bytes).expect("write");
+        if let Some(report) = testdata::validate_gltf("runtime", &glb) {
+            let report: Value = serde_json::from_str(&report).expect("json");
+            assert_eq!(
+                (report["errors"].as_u64(), report["warnings"].as_u64()),
+                (Some(0), Some(0)),
+                "{}: {report}",
+                demo.name()
+            );
+        }
+        let scene = GltfScene::parse(&bytes, &glb).expect("the file reads as glTF");
+        assert_eq!(scene.clips.len(), 1, "{}: the baked clip stays", demo.name());
+        let document = esk_runtime::read_glb_json(&bytes).expect("json chunk");
+        assert!(
+            document["extensionsUsed"]
+                .as_array()
+                .unwrap()
+                .contains(&json!("ESK_spatial_keyframes"))
+        );
+        assert!(document.get("extensionsRequired").is_none(), "{}: never required", demo.name());
+
+        let program = load_glb(&bytes).expect("the extension loads");
+        let evaluator: &Evaluator = session.evaluator();
+        let size = session.character().rest_extent();
+        let nodes: Vec<&str> = document["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n["name"].as_str().unwrap_or(""))
+            .collect();
+        for joint in program.skeleton().joints() {
+            let node = program.nodes()[joint.index()].expect("bound");
+            assert_eq!(
+                nodes[node],
+                program.skeleton().name(joint),
+                "{}: node binding",
+                demo.name()
+            );
+        }
+        let (mut ours, mut theirs) = (program.buffers(), evaluator.buffers());
+        let mut worst: f64 = 0.0;
+        let mut identical = 0;
+        let inputs = scattered(&program, size, 10_000, 0x5eed + demo as u64);
+        for (n, input) in inputs.iter().enumerate() {
+            let bank = n % program.banks();
+            program.evaluate_bank(bank, input, &mut ours);
+            evaluator.evaluate_bank(bank, input, &mut theirs);
+            let difference = largest_difference(&ours.model_from_joint, &theirs.model_from_joint);
+            worst = worst.max(difference);
+            identical += usize::from(difference == 0.0);
+            assert!(ours.model_from_joint.iter().all(|m| m.is_finite()), "{}", demo.name());
+        }
+        assert!(worst <= 1e-12 * size, "{}: {worst:e} from esk at size {size}", demo.name());
+        eprintln!(
+            "{}: {} of {} scattered inputs bit for bit, largest difference {worst:e}",
+            demo.name(),
+            identical,
+            inputs.len()
+        );
+    }
+}
+
+/// The JSON chunk of `bytes` replaced by `document`, the binary chunk kept.
+fn with_json(bytes: &[u8], document: &Value) -> Vec<u8> {
+    let length = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let bin = &bytes[20 + length..];
+    let mut json = serde_json::to_vec(document).unwrap();
+    json.resize(json.len().next_multiple_of(4), b' ');
+    let total = 12 + 8 + json.len() + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(bin);
+    out
+}
+
+#[test]
+fn a_damaged_extension_is_refused_by_path_and_the_clip_still_plays() {
+    let (_, bytes) = written(Demo::Iguana);
+    let document = esk_runtime::read_glb_json(&bytes).unwrap();
+    let root = "extensions.ESK_spatial_keyframes";
+    let damage = |edit: &dyn Fn(&mut Value)| {
+        let mut damaged = document.clone();
+        edit(&mut damaged["extensions"]["ESK_spatial_keyframes"]);
+        let file = with_json(&bytes, &damaged);
+        let scene = GltfScene::parse(&file, Path::new("damaged.glb")).expect("still glTF");
+        assert_eq!(scene.clips.len(), 1, "the baked clip is the fallback");
+        match load_glb(&file) {
+            Err(LoadError::Format(error)) => error.to_string(),
+            other => panic!("expected a format error, got {other:?}"),
+        }
+    };
+    let message = damage(&|e| e["version"] = json!("2.0"));
+    assert!(message.starts_with(&format!("{root}.version: major version 2")), "{message}");
+    let message = damage(&|e| {
+        e["sets"][0]["rbf"]["coefficients"].as_array_mut().unwrap().pop();
+    });
+    assert!(message.starts_with(&format!("{root}.sets[0].rbf.coefficients: ")), "{message}");
+    assert!(message.contains("coefficients for"), "{message}");
+    let message = damage(&|e| e["sets"][1]["rbf"]["widths"][0] = json!(-1.0));
+    assert!(message.starts_with(&format!("{root}.sets[1].rbf.widths: ")), "{message}");
+    let message = damage(&|e| e["joints"][3]["node"] = json!(10_000));
+    assert!(message.starts_with(&format!("{root}.joints[3].node: node 10000")), "{message}");
+    let message = damage(&|e| e["banks"][0]["order"].as_array_mut().unwrap().truncate(2));
+    assert!(message.contains("is in no bank's order"), "{message}");
+    let message = damage(&|e| e["manipulators"][2]["rest"]["rotation"] = json!("no"));
+    assert!(message.starts_with(&format!("{root}.manipulators[2].rest.rotation")), "{message}");
+    let message = damage(&|e| {
+        let pose = &mut e["sets"][0]["outputs"]["pose"][0];
+        pose["translation"][1] = json!({ "interpolated": 99 });
+    });
+    assert!(
+        message.starts_with(&format!("{root}.sets[0].outputs.pose[0].translation[1]: column 99")),
+        "{message}"
+    );
+    let mut without = document.clone();
+    without.as_object_mut().unwrap().remove("extensions");
+    assert_eq!(load_glb(&with_json(&bytes, &without)).unwrap_err(), LoadError::NoExtension);
+    assert!(matches!(load_glb(b"not a glb"), Err(LoadError::Container(_))));
+}
