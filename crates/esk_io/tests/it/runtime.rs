@@ -160,9 +160,9 @@ fn every_demo_runs_from_its_file_as_esk_evaluates_it() {
 
 /// The JSON chunk of `bytes` replaced by `document`, the binary chunk kept.
 fn with_json(bytes: &[u8], document: &Value) -> Vec<u8> {
-    let length = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let length = u32::from_le_bytes(bytes[12..16].try_into().expect("a glb header")) as usize;
     let bin = &bytes[20 + length..];
-    let mut json = serde_json::to_vec(document).unwrap();
+    let mut json = serde_json::to_vec(document).expect("JSON");
     json.resize(json.len().next_multiple_of(4), b' ');
     let total = 12 + 8 + json.len() + bin.len();
     let mut out = Vec::with_capacity(total);
