@@ -116,6 +116,20 @@ fn single(c: &mut Criterion) {
             black_box(&crowd.scratch[0].model_from_joint);
         })
     });
+    // The same setup as a game gets it: the extension's JSON read back by esk_runtime.
+    let json = serde_json::to_vec(&crowd.evaluator.program().data()).expect("program JSON");
+    let data = serde_json::from_slice(&json).expect("program JSON reads");
+    let program = esk_runtime::Program::from_data(&data).expect("program loads");
+    let mut buffers = program.buffers();
+    group.bench_function("runtime_one", |b| {
+        b.iter(|| {
+            frame += 1;
+            let start = (frame % INPUT_FRAMES) * crowd.sets;
+            let input = &crowd.inputs[start..start + crowd.sets];
+            program.evaluate_bank(0, black_box(input), &mut buffers);
+            black_box(&buffers.model_from_joint);
+        })
+    });
     group.throughput(Throughput::Elements(LANES as u64));
     let mut lanes = crowd.evaluator.lane_buffers();
     group.bench_function("evaluate_lanes", |b| {
@@ -213,6 +227,13 @@ fn report() {
         one / 1e3,
         one / 2e3
     );
+    if let Some(runtime) = estimate_ns("iguana/runtime_one") {
+        println!(
+            "one iguana at a time through esk_runtime, loaded from the extension's JSON: {:.3} µs ({:.3}× esk_core's)",
+            runtime / 1e3,
+            runtime / one
+        );
+    }
     if let Some(lanes) = estimate_ns("iguana/evaluate_lanes") {
         let per = lanes / LANES as f64;
         println!(

@@ -12,8 +12,8 @@
 //! let program = esk_runtime::load_glb(&std::fs::read("iguana.glb")?)?;
 //! let mut buffers = program.buffers();
 //! let mut input = program.rest_input();
-//! let body = program.set_slot("Body").expect("a set named Body");
-//! input[body].x += 0.1;
+//! let top = program.set_slot("Spine & legs").expect("the iguana's top set");
+//! input[top].z += 0.05;
 //! program.evaluate_bank(0, &input, &mut buffers);
 //! println!("{:?}", buffers.model_from_joint[0]);
 //! # Ok(()) }

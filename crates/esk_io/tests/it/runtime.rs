@@ -197,8 +197,11 @@ fn a_damaged_extension_is_refused_by_path_and_the_clip_still_plays() {
     let message = damage(&|e| {
         e["sets"][0]["rbf"]["coefficients"].as_array_mut().unwrap().pop();
     });
-    assert!(message.starts_with(&format!("{root}.sets[0].rbf.coefficients: ")), "{message}");
-    assert!(message.contains("coefficients for"), "{message}");
+    // The iguana's "Left legs": 4 markers, the constant and 2 tail axes, 6 channels.
+    assert_eq!(
+        message,
+        format!("{root}.sets[0].rbf.coefficients: 41 coefficients for 7 rows of 6 channels")
+    );
     let message = damage(&|e| e["sets"][1]["rbf"]["widths"][0] = json!(-1.0));
     assert!(message.starts_with(&format!("{root}.sets[1].rbf.widths: ")), "{message}");
     let message = damage(&|e| e["joints"][3]["node"] = json!(10_000));
@@ -219,4 +222,95 @@ fn a_damaged_extension_is_refused_by_path_and_the_clip_still_plays() {
     without.as_object_mut().unwrap().remove("extensions");
     assert_eq!(load_glb(&with_json(&bytes, &without)).unwrap_err(), LoadError::NoExtension);
     assert!(matches!(load_glb(b"not a glb"), Err(LoadError::Container(_))));
+}
+
+/// `docs/runtime/conformance/`: per demo, its skeleton with the extension (`DEMO.glb`: nodes
+/// are the joints in order) and cases (`DEMO.json`: bank, input, every joint's expected model
+/// matrix as 12 numbers, columns x, y, z then translation). A third-party player loads the glb,
+/// evaluates each case and compares within the file's tolerance. Rewritten with
+/// `ESK_UPDATE_CONFORMANCE=1`; otherwise both the committed files and esk itself must agree
+/// with them.
+#[test]
+fn the_conformance_set_is_current_and_the_runtime_passes_it() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/runtime/conformance");
+    let update = std::env::var_os("ESK_UPDATE_CONFORMANCE").is_some();
+    for demo in Demo::ALL {
+        let (character, project) = demo.build();
+        let session = Session::new(project, character).expect("session");
+        let evaluator = session.evaluator();
+        let size = session.character().rest_extent();
+        let glb = dir.join(format!("{}.glb", demo.name()));
+        let cases_path = dir.join(format!("{}.json", demo.name()));
+        if update {
+            std::fs::create_dir_all(&dir).expect("conformance dir");
+            let skeleton = &session.character().skeleton;
+            let mut program = evaluator.program().clone();
+            program.set_nodes(skeleton.joints().map(|j| Some(j.index())).collect());
+            let mut root_extensions = serde_json::Map::new();
+            root_extensions.insert(
+                esk_runtime::EXTENSION_NAME.to_owned(),
+                serde_json::to_value(program.data()).expect("data"),
+            );
+            let scene = GltfScene {
+                file: format!("{}.glb", demo.name()),
+                generator: None,
+                version: "2.0".into(),
+                extensions_used: Vec::new(),
+                root_extensions,
+                nodes: esk_io::GltfNode::from_skeleton(skeleton),
+                skins: Vec::new(),
+                meshes: Vec::new(),
+                clips: Vec::new(),
+                look: esk_io::GltfLook::default(),
+            };
+            std::fs::write(&glb, esk_io::write_scene_glb(&scene).0).expect("write glb");
+            let mut inputs = vec![evaluator.rest_input()];
+            inputs.extend(scattered(evaluator.program(), size, 3, 0xc0f + demo as u64));
+            let mut buffers = evaluator.buffers();
+            let cases: Vec<Value> = inputs
+                .iter()
+                .enumerate()
+                .map(|(n, input)| {
+                    let bank = n % evaluator.banks();
+                    evaluator.evaluate_bank(bank, input, &mut buffers);
+                    let matrices: Vec<Vec<f64>> = buffers
+                        .model_from_joint
+                        .iter()
+                        .map(|m| m.to_cols_array().to_vec())
+                        .collect();
+                    json!({ "bank": bank, "input": input, "model_from_joint": matrices })
+                })
+                .collect();
+            let file = json!({
+                "demo": demo.name(),
+                "size": size,
+                "tolerance": 1e-6 * size,
+                "cases": cases,
+            });
+            std::fs::write(&cases_path, serde_json::to_string(&file).expect("json") + "\n")
+                .expect("write cases");
+        }
+        let program = load_glb(&std::fs::read(&glb).expect("committed glb")).expect("loads");
+        let file: Value =
+            serde_json::from_slice(&std::fs::read(&cases_path).expect("committed cases"))
+                .expect("json");
+        let (mut ours, mut esk) = (program.buffers(), evaluator.buffers());
+        for (n, case) in file["cases"].as_array().expect("cases").iter().enumerate() {
+            let bank = case["bank"].as_u64().expect("bank") as usize;
+            let input: Vec<DVec3> = serde_json::from_value(case["input"].clone()).expect("input");
+            let expected: Vec<[f64; 12]> =
+                serde_json::from_value(case["model_from_joint"].clone()).expect("matrices");
+            let expected: Vec<DAffine3> = expected.iter().map(DAffine3::from_cols_array).collect();
+            program.evaluate_bank(bank, &input, &mut ours);
+            evaluator.evaluate_bank(bank, &input, &mut esk);
+            let stale = largest_difference(&esk.model_from_joint, &expected);
+            assert!(
+                stale <= 1e-12 * size,
+                "{} case {n}: esk now differs by {stale:e}; rerun with ESK_UPDATE_CONFORMANCE=1",
+                demo.name()
+            );
+            let off = largest_difference(&ours.model_from_joint, &expected);
+            assert!(off <= 1e-12 * size, "{} case {n}: the runtime is off by {off:e}", demo.name());
+        }
+    }
 }
