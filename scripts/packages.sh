@@ -2,7 +2,8 @@
 # The system packages esk needs beyond Rust, installed with apt-get where they are missing:
 # to build, pkg-config and libudev (the studio's gamepads, gilrs); with --test also Mesa's
 # software renderer (the studio's wgpu tests run on llvmpipe) and Xvfb (the studio in a real
-# window). Does nothing when all are there; off Linux, nothing is needed.
+# window), and Chromium (the runtime example page's browser test, headless). Does nothing when
+# all are there; off Linux, nothing is needed.
 set -eu
 [ "$(uname -s)" = Linux ] || exit 0
 need=""
@@ -12,6 +13,7 @@ if [ "${1:-}" = "--test" ]; then
     || [ ! -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ] || ! command -v xvfb-run > /dev/null; then
     need="$need libegl1 libegl-mesa0 libgl1-mesa-dri xvfb xauth"
   fi
+  command -v chromium > /dev/null || need="$need chromium"
 fi
 [ -n "$need" ] || exit 0
 if ! command -v apt-get > /dev/null; then

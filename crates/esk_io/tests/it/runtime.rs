@@ -314,3 +314,72 @@ fn the_conformance_set_is_current_and_the_runtime_passes_it() {
         }
     }
 }
+
+/// Writes, per demo, the `.glb` esk writes with its live sets and 1,000 scattered inputs with
+/// every joint's model-space position as esk evaluates them: the three.js player's expected
+/// values (not committed).
+fn write_expected_values(dir: &Path) {
+    std::fs::create_dir_all(dir).expect("expected-values dir");
+    for demo in Demo::ALL {
+        let (session, bytes) = written(demo);
+        std::fs::write(dir.join(format!("{}.glb", demo.name())), &bytes).expect("write glb");
+        let evaluator = session.evaluator();
+        let size = session.character().rest_extent();
+        let mut buffers = evaluator.buffers();
+        let inputs = scattered(evaluator.program(), size, 1_000, 0xbeef + demo as u64);
+        let cases: Vec<Value> = inputs
+            .iter()
+            .enumerate()
+            .map(|(n, input)| {
+                let bank = n % evaluator.banks();
+                evaluator.evaluate_bank(bank, input, &mut buffers);
+                let positions: Vec<DVec3> =
+                    buffers.model_from_joint.iter().map(|m| m.translation).collect();
+                json!({ "bank": bank, "input": input, "positions": positions })
+            })
+            .collect();
+        let file =
+            json!({ "demo": demo.name(), "size": size, "tolerance": 1e-6 * size, "cases": cases });
+        std::fs::write(dir.join(format!("{}.json", demo.name())), file.to_string())
+            .expect("write cases");
+    }
+}
+
+/// The three.js player (`runtime/three`, its packages installed by `.ci/run` with npm) run by
+/// Node's test runner against the values esk writes here: every demo within 1e-6 × size on
+/// 1,000 inputs, the conformance set, the schema, the fallback, and the example page in
+/// headless Chromium. Skipped (a failure with `ESK_REQUIRE_RUNTIME_PLAYER=1`) without node or
+/// the packages.
+#[test]
+fn the_three_js_player_matches_esk_in_node_and_a_browser() {
+    let player = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../runtime/three");
+    if !player.join("node_modules/three").is_dir() {
+        let why = "no three.js packages (cd runtime/three && npm ci)";
+        testdata::skip("the_three_js_player", why, "ESK_REQUIRE_RUNTIME_PLAYER");
+        return;
+    }
+    let dir = scratch("expected");
+    write_expected_values(&dir);
+    let tests: Vec<PathBuf> = std::fs::read_dir(player.join("test"))
+        .expect("runtime/three/test")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.to_string_lossy().ends_with(".test.mjs"))
+        .collect();
+    let output = std::process::Command::new("node")
+        .current_dir(&player)
+        .args(["--test", "--test-concurrency=1"])
+        .args(&tests)
+        .env("ESK_RUNTIME_EXPECTED_DIR", &dir)
+        .env("ESK_REQUIRE_RUNTIME_EXPECTED", "1")
+        .output()
+        .expect("node runs");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    for line in stdout.lines().filter(|l| l.starts_with("# ") && !l.starts_with("# Subtest")) {
+        eprintln!("{line}");
+    }
+    assert!(
+        output.status.success(),
+        "node --test failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
