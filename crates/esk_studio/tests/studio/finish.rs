@@ -70,6 +70,8 @@ fn export_writes_a_glb_whose_joints_match_the_performance() {
     harness.get_by_label("Export...").click();
     harness.run_steps(2);
     harness.state_mut().set_export_path(&out);
+    harness.get_by_label("Live sets (runtime extension)").click();
+    harness.run_steps(1);
     harness.get_by_label("Bake and export").click();
     harness.run_steps(1);
     step_until(&mut harness, |s| matches!(s.export_result(), (false, Some(_))));
@@ -78,6 +80,12 @@ fn export_writes_a_glb_whose_joints_match_the_performance() {
     assert!(summary.contains("700 frames"), "{summary}");
     let scene = GltfScene::read(&out).expect("re-import the export");
     assert_eq!(scene.clips.len(), 1);
+    // The box wrote the live sets too: they load and name the document's controllers.
+    let program = esk_runtime::load_glb(&std::fs::read(&out).expect("read")).expect("live sets");
+    let setup = &harness.state().session().project().setup;
+    let names: Vec<&str> = (0..program.sets()).map(|s| program.set_name(s)).collect();
+    let expected: Vec<&str> = setup.sets().map(|(_, s)| s.name.as_str()).collect();
+    assert_eq!(names, expected);
     let character = harness.state().session().character().clone();
     let extent = character.rest_extent();
     let names = character.skeleton.joints().map(|j| character.skeleton.name(j).to_owned());
