@@ -252,6 +252,9 @@ impl Program {
 
     /// Replaces set `slot`'s interpolant, outputs and controller rest (its markers or options
     /// changed; the structure did not), checked as [`Self::from_data`] checks a set.
+    ///
+    /// # Panics
+    /// If `slot` is not below [`Self::sets`].
     pub fn replace_set(&mut self, slot: usize, set: &SetData) -> Result<(), FormatError> {
         let path = format!("sets[{slot}]");
         if !set.rest.is_finite() {

@@ -266,21 +266,7 @@ fn the_conformance_set_is_current_and_the_runtime_passes_it() {
             std::fs::write(&glb, esk_io::write_scene_glb(&scene).0).expect("write glb");
             let mut inputs = vec![evaluator.rest_input()];
             inputs.extend(scattered(evaluator.program(), size, 3, 0xc0f + demo as u64));
-            let mut buffers = evaluator.buffers();
-            let cases: Vec<Value> = inputs
-                .iter()
-                .enumerate()
-                .map(|(n, input)| {
-                    let bank = n % evaluator.banks();
-                    evaluator.evaluate_bank(bank, input, &mut buffers);
-                    let matrices: Vec<Vec<f64>> = buffers
-                        .model_from_joint
-                        .iter()
-                        .map(|m| m.to_cols_array().to_vec())
-                        .collect();
-                    json!({ "bank": bank, "input": input, "model_from_joint": matrices })
-                })
-                .collect();
+            let cases = cases(evaluator, &inputs, "model_from_joint", |m| json!(m.to_cols_array()));
             let file = json!({
                 "demo": demo.name(),
                 "size": size,
@@ -315,6 +301,24 @@ fn the_conformance_set_is_current_and_the_runtime_passes_it() {
     }
 }
 
+/// Each input evaluated by esk, banks in turn: `{ bank, input, KEY: [joint(m) per joint] }`.
+fn cases(
+    evaluator: &Evaluator,
+    inputs: &[Vec<DVec3>],
+    key: &str,
+    joint: impl Fn(&DAffine3) -> Value,
+) -> Vec<Value> {
+    let mut buffers = evaluator.buffers();
+    let mut cases = Vec::with_capacity(inputs.len());
+    for (n, input) in inputs.iter().enumerate() {
+        let bank = n % evaluator.banks();
+        evaluator.evaluate_bank(bank, input, &mut buffers);
+        let joints: Vec<Value> = buffers.model_from_joint.iter().map(&joint).collect();
+        cases.push(json!({ "bank": bank, "input": input, key: joints }));
+    }
+    cases
+}
+
 /// Writes, per demo, the `.glb` esk writes with its live sets and 1,000 scattered inputs with
 /// every joint's model-space position as esk evaluates them: the three.js player's expected
 /// values (not committed).
@@ -325,19 +329,8 @@ fn write_expected_values(dir: &Path) {
         std::fs::write(dir.join(format!("{}.glb", demo.name())), &bytes).expect("write glb");
         let evaluator = session.evaluator();
         let size = session.character().rest_extent();
-        let mut buffers = evaluator.buffers();
         let inputs = scattered(evaluator.program(), size, 1_000, 0xbeef + demo as u64);
-        let cases: Vec<Value> = inputs
-            .iter()
-            .enumerate()
-            .map(|(n, input)| {
-                let bank = n % evaluator.banks();
-                evaluator.evaluate_bank(bank, input, &mut buffers);
-                let positions: Vec<DVec3> =
-                    buffers.model_from_joint.iter().map(|m| m.translation).collect();
-                json!({ "bank": bank, "input": input, "positions": positions })
-            })
-            .collect();
+        let cases = cases(evaluator, &inputs, "positions", |m| json!(m.translation));
         let file =
             json!({ "demo": demo.name(), "size": size, "tolerance": 1e-6 * size, "cases": cases });
         std::fs::write(dir.join(format!("{}.json", demo.name())), file.to_string())
