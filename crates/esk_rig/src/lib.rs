@@ -8,6 +8,7 @@
 
 extern crate alloc;
 
+mod curve;
 mod fk;
 mod ik;
 pub mod lanes;
@@ -15,6 +16,7 @@ mod math;
 mod skeleton;
 mod skin;
 
+pub use curve::{CurveGoal, CurveReport, MAX_CURVE_POINTS, curve_point, solve_curve};
 pub use fk::{local_to_model, local_to_model_range};
 pub use ik::{FabrikOptions, IkGoal, IkReport, solve_chain, solve_two_bone};
 pub use math::{

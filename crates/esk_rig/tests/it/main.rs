@@ -1,6 +1,8 @@
 //! Integration tests of esk_rig: IK invariants on generic chains (the built-in creatures' legs
 //! and tail are tested in esk_core, which owns them).
 
+mod curve;
+
 use esk_rig::{
     FabrikOptions, IkGoal, IkReport, Skeleton, SkeletonBuilder, Transform, local_to_model,
     solve_chain, solve_two_bone,
