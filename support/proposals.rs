@@ -17,7 +17,7 @@ pub fn proposed(
         match p.manipulator.kind {
             ManipulatorKind::Ik(ik) => iks.push((name(ik.start), name(ik.end))),
             ManipulatorKind::Joint { joint, .. } => joints.push(name(joint)),
-            ManipulatorKind::Locator { .. } => {}
+            ManipulatorKind::Locator { .. } | ManipulatorKind::Curve(_) => {}
         }
     }
     iks.sort();

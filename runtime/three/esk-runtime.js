@@ -327,19 +327,36 @@ export function compileProgram(ext, nodeCount) {
     const rest = readTransform(mp.rest, `${path}.rest`);
     check(Math.abs(qlength(rest.q) - 1) <= 1e-6, `${path}.rest.rotation`, 'is not a unit quaternion');
     let kind;
+    const checkChain = (chain, p) => {
+      check(Array.isArray(chain) && chain.length >= 2, `${p}.chain`, 'fewer than two joints');
+      chain.forEach((j, k) => {
+        check(isIndex(j, nj), `${p}.chain[${k}]`, `joint ${j} is not below ${nj} joints`);
+        if (k > 0) check(joints[j].parent === chain[k - 1], `${p}.chain[${k}]`, `joint ${j}'s parent is not ${chain[k - 1]}`);
+      });
+    };
+    const isLocator = (m) => isIndex(m, nm) && ext.manipulators[m].kind === 'locator';
     if (mp.kind === 'locator') kind = { type: 'locator' };
-    else if (mp.kind?.joint) {
+    else if (mp.kind?.curve) {
+      const c = mp.kind.curve;
+      const p = `${path}.kind.curve`;
+      checkChain(c.chain, p);
+      check(Array.isArray(c.points) && c.points.length >= 2 && c.points.length <= 64, `${p}.points`, `${c.points?.length} control points: a curve takes 2 to 64`);
+      const points = c.points.map((point, k) => {
+        check(isLocator(point.manipulator), `${p}.points[${k}].manipulator`, `${point.manipulator} is not a locator manipulator`);
+        check(point.parent === null || isIndex(point.parent, nj), `${p}.points[${k}].parent`, `joint ${point.parent} is not below ${nj} joints`);
+        check(point.axes === 'Joint' || point.axes === 'Model', `${p}.points[${k}].axes`, 'is not "Joint" or "Model"');
+        return { manipulator: point.manipulator, parent: point.parent, modelAxes: point.axes === 'Model' };
+      });
+      check(typeof c.stretch === 'boolean', `${p}.stretch`, 'is not a boolean');
+      kind = { type: 'curve', chain: c.chain, points, stretch: c.stretch };
+    } else if (mp.kind?.joint) {
       check(isIndex(mp.kind.joint.joint, nj), `${path}.kind.joint.joint`, `joint ${mp.kind.joint.joint} is not below ${nj} joints`);
       kind = { type: 'joint', joint: mp.kind.joint.joint };
     } else {
       const ik = mp.kind?.ik;
       const p = `${path}.kind.ik`;
-      check(ik && typeof ik === 'object', `${path}.kind`, 'is not joint, ik or locator');
-      check(Array.isArray(ik.chain) && ik.chain.length >= 2, `${p}.chain`, 'fewer than two joints');
-      ik.chain.forEach((j, k) => {
-        check(isIndex(j, nj), `${p}.chain[${k}]`, `joint ${j} is not below ${nj} joints`);
-        if (k > 0) check(joints[j].parent === ik.chain[k - 1], `${p}.chain[${k}]`, `joint ${j}'s parent is not ${ik.chain[k - 1]}`);
-      });
+      check(ik && typeof ik === 'object', `${path}.kind`, 'is not joint, ik, curve or locator');
+      checkChain(ik.chain, p);
       check(Array.isArray(ik.rest_in_parent) && ik.rest_in_parent.length === ik.chain.length && ik.rest_in_parent.every((v) => isVec(v, 3)),
         `${p}.rest_in_parent`, `${ik.rest_in_parent?.length} finite points for ${ik.chain.length} chain joints`);
       check(ik.space === null || isIndex(ik.space, nj), `${p}.space`, `joint ${ik.space} is not below ${nj} joints`);
@@ -352,9 +369,10 @@ export function compileProgram(ext, nodeCount) {
         pole = { inSpace: ik.pole.in_space };
       } else {
         const l = ik.pole?.locator;
-        check(l && isIndex(l.manipulator, nm) && ext.manipulators[l.manipulator].kind === 'locator', `${p}.pole.locator.manipulator`, `${l?.manipulator} is not a locator manipulator`);
+        check(l && isLocator(l.manipulator), `${p}.pole.locator.manipulator`, `${l?.manipulator} is not a locator manipulator`);
         check(l.parent === null || isIndex(l.parent, nj), `${p}.pole.locator.parent`, `joint ${l.parent} is not below ${nj} joints`);
-        pole = { locator: l.manipulator, parent: l.parent };
+        check(l.axes === undefined || l.axes === 'Joint' || l.axes === 'Model', `${p}.pole.locator.axes`, 'is not "Joint" or "Model"');
+        pole = { locator: l.manipulator, parent: l.parent, modelAxes: l.axes === 'Model' };
       }
       kind = { type: 'ik', chain: ik.chain, restInParent: ik.rest_in_parent, space: ik.space, modelAxes: ik.axes === 'Model', pole, softness: ik.softness };
     }
@@ -414,7 +432,7 @@ export function compileProgram(ext, nodeCount) {
   }
   const ik = manipulators
     .map((mp, slot) => ({ slot, ...mp.kind }))
-    .filter((k) => k.type === 'ik')
+    .filter((k) => k.type === 'ik' || k.type === 'curve')
     .sort((a, b) => a.chain[0] - b.chain[0]);
   const inIk = new Array(nj).fill(false);
   for (const h of ik) {
@@ -650,6 +668,179 @@ function fabrik(points, lengths, total, target) {
   }
 }
 
+/** A locator's frame: its parent's model map, or only the parent's position (model axes). */
+function locatorFrame(model, parent, modelAxes) {
+  if (parent === null) return IDENTITY_AFFINE;
+  const m = model[parent];
+  return modelAxes ? [1, 0, 0, 0, 1, 0, 0, 0, 1, m[9], m[10], m[11]] : m;
+}
+
+function affineInverse(m) {
+  const [a, b, c, d, e, f, g, h, i] = m;
+  const A = e * i - f * h, B = -(d * i - f * g), C = d * h - e * g;
+  const det = a * A + b * B + c * C;
+  const r = 1 / det;
+  const inv = [
+    A * r, (c * h - b * i) * r, (b * f - c * e) * r,
+    B * r, (a * i - c * g) * r, (c * d - a * f) * r,
+    C * r, (b * g - a * h) * r, (a * e - b * d) * r,
+    0, 0, 0,
+  ];
+  const t = linear(inv, [m[9], m[10], m[11]]);
+  inv[9] = -t[0];
+  inv[10] = -t[1];
+  inv[11] = -t[2];
+  return inv;
+}
+
+/** The shortest rotation taking unit `from` to unit `to` (glam's `from_rotation_arc`). */
+function rotationArc(from, to) {
+  const d = dot(from, to);
+  if (d > 1 - 2 * Number.EPSILON) return IDENTITY_QUAT;
+  if (d < -1 + 2 * Number.EPSILON) {
+    const a = anyOrthonormal(from);
+    return [a[0], a[1], a[2], 0];
+  }
+  const c = cross(from, to);
+  return qnormalize([c[0], c[1], c[2], 1 + d]);
+}
+
+// Curve manipulators (spline IK): the chain laid along a clamped uniform B-spline of degree
+// min(3, K − 1) through its control points (docs/curves.md).
+
+function curvePoint(points, u) {
+  const k = points.length;
+  const p = Math.min(3, k - 1);
+  const spans = k - p;
+  const knot = (i) => Math.min(1, Math.max(0, (i - p) / spans));
+  u = Math.min(1, Math.max(0, u));
+  const span = Math.min(Math.floor(u * spans), spans - 1) + p;
+  const d = [];
+  for (let j = 0; j <= p; j++) d.push(points[j + span - p]);
+  for (let r = 1; r <= p; r++) {
+    for (let j = p; j >= r; j--) {
+      const left = knot(j + span - p), right = knot(j + 1 + span - r);
+      const alpha = right > left ? (u - left) / (right - left) : 0;
+      d[j] = add(scale(d[j - 1], 1 - alpha), scale(d[j], alpha));
+    }
+  }
+  return d[p];
+}
+
+const SAMPLES_PER_SPAN = 64;
+
+/** Joint 0 at the curve's start, each next one bone length on at the first crossing, then
+ *  along the end tangent; returns [positions, how many on the curve]. */
+function placeOnCurve(points, tangent, lengths) {
+  const spans = points.length - Math.min(3, points.length - 1);
+  const step = 1 / (SAMPLES_PER_SPAN * spans);
+  const end = points[points.length - 1];
+  const positions = [curvePoint(points, 0)];
+  let u = 0, onCurve = 1, beyond = false;
+  for (let i = 1; i <= lengths.length; i++) {
+    const from = positions[i - 1], l = lengths[i - 1];
+    if (!beyond) {
+      let low = u, high = null;
+      while (low < 1) {
+        const next = Math.min(low + step, 1);
+        if (distance(curvePoint(points, next), from) >= l) {
+          high = next;
+          break;
+        }
+        low = next;
+      }
+      if (high !== null) {
+        for (let it = 0; it < 64; it++) {
+          const mid = 0.5 * (low + high);
+          if (mid <= low || mid >= high) break;
+          if (distance(curvePoint(points, mid), from) >= l) high = mid;
+          else low = mid;
+        }
+        const a = curvePoint(points, low), b = curvePoint(points, high);
+        const pickLow = Math.abs(distance(a, from) - l) < Math.abs(distance(b, from) - l);
+        u = pickLow ? low : high;
+        positions.push(pickLow ? a : b);
+        onCurve++;
+        continue;
+      }
+      beyond = true;
+    }
+    const offset = sub(end, from);
+    const b = dot(tangent, offset);
+    const c = lengthSq(offset) - l * l;
+    const t = Math.max(0, -b + Math.sqrt(Math.max(0, b * b - c)));
+    positions.push(add(end, scale(tangent, t)));
+  }
+  return [positions, onCurve];
+}
+
+function solveCurve(program, state, chain, points, roll, stretch) {
+  const n = chain.length;
+  const parentJoint = program.joints[chain[0]].parent;
+  const parent = parentJoint === null ? IDENTITY_AFFINE : state.model[parentJoint];
+  const bones = [];
+  for (let i = 0; i + 1 < n; i++) bones.push(length(state.locals[chain[i + 1]].t));
+  const chainLength = bones.reduce((a, b) => a + b, 0);
+  const finite = points.every((p) => p.every(Number.isFinite)) && roll.every(Number.isFinite);
+  let tangent = null;
+  if (finite && points.length >= 2 && points.length <= 64 && chainLength > 0 && Number.isFinite(chainLength)) {
+    const last = points[points.length - 1];
+    for (let k = points.length - 2; k >= 0 && !tangent; k--) tangent = tryNormalize(sub(last, points[k]));
+  }
+  if (!tangent) {
+    // Fallback: the chain keeps its current pose.
+    for (const j of chain) program.compose(state, j);
+    return;
+  }
+  let factor = 1;
+  if (stretch) {
+    const samples = SAMPLES_PER_SPAN * (points.length - Math.min(3, points.length - 1)) * 4;
+    let arc = 0, previous = curvePoint(points, 0);
+    for (let s = 1; s <= samples; s++) {
+      const next = curvePoint(points, s / samples);
+      arc += distance(previous, next);
+      previous = next;
+    }
+    let low = 0, high = (1.000001 * arc) / chainLength;
+    for (let it = 0; it < 60; it++) {
+      const mid = 0.5 * (low + high);
+      if (placeOnCurve(points, tangent, bones.map((l) => mid * l))[1] === n) low = mid;
+      else high = mid;
+    }
+    factor = low > 0 ? low : 1;
+  }
+  const [positions] = placeOnCurve(points, tangent, bones.map((l) => factor * l));
+  const parentRotation = parentJoint === null ? IDENTITY_QUAT : rotationOf(parent);
+  const locals = state.locals;
+  const first = locals[chain[0]];
+  first.t = transformPoint(affineInverse(parent), positions[0]);
+  let frame = parent;
+  for (let i = 0; i + 1 < n; i++) {
+    const local = locals[chain[i]], child = locals[chain[i + 1]];
+    child.t = scale(child.t, factor);
+    const from = tryNormalize(qrotate(local.q, [local.s[0] * child.t[0], local.s[1] * child.t[1], local.s[2] * child.t[2]]));
+    const to = tryNormalize(transposeLinear(frame, sub(positions[i + 1], transformPoint(frame, local.t))));
+    if (from && to) local.q = qnormalize(qmul(rotationArc(from, to), local.q));
+    frame = affineMul(frame, affineTRS(local.t, local.q, local.s), new Array(12));
+  }
+  let total = 0;
+  for (let i = 0; i + 1 < n; i++) total += distance(positions[i], positions[i + 1]);
+  let untwisted = parentRotation, twisted = parentRotation, arc = 0;
+  for (let i = 0; i < n; i++) {
+    const local = locals[chain[i]];
+    const modelRotation = qmul(untwisted, local.q);
+    const bone = i + 1 < n ? sub(positions[i + 1], positions[i]) : sub(positions[i], positions[i - 1]);
+    const r = roll[0] + (roll[1] - roll[0]) * (total > 0 ? arc / total : 0);
+    const axis = tryNormalize(bone);
+    const turned = axis ? qmul([axis[0] * Math.sin(0.5 * r), axis[1] * Math.sin(0.5 * r), axis[2] * Math.sin(0.5 * r), Math.cos(0.5 * r)], modelRotation) : modelRotation;
+    local.q = qnormalize(qmul(qconj(twisted), turned));
+    untwisted = modelRotation;
+    twisted = turned;
+    if (i + 1 < n) arc += length(bone);
+  }
+  for (const j of chain) program.compose(state, j);
+}
+
 /** The player's working state and results, allocated once. */
 class State {
   constructor(program) {
@@ -739,15 +930,18 @@ export class EskProgram {
     for (const h of this.ik) {
       const value = state.values[h.slot];
       const model = state.model;
+      if (h.type === 'curve') {
+        const points = h.points.map((p) => transformPoint(locatorFrame(model, p.parent, p.modelAxes), state.values[p.manipulator].t));
+        solveCurve(this, state, h.chain, points, [value.t[0], value.t[1]], h.stretch);
+        for (const j of h.followers) this.compose(state, j);
+        continue;
+      }
       const spaceRotation = h.space !== null && !h.modelAxes ? rotationOf(model[h.space]) : IDENTITY_QUAT;
       const spaceTranslation = h.space !== null ? translationOf(model[h.space]) : [0, 0, 0];
       const space = affineTRS(spaceTranslation, spaceRotation, [1, 1, 1]);
       let pole = null;
       if (h.pole?.inSpace) pole = transformPoint(space, h.pole.inSpace);
-      else if (h.pole) {
-        const frame = h.pole.parent === null ? IDENTITY_AFFINE : model[h.pole.parent];
-        pole = transformPoint(frame, state.values[h.pole.locator].t);
-      }
+      else if (h.pole) pole = transformPoint(locatorFrame(model, h.pole.parent, h.pole.modelAxes), state.values[h.pole.locator].t);
       const target = transformPoint(space, value.t);
       const endRotation = qmul(spaceRotation, value.q);
       const parentJoint = this.joints[h.chain[0]].parent;

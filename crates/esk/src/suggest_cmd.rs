@@ -90,6 +90,9 @@ pub fn to_json(skeleton: &esk_rig::Skeleton, suggestion: &Suggestion) -> serde_j
                             "pole": p.pole.map(|k| suggestion.manipulators[k].manipulator.name.clone()) }
                 }),
                 ManipulatorKind::Locator { parent, .. } => json!({ "locator": parent.map(name) }),
+                ManipulatorKind::Curve(c) => json!({
+                    "curve": { "start": name(c.start), "end": name(c.end), "points": c.points.as_slice().len() }
+                }),
             };
             json!({ "name": m.name, "kind": kind, "channels": mask_name(m.mask), "reason": p.reason })
         })

@@ -29,6 +29,7 @@ pub mod reduce;
 pub mod rotation;
 pub mod session;
 mod setup;
+pub mod spline;
 pub mod suggest;
 
 pub use camera::Camera;
@@ -38,8 +39,8 @@ pub use evaluator::{
 };
 pub use history::{Command, CommandError, History};
 pub use manipulator::{
-    ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
-    SpaceAxes,
+    CURVE_ROLL_MASK, ChannelMask, CurveHandle, CurvePoints, IkHandle, MAX_CURVE_POINTS,
+    Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole, SpaceAxes, locator_frame,
 };
 pub use performance::{Layer, LayerId, LayerMode, LayerSource, Performance, Playback, Timeline};
 pub use project::{CharacterSource, Project, SOLVER_VERSION};

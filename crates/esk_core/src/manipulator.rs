@@ -1,5 +1,5 @@
-//! Manipulators: the handles that articulate a character (joints, IK handles, locators), their
-//! channel masks and their values.
+//! Manipulators: the handles that articulate a character (joints, IK handles, locators, curves),
+//! their channel masks and their values.
 
 use esk_rig::{EulerOrder, JointId, Skeleton, Transform, rigid};
 use glam::DAffine3;
@@ -87,13 +87,104 @@ impl IkHandle {
 
     /// The space frame given the space joint's `model_from_joint` (`None`: model space).
     pub fn frame_of(&self, model_from_space_joint: Option<&DAffine3>) -> DAffine3 {
-        match (model_from_space_joint, self.axes) {
-            (None, _) => DAffine3::IDENTITY,
-            (Some(joint), SpaceAxes::Joint) => rigid(joint),
-            (Some(joint), SpaceAxes::Model) => DAffine3::from_translation(joint.translation),
-        }
+        space_frame(model_from_space_joint, self.axes)
     }
 }
+
+/// `model_from_space` of a joint's frame along `axes`: its rigid frame, or only its position
+/// with the model's axes (`None`: model space).
+pub fn space_frame(model_from_space_joint: Option<&DAffine3>, axes: SpaceAxes) -> DAffine3 {
+    match (model_from_space_joint, axes) {
+        (None, _) => DAffine3::IDENTITY,
+        (Some(joint), SpaceAxes::Joint) => rigid(joint),
+        (Some(joint), SpaceAxes::Model) => DAffine3::from_translation(joint.translation),
+    }
+}
+
+/// `model_from_locator_frame`: a locator's value frame from its parent joint's
+/// `model_from_joint` — the whole joint frame (scale too, as a pole has always used it), or
+/// only its position along model axes (`None`: model space).
+pub fn locator_frame(model_from_parent: Option<&DAffine3>, axes: SpaceAxes) -> DAffine3 {
+    match (model_from_parent, axes) {
+        (None, _) => DAffine3::IDENTITY,
+        (Some(parent), SpaceAxes::Joint) => *parent,
+        (Some(parent), SpaceAxes::Model) => DAffine3::from_translation(parent.translation),
+    }
+}
+
+/// Most control points a curve manipulator takes.
+pub const MAX_CURVE_POINTS: usize = 8;
+
+/// A curve's control points: 2 to [`MAX_CURVE_POINTS`] locators, in curve order (a list in
+/// files).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct CurvePoints {
+    ids: [ManipulatorId; MAX_CURVE_POINTS],
+    len: u8,
+}
+
+impl CurvePoints {
+    /// The points `ids`, or `None` unless there are 2 to [`MAX_CURVE_POINTS`] of them.
+    pub fn new(ids: &[ManipulatorId]) -> Option<Self> {
+        if !(2..=MAX_CURVE_POINTS).contains(&ids.len()) {
+            return None;
+        }
+        let mut points = Self { ids: [ManipulatorId(0); MAX_CURVE_POINTS], len: ids.len() as u8 };
+        points.ids[..ids.len()].copy_from_slice(ids);
+        Some(points)
+    }
+
+    /// The locators, in curve order.
+    pub fn as_slice(&self) -> &[ManipulatorId] {
+        &self.ids[..usize::from(self.len)]
+    }
+}
+
+impl std::fmt::Debug for CurvePoints {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.as_slice()).finish()
+    }
+}
+
+impl Serialize for CurvePoints {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.as_slice().serialize(serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for CurvePoints {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let ids = Vec::<ManipulatorId>::deserialize(deserializer)?;
+        Self::new(&ids).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "a curve takes 2 to {MAX_CURVE_POINTS} control points, not {}",
+                ids.len()
+            ))
+        })
+    }
+}
+
+/// A curve manipulator (spline IK, the paper's "constrained NURBS curve clustered with several
+/// parts"): the chain from `start` to `end` laid along a clamped B-spline whose control points
+/// are locators, each a 3-channel translation the sets blend like any other
+/// ([`esk_rig::solve_curve`], `docs/curves.md`). The curve's own value holds its two roll
+/// channels: translation x is the twist at the chain's start and translation y at its end,
+/// radians (scalars, blended linearly).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CurveHandle {
+    /// First joint of the chain (it moves to the curve's start).
+    pub start: JointId,
+    /// Last joint of the chain.
+    pub end: JointId,
+    /// The control points.
+    pub points: CurvePoints,
+    /// Scale the bones so the chain spans the curve (else bone lengths are kept).
+    #[serde(default)]
+    pub stretch: bool,
+}
+
+/// The channels of a curve manipulator's value that hold its rolls (translation x and y).
+pub const CURVE_ROLL_MASK: ChannelMask = ChannelMask(0b000_011);
 
 /// What a manipulator moves.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -107,13 +198,20 @@ pub enum ManipulatorKind {
     },
     /// An IK handle: translation = end target, rotation = end orientation, in the space joint.
     Ik(IkHandle),
-    /// A free transform in a joint's frame (or model space): a pole target or a helper.
+    /// A free transform in a joint's frame (or model space): a pole target, a curve's control
+    /// point or a helper.
     Locator {
         /// The joint whose frame it lives in (`None`: model space).
         parent: Option<JointId>,
         /// Its transform at rest, in that frame.
         rest: Transform,
+        /// Whether that frame turns with the joint (a curve's control point may follow only its
+        /// position, planted). Files written before this field read as [`SpaceAxes::Joint`].
+        #[serde(default)]
+        axes: SpaceAxes,
     },
+    /// A curve manipulator: translation x, y = the rolls at the chain's start and end.
+    Curve(CurveHandle),
 }
 
 /// A named handle with the channels sets may drive.
@@ -161,6 +259,7 @@ impl Manipulator {
             ManipulatorKind::Joint { joint, .. } => skeleton.parent(joint),
             ManipulatorKind::Ik(ik) => ik.space,
             ManipulatorKind::Locator { parent, .. } => parent,
+            ManipulatorKind::Curve(_) => None,
         }
     }
 
@@ -169,6 +268,9 @@ impl Manipulator {
         match self.kind {
             ManipulatorKind::Joint { joint, .. } => vec![joint],
             ManipulatorKind::Ik(ik) => skeleton.chain(ik.start, ik.end).unwrap_or_default(),
+            ManipulatorKind::Curve(curve) => {
+                skeleton.chain(curve.start, curve.end).unwrap_or_default()
+            }
             ManipulatorKind::Locator { .. } => Vec::new(),
         }
     }
@@ -188,6 +290,9 @@ impl Manipulator {
             }
             ManipulatorKind::Locator { rest, .. } => {
                 ManipulatorValue { translation: rest.translation, rotation: rest.rotation }
+            }
+            ManipulatorKind::Curve(_) => {
+                ManipulatorValue { translation: glam::DVec3::ZERO, rotation: glam::DQuat::IDENTITY }
             }
         }
     }

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::character::Character;
 use crate::manipulator::{
-    ChannelMask, IkHandle, Manipulator, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
-    SpaceAxes,
+    ChannelMask, CurvePoints, IkHandle, Manipulator, ManipulatorId, ManipulatorKind,
+    ManipulatorValue, Pole, SpaceAxes,
 };
 use crate::rotation::RotationMode;
 
@@ -442,6 +442,9 @@ impl Setup {
         {
             return Err(SetupError::NotALocator(self.manipulator(pole)?.name.clone()));
         }
+        if let ManipulatorKind::Curve(curve) = manipulator.kind {
+            self.check_curve_points(&manipulator.name, &curve.points, None)?;
+        }
         for joint in manipulator.driven_joints(skeleton) {
             if let Some(other) =
                 self.manipulators.values().find(|m| m.driven_joints(skeleton).contains(&joint))
@@ -458,11 +461,14 @@ impl Setup {
         Ok(id)
     }
 
-    /// Removes a manipulator that no set uses and no IK handle has as its pole.
+    /// Removes a manipulator that no set uses, no IK handle has as its pole and no curve as a
+    /// control point.
     pub fn manipulator_remove(&mut self, id: ManipulatorId) -> Result<Manipulator, SetupError> {
         let manipulator = self.manipulator(id)?;
-        let pole_of = self.manipulators.values().find(|m| {
-            matches!(m.kind, ManipulatorKind::Ik(IkHandle { pole: Pole::Locator(p), .. }) if p == id)
+        let pole_of = self.manipulators.values().find(|m| match m.kind {
+            ManipulatorKind::Ik(IkHandle { pole: Pole::Locator(p), .. }) => p == id,
+            ManipulatorKind::Curve(curve) => curve.points.as_slice().contains(&id),
+            _ => false,
         });
         if let Some(handle) = pole_of {
             return Err(SetupError::ManipulatorInUse(
@@ -1045,6 +1051,10 @@ impl Setup {
                     None => return Err((at(), SetupError::UnknownManipulator(pole))),
                 }
             }
+            if let ManipulatorKind::Curve(curve) = m.kind {
+                self.check_curve_points(&m.name, &curve.points, Some(*id))
+                    .map_err(|e| (at(), e))?;
+            }
             for joint in m.driven_joints(skeleton) {
                 if let Some(by) = driven.insert(joint, &m.name) {
                     let joint = skeleton.name(joint).to_owned();
@@ -1163,6 +1173,53 @@ fn check_joints(skeleton: &Skeleton, manipulator: &Manipulator) -> Result<(), Se
             Ok(())
         }
         ManipulatorKind::Locator { parent, .. } => parent.map_or(Ok(()), exists),
+        ManipulatorKind::Curve(curve) => {
+            exists(curve.start)?;
+            exists(curve.end)?;
+            if curve.start == curve.end || skeleton.chain(curve.start, curve.end).is_none() {
+                return Err(SetupError::BadChain {
+                    start: skeleton.name(curve.start).to_owned(),
+                    end: skeleton.name(curve.end).to_owned(),
+                });
+            }
+            Ok(())
+        }
+    }
+}
+
+impl Setup {
+    /// A curve's control points are distinct locators no other curve uses (`curve`: its own id
+    /// when it is already in the setup).
+    fn check_curve_points(
+        &self,
+        name: &str,
+        points: &CurvePoints,
+        curve: Option<ManipulatorId>,
+    ) -> Result<(), SetupError> {
+        let ids = points.as_slice();
+        for (k, id) in ids.iter().enumerate() {
+            let point = self.manipulator(*id)?;
+            if !matches!(point.kind, ManipulatorKind::Locator { .. }) {
+                return Err(SetupError::NotALocator(point.name.clone()));
+            }
+            if ids[..k].contains(id) {
+                return Err(SetupError::ManipulatorInUse(point.name.clone(), name.to_owned()));
+            }
+            let other = self.manipulators.iter().find(|(other, m)| {
+                Some(**other) != curve
+                    && matches!(m.kind, ManipulatorKind::Curve(c) if c.points.as_slice().contains(id))
+            });
+            if let Some((_, other)) = other {
+                return Err(SetupError::ManipulatorInUse(point.name.clone(), other.name.clone()));
+            }
+        }
+        Ok(())
+    }
+
+    /// The id the next added manipulator gets (a batch adding a curve and its points names
+    /// them before they exist).
+    pub fn next_manipulator_id(&self) -> ManipulatorId {
+        ManipulatorId(self.next_manipulator)
     }
 }
 

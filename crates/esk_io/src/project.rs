@@ -26,7 +26,7 @@ pub const PROJECT_FORMAT: &str = "esk-project";
 /// - 2: layers as a list of `{"id", "layer"}` in stacking order, so layers can be reordered.
 /// - 3: a binding table (`"bindings"`): input sources driving controllers, and what each
 ///   controller does on release.
-pub const PROJECT_VERSION: u32 = 4;
+pub const PROJECT_VERSION: u32 = 5;
 /// How often a take in progress reaches the disk at the latest, in seconds of event time.
 pub const JOURNAL_FLUSH_INTERVAL_S: f64 = 0.5;
 
@@ -246,6 +246,7 @@ pub fn migrate(
             1 => v1_to_v2(value)?,
             2 => v2_to_v3(value)?,
             3 => v3_to_v4(value)?,
+            4 => v4_to_v5(value)?,
             v => return Err(MigrationError::NoStep(v)),
         };
         version += 1;
@@ -318,6 +319,25 @@ fn v3_to_v4(mut value: serde_json::Value) -> Result<serde_json::Value, Migration
         serde_json::to_value(esk_core::contacts::Contacts::default()).expect("contacts serialise");
     performance.insert("contacts".to_owned(), contacts);
     value["version"] = serde_json::json!(4);
+    Ok(value)
+}
+
+/// v4 → v5 (curve manipulators): every locator says its axes, `Joint`, the frame it was made
+/// with. Curves are new; nothing older has one.
+fn v4_to_v5(mut value: serde_json::Value) -> Result<serde_json::Value, MigrationError> {
+    let field = |field, problem| MigrationError::Field { version: 4, field, problem };
+    let manipulators = value
+        .pointer_mut("/setup/manipulators")
+        .and_then(serde_json::Value::as_object_mut)
+        .ok_or(field("setup.manipulators", "is missing or not an object"))?;
+    for manipulator in manipulators.values_mut() {
+        if let Some(locator) =
+            manipulator.pointer_mut("/kind/Locator").and_then(serde_json::Value::as_object_mut)
+        {
+            locator.insert("axes".to_owned(), serde_json::json!("Joint"));
+        }
+    }
+    value["version"] = serde_json::json!(5);
     Ok(value)
 }
 

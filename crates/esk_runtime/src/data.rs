@@ -13,8 +13,9 @@ use serde::{Deserialize, Serialize};
 /// The extension's name in `extensionsUsed` and the root `extensions` object.
 pub const EXTENSION_NAME: &str = "ESK_spatial_keyframes";
 
-/// The version written; a reader takes any minor version of its major.
-pub const VERSION: &str = "1.0";
+/// The version written; a reader takes any minor version of its major. 1.1 added curve
+/// manipulators and locator axes.
+pub const VERSION: &str = "1.1";
 
 /// The major version this reader takes.
 pub const MAJOR_VERSION: u32 = 1;
@@ -101,8 +102,36 @@ pub enum ManipulatorKindData {
     },
     /// An IK handle: its value is the end joint's target in the space frame.
     Ik(IkData),
-    /// A point (an IK handle's pole), posing no joint itself.
+    /// A point (an IK handle's pole, a curve's control point), posing no joint itself.
     Locator,
+    /// A curve manipulator (spline IK, 1.1): its value's translation x and y are the rolls at
+    /// the chain's start and end, radians.
+    Curve(CurveData),
+}
+
+/// A curve manipulator: the chain laid along a clamped B-spline through its control points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurveData {
+    /// The chain's joints from its first down to its end, each the parent of the next.
+    pub chain: Vec<usize>,
+    /// The control points in curve order (2 to 64), each a locator's translation in its frame.
+    pub points: Vec<CurvePointData>,
+    /// Scale the bones so the chain spans the curve.
+    pub stretch: bool,
+}
+
+/// One control point of a curve: a locator manipulator and the frame its translation is in.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurvePointData {
+    /// The locator's manipulator index.
+    pub manipulator: usize,
+    /// Its parent joint (`null`: model space).
+    pub parent: Option<usize>,
+    /// Whether its frame turns with the parent joint (`Joint`: the joint's rigid frame) or
+    /// keeps the model's axes at the joint's position (`Model`).
+    pub axes: SpaceAxes,
 }
 
 /// An IK handle.
@@ -139,6 +168,10 @@ pub enum PoleData {
         manipulator: usize,
         /// Its parent joint.
         parent: Option<usize>,
+        /// `Joint`: the parent's whole frame; `Model`: only its position (1.1; absent reads as
+        /// `Joint`).
+        #[serde(default)]
+        axes: SpaceAxes,
     },
 }
 

@@ -5,12 +5,12 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use esk_rig::{
-    FabrikOptions, IkGoal, IkReport, Transform, local_to_model_range, quat_exp, rotation_of,
-    solve_chain, solve_two_bone,
+    CurveGoal, FabrikOptions, IkGoal, IkReport, Transform, local_to_model_range, quat_exp,
+    rotation_of, solve_chain, solve_curve, solve_two_bone,
 };
 use glam::{DAffine3, DQuat, DVec3};
 
-use crate::data::{Channel, ManipulatorValue, OutputsData, RotationOutput};
+use crate::data::{Channel, ManipulatorValue, OutputsData, RotationOutput, SpaceAxes};
 use crate::program::{CompiledPole, Program, RotationSource};
 
 /// The working state and result of an evaluation; allocated once, reused every frame. It
@@ -29,8 +29,10 @@ pub struct Buffers {
     /// One report per IK handle, in [`Program::ik_handles`] order.
     pub ik: Vec<IkReport>,
     pub(crate) channels: Vec<f64>,
-    /// Working space of the long-chain solves, one point per chain joint.
+    /// Working space of the long-chain and curve solves, one point per chain joint.
     pub(crate) ik_points: Vec<DVec3>,
+    /// Curves' control points in model space.
+    pub(crate) curve_points: Vec<DVec3>,
     pub(crate) rotations: Vec<DQuat>,
 }
 
@@ -45,6 +47,7 @@ impl Program {
             ik: vec![IkReport { reached: true, error: 0.0, iterations: 0 }; self.ik.len()],
             channels: vec![0.0; self.max_channels],
             ik_points: vec![DVec3::ZERO; self.ik_points_len],
+            curve_points: vec![DVec3::ZERO; self.curve_points_len],
             rotations: vec![DQuat::IDENTITY; self.shared_rotation_joints.len()],
         }
     }
@@ -161,12 +164,45 @@ impl Program {
             );
             let pole = match ik.pole {
                 CompiledPole::InSpace(p) => Some(space.transform_point3(p)),
-                CompiledPole::Locator { slot, parent } => {
-                    let frame = parent.map_or(DAffine3::IDENTITY, |p| model[p.index()]);
+                CompiledPole::Locator { slot, parent, axes } => {
+                    let frame = locator_frame(parent.map(|p| &model[p.index()]), axes);
                     Some(frame.transform_point3(buffers.values[slot].translation))
                 }
                 CompiledPole::None => None,
             };
+            if let Some(curve) = &ik.curve {
+                for (point, (slot, parent, axes)) in
+                    buffers.curve_points[curve.buffer.clone()].iter_mut().zip(&curve.points)
+                {
+                    let frame = locator_frame(parent.map(|p| &model[p.index()]), *axes);
+                    *point = frame.transform_point3(buffers.values[*slot].translation);
+                }
+                let goal = CurveGoal {
+                    points: &buffers.curve_points[curve.buffer.clone()],
+                    roll: [value.translation.x, value.translation.y],
+                    stretch: curve.stretch,
+                    parent_rotation: Some(rotation(ik.parent_rotation)),
+                };
+                let report = solve_curve(
+                    skeleton,
+                    &ik.chain,
+                    &goal,
+                    &mut buffers.ik_points[ik.points.clone()],
+                    &mut buffers.locals,
+                    &mut buffers.model_from_joint,
+                );
+                buffers.ik[i] =
+                    IkReport { reached: !report.fallback, error: 0.0, iterations: report.on_curve };
+                for range in &ik.followers {
+                    local_to_model_range(
+                        skeleton,
+                        &buffers.locals,
+                        range.clone(),
+                        &mut buffers.model_from_joint,
+                    );
+                }
+                continue;
+            }
             let target = space.transform_point3(value.translation);
             let target = match pin(ik.slot) {
                 Some((world, weight)) => target.lerp(world, weight),
@@ -218,6 +254,17 @@ impl Program {
                 );
             }
         }
+    }
+}
+
+/// `model_from_locator_frame`: the parent's whole frame, or only its position along model
+/// axes (`None`: model space).
+#[inline]
+pub(crate) fn locator_frame(model_from_parent: Option<&DAffine3>, axes: SpaceAxes) -> DAffine3 {
+    match (model_from_parent, axes) {
+        (None, _) => DAffine3::IDENTITY,
+        (Some(parent), SpaceAxes::Joint) => *parent,
+        (Some(parent), SpaceAxes::Model) => DAffine3::from_translation(parent.translation),
     }
 }
 

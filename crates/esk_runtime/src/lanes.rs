@@ -16,7 +16,7 @@ use glam::{DAffine3, DVec3};
 #[cfg(not(feature = "std"))]
 use num_traits::Float;
 
-use crate::data::{Channel, ManipulatorValue, OutputsData, RotationOutput};
+use crate::data::{Channel, ManipulatorValue, OutputsData, RotationOutput, SpaceAxes};
 use crate::eval::{Buffers, read_rotation_with};
 use crate::program::{CompiledPole, Program, RotationSource};
 
@@ -289,6 +289,7 @@ impl Program {
         for (rotation, joint) in buffers.rotations.iter_mut().zip(&self.shared_rotation_joints) {
             *rotation = rotation_lanes(&buffers.model_from_joint[joint.index()]);
         }
+        // A rig with a curve runs lane by lane through the scalar path (`lanes_rig`), never here.
         for (i, ik) in self.ik.iter().enumerate() {
             let value = buffers.values[ik.slot];
             let model = &buffers.model_from_joint;
@@ -304,8 +305,15 @@ impl Program {
             );
             let pole = match ik.pole {
                 CompiledPole::InSpace(p) => Some(space.transform_point3(LVec3::splat(p))),
-                CompiledPole::Locator { slot, parent } => {
-                    let frame = parent.map_or(LAffine::IDENTITY, |p| model[p.index()]);
+                CompiledPole::Locator { slot, parent, axes } => {
+                    let frame = match (parent, axes) {
+                        (None, _) => LAffine::IDENTITY,
+                        (Some(p), SpaceAxes::Joint) => model[p.index()],
+                        (Some(p), SpaceAxes::Model) => LAffine {
+                            translation: model[p.index()].translation,
+                            ..LAffine::IDENTITY
+                        },
+                    };
                     Some(frame.transform_point3(buffers.values[slot].translation))
                 }
                 CompiledPole::None => None,

@@ -32,9 +32,10 @@ mod load;
 mod program;
 
 pub use data::{
-    BankData, Channel, ControllerOutput, EXTENSION_NAME, IkData, JointData, MAJOR_VERSION,
-    ManipulatorData, ManipulatorKindData, ManipulatorOutput, ManipulatorValue, OutputsData,
-    PoleData, ProgramData, RotationOutput, SetData, SpaceAxes, VERSION,
+    BankData, Channel, ControllerOutput, CurveData, CurvePointData, EXTENSION_NAME, IkData,
+    JointData, MAJOR_VERSION, ManipulatorData, ManipulatorKindData, ManipulatorOutput,
+    ManipulatorValue, OutputsData, PoleData, ProgramData, RotationOutput, SetData, SpaceAxes,
+    VERSION,
 };
 pub use esk_rbf::RbfData;
 pub use eval::Buffers;

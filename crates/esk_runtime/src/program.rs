@@ -42,8 +42,18 @@ fn bad<T>(path: impl Into<String>, problem: impl Into<String>) -> Result<T, Form
 #[derive(Debug, Clone)]
 pub(crate) enum CompiledPole {
     InSpace(DVec3),
-    Locator { slot: usize, parent: Option<JointId> },
+    Locator { slot: usize, parent: Option<JointId>, axes: SpaceAxes },
     None,
+}
+
+/// A curve manipulator's solve: its control points' locators and frames.
+#[derive(Debug, Clone)]
+pub(crate) struct CompiledCurve {
+    /// Per control point: the locator's slot, its parent joint and axes.
+    pub(crate) points: Vec<(usize, Option<JointId>, SpaceAxes)>,
+    pub(crate) stretch: bool,
+    /// This curve's slice of the buffers' `curve_points` (model-space control points).
+    pub(crate) buffer: Range<usize>,
 }
 
 /// Where an IK solve gets a joint's model rotation.
@@ -74,6 +84,9 @@ pub(crate) struct CompiledIk {
     /// Joints below the chain's first joint that are not in the chain, as ranges: composed
     /// after the solve.
     pub(crate) followers: Vec<Range<usize>>,
+    /// A curve manipulator's chain is laid along its curve instead (the IK fields above then
+    /// hold no pole, no softness and the model frame).
+    pub(crate) curve: Option<CompiledCurve>,
 }
 
 #[derive(Debug, Clone)]
@@ -111,6 +124,7 @@ pub struct Program {
     pub(crate) shared_rotation_joints: Vec<JointId>,
     pub(crate) max_channels: usize,
     pub(crate) ik_points_len: usize,
+    pub(crate) curve_points_len: usize,
     /// Whether the lanes evaluator can run its lanes together (else lane by lane).
     pub(crate) lanes_rig: bool,
 }
@@ -133,6 +147,7 @@ impl Program {
         let mut joint_manipulators = Vec::new();
         let mut ik = Vec::new();
         let mut ik_points_len = 0;
+        let mut curve_points_len = 0;
         for (slot, m) in data.manipulators.iter().enumerate() {
             let path = format!("manipulators[{slot}]");
             if names.contains(&m.name.as_str()) {
@@ -153,6 +168,18 @@ impl Program {
                         ..compiled
                     });
                     ik_points_len += chain_len;
+                }
+                ManipulatorKindData::Curve(curve) => {
+                    let path = format!("{path}.kind.curve");
+                    let mut compiled = compile_curve(&path, slot, curve, data)?;
+                    let chain_len = compiled.chain.len();
+                    compiled.points = ik_points_len..ik_points_len + chain_len;
+                    ik_points_len += chain_len;
+                    if let Some(c) = &mut compiled.curve {
+                        c.buffer = curve_points_len..curve_points_len + c.points.len();
+                        curve_points_len += c.points.len();
+                    }
+                    ik.push(compiled);
                 }
             }
         }
@@ -204,6 +231,7 @@ impl Program {
             shared_rotation_joints: Vec::new(),
             max_channels,
             ik_points_len,
+            curve_points_len,
             lanes_rig: true,
             skeleton,
         };
@@ -277,8 +305,11 @@ impl Program {
     /// solved pose) and derives what each composes and shares.
     fn schedule_rig(&mut self) {
         let skeleton = &self.skeleton;
-        self.lanes_rig =
-            self.ik.iter().all(|ik| ik.chain.len() <= esk_rig::lanes::MAX_CHAIN_BONES + 1);
+        // Curves and the longest chains go lane by lane through the scalar path.
+        self.lanes_rig = self
+            .ik
+            .iter()
+            .all(|ik| ik.curve.is_none() && ik.chain.len() <= esk_rig::lanes::MAX_CHAIN_BONES + 1);
         self.ik.sort_by_key(|ik| ik.chain[0]);
         // Forward kinematics before IK covers only joints outside every IK subtree; the
         // solvers recompose their subtrees.
@@ -464,18 +495,7 @@ fn compile_ik(
             bad(format!("{path}.{field}"), format!("joint {j} is not below {joints} joints"))
         }
     };
-    if handle.chain.len() < 2 {
-        return bad(format!("{path}.chain"), "fewer than two joints");
-    }
-    let mut chain = Vec::with_capacity(handle.chain.len());
-    for (k, &j) in handle.chain.iter().enumerate() {
-        let id = in_range(&format!("chain[{k}]"), j)?;
-        if k > 0 && data.joints[j].parent != Some(handle.chain[k - 1]) {
-            let problem = format!("joint {j}'s parent is not {}", handle.chain[k - 1]);
-            return bad(format!("{path}.chain[{k}]"), problem);
-        }
-        chain.push(id);
-    }
+    let chain = check_chain(path, &handle.chain, data)?;
     if handle.rest_in_parent.len() != chain.len()
         || handle.rest_in_parent.iter().any(|p| !p.is_finite())
     {
@@ -494,7 +514,7 @@ fn compile_ik(
         PoleData::None => CompiledPole::None,
         PoleData::InSpace(p) if p.is_finite() => CompiledPole::InSpace(p),
         PoleData::InSpace(_) => return bad(format!("{path}.pole.in_space"), "is not finite"),
-        PoleData::Locator { manipulator, parent } => {
+        PoleData::Locator { manipulator, parent, axes } => {
             let is_locator = data
                 .manipulators
                 .get(manipulator)
@@ -504,7 +524,7 @@ fn compile_ik(
                 return bad(format!("{path}.pole.locator.manipulator"), problem);
             }
             let parent = parent.map(|p| in_range("pole.locator.parent", p)).transpose()?;
-            CompiledPole::Locator { slot: manipulator, parent }
+            CompiledPole::Locator { slot: manipulator, parent, axes }
         }
     };
     // Marked for `schedule_rig`: Fresh(space) to be resolved, Identity for model axes.
@@ -523,6 +543,83 @@ fn compile_ik(
         softness: handle.softness,
         points: 0..0,
         followers: Vec::new(),
+        curve: None,
+    })
+}
+
+/// A chain's joints, each the parent of the next, checked at `path.chain`.
+fn check_chain(
+    path: &str,
+    chain: &[usize],
+    data: &ProgramData,
+) -> Result<Vec<JointId>, FormatError> {
+    let joints = data.joints.len();
+    if chain.len() < 2 {
+        return bad(format!("{path}.chain"), "fewer than two joints");
+    }
+    let mut ids = Vec::with_capacity(chain.len());
+    for (k, &j) in chain.iter().enumerate() {
+        if j >= joints {
+            return bad(
+                format!("{path}.chain[{k}]"),
+                format!("joint {j} is not below {joints} joints"),
+            );
+        }
+        if k > 0 && data.joints[j].parent != Some(chain[k - 1]) {
+            let problem = format!("joint {j}'s parent is not {}", chain[k - 1]);
+            return bad(format!("{path}.chain[{k}]"), problem);
+        }
+        ids.push(JointId(j as u32));
+    }
+    Ok(ids)
+}
+
+fn compile_curve(
+    path: &str,
+    slot: usize,
+    curve: &crate::data::CurveData,
+    data: &ProgramData,
+) -> Result<CompiledIk, FormatError> {
+    let chain = check_chain(path, &curve.chain, data)?;
+    if !(2..=esk_rig::MAX_CURVE_POINTS).contains(&curve.points.len()) {
+        let problem = format!(
+            "{} control points: a curve takes 2 to {}",
+            curve.points.len(),
+            esk_rig::MAX_CURVE_POINTS
+        );
+        return bad(format!("{path}.points"), problem);
+    }
+    let mut points = Vec::with_capacity(curve.points.len());
+    for (k, point) in curve.points.iter().enumerate() {
+        let is_locator = data
+            .manipulators
+            .get(point.manipulator)
+            .is_some_and(|m| m.kind == ManipulatorKindData::Locator);
+        if !is_locator {
+            let problem = format!("{} is not a locator manipulator", point.manipulator);
+            return bad(format!("{path}.points[{k}].manipulator"), problem);
+        }
+        let parent = match point.parent {
+            Some(p) if p >= data.joints.len() => {
+                let problem = format!("joint {p} is not below {} joints", data.joints.len());
+                return bad(format!("{path}.points[{k}].parent"), problem);
+            }
+            other => other.map(|p| JointId(p as u32)),
+        };
+        points.push((point.manipulator, parent, point.axes));
+    }
+    Ok(CompiledIk {
+        slot,
+        rest_in_parent: Vec::new(),
+        space: None,
+        space_rotation: RotationSource::Identity,
+        parent_rotation: RotationSource::Identity,
+        pole: CompiledPole::None,
+        softness: 0.0,
+        points: 0..0,
+        followers: Vec::new(),
+        curve: Some(CompiledCurve { points, stretch: curve.stretch, buffer: 0..0 }),
+        chain,
     })
 }
 

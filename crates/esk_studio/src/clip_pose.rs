@@ -99,7 +99,8 @@ impl Studio {
                     value.translation = translation;
                     value.rotation = rotation.normalize();
                 }),
-                ManipulatorKind::Locator { .. } => None,
+                // Neither a locator nor a curve's rolls are in a clip.
+                ManipulatorKind::Locator { .. } | ManipulatorKind::Curve(_) => None,
             };
             if matched.is_some() {
                 held.push((*id, value));

@@ -1,7 +1,7 @@
 //! One frame's read-only view of the studio, which every panel draws from.
 
-use esk_core::{Camera, ManipulatorId, ManipulatorKind, Session, SetId};
-use glam::{DAffine3, DVec3};
+use esk_core::{Camera, ManipulatorId, ManipulatorKind, Session, SetId, locator_frame};
+use glam::DVec3;
 
 use crate::autosave::Autosave;
 use crate::state::{Clock, Document, Mode, Posing, Recording, Selection, View};
@@ -165,8 +165,11 @@ pub(crate) fn handle_world(session: &Session, id: ManipulatorId) -> Option<DVec3
             }
         }
         ManipulatorKind::Ik(ik) => ik.space_frame(model).transform_point3(value.translation),
-        ManipulatorKind::Locator { parent, .. } => parent
-            .map_or(DAffine3::IDENTITY, |p| model[p.index()])
-            .transform_point3(value.translation),
+        ManipulatorKind::Locator { parent, axes, .. } => {
+            locator_frame(parent.map(|p| &model[p.index()]), axes)
+                .transform_point3(value.translation)
+        }
+        // A curve's own handle (its rolls) sits on the chain's end.
+        ManipulatorKind::Curve(curve) => model[curve.end.index()].translation,
     })
 }

@@ -137,6 +137,7 @@ impl Studio {
             let joint = match m.kind {
                 ManipulatorKind::Joint { joint, .. } => Some(joint),
                 ManipulatorKind::Ik(ik) => Some(ik.end),
+                ManipulatorKind::Curve(curve) => Some(curve.end),
                 ManipulatorKind::Locator { parent, .. } => parent,
             };
             joint.is_some_and(|j| self.selection.joints.contains(&j))

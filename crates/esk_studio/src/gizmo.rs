@@ -4,7 +4,7 @@
 //! viewport owns the drag and turns its result into a held value.
 
 use egui::{Color32, Pos2, Rect, Stroke};
-use esk_core::{Camera, ManipulatorId, ManipulatorKind, ManipulatorValue, Session};
+use esk_core::{Camera, ManipulatorId, ManipulatorKind, ManipulatorValue, Session, locator_frame};
 use esk_rig::rotation_of;
 use glam::{DAffine3, DQuat, DVec2, DVec3};
 
@@ -112,8 +112,10 @@ impl Gizmo {
                 let rotation = rotation_of(&space);
                 (at, rotation, rotation, space, false, true)
             }
-            ManipulatorKind::Locator { parent, .. } => {
-                let space = parent.map_or(DAffine3::IDENTITY, |p| model[p.index()]);
+            // A curve's value is its two rolls: no handle moves them.
+            ManipulatorKind::Curve(_) => return Err(Unshown::NoChannel),
+            ManipulatorKind::Locator { parent, axes, .. } => {
+                let space = locator_frame(parent.map(|p| &model[p.index()]), axes);
                 let slot = session.evaluator().manipulator_slot(id).ok_or(Unshown::Gone)?;
                 let at = space.transform_point3(session.buffers().values[slot].translation);
                 let rotation = rotation_of(&space);

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use egui::{Color32, Pos2, Rect, Stroke};
 use esk_core::{
     Camera, Command, EvalBuffers, ManipulatorId, ManipulatorKind, ManipulatorValue, SetId, SetKind,
+    locator_frame,
 };
 use esk_rig::{JointId, rigid, rotation_of};
 use glam::{DAffine3, DQuat, DVec2, DVec3};
@@ -579,9 +580,11 @@ fn dragged_value(
         ManipulatorKind::Ik(ik) => {
             value.translation = ik.space_frame(model).inverse().transform_point3(world);
         }
-        ManipulatorKind::Locator { parent, .. } => {
-            value.translation = parent_world(parent, false).inverse().transform_point3(world);
+        ManipulatorKind::Locator { parent, axes, .. } => {
+            let frame = locator_frame(parent.map(|p| &model[p.index()]), axes);
+            value.translation = frame.inverse().transform_point3(world);
         }
+        ManipulatorKind::Curve(_) => return None,
         ManipulatorKind::Joint { joint, .. } => {
             let parent = parent_world(skeleton.parent(joint), false);
             if manipulator.mask.any_translation() {
@@ -683,6 +686,7 @@ fn paint_joints(
         let world = match manipulator.kind {
             ManipulatorKind::Joint { joint, .. } => model[joint.index()].translation,
             ManipulatorKind::Ik(ik) => model[ik.end.index()].translation,
+            ManipulatorKind::Curve(curve) => model[curve.end.index()].translation,
             ManipulatorKind::Locator { .. } => match ctx.handle_world(id) {
                 Some(world) => world,
                 None => continue,
@@ -861,6 +865,7 @@ fn paint_proposal(
         let joint = match item.manipulator.kind {
             ManipulatorKind::Joint { joint, .. } => Some(joint),
             ManipulatorKind::Ik(ik) => Some(ik.end),
+            ManipulatorKind::Curve(curve) => Some(curve.end),
             ManipulatorKind::Locator { parent, .. } => parent,
         };
         if let Some(p) = joint.and_then(at) {

@@ -6,14 +6,15 @@
 use esk_rbf::{FitError, FitReport, Rbf, try_fit};
 use esk_rig::{EulerOrder, JointId, Skeleton, rigid};
 use esk_runtime::{
-    Channel, ControllerOutput, FormatError, IkData, ManipulatorData, ManipulatorKindData,
-    ManipulatorOutput, OutputsData, PoleData, Program, ProgramData, RotationOutput, SetData,
+    Channel, ControllerOutput, CurveData, CurvePointData, FormatError, IkData, ManipulatorData,
+    ManipulatorKindData, ManipulatorOutput, OutputsData, PoleData, Program, ProgramData,
+    RotationOutput, SetData,
 };
 use glam::{DAffine3, DQuat, DVec3};
 
 use crate::character::Character;
 use crate::manipulator::{
-    ChannelMask, IkHandle, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole,
+    ChannelMask, IkHandle, ManipulatorId, ManipulatorKind, ManipulatorValue, Pole, SpaceAxes,
 };
 use crate::rotation::{BRANCH_CUT_MARGIN, RotationMode, chordal_mean, to_log, unwrapped_euler};
 use crate::setup::{BankId, Frame, MarkerOutputs, SetId, SetKind, Setup, SetupError, SpatialSet};
@@ -332,22 +333,39 @@ fn manipulator_kind(
     manipulator_slot: &dyn Fn(ManipulatorId) -> usize,
 ) -> ManipulatorKindData {
     let skeleton = &character.skeleton;
+    // A locator's frame: its parent joint and axes.
+    let locator = |id: ManipulatorId| match setup.manipulator(id).map(|m| m.kind) {
+        Ok(ManipulatorKind::Locator { parent, axes, .. }) => (parent.map(JointId::index), axes),
+        _ => (None, SpaceAxes::Joint),
+    };
     match kind {
         ManipulatorKind::Joint { joint, .. } => ManipulatorKindData::Joint { joint: joint.index() },
         ManipulatorKind::Locator { .. } => ManipulatorKindData::Locator,
+        ManipulatorKind::Curve(curve) => ManipulatorKindData::Curve(CurveData {
+            chain: skeleton
+                .chain(curve.start, curve.end)
+                .expect("validated chain")
+                .iter()
+                .map(|j| j.index())
+                .collect(),
+            points: curve
+                .points
+                .as_slice()
+                .iter()
+                .map(|id| {
+                    let (parent, axes) = locator(*id);
+                    CurvePointData { manipulator: manipulator_slot(*id), parent, axes }
+                })
+                .collect(),
+            stretch: curve.stretch,
+        }),
         ManipulatorKind::Ik(ik) => {
             let chain = skeleton.chain(ik.start, ik.end).expect("validated chain");
             let pole = match ik.pole {
                 Pole::Rest => rest_pole(character, &chain, &ik),
                 Pole::Locator(id) => {
-                    let parent = match setup.manipulator(id).map(|m| m.kind) {
-                        Ok(ManipulatorKind::Locator { parent, .. }) => parent,
-                        _ => None,
-                    };
-                    PoleData::Locator {
-                        manipulator: manipulator_slot(id),
-                        parent: parent.map(JointId::index),
-                    }
+                    let (parent, axes) = locator(id);
+                    PoleData::Locator { manipulator: manipulator_slot(id), parent, axes }
                 }
                 Pole::None => PoleData::None,
             };

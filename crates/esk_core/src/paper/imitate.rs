@@ -292,6 +292,10 @@ pub(super) fn values_at(
                 ManipulatorKind::Locator { rest, .. } => {
                     ManipulatorValue { translation: rest.translation, rotation: rest.rotation }
                 }
+                // The clip says nothing of rolls.
+                ManipulatorKind::Curve(_) => {
+                    ManipulatorValue { translation: DVec3::ZERO, rotation: DQuat::IDENTITY }
+                }
             }
         })
         .collect()

@@ -128,9 +128,10 @@ fn mirror_value(
                 skeleton.parent(joint).map_or(DAffine3::IDENTITY, |p| rest[p.index()])
             }
             ManipulatorKind::Ik(ik) => ik.space_frame(rest),
-            ManipulatorKind::Locator { parent, .. } => {
-                parent.map_or(DAffine3::IDENTITY, |p| rest[p.index()])
+            ManipulatorKind::Locator { parent, axes, .. } => {
+                crate::manipulator::locator_frame(parent.map(|p| &rest[p.index()]), axes)
             }
+            ManipulatorKind::Curve(_) => DAffine3::IDENTITY,
         }
     };
     let (f, g) = (frame(from), frame(to));
@@ -149,6 +150,11 @@ fn mirror_value(
         ManipulatorKind::Ik(_) | ManipulatorKind::Locator { .. } => {
             let world = f.transform_point3(value.translation);
             g.inverse().transform_point3(plane.reflect(world))
+        }
+        // A curve's rolls: a reflection turns a twist the other way.
+        ManipulatorKind::Curve(_) => {
+            let [x, y, z] = value.translation.to_array();
+            DVec3::new(-x, -y, z)
         }
     };
     ManipulatorValue { translation, rotation }
@@ -206,8 +212,33 @@ fn partner(
                 ..ik
             })
         }
-        ManipulatorKind::Locator { parent, rest } => {
-            ManipulatorKind::Locator { parent: parent.map(across_or_same), rest }
+        ManipulatorKind::Locator { parent, rest, axes } => {
+            ManipulatorKind::Locator { parent: parent.map(across_or_same), rest, axes }
+        }
+        // A curve's partner uses its points' partners, which must exist already.
+        ManipulatorKind::Curve(curve) => {
+            let mut points = Vec::with_capacity(curve.points.as_slice().len());
+            for id in curve.points.as_slice() {
+                let point = setup.manipulator(*id)?;
+                match partner(setup, skeleton, map, point)? {
+                    (Some(existing), _) => points.push(existing),
+                    (None, _) => {
+                        let joint = point
+                            .parent_joint(skeleton)
+                            .map_or("model space", |j| skeleton.name(j));
+                        return Err(MirrorError::NoPartner {
+                            manipulator: point.name.clone(),
+                            joint: joint.to_owned(),
+                        });
+                    }
+                }
+            }
+            ManipulatorKind::Curve(crate::manipulator::CurveHandle {
+                start: across(curve.start)?,
+                end: across(curve.end)?,
+                points: crate::manipulator::CurvePoints::new(&points).expect("as many as before"),
+                ..curve
+            })
         }
     };
     let same_place = |other: &Manipulator| match (other.kind, kind) {
@@ -395,6 +426,7 @@ fn on_midline(map: &MirrorMap, m: &Manipulator) -> bool {
         ManipulatorKind::Joint { joint, .. } => map.of(joint).is_none(),
         ManipulatorKind::Ik(ik) => map.of(ik.start).is_none() && map.of(ik.end).is_none(),
         ManipulatorKind::Locator { parent, .. } => parent.is_none_or(|p| map.of(p).is_none()),
+        ManipulatorKind::Curve(c) => map.of(c.start).is_none() && map.of(c.end).is_none(),
     }
 }
 

@@ -498,6 +498,7 @@ impl<'a> Proposer<'a> {
                     kind: ManipulatorKind::Locator {
                         parent: Some(pole),
                         rest: esk_rig::Transform::IDENTITY,
+                        axes: SpaceAxes::Joint,
                     },
                     mask: ChannelMask::T,
                 };
@@ -818,6 +819,7 @@ fn handle_point(character: &Character, manipulator: &Manipulator) -> DVec3 {
     match manipulator.kind {
         ManipulatorKind::Joint { joint, .. } => at(joint),
         ManipulatorKind::Ik(ik) => at(ik.end),
+        ManipulatorKind::Curve(curve) => at(curve.end),
         ManipulatorKind::Locator { parent, .. } => parent.map_or(DVec3::ZERO, at),
     }
 }

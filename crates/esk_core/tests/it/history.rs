@@ -31,7 +31,7 @@ fn locator(name: &str) -> Manipulator {
     };
     Manipulator {
         name: name.into(),
-        kind: ManipulatorKind::Locator { parent: None, rest },
+        kind: ManipulatorKind::Locator { parent: None, rest, axes: esk_core::SpaceAxes::Joint },
         mask: ChannelMask::ALL,
     }
 }

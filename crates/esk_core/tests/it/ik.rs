@@ -28,7 +28,11 @@ fn rig(locator_poles: bool) -> Rig {
                     &character.skeleton,
                     Manipulator {
                         name: format!("{}_pole", m.name),
-                        kind: ManipulatorKind::Locator { parent: None, rest: Transform::IDENTITY },
+                        kind: ManipulatorKind::Locator {
+                            parent: None,
+                            rest: Transform::IDENTITY,
+                            axes: esk_core::SpaceAxes::Joint,
+                        },
                         mask: esk_core::ChannelMask::ALL,
                     },
                 )

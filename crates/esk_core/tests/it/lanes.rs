@@ -178,6 +178,7 @@ fn rope(bones: usize) -> Evaluator {
         kind: ManipulatorKind::Locator {
             parent: None,
             rest: Transform::from_translation(DVec3::new(1.0, 1.0, 0.5)),
+            axes: esk_core::SpaceAxes::Joint,
         },
         mask: ChannelMask::ALL,
     };

@@ -4,6 +4,7 @@
 mod alloc;
 mod banks;
 mod bindings;
+mod curves;
 mod cycle;
 mod hierarchy;
 mod history;

@@ -176,7 +176,11 @@ fn an_ik_pole_must_be_an_existing_locator_and_stays_while_used() {
     assert!(matches!(setup.manipulator_add(s, leg.clone()), Err(SetupError::NotALocator(_))));
     let locator = Manipulator {
         name: "knee_target".into(),
-        kind: ManipulatorKind::Locator { parent: None, rest: esk_rig::Transform::IDENTITY },
+        kind: ManipulatorKind::Locator {
+            parent: None,
+            rest: esk_rig::Transform::IDENTITY,
+            axes: esk_core::SpaceAxes::Joint,
+        },
         mask: esk_core::ChannelMask::ALL,
     };
     let pole = setup.manipulator_add(s, locator).expect("locator");

@@ -168,7 +168,7 @@ fn gltf_messages() {
     );
 }
 
-const PROJECT: &str = r#"{"format":"esk-project","version":4,"solver_version":2,"character":{"builtin":"iguana","generator_version":1},"setup":{"manipulators":{},"sets":{},"banks":{"0":{"name":"main"}},"next_manipulator":0,"next_set":0,"next_bank":1},"performance":{"timeline":{"fps":30,"frames":10},"layers":[],"next_layer":0,"bank_switches":[],"contacts":{"settings":{"band":0.02,"speed":0.15,"hysteresis":1.5,"min_frames":3.0,"blend_frames":3.0},"tracks":[]}},"bindings":{"bindings":[]}}"#;
+const PROJECT: &str = r#"{"format":"esk-project","version":5,"solver_version":2,"character":{"builtin":"iguana","generator_version":1},"setup":{"manipulators":{},"sets":{},"banks":{"0":{"name":"main"}},"next_manipulator":0,"next_set":0,"next_bank":1},"performance":{"timeline":{"fps":30,"frames":10},"layers":[],"next_layer":0,"bank_switches":[],"contacts":{"settings":{"band":0.02,"speed":0.15,"hysteresis":1.5,"min_frames":3.0,"blend_frames":3.0},"tracks":[]}},"bindings":{"bindings":[]}}"#;
 
 fn project_message(text: &str) -> String {
     full(&project::parse(text, Path::new("walk.esk.json")).expect_err(text))
@@ -183,16 +183,16 @@ fn project_and_journal_messages() {
             "walk.esk.json: not an esk project (its \"format\" is \"gltf\", expected \"esk-project\")",
         ),
         (
-            PROJECT.replace(r#""version":4"#, r#""version":9"#),
-            "walk.esk.json: project version 9 is newer than this esk reads (up to 4); update esk — the file was not changed",
+            PROJECT.replace(r#""version":5"#, r#""version":9"#),
+            "walk.esk.json: project version 9 is newer than this esk reads (up to 5); update esk — the file was not changed",
         ),
-        (PROJECT.replace(r#""version":4,"#, ""), "walk.esk.json:1:1: missing \"version\""),
+        (PROJECT.replace(r#""version":5,"#, ""), "walk.esk.json:1:1: missing \"version\""),
         (
             PROJECT.replace(r#""format":"esk-project","#, ""),
             "walk.esk.json: not an esk project (it has no \"format\", expected \"esk-project\")",
         ),
         (
-            PROJECT.replace(r#""version":4"#, r#""version":1"#),
+            PROJECT.replace(r#""version":5"#, r#""version":1"#),
             "walk.esk.json: migrating from version 1: performance.layers is not an object in version 1",
         ),
         (

@@ -60,7 +60,7 @@ fn a_binding_table_survives_a_save_and_a_bad_one_is_named() {
     project.bindings = two_sticks(&project);
     project::save(&path, &project).expect("save");
     let text = std::fs::read_to_string(&path).unwrap();
-    assert!(text.contains("\"version\": 4") && text.contains("\"gamepad:left_x\""), "{text}");
+    assert!(text.contains("\"version\": 5") && text.contains("\"gamepad:left_x\""), "{text}");
     let opened = project::open(&path).expect("open");
     assert_eq!(opened.project.bindings, project.bindings);
     assert!(opened.warnings.is_empty(), "{:?}", opened.warnings);

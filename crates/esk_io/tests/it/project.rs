@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 
 use esk_core::performance::{RecordedPath, Smoothing};
 use esk_core::recorder::{Take, TakeSample, TakeSettings};
-use esk_core::{CharacterSource, Layer, LayerMode, LayerSource, Project, SetId, Timeline};
+use esk_core::{
+    CharacterSource, Layer, LayerMode, LayerSource, ManipulatorKind, Project, SetId, Timeline,
+};
 use esk_creatures::{GENERATOR_VERSION, iguana_setup};
 use esk_io::project::{
     self, Journal, PROJECT_VERSION, ProjectFileError, journal_path, read_journal,
@@ -86,8 +88,44 @@ fn the_v2_fixture_written_by_session_10s_code_opens_as_the_running_man_demo() {
         })
         .collect();
     assert_eq!(keys, [4, 4, 4]);
-    assert_eq!(opened.warnings, ["migrated from project version 2 to 4; saving writes version 4"]);
+    assert_eq!(opened.warnings, ["migrated from project version 2 to 5; saving writes version 5"]);
     assert_eq!(project.bindings, esk_core::bindings::BindingTable::default(), "none before v3");
+}
+
+const V4_FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/project_v4.esk.json");
+
+#[test]
+fn the_v4_fixture_written_by_session_13s_code_keeps_its_locators_in_their_joint_frames() {
+    // Written by `esk new --character RobotExpressive.glb --suggest` at project version 4 (its
+    // legs' poles are two locators): the file the curve manipulators' bump migrates
+    // from. It opens beside a copy of the character, which stays in ../shared/data.
+    let test = "the_v4_fixture_keeps_its_locators";
+    let Some(data) = crate::testdata::data_dir(test) else { return };
+    let dir = scratch("v4-fixture");
+    std::fs::copy(V4_FIXTURE, dir.join("robot.esk.json")).expect("fixture");
+    std::fs::copy(data.join("gltf/RobotExpressive.glb"), dir.join("RobotExpressive.glb"))
+        .expect("character");
+    let text = std::fs::read_to_string(V4_FIXTURE).expect("fixture");
+    assert!(text.contains("\"version\": 4"), "a version-4 file");
+    let opened = project::open(&dir.join("robot.esk.json")).expect("a v4 file opens");
+    assert_eq!(opened.file_version, 4);
+    assert_eq!(opened.warnings, ["migrated from project version 4 to 5; saving writes version 5"]);
+    let setup = &opened.project.setup;
+    let locators: Vec<(&str, esk_core::SpaceAxes)> = setup
+        .manipulators()
+        .filter_map(|(_, m)| match m.kind {
+            ManipulatorKind::Locator { axes, .. } => Some((m.name.as_str(), axes)),
+            _ => None,
+        })
+        .collect();
+    let joint = esk_core::SpaceAxes::Joint;
+    assert_eq!(locators, [("PoleTarget.L_pole", joint), ("PoleTarget.R_pole", joint)]);
+    assert_eq!(setup.sets().count(), 9);
+    // Saved again, it is version 5 and reads back the same.
+    let saved = dir.join("saved.esk.json");
+    project::save(&saved, &opened.project).expect("save");
+    let text = std::fs::read_to_string(&saved).expect("saved");
+    assert!(text.contains("\"version\": 5") && text.contains("\"axes\": \"Joint\""));
 }
 
 const V3_FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/project_v3.esk.json");
@@ -120,7 +158,7 @@ fn the_v3_fixture_written_by_session_11s_code_holds_the_running_man_and_its_bind
         table.release[0].on_release,
         esk_core::bindings::OnRelease::Return { duration_s, .. } if (duration_s - 0.3).abs() < 1e-15
     ));
-    assert_eq!(opened.warnings, ["migrated from project version 3 to 4; saving writes version 4"]);
+    assert_eq!(opened.warnings, ["migrated from project version 3 to 5; saving writes version 5"]);
     // Version 4 puts every set of an older file in one bank and leaves the bank lane empty.
     let banks: Vec<&str> = project.setup.banks().map(|(_, b)| b.name.as_str()).collect();
     assert_eq!(banks, [esk_core::FIRST_BANK_NAME]);

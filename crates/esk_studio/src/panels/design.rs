@@ -573,6 +573,7 @@ fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions:
                 ManipulatorKind::Joint { .. } => "joint",
                 ManipulatorKind::Ik(_) => "IK",
                 ManipulatorKind::Locator { .. } => "locator",
+                ManipulatorKind::Curve(_) => "curve",
             };
             let note = owner.map_or(kind.to_owned(), |s| format!("{kind}, in {}", s.name));
             ui.label(RichText::new(note).color(Color32::from_gray(150)));
@@ -623,6 +624,7 @@ fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions:
                     kind: ManipulatorKind::Locator {
                         parent: Some(joint),
                         rest: Transform::IDENTITY,
+                        axes: SpaceAxes::Joint,
                     },
                     mask: ChannelMask::T,
                 })));
