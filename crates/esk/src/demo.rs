@@ -11,6 +11,7 @@ use esk_core::Session;
 use esk_core::bake::Bake;
 use esk_core::paper::stats::DEFAULT_RANGE_FRACTION;
 use esk_creatures::Demo;
+use esk_creatures::demos::Tail;
 
 use crate::bake_cmd::{BakeOptions, bake_with_progress, export, format_stats, stats_with_progress};
 use crate::convert::write_atomically;
@@ -31,8 +32,19 @@ pub struct DemoArgs {
     /// Also save the demo as a project to open, edit and re-bake.
     #[arg(long)]
     pub project: Option<PathBuf>,
+    /// The iguana's tail: `ik` (the paper's tail IK handle, which curls the chain) or `curve`
+    /// (a curve manipulator through four control points; the statistics then compare the two).
+    #[arg(long, value_enum, default_value_t = TailArg::Ik)]
+    pub tail: TailArg,
     #[command(flatten)]
     pub bake: BakeOptions,
+}
+
+/// `--tail`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TailArg {
+    Ik,
+    Curve,
 }
 
 pub fn run(args: &DemoArgs) -> Result<()> {
@@ -45,7 +57,15 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             "nothing to write: pass --out FILE.glb|FILE.bvh, --csv FILE.csv and/or --project FILE"
         );
     }
-    let (character, project) = demo.build();
+    if args.tail == TailArg::Curve && demo != Demo::Iguana {
+        bail!("--tail curve is the iguana's: the {} demo has no tail variant", demo.name());
+    }
+    let (character, project) = match args.tail {
+        TailArg::Curve => esk_creatures::demos::crawling_iguana_with(Tail::Curve),
+        TailArg::Ik => demo.build(),
+    };
+    let tail_comparison =
+        (args.tail == TailArg::Curve).then(|| compare_tails(&character, &project)).transpose()?;
     if let Some(path) = &args.project {
         esk_io::project::save(path, &project)?;
         eprintln!("saved the {} demo project to {}", demo.name(), path.display());
@@ -58,6 +78,9 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let session = Session::new(project, character).context("compiling the demo")?;
     let stats = stats_with_progress(&session, 4, DEFAULT_RANGE_FRACTION)?;
     print!("{}", format_stats(demo.name(), &stats));
+    if let Some(text) = &tail_comparison {
+        print!("{text}");
+    }
     let baked = bake_with_progress(&session, args.bake.sample)?;
     if let Some(path) = &args.csv {
         write_atomically(path, channels_csv(&baked).as_bytes())?;
@@ -172,4 +195,68 @@ fn channels_csv(baked: &Bake) -> String {
         out.push('\n');
     }
     out
+}
+
+/// The curve tail against the paper's IK curl over the whole performance: how far apart the
+/// tail joints are, and how the two bend (largest bend between bones, and how often the bend
+/// changes side along the tail: an S where the curl only curls).
+fn compare_tails(character: &esk_core::Character, curve: &esk_core::Project) -> Result<String> {
+    let (ik_character, ik) = esk_creatures::demos::crawling_iguana();
+    let mut curve_session = Session::new(curve.clone(), character.clone()).context("curve tail")?;
+    let mut ik_session = Session::new(ik, ik_character).context("IK tail")?;
+    let skeleton = &character.skeleton;
+    let tail: Vec<usize> = ["tail1", "tail2", "tail3", "tail4", "tail5", "tail6", "tail7"]
+        .iter()
+        .filter_map(|n| skeleton.find(n).map(|j| j.index()))
+        .collect();
+    let frames = curve.performance.timeline.frames;
+    let (mut sum, mut worst) = (0.0, 0.0f64);
+    let mut bends = [0.0f64; 2];
+    let mut sign_changes = [0usize; 2];
+    let length: f64 = {
+        let rest = &character.rest_model;
+        tail.windows(2).map(|w| rest[w[0]].translation.distance(rest[w[1]].translation)).sum()
+    };
+    for frame in 0..frames {
+        let a: Vec<glam::DVec3> = tail
+            .iter()
+            .map(|j| curve_session.evaluate_at(f64::from(frame)).model_from_joint[*j].translation)
+            .collect();
+        let b: Vec<glam::DVec3> = tail
+            .iter()
+            .map(|j| ik_session.evaluate_at(f64::from(frame)).model_from_joint[*j].translation)
+            .collect();
+        for (p, q) in a.iter().zip(&b) {
+            let d = p.distance(*q);
+            sum += d;
+            worst = worst.max(d);
+        }
+        for (k, joints) in [&a, &b].into_iter().enumerate() {
+            let bones: Vec<glam::DVec3> = joints.windows(2).map(|w| w[1] - w[0]).collect();
+            let turns: Vec<glam::DVec3> = bones.windows(2).map(|w| w[0].cross(w[1])).collect();
+            for w in bones.windows(2) {
+                bends[k] = bends[k].max(w[0].angle_between(w[1]).to_degrees());
+            }
+            sign_changes[k] += turns.windows(2).filter(|t| t[0].dot(t[1]) < 0.0).count();
+        }
+    }
+    let samples = f64::from(frames) * tail.len() as f64;
+    let mut text = String::new();
+    writeln!(text, "\nTail as a curve manipulator vs the paper's IK curl, {frames} frames:")?;
+    writeln!(
+        text,
+        "  tail joints apart: mean {:.1} mm, max {:.1} mm (the tail is {:.0} mm long)",
+        1e3 * sum / samples,
+        1e3 * worst,
+        1e3 * length
+    )?;
+    writeln!(
+        text,
+        "  largest bend between bones: curve {:.1}°, curl {:.1}°; the bend changes side along the tail {:.2} times a frame (curve) vs {:.2} (curl)",
+        bends[0],
+        bends[1],
+        sign_changes[0] as f64 / f64::from(frames),
+        sign_changes[1] as f64 / f64::from(frames)
+    )?;
+    Ok(text)
 }

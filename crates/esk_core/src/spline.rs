@@ -23,11 +23,11 @@ pub enum CurveError {
     Points(usize),
 }
 
-/// `k` control points, model space, whose curve runs through the chain's rest joints as
-/// closely as least squares puts it: the ends on the first and last joint, the interior points
+/// `k` control points whose curve runs through a chain's joint positions (its rest pose, or any
+/// pose) as closely as least squares puts it: the ends on the first and last joint, the interior points
 /// fitted at the joints' chord-length parameters (a little pull toward the chain's polyline
 /// keeps the fit determined when the chain has fewer joints than points).
-pub fn rest_control_points(joints: &[DVec3], k: usize) -> Vec<DVec3> {
+pub fn fit_control_points(joints: &[DVec3], k: usize) -> Vec<DVec3> {
     let n = joints.len();
     let lengths: Vec<f64> = joints.windows(2).map(|w| w[0].distance(w[1])).collect();
     let total: f64 = lengths.iter().sum();
@@ -120,10 +120,24 @@ pub fn add_curve(
     setup: &Setup,
     character: &Character,
     name: &str,
+    chain: (JointId, JointId),
+    k: usize,
+    frame: (Option<JointId>, SpaceAxes),
+) -> Result<Command, CurveError> {
+    let manipulators = curve_manipulators(setup, character, name, chain, k, frame)?;
+    Ok(Command::Batch(manipulators.into_iter().map(Command::ManipulatorAdd).collect()))
+}
+
+/// The manipulators [`add_curve`] adds, in order: the `k` locators, then the curve, which names
+/// them by the ids `setup` gives next.
+pub fn curve_manipulators(
+    setup: &Setup,
+    character: &Character,
+    name: &str,
     (start, end): (JointId, JointId),
     k: usize,
     (space, axes): (Option<JointId>, SpaceAxes),
-) -> Result<Command, CurveError> {
+) -> Result<Vec<Manipulator>, CurveError> {
     if !(2..=MAX_CURVE_POINTS).contains(&k) {
         return Err(CurveError::Points(k));
     }
@@ -138,11 +152,11 @@ pub fn add_curve(
     let joints: Vec<DVec3> = chain.iter().map(|j| rest[j.index()].translation).collect();
     let frame: DAffine3 = locator_frame(space.map(|s| &rest[s.index()]), axes);
     let first = setup.next_manipulator_id().0;
-    let mut commands = Vec::with_capacity(k + 1);
+    let mut manipulators = Vec::with_capacity(k + 1);
     let mut ids = Vec::with_capacity(k);
-    for (i, point) in rest_control_points(&joints, k).into_iter().enumerate() {
+    for (i, point) in fit_control_points(&joints, k).into_iter().enumerate() {
         let translation = frame.inverse().transform_point3(point);
-        commands.push(Command::ManipulatorAdd(Manipulator {
+        manipulators.push(Manipulator {
             name: format!("{name}_p{i}"),
             kind: ManipulatorKind::Locator {
                 parent: space,
@@ -150,14 +164,14 @@ pub fn add_curve(
                 axes,
             },
             mask: ChannelMask::T,
-        }));
+        });
         ids.push(crate::manipulator::ManipulatorId(first + i as u32));
     }
     let points = CurvePoints::new(&ids).expect("2 to MAX points");
-    commands.push(Command::ManipulatorAdd(Manipulator {
+    manipulators.push(Manipulator {
         name: name.to_owned(),
         kind: ManipulatorKind::Curve(CurveHandle { start, end, points, stretch: false }),
         mask: CURVE_ROLL_MASK,
-    }));
-    Ok(Command::Batch(commands))
+    });
+    Ok(manipulators)
 }

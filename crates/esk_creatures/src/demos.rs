@@ -139,7 +139,24 @@ pub(crate) fn perform(
 /// affine tail maps controller z to pelvis z one to one; a "move" layer on that (driven)
 /// controller then carries the body forward at the gait's speed.
 pub fn crawling_iguana() -> (Character, Project) {
+    crawling_iguana_with(Tail::Ik)
+}
+
+/// How the iguana's tail is driven.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tail {
+    /// The paper's: an IK handle on the tail tip (the chain curls).
+    Ik,
+    /// A curve manipulator through four control points ([`crate::curve_tail`]).
+    Curve,
+}
+
+/// [`crawling_iguana`] with its tail driven as `tail` says; the performance is the same.
+pub fn crawling_iguana_with(tail: Tail) -> (Character, Project) {
     let (character, mut setup) = iguana_setup();
+    if tail == Tail::Curve {
+        crate::curve_tail(&character, &mut setup);
+    }
     add_travel_marker(&character, &mut setup);
     let timeline = Timeline { fps: 30, frames: IGUANA_FRAMES, ..Timeline::default() };
     let project = Project::new(builtin_source(Creature::Iguana), setup.clone(), timeline)

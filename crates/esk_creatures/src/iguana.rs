@@ -277,3 +277,76 @@ fn circle(centre: DVec3, radius: f64, i: usize) -> DVec3 {
     let angle = TAU * i as f64 / 4.0;
     centre + radius * DVec3::new(0.0, angle.sin(), angle.cos())
 }
+
+/// The iguana's tail as a curve manipulator instead of the tail IK handle (issue #21): the
+/// chain tail1…tail7 along a cubic curve through four control points in the root's frame, and
+/// the Tail set rebuilt over them. Each Tail marker registers the control points fitted (least
+/// squares) to the tail the IK handle gave at that marker, so the two setups aim at the same
+/// poses and differ in how the tail bends between its ends.
+pub fn curve_tail(character: &Character, setup: &mut Setup) {
+    let skeleton = &character.skeleton;
+    let tail = setup.set_by_controller("Tail").expect("the iguana's tail set");
+    let (controller, positions): (DVec3, Vec<DVec3>) = {
+        let set = setup.set(tail).expect("exists");
+        (set.controller, set.markers.iter().map(|m| m.position).collect())
+    };
+    let handle = setup.manipulator_by_name("tail_ik").expect("the tail IK handle");
+    let space = match setup.manipulator(handle).expect("exists").kind {
+        esk_core::ManipulatorKind::Ik(ik) => ik.space,
+        _ => unreachable!("tail_ik is an IK handle"),
+    };
+    let chain = skeleton.chain(joint(skeleton, "tail1"), joint(skeleton, TAIL[6])).expect("chain");
+    // The tail the IK handle gives at each marker, everything else at rest.
+    let evaluator = esk_core::Evaluator::new(character, setup).expect("the iguana compiles");
+    let slot = evaluator.slot(tail).expect("tail slot");
+    let mut buffers = evaluator.buffers();
+    let posed: Vec<(Vec<DVec3>, glam::DAffine3)> = positions
+        .iter()
+        .map(|p| {
+            let mut input = evaluator.rest_input();
+            input[slot] = *p;
+            evaluator.evaluate(&input, &mut buffers);
+            let model = &buffers.model_from_joint;
+            let joints = chain.iter().map(|j| model[j.index()].translation).collect();
+            let frame = esk_core::locator_frame(
+                space.map(|s| &model[s.index()]),
+                esk_core::SpaceAxes::Joint,
+            );
+            (joints, frame)
+        })
+        .collect();
+    setup.set_remove(tail).expect("the tail set goes");
+    setup.manipulator_remove(handle).expect("and its handle");
+    let frame = (space, esk_core::SpaceAxes::Joint);
+    let manipulators = esk_core::spline::curve_manipulators(
+        setup,
+        character,
+        "tail_curve",
+        (chain[0], chain[chain.len() - 1]),
+        TAIL_CURVE_POINTS,
+        frame,
+    )
+    .expect("a valid curve");
+    let ids: Vec<ManipulatorId> = manipulators
+        .into_iter()
+        .map(|m| setup.manipulator_add(skeleton, m).expect("the curve and its points"))
+        .collect();
+    let set = setup.set_add_individual(character, "Tail", ids, controller).expect("the tail set");
+    for (position, (joints, frame)) in positions.iter().zip(&posed) {
+        let mut pose: Vec<ManipulatorValue> =
+            esk_core::spline::fit_control_points(joints, TAIL_CURVE_POINTS)
+                .into_iter()
+                .map(|p| ManipulatorValue {
+                    translation: frame.inverse().transform_point3(p),
+                    rotation: DQuat::IDENTITY,
+                })
+                .collect();
+        // No roll: the IK tail did not twist.
+        pose.push(ManipulatorValue { translation: DVec3::ZERO, rotation: DQuat::IDENTITY });
+        let marker = Marker { position: *position, outputs: MarkerOutputs::Pose(pose) };
+        setup.marker_add(set, marker).expect("a tail marker");
+    }
+}
+
+/// Control points of the iguana's curve tail (the issue's default).
+pub const TAIL_CURVE_POINTS: usize = 4;

@@ -23,7 +23,7 @@ use esk_core::Character;
 use esk_core::Manipulator;
 
 pub use demos::Demo;
-pub use iguana::{IGUANA_TOP_CONTROLLERS, iguana_setup};
+pub use iguana::{IGUANA_TOP_CONTROLLERS, TAIL_CURVE_POINTS, curve_tail, iguana_setup};
 pub use script::{GAIT_PERIOD_S, IguanaScript, closed_catmull_rom};
 
 /// Bumped whenever a generator's output changes, so projects can tell (DESIGN §7).

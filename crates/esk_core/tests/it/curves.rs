@@ -3,7 +3,7 @@
 //! between), evaluated as `esk_rig::solve_curve` places the chain, lane by lane as the scalar
 //! path, and every edit undone to the same bytes.
 
-use esk_core::spline::{CurveError, add_curve, rest_control_points};
+use esk_core::spline::{CurveError, add_curve, fit_control_points};
 use esk_core::{
     BankId, Character, CharacterSource, Command, Evaluator, History, LANES, ManipulatorId,
     ManipulatorKind, ManipulatorValue, Marker, MarkerOutputs, Project, Setup, SpaceAxes, Timeline,
@@ -193,7 +193,7 @@ fn a_curve_is_refused_on_a_driven_chain_or_with_bad_points_and_fits_its_rest_cha
         .iter()
         .map(|j| character.rest_model[j.index()].translation)
         .collect();
-    let points = rest_control_points(&joints, 4);
+    let points = fit_control_points(&joints, 4);
     assert_eq!((points[0], points[3]), (joints[0], joints[7]));
     for joint in &joints {
         let d = (0..=4000)

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use esk_core::bake::bake;
 use esk_core::{Evaluator, Session};
 use esk_creatures::Demo;
+use esk_creatures::demos::{Tail, crawling_iguana_with};
 use esk_io::GltfScene;
 use esk_io::export::{ExportOptions, Format, encode};
 use esk_runtime::{LoadError, Program, load_glb};
@@ -23,9 +24,43 @@ fn scratch(test: &str) -> PathBuf {
     dir
 }
 
+/// What the runtime tests cover: every demo, and the iguana with its curve tail (#21).
+#[derive(Debug, Clone, Copy)]
+enum Subject {
+    Demo(Demo),
+    CurveTail,
+}
+
+impl Subject {
+    fn all() -> Vec<Self> {
+        Demo::ALL.into_iter().map(Self::Demo).chain([Self::CurveTail]).collect()
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Demo(demo) => demo.name(),
+            Self::CurveTail => "iguana-curve-tail",
+        }
+    }
+
+    fn build(self) -> (esk_core::Character, esk_core::Project) {
+        match self {
+            Self::Demo(demo) => demo.build(),
+            Self::CurveTail => crawling_iguana_with(Tail::Curve),
+        }
+    }
+
+    fn seed(self) -> u64 {
+        match self {
+            Self::Demo(demo) => demo as u64,
+            Self::CurveTail => 64,
+        }
+    }
+}
+
 /// A demo baked over a few frames (the clip is the fallback; the extension is under test) and
 /// written as a `.glb` with its live sets.
-fn written(demo: Demo) -> (Session, Vec<u8>) {
+fn written(demo: Subject) -> (Session, Vec<u8>) {
     let (character, project) = demo.build();
     let session = Session::new(project, character).expect("session");
     let project = session.project();
@@ -93,7 +128,7 @@ fn largest_difference(a: &[DAffine3], b: &[DAffine3]) -> f64 {
 #[test]
 fn every_demo_runs_from_its_file_as_esk_evaluates_it() {
     let dir = scratch("demos");
-    for demo in Demo::ALL {
+    for demo in Subject::all() {
         let (session, bytes) = written(demo);
         let glb = dir.join(format!("{}.glb", demo.name()));
         std::fs::write(&glb, &bytes).expect("write");
@@ -138,7 +173,7 @@ fn every_demo_runs_from_its_file_as_esk_evaluates_it() {
         let (mut ours, mut theirs) = (program.buffers(), evaluator.buffers());
         let mut worst: f64 = 0.0;
         let mut identical = 0;
-        let inputs = scattered(&program, size, 10_000, 0x5eed + demo as u64);
+        let inputs = scattered(&program, size, 10_000, 0x5eed + demo.seed());
         for (n, input) in inputs.iter().enumerate() {
             let bank = n % program.banks();
             program.evaluate_bank(bank, input, &mut ours);
@@ -178,7 +213,7 @@ fn with_json(bytes: &[u8], document: &Value) -> Vec<u8> {
 
 #[test]
 fn a_damaged_extension_is_refused_by_path_and_the_clip_still_plays() {
-    let (_, bytes) = written(Demo::Iguana);
+    let (_, bytes) = written(Subject::Demo(Demo::Iguana));
     let document = esk_runtime::read_glb_json(&bytes).unwrap();
     let root = "extensions.ESK_spatial_keyframes";
     let damage = |edit: &dyn Fn(&mut Value)| {
@@ -234,7 +269,7 @@ fn a_damaged_extension_is_refused_by_path_and_the_clip_still_plays() {
 fn the_conformance_set_is_current_and_the_runtime_passes_it() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/runtime/conformance");
     let update = std::env::var_os("ESK_UPDATE_CONFORMANCE").is_some();
-    for demo in Demo::ALL {
+    for demo in Subject::all() {
         let (character, project) = demo.build();
         let session = Session::new(project, character).expect("session");
         let evaluator = session.evaluator();
@@ -265,7 +300,7 @@ fn the_conformance_set_is_current_and_the_runtime_passes_it() {
             };
             std::fs::write(&glb, esk_io::write_scene_glb(&scene).0).expect("write glb");
             let mut inputs = vec![evaluator.rest_input()];
-            inputs.extend(scattered(evaluator.program(), size, 3, 0xc0f + demo as u64));
+            inputs.extend(scattered(evaluator.program(), size, 3, 0xc0f + demo.seed()));
             let cases = cases(evaluator, &inputs, "model_from_joint", |m| json!(m.to_cols_array()));
             let file = json!({
                 "demo": demo.name(),
@@ -324,12 +359,12 @@ fn cases(
 /// values (not committed).
 fn write_expected_values(dir: &Path) {
     std::fs::create_dir_all(dir).expect("expected-values dir");
-    for demo in Demo::ALL {
+    for demo in Subject::all() {
         let (session, bytes) = written(demo);
         std::fs::write(dir.join(format!("{}.glb", demo.name())), &bytes).expect("write glb");
         let evaluator = session.evaluator();
         let size = session.character().rest_extent();
-        let inputs = scattered(evaluator.program(), size, 1_000, 0xbeef + demo as u64);
+        let inputs = scattered(evaluator.program(), size, 1_000, 0xbeef + demo.seed());
         let cases = cases(evaluator, &inputs, "positions", |m| json!(m.translation));
         let file =
             json!({ "demo": demo.name(), "size": size, "tolerance": 1e-6 * size, "cases": cases });
