@@ -25,6 +25,31 @@ pub struct SetupArgs {
 pub enum SetupAction {
     /// Remove a manipulator: from its set (with its column of every marker), then the rig.
     RemoveManipulator { name: String },
+    /// Add a curve manipulator (spline IK) on the chain START…END: POINTS locators fitted to
+    /// the rest chain, in SPACE's frame, and the curve (its two rolls as channels); the chain
+    /// must be one no manipulator drives. Add them to a set to animate the curve. One undoable
+    /// edit, saved atomically.
+    AddCurve {
+        /// The chain's first joint (it moves to the curve's start).
+        start: String,
+        /// The chain's last joint.
+        end: String,
+        /// Control points, 2 to 8.
+        #[arg(long, default_value_t = 4)]
+        points: usize,
+        /// The curve's name (its points are NAME_p0, NAME_p1, …); default START_curve.
+        #[arg(long)]
+        name: Option<String>,
+        /// The joint whose frame the points live in, or `model`; default the chain's root.
+        #[arg(long)]
+        space: Option<String>,
+        /// Measure the points along model axes from the space joint (planted).
+        #[arg(long)]
+        planted: bool,
+        /// Scale the bones so the chain spans the curve.
+        #[arg(long)]
+        stretch: bool,
+    },
     /// Make a set's mirror image on the other side: the paired manipulators (made when
     /// missing), the controller and every marker reflected across the character's mirror plane;
     /// the new set's name swaps the side word. One undoable edit, saved atomically.
@@ -95,6 +120,49 @@ pub fn run(args: &SetupArgs) -> Result<()> {
             }
             (None, None) => bail!("give a clip or --layer ID"),
         }
+    }
+    if let Some(SetupAction::AddCurve { start, end, points, name, space, planted, stretch }) =
+        &args.action
+    {
+        let character = session.character();
+        let skeleton = &character.skeleton;
+        let joint = |name: &str| {
+            skeleton.find(name).ok_or_else(|| anyhow::anyhow!("no joint {name:?} in the skeleton"))
+        };
+        let (first, last) = (joint(start)?, joint(end)?);
+        let space = match space.as_deref() {
+            Some("model") => None,
+            Some(name) => Some(joint(name)?),
+            None => skeleton.ancestry(first).last(),
+        };
+        let axes = if *planted { esk_core::SpaceAxes::Model } else { esk_core::SpaceAxes::Joint };
+        let name = name.clone().unwrap_or_else(|| format!("{start}_curve"));
+        let setup = &session.project().setup;
+        let mut batch = match esk_core::spline::add_curve(
+            setup,
+            character,
+            &name,
+            (first, last),
+            *points,
+            (space, axes),
+        ) {
+            Ok(batch) => batch,
+            Err(e) => bail!("{}: adding the curve {name:?}: {e}", args.project.display()),
+        };
+        if let Command::Batch(steps) = &mut batch
+            && let Some(Command::ManipulatorAdd(curve)) = steps.last_mut()
+            && let esk_core::ManipulatorKind::Curve(handle) = &mut curve.kind
+        {
+            handle.stretch = *stretch;
+        }
+        if let Err(e) = session.execute(batch) {
+            bail!("{}: adding the curve {name:?}: {e}", args.project.display());
+        }
+        project::save(&args.project, session.project())?;
+        eprintln!(
+            "{}: added curve {name:?} ({points} control points); saved",
+            args.project.display()
+        );
     }
     if let Some(SetupAction::RemoveManipulator { name }) = &args.action {
         let setup = &session.project().setup;
@@ -260,6 +328,27 @@ fn listing(session: &Session) -> String {
                 format!("{:?}", set.controller_name),
                 set.markers.len(),
                 members.join(", ")
+            );
+        }
+    }
+    let skeleton = &session.character().skeleton;
+    for (_, m) in setup.manipulators() {
+        if let esk_core::ManipulatorKind::Curve(curve) = m.kind {
+            let points: Vec<String> = curve
+                .points
+                .as_slice()
+                .iter()
+                .filter_map(|p| setup.manipulator(*p).ok().map(|p| p.name.clone()))
+                .collect();
+            let _ = writeln!(
+                text,
+                "curve {:?}: {}…{}, {} control points ({}){}",
+                m.name,
+                skeleton.name(curve.start),
+                skeleton.name(curve.end),
+                points.len(),
+                points.join(", "),
+                if curve.stretch { ", stretch" } else { "" }
             );
         }
     }

@@ -229,3 +229,45 @@ fn a_drag_script_puts_its_switches_in_the_lane_with_its_takes() {
     assert_eq!(lane, [(10.0, 1)]);
     assert_eq!(opened.project.performance.layers().count(), 4, "three keyed + the take");
 }
+
+#[test]
+fn esk_setup_add_curve_lays_a_chain_free_of_other_manipulators_and_lists_it() {
+    let dir = scratch("add-curve");
+    let path = dir.join("mouse.esk.json");
+    run(esk().args(["new", "--builtin", "mouse", "--empty"]).arg(&path));
+    // The tail is the tail IK handle's: refused, naming it, and the file is unchanged.
+    let before = std::fs::read(&path).expect("project");
+    let stderr = refused(esk().arg("setup").arg(&path).args(["add-curve", "tail1", "tail6"]));
+    assert!(stderr.contains("already driven by manipulator \"tail_ik\""), "{stderr}");
+    assert_eq!(std::fs::read(&path).expect("project"), before);
+    let stderr = refused(esk().arg("setup").arg(&path).args([
+        "add-curve",
+        "tail1",
+        "tail6",
+        "--points",
+        "9",
+    ]));
+    assert!(stderr.contains("2 to 8 control points, not 9"), "{stderr}");
+    run(esk().arg("setup").arg(&path).args(["remove-manipulator", "tail_ik"]));
+    let listing = run(esk().arg("setup").arg(&path).args([
+        "add-curve",
+        "tail1",
+        "tail6",
+        "--name",
+        "tail",
+        "--planted",
+    ]));
+    assert!(
+        listing.contains(
+            "curve \"tail\": tail1…tail6, 4 control points (tail_p0, tail_p1, tail_p2, tail_p3)"
+        ),
+        "{listing}"
+    );
+    let opened = project::open(&path).expect("saved and valid");
+    let setup = &opened.project.setup;
+    let point = setup.manipulator(setup.manipulator_by_name("tail_p1").unwrap()).unwrap();
+    assert!(matches!(
+        point.kind,
+        esk_core::ManipulatorKind::Locator { axes: esk_core::SpaceAxes::Model, .. }
+    ));
+}
