@@ -139,8 +139,19 @@ fn render_fitted(
     height: usize,
     fit: Option<(glam::DVec3, f64)>,
 ) -> (Vec<u8>, (glam::DVec3, f64)) {
-    use glam::{DQuat, DVec3};
-    let view = DQuat::from_rotation_x(0.35) * DQuat::from_rotation_y(-0.8);
+    let view = glam::DQuat::from_rotation_x(0.35) * glam::DQuat::from_rotation_y(-0.8);
+    render_seen(mesh, width, height, fit, view)
+}
+
+/// [`render_fitted`] seen through `view` (world to view rotation; +y up, +z toward the eye).
+fn render_seen(
+    mesh: &CreatureMesh,
+    width: usize,
+    height: usize,
+    fit: Option<(glam::DVec3, f64)>,
+    view: glam::DQuat,
+) -> (Vec<u8>, (glam::DVec3, f64)) {
+    use glam::DVec3;
     let points: Vec<DVec3> = mesh.positions.iter().map(|p| view * *p).collect();
     let (lo, hi) = points
         .iter()
@@ -339,4 +350,94 @@ fn filmstrip(
         });
         assert!(drawn, "frame {k} is empty");
     }
+}
+
+/// The iguana with its curve tail (#21) bent into an S by its four control points, seen from
+/// above with the control points marked: the README's picture. The chain follows the curve, so
+/// the tail's bend changes side.
+#[test]
+fn the_curve_tail_bent_into_an_s_for_the_readme() {
+    use esk_core::Evaluator;
+    use esk_rig::{skin_vertices, skinning_matrices};
+    use glam::{DAffine3, DQuat, DVec3, Vec3};
+
+    let (character, mut setup) = esk_creatures::iguana_setup();
+    esk_creatures::curve_tail(&character, &mut setup);
+    let evaluator = Evaluator::new(&character, &setup).expect("compiles");
+    let mut buffers = evaluator.buffers();
+    evaluator.evaluate(&evaluator.rest_input(), &mut buffers);
+    let slot = |name: &str| {
+        evaluator.manipulator_slot(setup.manipulator_by_name(name).expect(name)).expect("slot")
+    };
+    let points: Vec<usize> = (0..4).map(|i| slot(&format!("tail_curve_p{i}"))).collect();
+    // Sideways in the points' frame: across the tail, in the ground plane.
+    let along = buffers.values[points[3]].translation - buffers.values[points[0]].translation;
+    let side = along.cross(DVec3::Y).normalize() * 0.35 * along.length();
+    buffers.values[points[1]].translation += side;
+    buffers.values[points[2]].translation -= side;
+    evaluator.pose_from_values(&mut buffers);
+    let model = buffers.model_from_joint.clone();
+    let skeleton = &character.skeleton;
+    let tail: Vec<DVec3> = (1..=7)
+        .map(|i| model[skeleton.find(&format!("tail{i}")).expect("tail joint").index()].translation)
+        .collect();
+    let turns: Vec<f64> =
+        tail.windows(3).map(|w| (w[1] - w[0]).cross(w[2] - w[1]).dot(DVec3::Y)).collect();
+    assert!(turns.iter().any(|t| *t > 1e-6) && turns.iter().any(|t| *t < -1e-6), "an S: {turns:?}");
+
+    let mesh = Creature::Iguana.mesh();
+    let joints: Vec<usize> = (0..skeleton.len()).collect();
+    let inverse_bind: Vec<DAffine3> = character.rest_model.iter().map(|m| m.inverse()).collect();
+    let mut skin = vec![glam::Affine3A::IDENTITY; joints.len()];
+    skinning_matrices(&model, &joints, &inverse_bind, &mut skin);
+    let bind_positions: Vec<Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
+    let bind_normals: Vec<Vec3> = mesh.normals.iter().map(|n| n.as_vec3()).collect();
+    let (mut positions, mut normals) = (bind_positions.clone(), bind_normals.clone());
+    skin_vertices(
+        &skin,
+        &mesh.influences,
+        &bind_positions,
+        &bind_normals,
+        &mut positions,
+        &mut normals,
+    );
+    let posed = CreatureMesh {
+        positions: positions.iter().map(|p| p.as_dvec3()).collect(),
+        normals: normals.iter().map(|n| n.as_dvec3()).collect(),
+        triangles: mesh.triangles.clone(),
+        influences: mesh.influences,
+    };
+    let (width, height) = (360, 300);
+    let view = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+    let (mut image, (centre, scale)) = render_seen(&posed, width, height, None, view);
+    // The control points (in the root's frame) marked as dark squares.
+    let space = setup.manipulator(setup.manipulator_by_name("tail_curve_p0").unwrap()).unwrap();
+    let esk_core::ManipulatorKind::Locator { parent, axes, .. } = space.kind else {
+        panic!("a locator")
+    };
+    let frame = esk_core::locator_frame(parent.map(|p| &model[p.index()]), axes);
+    for p in &points {
+        let world = frame.transform_point3(buffers.values[*p].translation);
+        let v = view * world;
+        let (x, y) = (
+            width as f64 / 2.0 + (v.x - centre.x) * scale,
+            height as f64 / 2.0 - (v.y - centre.y) * scale,
+        );
+        for dy in -3i64..=3 {
+            for dx in -3i64..=3 {
+                let (px, py) = (x as i64 + dx, y as i64 + dy);
+                if (0..width as i64).contains(&px) && (0..height as i64).contains(&py) {
+                    let i = (py as usize * width + px as usize) * 3;
+                    image[i..i + 3].copy_from_slice(&[200, 60, 40]);
+                }
+            }
+        }
+    }
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/demos");
+    std::fs::create_dir_all(&docs).expect("docs folder");
+    let file = std::fs::File::create(docs.join("curve_tail.png")).expect("create");
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width as u32, height as u32);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.write_header().expect("png header").write_image_data(&image).expect("png data");
 }
