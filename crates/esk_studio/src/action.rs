@@ -134,6 +134,14 @@ pub(crate) enum Action {
     CreateSync,
     /// Two-bone IK handles on every limb chain without one.
     LimbPresets,
+    /// A curve manipulator (spline IK) on the chain `start`…`end` with `points` control points
+    /// fitted to the rest pose, planted or turning with the chain's root.
+    AddCurve {
+        start: JointId,
+        end: JointId,
+        points: usize,
+        planted: bool,
+    },
     /// Holds the selected set's manipulators at a frame of a clip file.
     PoseFromClip {
         path: PathBuf,

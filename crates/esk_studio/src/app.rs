@@ -271,6 +271,12 @@ impl Studio {
         self.world_to_screen(frame.transform_point3(marker))
     }
 
+    /// Picks the design panel's chain (its IK start and end lists; tests and scripts).
+    pub fn set_design_chain(&mut self, start: esk_rig::JointId, end: esk_rig::JointId) {
+        self.panels.design.ik_start = Some(start.index());
+        self.panels.design.ik_end = Some(end.index());
+    }
+
     /// Points the export dialog at a file (tests and scripts; the dialog has a text field).
     pub fn set_export_path(&mut self, path: &std::path::Path) {
         self.panels.export.path = path.display().to_string();
@@ -769,6 +775,9 @@ impl Studio {
             Action::CreateSet => self.create_individual_set(),
             Action::CreateSync => self.create_synchronizing_set(),
             Action::LimbPresets => self.add_limb_presets(),
+            Action::AddCurve { start, end, points, planted } => {
+                self.add_curve(start, end, points, planted);
+            }
             Action::PoseFromClip { path, frame } => {
                 self.status = match self.pose_from_clip(&path, frame) {
                     Ok(message) | Err(message) => message,

@@ -66,6 +66,36 @@ impl Studio {
         }
     }
 
+    /// A curve manipulator on `start`…`end` (its points in the chain root's frame), in one
+    /// undoable step; the curve and its points are picked for a set. A refusal (a driven chain,
+    /// a bad count) is said on the status line.
+    pub(crate) fn add_curve(&mut self, start: JointId, end: JointId, points: usize, planted: bool) {
+        let character = self.session.character();
+        let skeleton = &character.skeleton;
+        let name = format!("{}_curve", skeleton.name(start));
+        let space = skeleton.ancestry(start).last();
+        let axes = if planted { SpaceAxes::Model } else { SpaceAxes::Joint };
+        let setup = &self.session.project().setup;
+        let first = setup.next_manipulator_id().0;
+        match esk_core::spline::add_curve(
+            setup,
+            character,
+            &name,
+            (start, end),
+            points,
+            (space, axes),
+        ) {
+            Ok(batch) => {
+                if self.execute(batch) {
+                    let ids = (first..=first + points as u32).map(ManipulatorId);
+                    self.selection.picked.extend(ids);
+                    self.status = format!("Added the curve {name} with {points} control points");
+                }
+            }
+            Err(e) => self.status = format!("No curve: {e}"),
+        }
+    }
+
     /// A manipulator on each selected joint, in one undoable step; the new ones are picked for
     /// a set. A joint that already has one of that name, or an IK end without two bones above
     /// it, is skipped and named on the status line.

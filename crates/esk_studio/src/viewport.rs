@@ -647,6 +647,7 @@ pub(crate) fn paint(
         },
     );
     paint_trail(ctx, &state.trail, &painter, &camera);
+    paint_curves(ctx, &painter, &camera);
     paint_handles(ctx, state.gizmo_hot, ui, &painter, &camera);
     if let Some((readout, at)) = state.readout {
         let text = match readout {
@@ -664,6 +665,34 @@ pub(crate) fn paint(
     if ctx.mode == Mode::Design {
         paint_joints(ctx, state, ui, &painter, &camera);
         paint_design(ctx, &painter, &camera);
+    }
+}
+
+/// Every curve manipulator: its control points joined by the control polygon (thin) and the
+/// curve itself, as the solver lays the chain along it.
+const CURVE_POLYGON: Color32 = Color32::from_rgba_premultiplied(150, 150, 160, 160);
+const CURVE_LINE: Color32 = Color32::from_rgb(240, 170, 70);
+
+fn paint_curves(ctx: &StudioCtx<'_>, painter: &egui::Painter, camera: &Camera) {
+    let rect = ctx.view.rect;
+    let setup = &ctx.session.project().setup;
+    for (_, manipulator) in setup.manipulators() {
+        let ManipulatorKind::Curve(curve) = manipulator.kind else { continue };
+        let points: Option<Vec<DVec3>> =
+            curve.points.as_slice().iter().map(|p| ctx.handle_world(*p)).collect();
+        let Some(points) = points else { continue };
+        let screen = |world: DVec3| view::to_screen(camera, rect, world);
+        let polygon: Option<Vec<Pos2>> = points.iter().map(|p| screen(*p)).collect();
+        if let Some(polygon) = polygon {
+            painter.add(egui::Shape::line(polygon, Stroke::new(1.0, CURVE_POLYGON)));
+        }
+        let samples = 16 * points.len();
+        let line: Option<Vec<Pos2>> = (0..=samples)
+            .map(|s| screen(esk_rig::curve_point(&points, s as f64 / samples as f64)))
+            .collect();
+        if let Some(line) = line {
+            painter.add(egui::Shape::line(line, Stroke::new(2.0, CURVE_LINE)));
+        }
     }
 }
 

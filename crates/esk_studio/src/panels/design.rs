@@ -34,6 +34,8 @@ pub(crate) struct DesignState {
     /// A new IK handle's target along model axes (it follows the space joint's position, not
     /// its turn: feet that stay planted while the hips turn).
     pub ik_model_axes: bool,
+    /// Control points of a new curve manipulator (`None`: 4).
+    pub curve_points: Option<usize>,
     /// The selected set's cardinal functions and the revision and set they were fitted for.
     pub weights: Option<(u64, SetId, esk_rbf::Rbf)>,
     /// Its weights at the controller, recomputed each frame into this buffer.
@@ -667,6 +669,37 @@ fn rig(ctx: &StudioCtx<'_>, state: &mut DesignState, ui: &mut egui::Ui, actions:
                 }
             }
             actions.push(Action::Edit(Command::ManipulatorAdd(handle)));
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        let mut points = state.curve_points.unwrap_or(4);
+        let label = ui.label("Curve on the chain above,");
+        if ui
+            .add(
+                egui::DragValue::new(&mut points)
+                    .range(2..=esk_core::MAX_CURVE_POINTS)
+                    .suffix(" points"),
+            )
+            .labelled_by(label.id)
+            .changed()
+        {
+            state.curve_points = Some(points);
+        }
+        let chain = state.ik_start.zip(state.ik_end);
+        let add = ui.add_enabled(chain.is_some(), egui::Button::new("Add curve")).on_hover_text(
+            "A curve manipulator (spline IK) on the chain from the IK start to the IK end: its \
+             control points are locators fitted to the rest pose, which sets move like any \
+             channel; planted as the IK target box says",
+        );
+        if let Some((start, end)) = chain
+            && add.clicked()
+        {
+            actions.push(Action::AddCurve {
+                start: JointId(start as u32),
+                end: JointId(end as u32),
+                points,
+                planted: state.ik_model_axes,
+            });
         }
     });
     if ui

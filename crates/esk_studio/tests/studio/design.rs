@@ -258,3 +258,94 @@ fn a_leg_handle_is_planted_and_the_set_panel_toggles_it() {
     harness.run_steps(2);
     assert_eq!(axes(&harness), SpaceAxes::Model);
 }
+
+/// A curve manipulator from the design panel: on a chain the tail IK handle drives it is
+/// refused on the status line; with the tail free it adds the curve and its four points in one
+/// undo step, picked, so Create set makes their set.
+#[test]
+fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
+    use esk_core::{CharacterSource, Project, Session, Setup, Timeline};
+    let build = |without_tail: bool| {
+        let creature = Creature::Mouse.build();
+        let mut setup = Setup::new();
+        for m in creature.manipulators.into_iter().filter(|m| !without_tail || m.name != "tail_ik")
+        {
+            setup.manipulator_add(&creature.character.skeleton, m).expect("manipulator");
+        }
+        let source = CharacterSource::Builtin {
+            builtin: "mouse".into(),
+            generator_version: esk_creatures::GENERATOR_VERSION,
+        };
+        let project = Project::new(source, setup, Timeline::default()).expect("project");
+        let session = Session::new(project, creature.character).expect("session");
+        let mut harness = with_studio(Studio::new(session, None, None));
+        harness.run_steps(2);
+        harness.get_by_label("Design").click();
+        harness.run_steps(2);
+        harness
+    };
+    let chain = |harness: &mut Harness<'_, Studio>| {
+        let skeleton = &harness.state().session().character().skeleton;
+        let (start, end) = (skeleton.find("tail1").unwrap(), skeleton.find("tail6").unwrap());
+        harness.state_mut().set_design_chain(start, end);
+        harness.run_steps(2);
+    };
+    let mut refused = build(false);
+    chain(&mut refused);
+    refused.get_by_label("Add curve").click();
+    refused.run_steps(2);
+    assert!(
+        refused.state().status().contains("already driven by manipulator \"tail_ik\""),
+        "{}",
+        refused.state().status()
+    );
+
+    let mut harness = build(true);
+    chain(&mut harness);
+    let before = harness.state().session().project().setup.manipulators().count();
+    harness.get_by_label("Add curve").click();
+    harness.run_steps(2);
+    assert!(
+        harness.state().status().starts_with("Added the curve tail1_curve"),
+        "{}",
+        harness.state().status()
+    );
+    let setup = &harness.state().session().project().setup;
+    assert_eq!(setup.manipulators().count(), before + 5, "four points and the curve");
+    assert!(setup.manipulator_by_name("tail1_curve_p3").is_some());
+    // The tail now lies on the curve: its tip at the last control point's place.
+    let tip = setup.manipulator_by_name("tail1_curve_p3").unwrap();
+    let at = harness.state().handle_world(tip).expect("a handle");
+    let skeleton = &harness.state().session().character().skeleton;
+    let tail6 = skeleton.find("tail6").unwrap();
+    let model = &harness.state().session().buffers().model_from_joint;
+    assert!(
+        model[tail6.index()].translation.distance(at) < 0.02,
+        "tip {} vs point {at}",
+        model[tail6.index()].translation
+    );
+    // A control point's handle moves it, and the tail follows the curve.
+    let point = setup.manipulator_by_name("tail1_curve_p2").unwrap();
+    let tail4 = skeleton.find("tail4").unwrap();
+    let before = model[tail4.index()].translation;
+    let at = harness.state().handle_screen(point).expect("on screen");
+    crate::click_at(&mut harness, at, false);
+    harness.run_steps(2);
+    let g = harness.state().gizmo().expect("arrows on the control point");
+    assert_eq!(g.manipulator, point);
+    let a =
+        harness.state().world_to_screen(g.pivot + g.move_axes[0] * 0.6 * g.radius).expect("arrow");
+    let b =
+        harness.state().world_to_screen(g.pivot + g.move_axes[0] * 0.9 * g.radius).expect("arrow");
+    drag(&mut harness, a, a + (b - a).normalized() * 60.0, 10);
+    let after = harness.state().session().buffers().model_from_joint[tail4.index()].translation;
+    assert!(after.distance(before) > 1e-3, "the tail followed its point: {before} → {after}");
+    harness.get_by_label("Create set").click();
+    harness.run_steps(2);
+    let setup = &harness.state().session().project().setup;
+    let set = setup.sets().next().expect("a set").1;
+    match &set.kind {
+        esk_core::SetKind::Individual { manipulators } => assert_eq!(manipulators.len(), 5),
+        other => panic!("{other:?}"),
+    }
+}
