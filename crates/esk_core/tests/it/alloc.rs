@@ -55,7 +55,18 @@ pub fn live_bytes() -> isize {
 #[test]
 fn evaluating_the_iguana_allocates_nothing_after_warm_up() {
     let (character, setup) = iguana_setup();
-    let evaluator = Evaluator::new(&character, &setup).expect("compile");
+    evaluates_without_allocating(&character, &setup);
+}
+
+#[test]
+fn evaluating_the_iguana_with_its_curve_tail_allocates_nothing_after_warm_up() {
+    let (character, mut setup) = iguana_setup();
+    esk_creatures::curve_tail(&character, &mut setup);
+    evaluates_without_allocating(&character, &setup);
+}
+
+fn evaluates_without_allocating(character: &esk_core::Character, setup: &esk_core::Setup) {
+    let evaluator = Evaluator::new(character, setup).expect("compile");
     let mut buffers = evaluator.buffers();
     let mut input = evaluator.rest_input();
     evaluator.evaluate(&input, &mut buffers);

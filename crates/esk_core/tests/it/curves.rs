@@ -138,21 +138,31 @@ fn a_set_over_a_curve_reproduces_its_markers_and_every_edit_undoes_to_the_same_b
         .map(|s| curve_point(&blended, s as f64 / 2000.0).distance(tip))
         .fold(f64::INFINITY, f64::min);
     assert!(on_curve < 1e-3, "the tip is {on_curve} from the blended curve");
-    // Lanes: a rig with a curve runs lane by lane through the scalar path, bit for bit.
+    // Lanes: a rig with a curve runs lane by lane through the scalar path, bit for bit, on
+    // 10,000 scattered controller positions (each blends the control points differently).
     let mut lanes = evaluator.lane_buffers();
-    let inputs: Vec<Vec<DVec3>> = (0..LANES)
-        .map(|i| {
-            let mut x = evaluator.rest_input();
-            x[slot] = DVec3::new(0.05 * i as f64, 0.03 * i as f64, 0.0);
-            x
-        })
-        .collect();
-    evaluator.evaluate_lanes(std::array::from_fn(|i| inputs[i].as_slice()), &mut lanes);
     let mut lane = vec![DAffine3::IDENTITY; skeleton.len()];
-    for (i, x) in inputs.iter().enumerate() {
-        evaluator.evaluate(x, &mut buffers);
-        lanes.model_from_joint_into(i, &mut lane);
-        assert_eq!(lane, buffers.model_from_joint, "lane {i}");
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..10_000 / LANES {
+        let inputs: Vec<Vec<DVec3>> = (0..LANES)
+            .map(|_| {
+                let mut x = evaluator.rest_input();
+                x[slot] = DVec3::new(0.4 * next() - 0.1, 0.4 * next() - 0.1, 0.2 * next() - 0.1);
+                x
+            })
+            .collect();
+        evaluator.evaluate_lanes(std::array::from_fn(|i| inputs[i].as_slice()), &mut lanes);
+        for (i, x) in inputs.iter().enumerate() {
+            evaluator.evaluate(x, &mut buffers);
+            lanes.model_from_joint_into(i, &mut lane);
+            assert_eq!(lane, buffers.model_from_joint, "lane {i} at {}", x[slot]);
+        }
     }
     // Every edit undoes to the same bytes.
     while history.undo(&mut project, &character).expect("undo").is_some() {}
