@@ -265,7 +265,7 @@ fn a_leg_handle_is_planted_and_the_set_panel_toggles_it() {
 #[test]
 fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
     use esk_core::{CharacterSource, Project, Session, Setup, Timeline};
-    let build = |without_tail: bool| {
+    let build = |without_tail: bool, render: bool| {
         let creature = Creature::Mouse.build();
         let mut setup = Setup::new();
         for m in creature.manipulators.into_iter().filter(|m| !without_tail || m.name != "tail_ik")
@@ -278,7 +278,8 @@ fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
         };
         let project = Project::new(source, setup, Timeline::default()).expect("project");
         let session = Session::new(project, creature.character).expect("session");
-        let mut harness = with_studio(Studio::new(session, None, None));
+        let studio = Studio::new(session, None, None);
+        let mut harness = if render { rendering(studio) } else { with_studio(studio) };
         harness.run_steps(2);
         harness.get_by_label("Design").click();
         harness.run_steps(2);
@@ -290,7 +291,7 @@ fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
         harness.state_mut().set_design_chain(start, end);
         harness.run_steps(2);
     };
-    let mut refused = build(false);
+    let mut refused = build(false, false);
     chain(&mut refused);
     refused.get_by_label("Add curve").click();
     refused.run_steps(2);
@@ -300,7 +301,7 @@ fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
         refused.state().status()
     );
 
-    let mut harness = build(true);
+    let mut harness = build(true, true);
     chain(&mut harness);
     let before = harness.state().session().project().setup.manipulators().count();
     harness.get_by_label("Add curve").click();
@@ -340,6 +341,8 @@ fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
     drag(&mut harness, a, a + (b - a).normalized() * 60.0, 10);
     let after = harness.state().session().buffers().model_from_joint[tail4.index()].translation;
     assert!(after.distance(before) > 1e-3, "the tail followed its point: {before} → {after}");
+    // The README's picture: the curve and its control polygon drawn over the mouse.
+    save_shot(&mut harness, "curve_manipulator");
     harness.get_by_label("Create set").click();
     harness.run_steps(2);
     let setup = &harness.state().session().project().setup;
