@@ -127,6 +127,16 @@ fn joints_lie_on_the_curve_at_their_bone_lengths_in_curve_order() {
         let (d, u) = distance_to_curve(&points, *p);
         assert!(d <= 1e-9 * length, "joint {k} is {d:e} off the curve");
         assert!(u > previous_u, "joint {k} out of curve order");
+        // The first crossing: no curve point between the previous joint and this one is a
+        // bone length or more from the previous joint.
+        if k > 0 {
+            let from = solved.positions[k - 1];
+            let l = BONES[k - 1];
+            let inside = (1..200).map(|s| previous_u + (u - previous_u) * s as f64 / 200.0);
+            let farthest =
+                inside.map(|v| reference_curve(&points, v).distance(from)).fold(0.0, f64::max);
+            assert!(farthest <= l * (1.0 + 1e-9), "joint {k}: an earlier crossing at {farthest}");
+        }
         previous_u = u;
         // The composed model puts each joint where the solver placed it.
         assert!(solved.model[k + 1].translation.distance(*p) < 1e-12);
