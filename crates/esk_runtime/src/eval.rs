@@ -157,20 +157,7 @@ impl Program {
                 RotationSource::Shared(r) => buffers.rotations[r],
                 RotationSource::Fresh(j) => rotation_of(&model[j.index()]),
             };
-            let space_rotation = rotation(ik.space_rotation);
-            let space = DAffine3::from_rotation_translation(
-                space_rotation,
-                ik.space.map_or(DVec3::ZERO, |s| model[s.index()].translation),
-            );
-            let pole = match ik.pole {
-                CompiledPole::InSpace(p) => Some(space.transform_point3(p)),
-                CompiledPole::Locator { slot, parent, axes } => {
-                    let frame = locator_frame(parent.map(|p| &model[p.index()]), axes);
-                    Some(frame.transform_point3(buffers.values[slot].translation))
-                }
-                CompiledPole::None => None,
-            };
-            if let Some(curve) = &ik.curve {
+            buffers.ik[i] = if let Some(curve) = &ik.curve {
                 for (point, (slot, parent, axes)) in
                     buffers.curve_points[curve.buffer.clone()].iter_mut().zip(&curve.points)
                 {
@@ -191,58 +178,63 @@ impl Program {
                     &mut buffers.locals,
                     &mut buffers.model_from_joint,
                 );
-                buffers.ik[i] =
-                    IkReport { reached: !report.fallback, error: 0.0, iterations: report.on_curve };
-                for range in &ik.followers {
-                    local_to_model_range(
-                        skeleton,
-                        &buffers.locals,
-                        range.clone(),
-                        &mut buffers.model_from_joint,
-                    );
-                }
-                continue;
-            }
-            let target = space.transform_point3(value.translation);
-            let target = match pin(ik.slot) {
-                Some((world, weight)) => target.lerp(world, weight),
-                None => target,
-            };
-            let goal = IkGoal {
-                target,
-                end_rotation: Some(space_rotation * value.rotation),
-                pole,
-                softness: ik.softness,
-                parent_rotation: Some(rotation(ik.parent_rotation)),
-            };
-            // The chain starts from its rest pose under its (already composed) parent; the
-            // solvers read only these translations of the chain joints.
-            let parent = skeleton
-                .parent(ik.chain[0])
-                .map_or(DAffine3::IDENTITY, |p| buffers.model_from_joint[p.index()]);
-            for (j, rest) in ik.chain.iter().zip(&ik.rest_in_parent) {
-                buffers.model_from_joint[j.index()].translation = parent.transform_point3(*rest);
-            }
-            buffers.ik[i] = if let [a, b, c] = ik.chain[..] {
-                solve_two_bone(
-                    skeleton,
-                    [a, b, c],
-                    &goal,
-                    &mut buffers.locals,
-                    &mut buffers.model_from_joint,
-                )
+                IkReport { reached: !report.fallback, error: 0.0, iterations: report.on_curve }
             } else {
-                let points = &mut buffers.ik_points[ik.points.clone()];
-                let options = FabrikOptions::default();
-                solve_chain(
-                    skeleton,
-                    &ik.chain,
-                    &goal,
-                    &options,
-                    points,
-                    &mut buffers.locals,
-                    &mut buffers.model_from_joint,
-                )
+                let space_rotation = rotation(ik.space_rotation);
+                let space = DAffine3::from_rotation_translation(
+                    space_rotation,
+                    ik.space.map_or(DVec3::ZERO, |s| model[s.index()].translation),
+                );
+                let pole = match ik.pole {
+                    CompiledPole::InSpace(p) => Some(space.transform_point3(p)),
+                    CompiledPole::Locator { slot, parent, axes } => {
+                        let frame = locator_frame(parent.map(|p| &model[p.index()]), axes);
+                        Some(frame.transform_point3(buffers.values[slot].translation))
+                    }
+                    CompiledPole::None => None,
+                };
+                let target = space.transform_point3(value.translation);
+                let target = match pin(ik.slot) {
+                    Some((world, weight)) => target.lerp(world, weight),
+                    None => target,
+                };
+                let goal = IkGoal {
+                    target,
+                    end_rotation: Some(space_rotation * value.rotation),
+                    pole,
+                    softness: ik.softness,
+                    parent_rotation: Some(rotation(ik.parent_rotation)),
+                };
+                // The chain starts from its rest pose under its (already composed) parent; the
+                // solvers read only these translations of the chain joints.
+                let parent = skeleton
+                    .parent(ik.chain[0])
+                    .map_or(DAffine3::IDENTITY, |p| buffers.model_from_joint[p.index()]);
+                for (j, rest) in ik.chain.iter().zip(&ik.rest_in_parent) {
+                    buffers.model_from_joint[j.index()].translation =
+                        parent.transform_point3(*rest);
+                }
+                if let [a, b, c] = ik.chain[..] {
+                    solve_two_bone(
+                        skeleton,
+                        [a, b, c],
+                        &goal,
+                        &mut buffers.locals,
+                        &mut buffers.model_from_joint,
+                    )
+                } else {
+                    let points = &mut buffers.ik_points[ik.points.clone()];
+                    let options = FabrikOptions::default();
+                    solve_chain(
+                        skeleton,
+                        &ik.chain,
+                        &goal,
+                        &options,
+                        points,
+                        &mut buffers.locals,
+                        &mut buffers.model_from_joint,
+                    )
+                }
             };
             // The solver updated the chain; the rest of the subtree below its first joint follows.
             for range in &ik.followers {
