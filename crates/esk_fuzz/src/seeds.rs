@@ -2,7 +2,8 @@
 //! repository): real files from `../shared/data` cut to at most [`SEED_MAX_BYTES`] where they
 //! stay well formed (BVH and AMC keep their first frames, the frame count patched), rest-pose
 //! `.glb` files of the BVH skeletons written by esk's own exporter, the built-in demos'
-//! project files, a journal written by [`esk_io::project::Journal`] and a record script.
+//! project files and live sets, a journal written by [`esk_io::project::Journal`] and a record
+//! script.
 use std::path::Path;
 
 use esk_core::recorder::{Take, TakeSample, TakeSettings};
@@ -84,6 +85,25 @@ pub fn seeds(target: Target, data: Option<&Path>) -> Vec<(String, Vec<u8>)> {
         Target::Journal => out.push(("take.journal".into(), journal())),
         Target::Script => out.push(("drags.json".into(), SCRIPT.as_bytes().to_vec())),
         Target::Events => out.push(("sticks.json".into(), EVENTS.as_bytes().to_vec())),
+        Target::Runtime => {
+            // The demos' live sets, in a document whose nodes are their joints.
+            for demo in Demo::ALL {
+                let (character, project) = demo.build();
+                let Ok(evaluator) = esk_core::Evaluator::new(&character, &project.setup) else {
+                    continue;
+                };
+                let mut program = evaluator.program().clone();
+                let joints = character.skeleton.len();
+                program.set_nodes((0..joints).map(Some).collect());
+                let document = serde_json::json!({
+                    "asset": { "version": "2.0" },
+                    "nodes": vec![serde_json::json!({}); joints],
+                    "extensions": { esk_runtime::EXTENSION_NAME: program.data() },
+                });
+                let json = serde_json::to_vec(&document).expect("JSON");
+                out.push((format!("{}.gltf", demo.name()), json));
+            }
+        }
     }
     out.retain(|(_, bytes)| bytes.len() <= SEED_MAX_BYTES);
     out

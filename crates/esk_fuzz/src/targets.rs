@@ -33,11 +33,14 @@ pub enum Target {
     /// An event script (`esk record --events`): parsed, resolved against the iguana demo,
     /// driven event by event.
     Events,
+    /// A glTF document's JSON carrying the live sets (`ESK_spatial_keyframes`): loaded by
+    /// `esk_runtime`, then evaluated in every bank at rest and with its controllers moved.
+    Runtime,
 }
 
 impl Target {
     /// Every target.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::GltfJson,
         Self::Glb,
         Self::Bvh,
@@ -46,6 +49,7 @@ impl Target {
         Self::Journal,
         Self::Script,
         Self::Events,
+        Self::Runtime,
     ];
 
     /// The name on the command line and of its corpus folder.
@@ -59,6 +63,7 @@ impl Target {
             Self::Journal => "journal",
             Self::Script => "script",
             Self::Events => "events",
+            Self::Runtime => "runtime",
         }
     }
 
@@ -93,6 +98,7 @@ impl Target {
                 Err(error) => said(&error),
             },
             Self::Events => events(data),
+            Self::Runtime => runtime(data),
         }
     }
 }
@@ -101,6 +107,26 @@ impl Target {
 fn said(error: &dyn std::error::Error) -> bool {
     assert!(!error.to_string().trim().is_empty(), "an error without a message: {error:?}");
     false
+}
+
+fn runtime(data: &[u8]) -> bool {
+    let document: serde_json::Value = match serde_json::from_slice(data) {
+        Ok(document) => document,
+        Err(error) => return said(&error),
+    };
+    let program = match esk_runtime::load_gltf_json(&document) {
+        Ok(program) => program,
+        Err(error) => return said(&error),
+    };
+    let mut buffers = program.buffers();
+    for bank in 0..program.banks() {
+        for step in [0.0, 0.1, -0.3] {
+            let input: Vec<glam::DVec3> =
+                program.rest_input().into_iter().map(|x| x + glam::DVec3::splat(step)).collect();
+            program.evaluate_bank(bank, &input, &mut buffers);
+        }
+    }
+    true
 }
 
 fn gltf(data: &[u8], path: &Path) -> bool {

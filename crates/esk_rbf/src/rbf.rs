@@ -200,7 +200,8 @@ impl Rbf {
             return bad("tail_axes", "more than three axes, or one not finite".into());
         }
         let rows = data.centres.len() + usize::from(data.has_constant) + data.tail_axes.len();
-        if data.channels == 0 || data.coefficients.len() != rows * data.channels {
+        // Checked: a file may claim any channel count.
+        if data.channels == 0 || rows.checked_mul(data.channels) != Some(data.coefficients.len()) {
             let problem = format!(
                 "{} coefficients for {rows} rows of {} channels",
                 data.coefficients.len(),

@@ -267,3 +267,18 @@ fn record_script_messages() {
         assert_eq!(script_message(&text), expected);
     }
 }
+
+/// The runtime extension's refusals, each with the JSON path of what is wrong (the fuzz
+/// corpus's `runtime/` inputs among them).
+#[test]
+fn runtime_extension_messages() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/runtime");
+    let overflow = std::fs::read(corpus.join("channel-count-overflows.gltf")).expect("corpus");
+    let document: serde_json::Value = serde_json::from_slice(&overflow).expect("JSON");
+    let error = esk_runtime::load_gltf_json(&document).expect_err("refused");
+    assert_eq!(
+        error.to_string(),
+        "extensions.ESK_spatial_keyframes.sets[0].rbf.coefficients: 0 coefficients for 3 rows of \
+         9223372036854775807 channels"
+    );
+}

@@ -52,10 +52,12 @@ fn every_kernel_and_tail_comes_back_from_its_data_bit_for_bit() {
 fn data_that_does_not_fit_together_is_refused_by_field() {
     let good = fitted(Kernel::Multiquadric, Tail::Affine).data();
     type Spoil = fn(&mut RbfData);
-    let cases: [(&str, Spoil); 6] = [
+    let cases: [(&str, Spoil); 7] = [
         ("widths", |d| {
             d.widths.pop();
         }),
+        // A channel count whose product with the rows overflows (found by fuzzing).
+        ("coefficients", |d| d.channels = usize::MAX / 2),
         ("coefficients", |d| {
             d.coefficients.pop();
         }),
