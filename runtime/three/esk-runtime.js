@@ -841,6 +841,50 @@ function solveCurve(program, state, chain, points, roll, stretch) {
   for (const j of chain) program.compose(state, j);
 }
 
+// Inertialization (docs/inertialization.md): one channel's offset after a switch is
+// x(t) = (x₀ + (v₀ + ω·x₀)·t)·e^(−ωt), ω from the half-life, v₀ clamped into [−ω·x₀, 0].
+
+export const DEFAULT_HALF_LIFE_S = 0.15;
+const OMEGA_HALF_LIFE = 1.6783469900166608;
+
+function decay(x0, v0, halfLife) {
+  const omega = halfLife > 0 ? OMEGA_HALF_LIFE / halfLife : Infinity;
+  const toward = -omega * x0;
+  if (!(Number.isFinite(toward) && Number.isFinite(v0))) return { x0, v0: 0, omega };
+  const v = x0 >= 0 ? Math.min(Math.max(v0, toward), 0) : Math.min(Math.max(v0, 0), toward);
+  return { x0, v0: v, omega };
+}
+
+function decayAt(d, t) {
+  if (t <= 0) return d.x0;
+  if (!Number.isFinite(d.omega)) return 0;
+  return (d.x0 + (d.v0 + d.omega * d.x0) * t) * Math.exp(-d.omega * t);
+}
+
+/** The rotation vector of a unit quaternion. */
+function quatLog(q) {
+  const p = q[3] < 0 ? [-q[0], -q[1], -q[2], -q[3]] : q;
+  const v = [p[0], p[1], p[2]];
+  const s = length(v);
+  if (s < 1e-12) return scale(v, 2);
+  return scale(v, (2 * Math.atan2(s, p[3])) / s);
+}
+
+function valueOffset([old, oldBefore], [now, nowBefore], dt, halfLife) {
+  const step = dt > 0 ? dt : Infinity;
+  const x0 = sub(old.t, now.t), xb = sub(oldBefore.t, nowBefore.t);
+  const r0 = quatLog(qmul(qconj(now.q), old.q)), rb = quatLog(qmul(qconj(nowBefore.q), oldBefore.q));
+  return {
+    t: [0, 1, 2].map((i) => decay(x0[i], (x0[i] - xb[i]) / step, halfLife)),
+    r: [0, 1, 2].map((i) => decay(r0[i], (r0[i] - rb[i]) / step, halfLife)),
+  };
+}
+
+function applyOffset(offset, t, value) {
+  const at = (d) => [decayAt(d[0], t), decayAt(d[1], t), decayAt(d[2], t)];
+  return { t: add(value.t, at(offset.t)), q: qmul(value.q, quatExp(at(offset.r))) };
+}
+
 /** The player's working state and results, allocated once. */
 class State {
   constructor(program) {
@@ -871,6 +915,12 @@ export class EskProgram {
 
   /** Evaluates bank `bank` for `input` (one [x, y, z] per set, in its frame) into `state`. */
   evaluate(bank, input, state) {
+    this.evaluateValues(bank, input, state);
+    this.solveRig(state);
+  }
+
+  /** The cascade of bank `bank` alone, controllers to manipulator values (no rig solve). */
+  evaluateValues(bank, input, state) {
     for (let m = 0; m < this.manipulators.length; m++) {
       const rest = this.manipulators[m].rest;
       state.values[m] = { t: rest.t, q: rest.q };
@@ -900,7 +950,6 @@ export class EskProgram {
         }
       }
     }
-    this.solveRig(state);
   }
 
   /** Forward kinematics of joint `j` from its parent's model map. */
@@ -1068,6 +1117,9 @@ export class EskPlayer {
     program.evaluate(0, this.input, this.state);
     this.restState = program.state();
     program.evaluate(0, this.input, this.restState);
+    // The last two evaluations shown, for a bank switch's blend.
+    this.shown = [null, null];
+    this.transition = null;
   }
 
   /** Every controller: `{ name, rest, top, bank }`, `rest` in the scene's space. */
@@ -1085,9 +1137,25 @@ export class EskPlayer {
     return this.program.banks.map((b) => b.name);
   }
 
-  setBank(nameOrIndex) {
+  /** Switches to another bank. With a half-life (seconds, default 0.15; 0 cuts) the output
+   *  blends by inertialization, as esk's bank lane does: the offset from the new bank to what
+   *  was shown, and its velocity, decay on a critically damped spring. */
+  setBank(nameOrIndex, { halfLife = DEFAULT_HALF_LIFE_S } = {}) {
     const b = typeof nameOrIndex === 'number' ? nameOrIndex : this.banks().indexOf(nameOrIndex);
     if (!(b >= 0 && b < this.program.banks.length)) throw new Error(`no bank ${nameOrIndex}`);
+    if (b === this.bank) return;
+    const [before, last] = this.shown;
+    this.transition = null;
+    if (halfLife > 0 && before && last) {
+      const scratch = this.program.state();
+      this.program.evaluateValues(b, last.input, scratch);
+      const newLast = scratch.values.map((v) => ({ t: v.t, q: v.q }));
+      this.program.evaluateValues(b, before.input, scratch);
+      const newBefore = scratch.values;
+      const offsets = last.values.map((old, m) =>
+        valueOffset([old, before.values[m]], [newLast[m], newBefore[m]], last.dt, halfLife));
+      this.transition = { offsets, t: 0, end: 20 * halfLife };
+    }
     this.bank = b;
   }
 
@@ -1112,13 +1180,23 @@ export class EskPlayer {
   }
 
   /** Evaluates the playing bank without touching the scene. */
-  evaluate() {
-    this.program.evaluate(this.bank, this.input, this.state);
+  /** Evaluates the playing bank without touching the scene, `dt` seconds after the last
+   *  evaluation (a bank switch's blend runs on it). */
+  evaluate(dt = 1 / 60) {
+    this.program.evaluateValues(this.bank, this.input, this.state);
+    const transition = this.transition;
+    if (transition) {
+      transition.t += dt;
+      this.state.values = this.state.values.map((v, m) => applyOffset(transition.offsets[m], transition.t, v));
+      if (transition.t > transition.end) this.transition = null;
+    }
+    this.program.solveRig(this.state);
+    this.shown = [this.shown[1], { input: this.input.map((x) => [...x]), values: this.state.values.slice(), dt }];
   }
 
   /** Evaluates and poses the scene's joints (their translations and rotations). */
-  update() {
-    this.evaluate();
+  update(dt = 1 / 60) {
+    this.evaluate(dt);
     this.nodes.forEach((node, j) => {
       const local = this.state.locals[j];
       node.position.set(local.t[0], local.t[1], local.t[2]);

@@ -18,7 +18,7 @@ pub mod contacts;
 pub mod cycle;
 mod evaluator;
 pub mod history;
-pub mod inertialize;
+pub use esk_runtime::inertialize;
 pub mod keys;
 mod manipulator;
 pub mod paper;

@@ -26,6 +26,7 @@ extern crate alloc;
 
 mod data;
 mod eval;
+pub mod inertialize;
 pub mod lanes;
 #[cfg(feature = "load")]
 mod load;

@@ -16,7 +16,10 @@ const required = process.env.ESK_REQUIRE_RUNTIME_EXPECTED === '1';
 const missing = !dir || !existsSync(dir);
 if (missing && required) throw new Error(`no expected values at ${dir} (ESK_RUNTIME_EXPECTED_DIR)`);
 const skip = missing ? 'no ESK_RUNTIME_EXPECTED_DIR (cargo test -p esk_io --test it expected_values_for_the_players with it set)' : false;
-const demos = missing ? [] : readdirSync(dir).filter((f) => f.endsWith('.json')).map((f) => f.slice(0, -5));
+// Every written file with its cases (the switch's frames have no .glb of their own).
+const demos = missing ? [] : readdirSync(dir)
+  .filter((f) => f.endsWith('.json') && existsSync(`${dir}/${f.slice(0, -5)}.glb`))
+  .map((f) => f.slice(0, -5));
 
 test('expected values are there for every demo', { skip }, () => {
   assert.ok(demos.length >= 6, `${demos}`);
@@ -125,4 +128,38 @@ test('one iguana evaluation, timed (reported)', { skip }, async () => {
   const us = Math.min(run(20000), run(20000), run(20000));
   console.log(`one iguana evaluation in Node ${process.version}: ${us.toFixed(2)} µs (best of three runs of 20,000)`);
   assert.ok(Number.isFinite(us));
+});
+
+test('a bank switch blends as esk inertializes it', { skip }, async () => {
+  const gltf = await loadGlb(readFileSync(`${dir}/story.glb`));
+  const esk = gltf.userData.esk;
+  const file = JSON.parse(readFileSync(`${dir}/story-switch.json`, 'utf8'));
+  esk.bank = file.from;
+  let worst = 0, jump = 0;
+  file.frames.forEach((frame, f) => {
+    if (f === file.switch_frame) esk.setBank(file.to, { halfLife: file.half_life });
+    esk.input = frame.input.map((v) => [...v]);
+    esk.evaluate(file.dt);
+    frame.positions.forEach((expected, j) => {
+      const p = esk.jointModelPosition(j);
+      worst = Math.max(worst, Math.hypot(p[0] - expected[0], p[1] - expected[1], p[2] - expected[2]));
+    });
+  });
+  assert.ok(worst <= file.tolerance, `${worst} over ${file.tolerance}`);
+  // And the blend is a blend: a cut would jump at the switch.
+  const cut = (await loadGlb(readFileSync(`${dir}/story.glb`))).userData.esk;
+  cut.bank = file.from;
+  file.frames.forEach((frame, f) => {
+    if (f === file.switch_frame) cut.setBank(file.to, { halfLife: 0 });
+    cut.input = frame.input.map((v) => [...v]);
+    cut.evaluate(file.dt);
+    if (f === file.switch_frame) {
+      frame.positions.forEach((expected, j) => {
+        const p = cut.jointModelPosition(j);
+        jump = Math.max(jump, Math.hypot(p[0] - expected[0], p[1] - expected[1], p[2] - expected[2]));
+      });
+    }
+  });
+  assert.ok(jump > 100 * file.tolerance, `a cut lands ${jump} from the blend`);
+  console.log(`story bank ${file.from} → ${file.to} at frame ${file.switch_frame}: within ${worst.toExponential(2)} of esk's inertialization (a cut is ${jump.toExponential(2)} off)`);
 });

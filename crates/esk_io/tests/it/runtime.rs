@@ -373,6 +373,63 @@ fn write_expected_values(dir: &Path) {
     }
 }
 
+/// The story's live sets switching banks mid-motion as a player does it (the output's last
+/// two frames against the new bank's at the same inputs, `esk_runtime::inertialize`), frame
+/// by frame: the three.js player's expected values for `setBank(…, { halfLife })`.
+fn write_switch_values(dir: &Path) {
+    use esk_runtime::inertialize::Inertialization;
+    let (character, project) = Demo::Story.build();
+    let session = Session::new(project, character).expect("story");
+    let program = session.evaluator().program();
+    let size = session.character().rest_extent();
+    let (dt, half_life, switch_frame, from, to) = (1.0 / 30.0, 0.15, 20usize, 1usize, 2usize);
+    let rest = program.rest_input();
+    let input_at = |f: usize| -> Vec<DVec3> {
+        let t = f as f64 * dt;
+        rest.iter()
+            .enumerate()
+            .map(|(slot, r)| {
+                if program.is_top(slot) {
+                    *r + 0.1 * size * DVec3::new((3.0 * t).sin(), 0.0, (2.0 * t).cos() - 1.0)
+                } else {
+                    *r
+                }
+            })
+            .collect()
+    };
+    let mut buffers = program.buffers();
+    let mut shown: Vec<(Vec<DVec3>, Vec<esk_runtime::ManipulatorValue>)> = Vec::new();
+    let mut blend: Option<Inertialization> = None;
+    let mut frames = Vec::new();
+    for f in 0..40 {
+        let input = input_at(f);
+        if f == switch_frame {
+            let (before, last) = (&shown[f - 2], &shown[f - 1]);
+            let mut scratch = program.buffers();
+            program.evaluate_values(to, &last.0, &mut scratch);
+            let new_last = scratch.values.clone();
+            program.evaluate_values(to, &before.0, &mut scratch);
+            let old = [last.1.as_slice(), before.1.as_slice()];
+            blend = Some(Inertialization::begin(old, [&new_last, &scratch.values], dt, half_life));
+        }
+        let bank = if f < switch_frame { from } else { to };
+        program.evaluate_values(bank, &input, &mut buffers);
+        if let Some(blend) = &blend {
+            blend.apply((f + 1 - switch_frame) as f64 * dt, &mut buffers.values);
+        }
+        program.pose_from_values(&mut buffers);
+        let positions: Vec<DVec3> =
+            buffers.model_from_joint.iter().map(|m| m.translation).collect();
+        frames.push(json!({ "input": input, "positions": positions }));
+        shown.push((input, buffers.values.clone()));
+    }
+    let file = json!({
+        "size": size, "tolerance": 1e-6 * size, "dt": dt, "half_life": half_life,
+        "switch_frame": switch_frame, "from": from, "to": to, "frames": frames,
+    });
+    std::fs::write(dir.join("story-switch.json"), file.to_string()).expect("write switch");
+}
+
 /// The three.js player (`runtime/three`, its packages installed by `.ci/run` with npm) run by
 /// Node's test runner against the values esk writes here: every demo within 1e-6 × size on
 /// 1,000 inputs, the conformance set, the schema, the fallback, and the example page in
@@ -388,6 +445,7 @@ fn the_three_js_player_matches_esk_in_node_and_a_browser() {
     }
     let dir = scratch("expected");
     write_expected_values(&dir);
+    write_switch_values(&dir);
     let tests: Vec<PathBuf> = std::fs::read_dir(player.join("test"))
         .expect("runtime/three/test")
         .filter_map(|e| e.ok().map(|e| e.path()))

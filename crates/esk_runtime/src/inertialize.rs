@@ -4,10 +4,24 @@
 //! along a critically damped spring. One evaluation a frame, no cross-fade, no jump in
 //! position or velocity. Allocation-free once begun; rotations offset in the log map.
 
-use glam::DVec3;
+use alloc::vec::Vec;
 
-use crate::manipulator::ManipulatorValue;
-use crate::rotation::{from_log, to_log};
+use esk_rig::{quat_exp, quat_log};
+use glam::{DQuat, DVec3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float;
+
+use crate::data::ManipulatorValue;
+
+/// The log-map channels of `rotation` about `reference`.
+fn to_log(reference: DQuat, rotation: DQuat) -> DVec3 {
+    quat_log(reference.inverse() * rotation)
+}
+
+/// The rotation of log-map channels `v` about `reference`.
+fn from_log(reference: DQuat, v: DVec3) -> DQuat {
+    reference * quat_exp(v)
+}
 
 /// A switch's default half-life, seconds.
 pub const DEFAULT_HALF_LIFE_S: f64 = 0.15;
