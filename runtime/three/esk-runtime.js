@@ -1096,8 +1096,10 @@ export class EskRuntimePlugin {
       const program = new EskProgram(ext, (json.nodes ?? []).length);
       const nodes = await Promise.all(program.joints.map((j) => this.parser.getDependency('node', j.node)));
       gltf.userData.esk = new EskPlayer(program, nodes);
-    } catch (error) {
-      // The file's baked clips stay usable: a page plays gltf.animations instead.
+    } catch (thrown) {
+      // The file's baked clips stay usable: a page plays gltf.animations instead. A shape the
+      // checks did not foresee (a TypeError inside them) is reported as the extension's.
+      const error = thrown instanceof EskFormatError ? thrown : new EskFormatError(ROOT, `malformed (${thrown?.message ?? thrown})`);
       gltf.userData.eskError = error;
       console.warn(`${EXTENSION_NAME}: not used (${error.message}); the baked clips still play`);
     }

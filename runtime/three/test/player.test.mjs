@@ -163,3 +163,50 @@ test('a bank switch blends as esk inertializes it', { skip }, async () => {
   assert.ok(jump > 100 * file.tolerance, `a cut lands ${jump} from the blend`);
   console.log(`story bank ${file.from} → ${file.to} at frame ${file.switch_frame}: within ${worst.toExponential(2)} of esk's inertialization (a cut is ${jump.toExponential(2)} off)`);
 });
+
+test('300 random corruptions of the extension never throw: the player or an error, the clip kept', { skip }, async () => {
+  const bytes = readFileSync(`${dir}/fish.glb`);
+  const json = glbJson(bytes);
+  let seed = 0x2545f491;
+  const random = () => {
+    seed ^= seed << 13;
+    seed ^= seed >>> 17;
+    seed ^= seed << 5;
+    return (seed >>> 0) / 4294967296;
+  };
+  // Every value's place in the extension, to pick one and spoil it.
+  const places = [];
+  const walk = (value, parent, key) => {
+    if (parent) places.push([parent, key]);
+    if (value && typeof value === 'object') for (const k of Object.keys(value)) walk(value[k], value, k);
+  };
+  const spoils = [null, -1, 1e308, 'x', [], {}, true, 0.5, 1e9, NaN];
+  const warn = console.warn;
+  console.warn = () => {};
+  let refused = 0, named = 0;
+  try {
+    for (let n = 0; n < 300; n++) {
+      const damaged = structuredClone(json);
+      places.length = 0;
+      walk(damaged.extensions.ESK_spatial_keyframes, null, null);
+      for (let k = 0; k < 1 + Math.floor(3 * random()); k++) {
+        const [parent, key] = places[Math.floor(random() * places.length)];
+        if (random() < 0.2) delete parent[key];
+        else parent[key] = spoils[Math.floor(random() * spoils.length)];
+      }
+      const gltf = await loadGlb(withJson(bytes, damaged));
+      assert.equal(gltf.animations.length, 1, 'the clip stays');
+      if (gltf.userData.esk) {
+        gltf.userData.esk.update();
+      } else {
+        const error = gltf.userData.eskError;
+        assert.ok(error.path.startsWith('extensions.ESK_spatial_keyframes'), error.message);
+        refused++;
+        if (!error.message.includes('malformed (')) named++;
+      }
+    }
+  } finally {
+    console.warn = warn;
+  }
+  console.log(`300 corrupted extensions: ${refused} refused (${named} by a check naming the field, the rest as malformed), the others still played; none threw`);
+});
