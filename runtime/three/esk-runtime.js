@@ -7,7 +7,7 @@
 //   loader.register((parser) => new EskRuntimePlugin(parser));
 //   const gltf = await loader.loadAsync('iguana.glb');
 //   const esk = gltf.userData.esk;            // undefined if the file has no (readable) sets:
-//   esk.setController('Spine & legs', v);     //   gltf.userData.eskError says why, and the
+//   esk.setController('Crawling', v);         //   gltf.userData.eskError says why, and the
 //   esk.update();                             //   baked clip in gltf.animations still plays
 //
 // This is an implementation independent of esk's Rust one, written from the document; the
@@ -387,6 +387,7 @@ export function compileProgram(ext, nodeCount) {
     check(isIndex(set.bank, nb), `${path}.bank`, `${set.bank} is not below ${nb} banks`);
     check(set.frame === null || isIndex(set.frame, nj), `${path}.frame`, `joint ${set.frame} is not below ${nj} joints`);
     check(isVec(set.rest, 3), `${path}.rest`, 'is not finite');
+    check(typeof set.controller === 'string', `${path}.controller`, 'is not a string');
     const rbf = set.rbf === null ? null : readRbf(set.rbf, `${path}.rbf`);
     const columns = rbf ? rbf.channels : 0;
     let pose = null, controllers = null;
@@ -404,7 +405,7 @@ export function compileProgram(ext, nodeCount) {
         return { set: o.set, axes: readChannels(o.axes, 3, columns, `${p}.axes`) };
       });
     }
-    return { name: set.name, parent: set.parent, bank: set.bank, frame: set.frame, rest: set.rest, active: set.active === true, rbf, pose, controllers };
+    return { name: set.name, controller: set.controller, parent: set.parent, bank: set.bank, frame: set.frame, rest: set.rest, active: set.active === true, rbf, pose, controllers };
   });
   const seen = new Array(ns).fill(false);
   const banks = ext.banks.map((bank, b) => {
@@ -1124,10 +1125,11 @@ export class EskPlayer {
     this.transition = null;
   }
 
-  /** Every controller: `{ name, rest, top, bank }`, `rest` in the scene's space. */
+  /** Every controller: `{ name, set, rest, top, bank }`, `rest` in the scene's space. */
   controllers() {
     return this.program.sets.map((set, slot) => ({
-      name: set.name,
+      name: set.controller,
+      set: set.name,
       rest: this.#sceneFromFrame(slot, this.restState, set.rest),
       top: set.parent === null,
       bank: this.program.banks[set.bank].name,
@@ -1211,8 +1213,10 @@ export class EskPlayer {
     return translationOf(this.state.model[j]);
   }
 
+  /** The slot of the controller `name` (or of the set of that name). */
   #slot(name) {
-    const slot = this.program.sets.findIndex((s) => s.name === name);
+    let slot = this.program.sets.findIndex((s) => s.controller === name);
+    if (slot < 0) slot = this.program.sets.findIndex((s) => s.name === name);
     if (slot < 0) throw new Error(`no controller named ${JSON.stringify(name)}`);
     return slot;
   }

@@ -179,8 +179,10 @@ pub enum PoleData {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SetData {
-    /// The controller's name, unique.
+    /// The set's name, unique.
     pub name: String,
+    /// Its controller's name, unique: what an animator drags and a player's API takes.
+    pub controller: String,
     /// The synchronizing set driving this one's controller (`null`: a top set, performed).
     pub parent: Option<usize>,
     /// The bank index the set belongs to.

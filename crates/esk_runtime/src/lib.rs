@@ -12,7 +12,7 @@
 //! let program = esk_runtime::load_glb(&std::fs::read("iguana.glb")?)?;
 //! let mut buffers = program.buffers();
 //! let mut input = program.rest_input();
-//! let top = program.set_slot("Spine & legs").expect("the iguana's top set");
+//! let top = program.controller_slot("Crawling").expect("the iguana's top controller");
 //! input[top].z += 0.05;
 //! program.evaluate_bank(0, &input, &mut buffers);
 //! println!("{:?}", buffers.model_from_joint[0]);

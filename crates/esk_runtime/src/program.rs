@@ -105,6 +105,7 @@ pub struct Program {
     pub(crate) skeleton: Skeleton,
     pub(crate) nodes: Vec<Option<usize>>,
     pub(crate) set_names: Vec<String>,
+    pub(crate) controller_names: Vec<String>,
     pub(crate) set_banks: Vec<usize>,
     pub(crate) frames: Vec<Option<JointId>>,
     pub(crate) parents: Vec<Option<usize>>,
@@ -186,6 +187,7 @@ impl Program {
         let set_count = data.sets.len();
         let mut sets = Vec::with_capacity(set_count);
         let mut set_names: Vec<String> = Vec::new();
+        let mut controller_names: Vec<String> = Vec::new();
         let mut max_channels = 0;
         for (i, set) in data.sets.iter().enumerate() {
             let path = format!("sets[{i}]");
@@ -193,6 +195,11 @@ impl Program {
                 return bad(format!("{path}.name"), format!("{:?} is used twice", set.name));
             }
             set_names.push(set.name.clone());
+            if controller_names.contains(&set.controller) {
+                let problem = format!("{:?} is used twice", set.controller);
+                return bad(format!("{path}.controller"), problem);
+            }
+            controller_names.push(set.controller.clone());
             if let Some(p) = set.parent
                 && p >= set_count
             {
@@ -216,6 +223,7 @@ impl Program {
         let mut program = Self {
             nodes: data.joints.iter().map(|j| j.node).collect(),
             set_names,
+            controller_names,
             set_banks: data.sets.iter().map(|s| s.bank).collect(),
             frames: data.sets.iter().map(|s| s.frame.map(|f| JointId(f as u32))).collect(),
             parents: data.sets.iter().map(|s| s.parent).collect(),
@@ -254,6 +262,7 @@ impl Program {
         let sets = (0..self.sets.len())
             .map(|i| SetData {
                 name: self.set_names[i].clone(),
+                controller: self.controller_names[i].clone(),
                 parent: self.parents[i],
                 bank: self.set_banks[i],
                 frame: self.frames[i].map(JointId::index),
@@ -361,14 +370,24 @@ impl Program {
         self.sets.len()
     }
 
-    /// The name of the set (controller) in `slot`.
+    /// The name of the set in `slot`.
     pub fn set_name(&self, slot: usize) -> &str {
         &self.set_names[slot]
     }
 
-    /// The slot of the set (controller) named `name`.
+    /// The slot of the set named `name`.
     pub fn set_slot(&self, name: &str) -> Option<usize> {
         self.set_names.iter().position(|n| n == name)
+    }
+
+    /// The name of the controller in `slot`.
+    pub fn controller_name(&self, slot: usize) -> &str {
+        &self.controller_names[slot]
+    }
+
+    /// The slot of the controller named `name` (an input's index).
+    pub fn controller_slot(&self, name: &str) -> Option<usize> {
+        self.controller_names.iter().position(|n| n == name)
     }
 
     /// Whether the set in `slot` is performed directly (no synchronizing set drives it).

@@ -63,9 +63,9 @@ test('the example page renders the iguana and a drag moves it', { skip: why ?? f
     assert.deepEqual(errors, []);
     assert.equal(await page.evaluate(() => window.eskExample.live()), true, 'the live sets load');
     const handles = await page.evaluate(() => window.eskExample.handles());
-    assert.ok(handles.includes('Spine & legs'), `${handles}`);
+    assert.ok(handles.includes('Crawling'), `${handles}`);
     await page.evaluate(() => window.eskExample.snapshot());
-    const start = await page.evaluate(() => window.eskExample.screenPosition('Spine & legs'));
+    const start = await page.evaluate(() => window.eskExample.screenPosition('Crawling'));
     await page.mouse.move(start.x, start.y);
     await page.mouse.down();
     for (let i = 1; i <= 10; i++) await page.mouse.move(start.x + 6 * i, start.y - 3 * i);
@@ -74,7 +74,7 @@ test('the example page renders the iguana and a drag moves it', { skip: why ?? f
     const shot = await page.screenshot();
     if (process.env.ESK_RUNTIME_SCREENSHOT) writeFileSync(process.env.ESK_RUNTIME_SCREENSHOT, shot);
     const changed = await page.evaluate(() => window.eskExample.changedPixels());
-    console.log(`a 67-pixel drag of "Spine & legs" changed ${changed} of the character's pixels`);
+    console.log(`a 67-pixel drag of "Crawling" changed ${changed} of the character's pixels`);
     assert.ok(changed > 500, `${changed} pixels changed`);
     await page.click('#mode');
     assert.equal(await page.textContent('#mode'), 'Baked clip');

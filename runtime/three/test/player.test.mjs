@@ -96,17 +96,18 @@ test('controllers: names, rest positions in the scene, and a move that moves joi
   const gltf = await loadGlb(readFileSync(`${dir}/iguana.glb`));
   const esk = gltf.userData.esk;
   const controllers = esk.controllers();
-  assert.deepEqual(controllers.filter((c) => c.top).map((c) => c.name), ['Spine & legs', 'Head', 'Mouth', 'Tail']);
-  const top = controllers.find((c) => c.name === 'Spine & legs');
+  assert.deepEqual(controllers.filter((c) => c.top).map((c) => c.name), ['Crawling', 'Head', 'Mouth', 'Tail']);
+  const top = controllers.find((c) => c.name === 'Crawling');
+  assert.equal(top.set, 'Spine & legs');
   assert.ok(top.rest instanceof Vector3);
   esk.update();
   const positions = () => esk.nodes.map((_, j) => esk.jointModelPosition(j));
   const before = positions();
   // At rest the controller is where controllers() says; moved, the body follows.
-  assert.ok(esk.controllerPosition('Spine & legs').distanceTo(top.rest) < 1e-9);
-  esk.setController('Spine & legs', top.rest.clone().add(new Vector3(0, 0, 0.05)));
+  assert.ok(esk.controllerPosition('Crawling').distanceTo(top.rest) < 1e-9);
+  esk.setController('Crawling', top.rest.clone().add(new Vector3(0, 0, 0.05)));
   esk.update();
-  assert.ok(esk.controllerPosition('Spine & legs').distanceTo(top.rest.clone().add(new Vector3(0, 0, 0.05))) < 1e-9);
+  assert.ok(esk.controllerPosition('Crawling').distanceTo(top.rest.clone().add(new Vector3(0, 0, 0.05))) < 1e-9);
   const moved = positions().map((p, j) => Math.hypot(p[0] - before[j][0], p[1] - before[j][1], p[2] - before[j][2]));
   assert.ok(Math.max(...moved) > 1e-3, `joints moved at most ${Math.max(...moved)}`);
 });

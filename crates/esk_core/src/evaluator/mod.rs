@@ -502,6 +502,7 @@ fn compile_set(
     // Placement in the hierarchy, bank and frame are the caller's to fill.
     let data = SetData {
         name: set.name.clone(),
+        controller: set.controller_name.clone(),
         parent: None,
         bank: 0,
         frame: None,
