@@ -56,7 +56,7 @@ pub enum Pole {
     None,
 }
 
-pub use esk_runtime::{ManipulatorValue, SpaceAxes};
+pub use esk_runtime::{ManipulatorValue, SpaceAxes, locator_frame};
 
 /// An IK handle: a chain from `start` down to `end`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -98,17 +98,6 @@ pub fn space_frame(model_from_space_joint: Option<&DAffine3>, axes: SpaceAxes) -
         (None, _) => DAffine3::IDENTITY,
         (Some(joint), SpaceAxes::Joint) => rigid(joint),
         (Some(joint), SpaceAxes::Model) => DAffine3::from_translation(joint.translation),
-    }
-}
-
-/// `model_from_locator_frame`: a locator's value frame from its parent joint's
-/// `model_from_joint` — the whole joint frame (scale too, as a pole has always used it), or
-/// only its position along model axes (`None`: model space).
-pub fn locator_frame(model_from_parent: Option<&DAffine3>, axes: SpaceAxes) -> DAffine3 {
-    match (model_from_parent, axes) {
-        (None, _) => DAffine3::IDENTITY,
-        (Some(parent), SpaceAxes::Joint) => *parent,
-        (Some(parent), SpaceAxes::Model) => DAffine3::from_translation(parent.translation),
     }
 }
 

@@ -1,6 +1,8 @@
 //! Curve manipulators made from a chain: control points fitted to the chain's rest pose, and the
 //! command batch that adds them (K locators and the curve) as one undo step.
 
+use esk_rbf::faer::Mat;
+use esk_rbf::faer::linalg::solvers::{PartialPivLu, Solve};
 use esk_rig::{JointId, Transform, curve_point};
 use glam::{DAffine3, DVec3};
 
@@ -63,54 +65,33 @@ pub fn fit_control_points(joints: &[DVec3], k: usize) -> Vec<DVec3> {
     };
     let m = k - 2;
     let pull = 1e-6;
-    let mut normal = vec![vec![0.0; m]; m];
-    let mut rhs = vec![DVec3::ZERO; m];
+    // The normal equations of the interior points, one right-hand column per axis.
+    let mut normal = Mat::<f64>::zeros(m, m);
+    let mut rhs = Mat::<f64>::zeros(m, 3);
     for (i, ui) in u.iter().enumerate() {
         let row: Vec<f64> = (0..k).map(|j| basis(j, *ui)).collect();
         let target = joints[i] - row[0] * joints[0] - row[k - 1] * joints[n - 1];
         for a in 0..m {
-            rhs[a] += row[a + 1] * target;
+            for axis in 0..3 {
+                rhs[(a, axis)] += row[a + 1] * target[axis];
+            }
             for b in 0..m {
-                normal[a][b] += row[a + 1] * row[b + 1];
+                normal[(a, b)] += row[a + 1] * row[b + 1];
             }
         }
     }
     for a in 0..m {
-        normal[a][a] += pull;
-        rhs[a] += pull * guess[a + 1];
+        normal[(a, a)] += pull;
+        for axis in 0..3 {
+            rhs[(a, axis)] += pull * guess[a + 1][axis];
+        }
     }
-    let interior = solve(normal, rhs);
+    PartialPivLu::new(normal.as_ref()).solve_in_place(rhs.as_mut());
     let mut points = guess;
-    points[1..k - 1].copy_from_slice(&interior);
+    for a in 0..m {
+        points[a + 1] = DVec3::new(rhs[(a, 0)], rhs[(a, 1)], rhs[(a, 2)]);
+    }
     points
-}
-
-/// Gaussian elimination with partial pivoting on a small symmetric positive system.
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<DVec3>) -> Vec<DVec3> {
-    let m = b.len();
-    for col in 0..m {
-        let pivot =
-            (col..m).max_by(|x, y| a[*x][col].abs().total_cmp(&a[*y][col].abs())).expect("a row");
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        for row in col + 1..m {
-            let f = a[row][col] / a[col][col];
-            let (upper, lower) = a.split_at_mut(row);
-            for (x, p) in lower[0][col..].iter_mut().zip(&upper[col][col..]) {
-                *x -= f * p;
-            }
-            b[row] = b[row] - f * b[col];
-        }
-    }
-    let mut x = vec![DVec3::ZERO; m];
-    for row in (0..m).rev() {
-        let mut sum = b[row];
-        for c in row + 1..m {
-            sum -= a[row][c] * x[c];
-        }
-        x[row] = sum / a[row][row];
-    }
-    x
 }
 
 /// The commands adding a curve manipulator `name` over the chain `start`..`end` with `k`

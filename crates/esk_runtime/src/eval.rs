@@ -249,10 +249,11 @@ impl Program {
     }
 }
 
-/// `model_from_locator_frame`: the parent's whole frame, or only its position along model
-/// axes (`None`: model space).
+/// `model_from_locator_frame`: a locator's value frame from its parent joint's
+/// `model_from_joint` — the whole joint frame (scale too, as a pole has always used it), or
+/// only its position along model axes (`None`: model space).
 #[inline]
-pub(crate) fn locator_frame(model_from_parent: Option<&DAffine3>, axes: SpaceAxes) -> DAffine3 {
+pub fn locator_frame(model_from_parent: Option<&DAffine3>, axes: SpaceAxes) -> DAffine3 {
     match (model_from_parent, axes) {
         (None, _) => DAffine3::IDENTITY,
         (Some(parent), SpaceAxes::Joint) => *parent,

@@ -39,7 +39,7 @@ pub use data::{
     VERSION,
 };
 pub use esk_rbf::RbfData;
-pub use eval::Buffers;
+pub use eval::{Buffers, locator_frame};
 #[cfg(feature = "load")]
 pub use load::{LoadError, load_glb, load_gltf_json, read_glb_json};
 pub use program::{FormatError, Program};

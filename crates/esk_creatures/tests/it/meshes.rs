@@ -281,17 +281,13 @@ fn filmstrip(
     file: &str,
 ) {
     use esk_core::Session;
-    use esk_rig::{local_to_model, skin_vertices, skinning_matrices};
-    use glam::{DAffine3, DVec3, Vec3};
+    use esk_rig::local_to_model;
+    use glam::{DAffine3, DVec3};
 
     let (character, project) = demo.build();
     let session = Session::new(project, character.clone()).expect("demo");
     let baked = crate::bake_session(&session, 1);
     let mesh = demo.creature().mesh();
-    let joints: Vec<usize> = (0..character.skeleton.len()).collect();
-    let inverse_bind: Vec<DAffine3> = character.rest_model.iter().map(|m| m.inverse()).collect();
-    let bind_positions: Vec<Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
-    let bind_normals: Vec<Vec3> = mesh.normals.iter().map(|n| n.as_vec3()).collect();
     let mut strip = vec![0u8; width * frames.len() * height * 3];
     let mut fit = None;
     let follow = character.skeleton.find(follow).expect("the joint to follow").index();
@@ -301,23 +297,7 @@ fn filmstrip(
         // Follow the creature as it travels: keep the joint in the middle of every frame.
         let at = model[follow].translation;
         let follow = DVec3::new(at.x, 0.0, at.z);
-        let mut skin = vec![glam::Affine3A::IDENTITY; joints.len()];
-        skinning_matrices(&model, &joints, &inverse_bind, &mut skin);
-        let (mut positions, mut normals) = (bind_positions.clone(), bind_normals.clone());
-        skin_vertices(
-            &skin,
-            &mesh.influences,
-            &bind_positions,
-            &bind_normals,
-            &mut positions,
-            &mut normals,
-        );
-        let posed = CreatureMesh {
-            positions: positions.iter().map(|p| p.as_dvec3() - follow).collect(),
-            normals: normals.iter().map(|n| n.as_dvec3()).collect(),
-            triangles: mesh.triangles.clone(),
-            influences: mesh.influences.clone(),
-        };
+        let posed = skinned(&mesh, &character, &model, follow);
         // The first frame sets the framing (with room for the limbs' swing) for all.
         let (mut image, used) = render_fitted(&posed, width, height, fit);
         if fit.is_none() {
@@ -358,8 +338,7 @@ fn filmstrip(
 #[test]
 fn the_curve_tail_bent_into_an_s_for_the_readme() {
     use esk_core::Evaluator;
-    use esk_rig::{skin_vertices, skinning_matrices};
-    use glam::{DAffine3, DQuat, DVec3, Vec3};
+    use glam::{DQuat, DVec3};
 
     let (character, mut setup) = esk_creatures::iguana_setup();
     esk_creatures::curve_tail(&character, &mut setup);
@@ -385,28 +364,7 @@ fn the_curve_tail_bent_into_an_s_for_the_readme() {
         tail.windows(3).map(|w| (w[1] - w[0]).cross(w[2] - w[1]).dot(DVec3::Y)).collect();
     assert!(turns.iter().any(|t| *t > 1e-6) && turns.iter().any(|t| *t < -1e-6), "an S: {turns:?}");
 
-    let mesh = Creature::Iguana.mesh();
-    let joints: Vec<usize> = (0..skeleton.len()).collect();
-    let inverse_bind: Vec<DAffine3> = character.rest_model.iter().map(|m| m.inverse()).collect();
-    let mut skin = vec![glam::Affine3A::IDENTITY; joints.len()];
-    skinning_matrices(&model, &joints, &inverse_bind, &mut skin);
-    let bind_positions: Vec<Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
-    let bind_normals: Vec<Vec3> = mesh.normals.iter().map(|n| n.as_vec3()).collect();
-    let (mut positions, mut normals) = (bind_positions.clone(), bind_normals.clone());
-    skin_vertices(
-        &skin,
-        &mesh.influences,
-        &bind_positions,
-        &bind_normals,
-        &mut positions,
-        &mut normals,
-    );
-    let posed = CreatureMesh {
-        positions: positions.iter().map(|p| p.as_dvec3()).collect(),
-        normals: normals.iter().map(|n| n.as_dvec3()).collect(),
-        triangles: mesh.triangles.clone(),
-        influences: mesh.influences,
-    };
+    let posed = skinned(&Creature::Iguana.mesh(), &character, &model, DVec3::ZERO);
     let (width, height) = (360, 300);
     let view = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
     let (mut image, (centre, scale)) = render_seen(&posed, width, height, None, view);
@@ -440,4 +398,37 @@ fn the_curve_tail_bent_into_an_s_for_the_readme() {
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.write_header().expect("png header").write_image_data(&image).expect("png data");
+}
+
+/// `mesh` skinned on the CPU to the pose `model_from_joint`, moved by `-offset`.
+fn skinned(
+    mesh: &CreatureMesh,
+    character: &esk_core::Character,
+    model_from_joint: &[glam::DAffine3],
+    offset: glam::DVec3,
+) -> CreatureMesh {
+    use esk_rig::{skin_vertices, skinning_matrices};
+    use glam::Vec3;
+    let joints: Vec<usize> = (0..character.skeleton.len()).collect();
+    let inverse_bind: Vec<glam::DAffine3> =
+        character.rest_model.iter().map(|m| m.inverse()).collect();
+    let mut skin = vec![glam::Affine3A::IDENTITY; joints.len()];
+    skinning_matrices(model_from_joint, &joints, &inverse_bind, &mut skin);
+    let bind_positions: Vec<Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
+    let bind_normals: Vec<Vec3> = mesh.normals.iter().map(|n| n.as_vec3()).collect();
+    let (mut positions, mut normals) = (bind_positions.clone(), bind_normals.clone());
+    skin_vertices(
+        &skin,
+        &mesh.influences,
+        &bind_positions,
+        &bind_normals,
+        &mut positions,
+        &mut normals,
+    );
+    CreatureMesh {
+        positions: positions.iter().map(|p| p.as_dvec3() - offset).collect(),
+        normals: normals.iter().map(|n| n.as_dvec3()).collect(),
+        triangles: mesh.triangles.clone(),
+        influences: mesh.influences.clone(),
+    }
 }
