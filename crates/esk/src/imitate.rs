@@ -49,7 +49,9 @@ pub struct ImitateArgs {
     #[arg(long)]
     pub sides: bool,
     /// How key poses are picked: `simplify` (extremes, then the frames farthest from a
-    /// straight run between those chosen) or `farthest` (farthest-point in pose space).
+    /// straight run between those chosen), `relative` (simplify with each miss weighed as the
+    /// paper's MAPE weighs an error there: keys go to where positions cross zero) or
+    /// `farthest` (farthest-point in pose space).
     #[arg(long, default_value = "simplify", value_parser = parse_key_choice)]
     pub key_choice: KeyChoice,
     /// Print JSON instead of the table (fields: docs/imitate-json.md).
@@ -61,7 +63,8 @@ fn parse_key_choice(text: &str) -> Result<KeyChoice, String> {
     match text {
         "simplify" => Ok(KeyChoice::Simplify),
         "farthest" => Ok(KeyChoice::FarthestPoint),
-        _ => Err(format!("{text:?}: expected \"simplify\" or \"farthest\"")),
+        "relative" => Ok(KeyChoice::Relative),
+        _ => Err(format!("{text:?}: expected \"simplify\", \"relative\" or \"farthest\"")),
     }
 }
 

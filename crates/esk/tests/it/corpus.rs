@@ -111,6 +111,61 @@ pub const TABLE2_CELLS_PAPERS_BUDGET: [(&str, &[Figure]); 3] = [
     ),
 ];
 
+/// The same block with `--key-choice relative` (keys where Eq. 9 divides by little), per CMU
+/// clip at 6 key poses per set and at the paper's budget.
+pub const TABLE2_CELLS_RELATIVE: [(&str, &str, &[Figure]); 4] = [
+    (
+        "CMU 02_03 run",
+        "6",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 26.76),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 4.06),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 31.23),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 5.08),
+        ],
+    ),
+    (
+        "CMU 02_03 run",
+        "paper",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 41.62),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 10.80),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 46.12),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 10.69),
+        ],
+    ),
+    (
+        "CMU 02_01 walk",
+        "6",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 13.69),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 3.08),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 13.38),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 4.44),
+        ],
+    ),
+    (
+        "CMU 02_01 walk",
+        "paper",
+        &[
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 26.71),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 7.44),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 28.71),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 7.68),
+        ],
+    ),
+];
+
+/// The relative block of clip `title` at budget `budget` (`6` or `paper`), run with `args`.
+pub fn check_table2_relative(title: &str, budget: &str, args: &[&str], output: &Value) {
+    let (_, _, cells) = TABLE2_CELLS_RELATIVE
+        .iter()
+        .find(|(t, b, _)| *t == title && *b == budget)
+        .expect("a README clip and budget");
+    let command = format!("esk imitate ../shared/data/{} --json", args.join(" "));
+    check(title, &command, cells, output);
+}
+
 /// The Table 2 block of clip `title` run at the paper's budget with `args`.
 pub fn check_table2_at_papers_budget(title: &str, args: &[&str], output: &Value) {
     let (_, cells) =

@@ -29,6 +29,48 @@ fn at_the_papers_budget(test: &str, title: &str, args: &[&str]) {
     crate::corpus::check_table2_at_papers_budget(title, &args, &r);
 }
 
+/// IK cells' mean MAPE of the Hardy + tail variant (`exaggerated` or natural).
+fn ik_cells(r: &serde_json::Value, exaggerated: bool) -> f64 {
+    r["variants"]
+        .as_array()
+        .expect("variants")
+        .iter()
+        .find(|v| v["kernel"] == "hardy" && v["tail"] == true && v["exaggerated"] == exaggerated)
+        .and_then(|v| v["table2"]["ik_mean_mape"].as_f64())
+        .expect("hardy+t")
+}
+
+#[test]
+fn keys_where_eq_9_divides_by_little_lower_the_cmu_cells_at_six_per_set() {
+    // Issue #17 §2: `--key-choice relative` weighs each frame's miss as Eq. 9 weighs an error
+    // there. At six key poses per set it lowers both CMU clips' IK-cell MAPE, natural and
+    // exaggerated, below the default choice's; at the paper's budget the figures are locked
+    // as measured (the walk's get worse: four keys cannot cover both extremes and crossings).
+    for (title, args) in [
+        ("CMU 02_03 run", &["bvh/cmu_02_03_run.bvh", "--frame-time", "0.0083333"][..]),
+        ("CMU 02_01 walk", &["bvh/cmu_02_01_walk.bvh"][..]),
+    ] {
+        let Some(simplify) = imitate("relative keys", args) else { return };
+        for budget in ["6", "paper"] {
+            let args: Vec<&str> = args
+                .iter()
+                .copied()
+                .chain(["--key-poses", budget, "--key-choice", "relative"])
+                .collect();
+            let Some(r) = imitate("relative keys", &args) else { return };
+            assert_eq!(r["options"]["key_choice"], "Relative");
+            if budget == "6" {
+                for exaggerated in [false, true] {
+                    let (with, without) =
+                        (ik_cells(&r, exaggerated), ik_cells(&simplify, exaggerated));
+                    assert!(with < without, "{title}: relative {with:.2} vs simplify {without:.2}");
+                }
+            }
+            crate::corpus::check_table2_relative(title, budget, &args, &r);
+        }
+    }
+}
+
 fn imitate(test: &str, args: &[&str]) -> Option<serde_json::Value> {
     let dir = testdata::data_dir(test)?;
     let mut command = esk();

@@ -64,6 +64,10 @@ pub enum KeyChoice {
     Simplify,
     /// Farthest-point sampling in pose space from the cycle's first frame (esk's first rule).
     FarthestPoint,
+    /// [`KeyChoice::Simplify`] with each frame's deviation from the straight run weighed as
+    /// Eq. 9 and 10 weigh an error there: a position's over its own value (floored), an angle's
+    /// over its range angle limit.
+    Relative,
 }
 
 impl Default for ImitateOptions {
@@ -384,8 +388,9 @@ fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum()
 }
 
-/// [`KeyChoice::Simplify`] on a cycle of `poses`: up to `budget` frames, ascending.
-fn simplify_keys(poses: &[Vec<f64>], budget: usize) -> Vec<usize> {
+/// [`KeyChoice::Simplify`] on a cycle of `poses`: up to `budget` frames, ascending. With
+/// `weights` (per frame and dimension), a frame's deviation from the straight run is weighed.
+fn simplify_keys(poses: &[Vec<f64>], budget: usize, weights: Option<&[Vec<f64>]>) -> Vec<usize> {
     let n = poses.len();
     if n == 0 || budget == 0 {
         return Vec::new();
@@ -409,7 +414,15 @@ fn simplify_keys(poses: &[Vec<f64>], budget: usize) -> Vec<usize> {
             let t = before as f64 / (before + after) as f64;
             let (a, b) = (&poses[(f + n - before) % n], &poses[(f + after) % n]);
             let straight: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect();
-            squared_distance(&poses[f], &straight)
+            match weights {
+                None => squared_distance(&poses[f], &straight),
+                Some(w) => poses[f]
+                    .iter()
+                    .zip(&straight)
+                    .zip(&w[f])
+                    .map(|((x, s), w)| ((x - s) * w).powi(2))
+                    .sum(),
+            }
         };
         // Keys stay half an even share of the cycle apart: two neighbouring frames say little
         // more than one.
@@ -428,6 +441,30 @@ fn simplify_keys(poses: &[Vec<f64>], budget: usize) -> Vec<usize> {
     }
     keys.sort_unstable();
     keys
+}
+
+/// Per frame and pose dimension, the weight Eq. 9 or 10 gives an error there
+/// ([`KeyChoice::Relative`]): a position (the first three of each manipulator's six) over its
+/// own value, floored at [`NEAR_ZERO`] of its range so a crossing is a peak, not a pole; a
+/// rotation over the spine's range angle limit.
+fn metric_weights(poses: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let dims = poses.first().map_or(0, Vec::len);
+    let floors: Vec<f64> = (0..dims)
+        .map(|d| {
+            let values: Vec<f64> = poses.iter().map(|p| p[d]).collect();
+            (NEAR_ZERO * crate::paper::metrics::range(&values)).max(1e-12)
+        })
+        .collect();
+    poses
+        .iter()
+        .map(|pose| {
+            pose.iter()
+                .zip(&floors)
+                .enumerate()
+                .map(|(d, (v, floor))| if d % 6 < 3 { 1.0 / v.abs().max(*floor) } else { 3.0 / PI })
+                .collect()
+        })
+        .collect()
 }
 
 /// [`KeyChoice::FarthestPoint`]: up to `budget` frames, ascending.
@@ -807,7 +844,10 @@ pub fn imitate(
         let poses: Vec<Vec<f64>> =
             cycle.iter().map(|&f| pose_vector(f, &group.manipulators)).collect();
         match options.key_choice {
-            KeyChoice::Simplify => simplify_keys(&poses, group.budget),
+            KeyChoice::Simplify => simplify_keys(&poses, group.budget, None),
+            KeyChoice::Relative => {
+                simplify_keys(&poses, group.budget, Some(&metric_weights(&poses)))
+            }
             KeyChoice::FarthestPoint => farthest_point_keys(&poses, group.budget),
         }
     };
@@ -1052,20 +1092,46 @@ mod tests {
 
     #[test]
     fn simplify_keys_the_corners_of_a_piecewise_straight_cycle_and_stops() {
-        assert_eq!(simplify_keys(&triangle(), 6), [10, 30], "the corners, nothing in between");
+        assert_eq!(
+            simplify_keys(&triangle(), 6, None),
+            [10, 30],
+            "the corners, nothing in between"
+        );
         // A bump on the way down: the third key is there.
         let mut bumped = triangle();
         bumped[20][0] += 0.5;
-        assert_eq!(simplify_keys(&bumped, 3), [10, 20, 30]);
+        assert_eq!(simplify_keys(&bumped, 3, None), [10, 20, 30]);
         // Keys stay apart (10 of 40 frames: 2 frames, half an even share): a notch beside a
         // corner is not keyed next to it.
         let mut notched = triangle();
         notched[11][0] -= 0.3;
-        let keys = simplify_keys(&notched, 10);
+        let keys = simplify_keys(&notched, 10, None);
         assert!(keys.contains(&10) && !keys.contains(&11), "{keys:?}");
         for (a, b) in keys.iter().zip(keys.iter().skip(1)) {
             assert!(b - a >= 2, "{keys:?}");
         }
-        assert!(simplify_keys(&[], 4).is_empty());
+        assert!(simplify_keys(&[], 4, None).is_empty());
+    }
+
+    #[test]
+    fn relative_keys_go_where_eq_9_divides_by_little() {
+        // One manipulator whose x runs a sine over 40 frames: extremes at 10 and 30, zero at 0
+        // and 20; its other channels still.
+        let poses: Vec<Vec<f64>> = (0..40)
+            .map(|f| {
+                let x = (TAU * f as f64 / 40.0).sin();
+                vec![x, 0.0, 0.0, 0.0, 0.0, 0.0]
+            })
+            .collect();
+        let plain = simplify_keys(&poses, 2, None);
+        assert!(plain == [10, 30], "{plain:?}");
+        // Relative: after an extreme, a crossing — the straight run from the extreme back to
+        // itself misses it by 1, over a floor of 5 % of the range 2 (weight 10), where the
+        // other extreme is missed by 2 over its own size 1.
+        let weights = metric_weights(&poses);
+        assert!((weights[0][0] - 10.0).abs() < 1e-9 && (weights[10][0] - 1.0).abs() < 1e-9);
+        assert!((weights[0][3] - 3.0 / PI).abs() < 1e-12);
+        let relative = simplify_keys(&poses, 2, Some(&weights));
+        assert!(relative.contains(&0) || relative.contains(&20), "{relative:?}");
     }
 }
