@@ -54,6 +54,8 @@ pub enum SetupAction {
     /// missing), the controller and every marker reflected across the character's mirror plane;
     /// the new set's name swaps the side word. One undoable edit, saved atomically.
     Mirror { set: String },
+    /// Rename a set (and its controller, when it bore the set's name). Saved atomically.
+    RenameSet { set: String, name: String },
     /// Make a cycle puppet from a clip on the project's own skeleton (a BVH or glTF clip of
     /// the character), or from a layer (a looped take or a keyed layer, `--layer ID`): the
     /// cycle at PHASES phases on a ring of markers, and the same poses exaggerated ×1.5 on a
@@ -102,6 +104,18 @@ pub fn run(args: &SetupArgs) -> Result<()> {
         project::save(&args.project, session.project())?;
         let name = esk_core::suggest::mirrored_name(set);
         eprintln!("{}: mirrored {set:?} as {name:?}; saved", args.project.display());
+    }
+    if let Some(SetupAction::RenameSet { set, name }) = &args.action {
+        let setup = &session.project().setup;
+        let Some(id) = setup.set_by_name(set) else {
+            let names: Vec<String> = setup.sets().map(|(_, s)| s.name.clone()).collect();
+            bail!("no set {set:?} (sets: {})", names.join(", "));
+        };
+        if let Err(e) = session.execute(Command::SetRename { set: id, name: name.clone() }) {
+            bail!("{}: renaming {set:?}: {e}", args.project.display());
+        }
+        project::save(&args.project, session.project())?;
+        eprintln!("{}: renamed {set:?} to {name:?}; saved", args.project.display());
     }
     if let Some(SetupAction::CycleSet { clip, layer, name, bank, phases, map }) = &args.action {
         match (clip, layer) {

@@ -94,6 +94,13 @@ pub enum Command {
         /// The controller's new position in the set's frame.
         position: DVec3,
     },
+    /// Renames a set (and its controller, when it bore the set's name).
+    SetRename {
+        /// The set.
+        set: SetId,
+        /// The new name, unique in the setup.
+        name: String,
+    },
     /// Renames a set's controller.
     ControllerRename {
         /// The set.
@@ -421,6 +428,7 @@ impl Command {
             Command::SetRemoveManipulator { .. } => "Remove manipulator from set",
             Command::SetOptions { .. } => "Change set options",
             Command::SetController { .. } => "Move controller",
+            Command::SetRename { name, .. } => return format!("Rename set to {name}"),
             Command::ControllerRename { .. } => "Rename controller",
             Command::MarkerAdd { .. } => "Add marker",
             Command::MarkerMove { .. } => "Move marker",
@@ -540,6 +548,9 @@ impl Command {
             }
             Command::SetController { set, position } => {
                 Command::SetController { set, position: setup.set_controller(set, position)? }
+            }
+            Command::SetRename { set, name } => {
+                Command::SetRename { set, name: setup.set_rename(set, &name)? }
             }
             Command::ControllerRename { set, name } => {
                 Command::ControllerRename { set, name: setup.controller_rename(set, &name)? }

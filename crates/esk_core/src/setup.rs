@@ -207,6 +207,9 @@ pub enum SetupError {
     /// A bank name already taken, or empty.
     #[error("a bank is already called {0:?} (bank names are unique and not empty)")]
     BankName(String),
+    /// A set name already taken, or empty.
+    #[error("a set is already called {0:?} (set names are unique and not empty)")]
+    SetName(String),
     /// A bank that still holds sets, or the last bank.
     #[error("bank {0:?} cannot be removed: {1}")]
     BankInUse(String, &'static str),
@@ -731,6 +734,21 @@ impl Setup {
         options: SetOptions,
     ) -> Result<SetOptions, SetupError> {
         Ok(std::mem::replace(&mut self.set_mut(id)?.options, options))
+    }
+
+    /// Renames a set; its controller follows when it bore the set's name (an animator's own
+    /// controller name stays). Returns the old name.
+    pub fn set_rename(&mut self, id: SetId, name: &str) -> Result<String, SetupError> {
+        let old = self.set(id)?.name.clone();
+        if old != name && (name.trim().is_empty() || self.set_by_name(name).is_some()) {
+            return Err(SetupError::SetName(name.to_owned()));
+        }
+        let set = self.set_mut(id)?;
+        if set.controller_name == old {
+            set.controller_name = name.to_owned();
+        }
+        set.name = name.to_owned();
+        Ok(old)
     }
 
     /// Renames a set's controller; returns the old name.

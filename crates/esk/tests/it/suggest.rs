@@ -82,7 +82,8 @@ fn new_with_suggest_sets_the_fox_up_in_one_go() {
         .collect();
     assert_eq!(names, wanted, "the project holds the proposal's sets");
     let pair = setup.set_by_name("Foot pair").expect("the hind legs' pair");
-    assert!(setup.is_top(pair));
+    let body = setup.set_by_name("Body").expect("the top set");
+    assert!(setup.is_top(body) && setup.parent(pair) == Some(body));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -138,5 +139,36 @@ fn setup_mirror_makes_the_right_leg_from_the_left_and_saves() {
     assert!(!output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("no set \"No such set\""));
     assert_eq!(std::fs::read(&path).expect("read"), saved);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn setup_rename_set_renames_the_suggested_top_set_and_refuses_a_taken_name() {
+    let dir = std::env::temp_dir().join(format!("esk-rename-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let project = dir.join("run.esk.json");
+    let run = |args: &[&str]| esk().arg("setup").arg(&project).args(args).output().expect("esk");
+    let made = esk()
+        .arg("new")
+        .arg(&project)
+        .args(["--builtin", "humanoid", "--suggest"])
+        .output()
+        .expect("run esk");
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let renamed = run(&["rename-set", "Body", "Run"]);
+    assert!(renamed.status.success(), "{}", String::from_utf8_lossy(&renamed.stderr));
+    let setup = esk_io::project::open(&project).expect("opens").project.setup;
+    let top = setup.set_by_name("Run").expect("renamed");
+    assert_eq!(setup.set(top).expect("set").controller_name, "Run", "the controller follows");
+    assert!(setup.set_by_name("Body").is_none());
+    // A taken name is refused, naming it, and the file is left as it was.
+    let before = std::fs::read(&project).expect("read");
+    let taken = run(&["rename-set", "Run", "Head"]);
+    assert!(!taken.status.success());
+    let message = String::from_utf8_lossy(&taken.stderr);
+    assert!(message.contains("already called \"Head\""), "{message}");
+    assert_eq!(std::fs::read(&project).expect("read"), before);
+    let missing = run(&["rename-set", "Nope", "X"]);
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("no set \"Nope\""));
     std::fs::remove_dir_all(&dir).ok();
 }

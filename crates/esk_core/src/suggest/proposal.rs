@@ -125,12 +125,29 @@ pub fn suggest(rig: &Rig<'_>, existing: &Setup) -> Suggestion {
     // theirs, not fins of their own.
     let limbs = |b: &&Branch| p.reach(&b.left) >= 3 || p.reach(&b.right) >= 3;
     let (long, short): (Vec<&Branch>, Vec<&Branch>) = branches.iter().partition(limbs);
+    let limb_count = long.len();
+    let mut limb_pairs = Vec::new();
     for (k, branch) in long.into_iter().chain(short).enumerate() {
         if !p.reserved.contains(&branch.left[0]) {
-            p.branch(branch, k + 1);
+            let pair = p.branch(branch, k + 1);
+            if k < limb_count {
+                limb_pairs.extend(pair);
+            }
         }
     }
     p.spine(&spine);
+    // The top of the hierarchy, as the paper's running man and iguana have: one controller
+    // moving the limb pairs and the spine in step (head and tail stay apart, keyed or
+    // performed on their own).
+    let spine_set = p.sets.iter().position(|s| s.name == "Spine");
+    let body: Vec<usize> = limb_pairs.into_iter().chain(spine_set).collect();
+    if body.len() >= 2 {
+        p.set(
+            "Body",
+            ProposedMembers::Sets(body),
+            "the limbs and the spine in step: one top controller drives them".into(),
+        );
+    }
     p.tails(&spine);
     if pairs.is_empty() {
         reasons.push("no joint pairs: limbs are not told apart from the midline".to_owned());
@@ -388,11 +405,13 @@ impl<'a> Proposer<'a> {
 
     /// A limb or a fin, both sides, and their sets: left, right, and a synchronizing set over
     /// the two.
-    fn branch(&mut self, branch: &Branch, number: usize) {
+    /// Both sides of `branch` and, when both got a set, the pair's synchronizing set (its
+    /// index).
+    fn branch(&mut self, branch: &Branch, number: usize) -> Option<usize> {
         let left = self.one_side(&branch.left, Side::Left, number);
         let right = self.one_side(&branch.right, Side::Right, number);
         let (Some((left_name, left_items)), Some((right_name, right_items))) = (left, right) else {
-            return;
+            return None;
         };
         let both = pair_name(&left_name);
         let l = self.set(
@@ -405,13 +424,11 @@ impl<'a> Proposer<'a> {
             ProposedMembers::Manipulators(right_items),
             format!("the right {}", both.to_lowercase()),
         );
-        if let (Some(l), Some(r)) = (l, r) {
-            self.set(
-                &format!("{both} pair"),
-                ProposedMembers::Sets(vec![l, r]),
-                format!("both sides' {} in step", both.to_lowercase()),
-            );
-        }
+        self.set(
+            &format!("{both} pair"),
+            ProposedMembers::Sets(vec![l?, r?]),
+            format!("both sides' {} in step", both.to_lowercase()),
+        )
     }
 
     /// One side of a branch: its manipulators and the set's name. `number` names the sets of

@@ -148,6 +148,29 @@ fn twenty_mixed_edits_undo_byte_identically_and_redo_to_the_end() {
 }
 
 #[test]
+fn a_renamed_set_takes_its_controller_along_unless_the_controller_has_its_own_name() {
+    let (character, mut project) = project();
+    let head = project.setup.set_by_controller("Head").unwrap();
+    let mouth = project.setup.set_by_controller("Mouth").unwrap();
+    let before = bytes(&project);
+    let mut history = History::new();
+    let rename = |set, name: &str| Command::SetRename { set, name: name.into() };
+    history.execute(&mut project, &character, rename(head, "Look")).expect("renamed");
+    let set = project.setup.set(head).unwrap();
+    assert_eq!((set.name.as_str(), set.controller_name.as_str()), ("Look", "Look"));
+    let own = Command::ControllerRename { set: mouth, name: "Chomp".into() };
+    history.execute(&mut project, &character, own).expect("controller renamed");
+    history.execute(&mut project, &character, rename(mouth, "Jaw")).expect("renamed");
+    let set = project.setup.set(mouth).unwrap();
+    assert_eq!((set.name.as_str(), set.controller_name.as_str()), ("Jaw", "Chomp"));
+    assert_eq!(history.undo_labels().last(), Some("Rename set to Jaw"));
+    for _ in 0..3 {
+        history.undo(&mut project, &character).expect("undone");
+    }
+    assert_eq!(bytes(&project), before, "three undos give the document back");
+}
+
+#[test]
 fn refused_edits_change_nothing_and_name_the_problem() {
     let (character, mut project) = project();
     let head = project.setup.set_by_controller("Head").unwrap();
@@ -159,6 +182,8 @@ fn refused_edits_change_nothing_and_name_the_problem() {
         Command::SetRemove(SetId(999)),
         Command::LayerMute { layer: LayerId(3), muted: true },
         Command::KeyAdd { layer: LayerId(0), key: ControllerKey::new(0.0, DVec3::ZERO) },
+        Command::SetRename { set: head, name: " ".into() },
+        Command::SetRename { set: head, name: "Mouth".into() },
         // The batch fails at step 1 after step 0 applied: step 0 is rolled back.
         Command::Batch(vec![
             Command::SetController { set: head, position: DVec3::ONE },

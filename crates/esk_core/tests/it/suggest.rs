@@ -129,6 +129,7 @@ fn the_creatures_proposals_are_what_their_builders_made_by_hand() {
             "Foot pair",
             "Spine",
             "Head",
+            "Body",
         ]),
     );
     let iguana = (
@@ -146,6 +147,7 @@ fn the_creatures_proposals_are_what_their_builders_made_by_hand() {
             "Foot pair",
             "Spine",
             "Head",
+            "Body",
             "Tail",
             "Jaw",
             "Dewlap",
@@ -179,6 +181,16 @@ fn the_creatures_proposals_are_what_their_builders_made_by_hand() {
         let mut names: Vec<String> = suggestion.sets.iter().map(|s| s.name.clone()).collect();
         names.sort();
         assert_eq!(names, sets, "{creature:?}: sets");
+        // A body with limbs has a top set over the limb pairs and the spine.
+        let name = |k: &usize| suggestion.sets[*k].name.as_str();
+        match suggestion.sets.iter().find(|s| s.name == "Body").map(|s| &s.members) {
+            Some(esk_core::suggest::ProposedMembers::Sets(children)) => {
+                let children: Vec<&str> = children.iter().map(name).collect();
+                assert_eq!(children, ["Hand pair", "Foot pair", "Spine"], "{creature:?}");
+            }
+            Some(members) => panic!("{creature:?}: Body holds {members:?}"),
+            None => assert_eq!(creature, Creature::Fish, "only the fish has no limbs"),
+        }
         // Legs end on the ground: their targets are planted.
         for p in &suggestion.manipulators {
             if let esk_core::ManipulatorKind::Ik(ik) = p.manipulator.kind

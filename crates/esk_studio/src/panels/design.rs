@@ -49,6 +49,8 @@ pub(crate) struct DesignState {
     pub suggestion: Option<Pending>,
     /// Markers from children keep mirrored sides in step (a hop) rather than alternating.
     pub phases_in_step: bool,
+    /// The selected set's name field: the set, the name it was filled from, the text.
+    pub rename: Option<(SetId, String, String)>,
 }
 
 /// A proposal on show: the items and whether each is ticked.
@@ -142,8 +144,27 @@ fn selected_set(
     let setup = &ctx.session.project().setup;
     let Ok(set) = setup.set(id) else { return };
     ui.horizontal_wrapped(|ui| {
-        ui.heading(format!("Set {}", set.name));
-        if ui.button(format!("Delete set {}", set.name)).clicked() {
+        let label = ui.heading("Set");
+        // The name, editable in place: filled again when another set is selected or the name
+        // changes elsewhere (Undo); Enter renames.
+        if !state.rename.as_ref().is_some_and(|(s, from, _)| *s == id && *from == set.name) {
+            state.rename = Some((id, set.name.clone(), set.name.clone()));
+        }
+        if let Some((_, _, text)) = state.rename.as_mut() {
+            let field = ui
+                .add(egui::TextEdit::singleline(text).desired_width(120.0))
+                .labelled_by(label.id)
+                .on_hover_text(
+                    "Enter renames the set (and its controller, if it bore the set's name)",
+                );
+            if field.lost_focus()
+                && ui.input(|i| i.key_pressed(egui::Key::Enter))
+                && *text != set.name
+            {
+                actions.push(Action::Edit(Command::SetRename { set: id, name: text.clone() }));
+            }
+        }
+        if ui.button("Delete set").on_hover_text(format!("Delete set {}", set.name)).clicked() {
             actions.push(Action::DeleteSet(id));
         }
         if matches!(set.kind, SetKind::Individual { .. })

@@ -45,7 +45,8 @@ fn design_set(
     harness.state_mut().design_set_name(name);
     harness.get_by_label("Create set").click();
     harness.run_steps(2);
-    let set = harness.state().session().project().setup.set_by_name(name).expect("set made");
+    let set = harness.state().session().project().setup.set_by_name(name);
+    let set = set.unwrap_or_else(|| panic!("set made: {}", harness.state().status()));
     assert_eq!(harness.state().selected(), Some(set), "the new set is selected");
     let id = harness.state().session().project().setup.manipulator_by_name(manipulator);
     let id = id.expect("manipulator");

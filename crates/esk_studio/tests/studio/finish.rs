@@ -168,8 +168,7 @@ fn twenty_mixed_edits_undo_to_a_byte_identical_start() {
     harness.run_steps(1);
     harness.get_by_label("Head").click();
     harness.run_steps(1);
-    let name = harness.state().session().project().setup.set(head).expect("head").name.clone();
-    harness.get_by_label(&format!("Delete set {name}")).click();
+    harness.get_by_label("Delete set").click();
     harness.run_steps(1);
     let edits = harness.state().session().history().undo_labels().count();
     assert!(

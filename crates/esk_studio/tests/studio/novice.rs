@@ -569,6 +569,11 @@ fn run_and_keys(p: &mut Novice, children: [&str; 3]) {
     p.type_into("Synchronizing set name", "Run");
     p.click("Create synchronizing set");
     p.click("Markers from children");
+    cycle_keys(p);
+}
+
+/// The cycle keys on Run and Head.
+fn cycle_keys(p: &mut Novice) {
     p.type_into("Length", &RUN_FRAMES.to_string());
     p.click("Key a cycle");
     p.click("Head");
@@ -642,7 +647,11 @@ fn running_man_assisted() -> Novice {
     spine_markers(&mut p, spine, forward);
     let head = p.set("Head");
     head_markers(&mut p, head);
-    run_and_keys(&mut p, ["Foot pair", "Hand pair", "Spine"]);
+    // The suggestion's top set, over the pairs and the spine, is the Run set.
+    p.click("Body");
+    p.type_into("Set", "Run");
+    p.click("Markers from children");
+    cycle_keys(&mut p);
     p
 }
 
@@ -680,11 +689,12 @@ fn the_running_man_is_set_up_and_keyed_in_fewer_actions_assisted() {
         let seam = gait(studio, HUMAN_FEET, DVec3::Z, RUN_FRAMES, 0.1);
         assert!(seam < 1e-9, "the cycle closes: {seam} of the size apart");
     }
-    // Measured 87 by hand, 68 assisted (78 %): the 60 % is not met here. Suggest saves
-    // the manipulators and sets (19 actions by picking, 2 assisted), but each limb is one IK
-    // handle, so mirroring a side saves only the other hand's or foot's drag per marker, and
-    // the markers' placing, the spine, the head, the Run set and the keys are the same work
-    // either way. The README says so; this holds the figures.
-    assert!(manual <= 87 && helped <= 68, "more actions than measured: {manual}, {helped}");
+    // Measured 87 by hand, 65 assisted (75 %): the 60 % is not met here. Suggest saves
+    // the manipulators and sets (19 actions by picking, 2 assisted) and the top Run set (its
+    // "Body", renamed: 6 actions, 3 assisted), but each limb is one IK handle, so mirroring a
+    // side saves only the other hand's or foot's drag per marker, and the markers' placing,
+    // the spine, the head and the keys are the same work either way. The README says so; this
+    // holds the figures.
+    assert!(manual <= 87 && helped <= 65, "more actions than measured: {manual}, {helped}");
     assert!(helped < manual, "assisted {helped} vs by hand {manual}");
 }

@@ -64,7 +64,8 @@ fn a_suggested_setup_shows_on_the_fox_applies_what_is_ticked_and_undoes_in_one_s
             "Right Foot",
             "Foot pair",
             "Spine",
-            "Head"
+            "Head",
+            "Body"
         ],
         "the tail's set went with its handle: {}",
         harness.state().status()
