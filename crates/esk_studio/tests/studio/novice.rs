@@ -630,10 +630,10 @@ fn running_man_assisted() -> Novice {
         let set = p.set(side);
         let id = p.manipulator(handle);
         p.click(side);
+        // The hands leave the view at Side, where the feet are posed.
         if side == "L hand" {
             arm_markers(&mut p, set, &[id], forward);
         } else {
-            p.click("Side");
             leg_markers(&mut p, set, &[id], forward);
         }
         p.click("Mirror set");
@@ -689,12 +689,13 @@ fn the_running_man_is_set_up_and_keyed_in_fewer_actions_assisted() {
         let seam = gait(studio, HUMAN_FEET, DVec3::Z, RUN_FRAMES, 0.1);
         assert!(seam < 1e-9, "the cycle closes: {seam} of the size apart");
     }
-    // Measured 87 by hand, 65 assisted (75 %): the 60 % is not met here. Suggest saves
-    // the manipulators and sets (19 actions by picking, 2 assisted) and the top Run set (its
-    // "Body", renamed: 6 actions, 3 assisted), but each limb is one IK handle, so mirroring a
-    // side saves only the other hand's or foot's drag per marker, and the markers' placing,
-    // the spine, the head and the keys are the same work either way. The README says so; this
-    // holds the figures.
-    assert!(manual <= 87 && helped <= 65, "more actions than measured: {manual}, {helped}");
+    // Measured 87 by hand, 64 assisted (74 %): the 60 % is not met here. Suggest saves
+    // the manipulators and sets (20 actions with Design, 3 assisted) and the top Run set (its
+    // "Body", renamed: 5 actions, 2 assisted), but each limb is one IK handle, so mirroring a
+    // side saves only the other hand's or foot's drag per marker (less the 3 actions of Mirror
+    // set and the pair's markers), and the markers' placing, the spine, the head and the keys
+    // are the same work either way: with the setup, the mirror, the pairs' markers and the Run
+    // set free, 53 actions would remain (61 %). The README says so; this holds the figures.
+    assert!(manual <= 87 && helped <= 64, "more actions than measured: {manual}, {helped}");
     assert!(helped < manual, "assisted {helped} vs by hand {manual}");
 }
