@@ -404,9 +404,7 @@ impl<'a> Proposer<'a> {
     }
 
     /// A limb or a fin, both sides, and their sets: left, right, and a synchronizing set over
-    /// the two.
-    /// Both sides of `branch` and, when both got a set, the pair's synchronizing set (its
-    /// index).
+    /// the two (its index returned, when both sides got a set).
     fn branch(&mut self, branch: &Branch, number: usize) -> Option<usize> {
         let left = self.one_side(&branch.left, Side::Left, number);
         let right = self.one_side(&branch.right, Side::Right, number);
