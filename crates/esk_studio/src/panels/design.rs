@@ -305,7 +305,22 @@ fn value_editor(
                 actions.push(Action::Edit(Command::IkAxes { manipulator: id, axes }));
             }
         }
-        if manipulator.mask.any_translation() {
+        if let ManipulatorKind::Curve(_) = manipulator.kind {
+            // A curve's translation x and y are its twists at the chain's ends, radians.
+            for (label, v) in
+                [("roll start", &mut value.translation.x), ("roll end", &mut value.translation.y)]
+            {
+                let mut degrees = v.to_degrees();
+                let field = egui::DragValue::new(&mut degrees)
+                    .speed(0.5)
+                    .suffix(" deg")
+                    .prefix(format!("{label} "));
+                if ui.add(field).changed() {
+                    *v = degrees.to_radians();
+                    changed = true;
+                }
+            }
+        } else if manipulator.mask.any_translation() {
             for (axis, v) in ["x", "y", "z"].iter().zip(value.translation.as_mut()) {
                 changed |= ui
                     .add(egui::DragValue::new(v).speed(0.002).prefix(format!("{axis} ")))

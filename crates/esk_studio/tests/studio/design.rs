@@ -352,4 +352,9 @@ fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
         esk_core::SetKind::Individual { manipulators } => assert_eq!(manipulators.len(), 5),
         other => panic!("{other:?}"),
     }
+    // The curve's own channels read as its rolls, in degrees, not as a translation.
+    for roll in ["roll start", "roll end"] {
+        let shown = harness.get_by_label_contains(roll).value().unwrap_or_default();
+        assert_eq!(shown, format!("{roll} 0.0 deg"), "the rest roll");
+    }
 }
