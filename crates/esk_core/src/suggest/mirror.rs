@@ -176,13 +176,14 @@ fn mirror_point(
 }
 
 /// The partner of manipulator `m`: an existing manipulator on the partner joints, or a new one
-/// (named with the side word swapped).
+/// (named with the side word swapped; a locator's rest place and turn reflected).
 fn partner(
     setup: &Setup,
-    skeleton: &esk_rig::Skeleton,
+    character: &Character,
     map: &MirrorMap,
     m: &Manipulator,
 ) -> Result<(Option<ManipulatorId>, Manipulator), MirrorError> {
+    let skeleton = &character.skeleton;
     let across = |joint: JointId| {
         map.of(joint).ok_or_else(|| MirrorError::NoPartner {
             manipulator: m.name.clone(),
@@ -199,7 +200,7 @@ fn partner(
             let pole = match ik.pole {
                 Pole::Locator(locator) => {
                     let l = setup.manipulator(locator)?;
-                    let (existing, _) = partner(setup, skeleton, map, l)?;
+                    let (existing, _) = partner(setup, character, map, l)?;
                     existing.map_or(Pole::Rest, Pole::Locator)
                 }
                 other => other,
@@ -213,14 +214,27 @@ fn partner(
             })
         }
         ManipulatorKind::Locator { parent, rest, axes } => {
-            ManipulatorKind::Locator { parent: parent.map(across_or_same), rest, axes }
+            let to_parent = parent.map(across_or_same);
+            let frame = |p: Option<JointId>| {
+                crate::manipulator::locator_frame(p.map(|p| &character.rest_model[p.index()]), axes)
+            };
+            let (f, g) = (frame(parent), frame(to_parent));
+            let world = f.transform_point3(rest.translation);
+            let turn = reflect_rotation(rotation_of(&f) * rest.rotation, map.plane.normal);
+            let rest = esk_rig::Transform {
+                translation: g.inverse().transform_point3(map.plane.reflect(world)),
+                rotation: (rotation_of(&g).inverse() * turn).normalize(),
+                scale: rest.scale,
+            };
+            ManipulatorKind::Locator { parent: to_parent, rest, axes }
         }
-        // A curve's partner uses its points' partners, which must exist already.
+        // A curve's partner uses its points' partners, which must exist already
+        // ([`mirror_set`] makes them first).
         ManipulatorKind::Curve(curve) => {
             let mut points = Vec::with_capacity(curve.points.as_slice().len());
             for id in curve.points.as_slice() {
                 let point = setup.manipulator(*id)?;
-                match partner(setup, skeleton, map, point)? {
+                match partner(setup, character, map, point)? {
                     (Some(existing), _) => points.push(existing),
                     (None, _) => {
                         let joint = point
@@ -279,11 +293,23 @@ pub fn mirror_set(
     };
     let mut scratch = setup.clone();
     let mut commands = Vec::new();
+    // A curve's control points first, members of the set or not: its partner names theirs.
+    for id in manipulators {
+        if let ManipulatorKind::Curve(curve) = setup.manipulator(*id)?.kind {
+            for point in curve.points.as_slice() {
+                let point = setup.manipulator(*point)?;
+                if let (None, mirrored) = partner(&scratch, character, map, point)? {
+                    commands.push(Command::ManipulatorAdd(mirrored.clone()));
+                    scratch.manipulator_add(skeleton, mirrored)?;
+                }
+            }
+        }
+    }
     let mut ids = Vec::new();
     let mut pairs = Vec::new();
     for id in manipulators {
         let m = setup.manipulator(*id)?;
-        let (existing, mirrored) = partner(setup, skeleton, map, m)?;
+        let (existing, mirrored) = partner(&scratch, character, map, m)?;
         let partner_id = match existing {
             Some(id) => id,
             None => {
@@ -372,7 +398,7 @@ pub fn mirrored_outputs(
             for to in &members {
                 // The member whose mirror `to` is: its partner in the set, or itself on the midline.
                 let (_, wanted) =
-                    partner(setup, skeleton, map, to).or_else(|e| match on_midline(map, to) {
+                    partner(setup, character, map, to).or_else(|e| match on_midline(map, to) {
                         true => Ok((None, (*to).clone())),
                         false => Err(e),
                     })?;
@@ -440,6 +466,9 @@ fn same_joints(a: &Manipulator, b: &Manipulator) -> bool {
             ManipulatorKind::Locator { parent: x, .. },
             ManipulatorKind::Locator { parent: y, .. },
         ) => x == y,
+        (ManipulatorKind::Curve(x), ManipulatorKind::Curve(y)) => {
+            x.start == y.start && x.end == y.end
+        }
         _ => false,
     }
 }
@@ -453,7 +482,6 @@ pub fn mirror_outputs_onto(
     (from, to): (SetId, SetId),
     outputs: &MarkerOutputs,
 ) -> Result<MarkerOutputs, MirrorError> {
-    let skeleton = &character.skeleton;
     let (source, target) = (setup.set(from)?, setup.set(to)?);
     let (
         SetKind::Individual { manipulators: ours },
@@ -466,7 +494,7 @@ pub fn mirror_outputs_onto(
     let mut out = Vec::with_capacity(theirs.len());
     for id in theirs {
         let to_m = setup.manipulator(*id)?;
-        let (_, wanted) = partner(setup, skeleton, map, to_m)?;
+        let (_, wanted) = partner(setup, character, map, to_m)?;
         let k = ours
             .iter()
             .position(|m| setup.manipulator(*m).is_ok_and(|m| same_joints(m, &wanted)))

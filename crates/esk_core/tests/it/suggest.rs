@@ -593,3 +593,136 @@ fn a_plane_that_bisects_one_pair_of_a_lopsided_rig_does_not_fit_and_is_said_so()
     let error = MirrorMap::new(&rig).expect_err("refused");
     assert!(matches!(error, MirrorError::DoesNotFit { joints: 11, .. }), "{error}");
 }
+
+#[test]
+fn mirroring_a_curve_set_makes_the_partner_points_and_the_right_arm_follows_the_reflection() {
+    use esk_core::suggest::{MirrorMap, mirror_set};
+    use esk_core::{Command, ManipulatorKind, Marker, MarkerOutputs, SpaceAxes};
+    // The humanoid without its arm handles; a curve along the left arm, points in the chest's
+    // frame (on the midline: the partner points share it, their rest places reflected).
+    let built = Creature::Humanoid.build();
+    let mut setup = esk_core::Setup::new();
+    for m in built.manipulators.into_iter().filter(|m| !m.name.ends_with("arm_ik")) {
+        setup.manipulator_add(&built.character.skeleton, m).expect("defaults");
+    }
+    let character = built.character;
+    let skeleton = &character.skeleton;
+    let find = |name: &str| skeleton.find(name).expect("joint");
+    let chain = (find("l_clavicle"), find("l_hand"));
+    let frame = (Some(find("chest")), SpaceAxes::Joint);
+    let project = esk_core::Project::new(
+        esk_core::CharacterSource::Builtin {
+            builtin: "humanoid".into(),
+            generator_version: esk_creatures::GENERATOR_VERSION,
+        },
+        setup,
+        esk_core::Timeline::default(),
+    )
+    .expect("project");
+    let mut session = esk_core::Session::new(project, character.clone()).expect("compiles");
+    let add = esk_core::spline::add_curve(
+        &session.project().setup,
+        &character,
+        "l_arm_curve",
+        chain,
+        4,
+        frame,
+    )
+    .expect("a curve");
+    session.execute(add).expect("added");
+    let setup = &session.project().setup;
+    let curve = setup.manipulator_by_name("l_arm_curve").expect("the curve");
+    let ManipulatorKind::Curve(handle) = setup.manipulator(curve).expect("curve").kind else {
+        panic!("a curve")
+    };
+    let mut members = handle.points.as_slice().to_vec();
+    members.push(curve);
+    let at = glam::DVec3::new(0.4, 1.3, 0.1);
+    session
+        .execute(Command::SetAddIndividual {
+            bank: esk_core::BankId(0),
+            name: "Left arm".into(),
+            manipulators: members.clone(),
+            controller: at,
+        })
+        .expect("a set");
+    let left = session.project().setup.set_by_name("Left arm").expect("made");
+    // Two markers: at rest, and the points swung forward and up with the rolls turned.
+    for k in 0..2 {
+        let setup = &session.project().setup;
+        let values = members
+            .iter()
+            .enumerate()
+            .map(|(i, id)| {
+                let mut v =
+                    setup.manipulator(*id).expect("m").rest_value(skeleton, &character.rest_model);
+                if k == 1 && i < 4 {
+                    v.translation += glam::DVec3::new(0.0, 0.03, 0.05) * i as f64;
+                }
+                if k == 1 && i == 4 {
+                    v.translation = glam::DVec3::new(0.3, -0.2, 0.0);
+                }
+                v
+            })
+            .collect();
+        let marker = Marker {
+            position: at + glam::DVec3::Y * 0.2 * k as f64,
+            outputs: MarkerOutputs::Pose(values),
+        };
+        session.execute(Command::MarkerAdd { set: left, marker }).expect("a marker");
+    }
+    let map = MirrorMap::new(&Rig::new(skeleton, &character.rest_model)).expect("pairs");
+    let before = serde_json::to_string(session.project()).expect("json");
+    let batch = mirror_set(&session.project().setup, &character, &map, left).expect("mirrors");
+    session.execute(batch).expect("applies");
+    let setup = &session.project().setup;
+    let right = setup.set_by_name("Right arm").expect("the side word swapped");
+    let r_curve = setup.manipulator_by_name("r_arm_curve").expect("the partner curve");
+    let ManipulatorKind::Curve(r_handle) = setup.manipulator(r_curve).expect("curve").kind else {
+        panic!("a curve")
+    };
+    assert_eq!((r_handle.start, r_handle.end), (find("r_clavicle"), find("r_hand")));
+    // Each partner point is new, in the chest's frame, resting at its left point's place
+    // reflected (the chest's rest frame is the model's axes, on the midline).
+    for (k, (l, r)) in handle.points.as_slice().iter().zip(r_handle.points.as_slice()).enumerate() {
+        let (l, r) = (setup.manipulator(*l).expect("point"), setup.manipulator(*r).expect("point"));
+        assert_eq!(r.name, format!("r_arm_curve_p{k}"));
+        let (
+            ManipulatorKind::Locator { parent: lp, rest: lr, .. },
+            ManipulatorKind::Locator { parent: rp, rest: rr, .. },
+        ) = (l.kind, r.kind)
+        else {
+            panic!("locators")
+        };
+        assert_eq!((lp, rp), (Some(find("chest")), Some(find("chest"))));
+        let t = lr.translation;
+        assert!(rr.translation.distance(glam::DVec3::new(-t.x, t.y, t.z)) < 1e-12, "{k}");
+    }
+    // By hand: the humanoid is symmetric about x = 0, so at each marker every right arm joint
+    // is its left partner with x negated, and the rolls are turned the other way.
+    let size = character.rest_extent();
+    let arm = |side: &str| {
+        ["clavicle", "upperarm", "forearm", "hand"].map(|j| find(&format!("{side}_{j}")))
+    };
+    let (l_set, r_set) =
+        (setup.set(left).expect("left").clone(), setup.set(right).expect("right").clone());
+    for (l, r) in l_set.markers.iter().zip(&r_set.markers) {
+        let b = session.evaluate_with(0.0, &[(left, l.position)]);
+        let left_pose: Vec<glam::DVec3> =
+            arm("l").iter().map(|j| b.model_from_joint[j.index()].translation).collect();
+        let b = session.evaluate_with(0.0, &[(right, r.position)]);
+        for (lp, rj) in left_pose.iter().zip(arm("r")) {
+            let rp = b.model_from_joint[rj.index()].translation;
+            let reflected = glam::DVec3::new(-lp.x, lp.y, lp.z);
+            assert!(rp.distance(reflected) < 1e-9 * size, "{rp} vs {reflected}");
+        }
+        let (MarkerOutputs::Pose(lv), MarkerOutputs::Pose(rv)) = (&l.outputs, &r.outputs) else {
+            panic!("poses")
+        };
+        let (lr, rr) = (lv[4].translation, rv[4].translation);
+        assert!((rr.x + lr.x).abs() < 1e-12 && (rr.y + lr.y).abs() < 1e-12, "{lr} → {rr}");
+    }
+    // One Undo takes the points, the curve, the set and its markers back.
+    session.undo().expect("undoes");
+    assert_eq!(serde_json::to_string(session.project()).expect("json"), before);
+}
