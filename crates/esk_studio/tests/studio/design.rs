@@ -358,3 +358,40 @@ fn add_curve_lays_the_tail_along_a_curve_and_its_points_make_a_set() {
         assert_eq!(shown, format!("{roll} 0.0 deg"), "the rest roll");
     }
 }
+
+#[test]
+fn a_set_is_renamed_in_its_name_field_and_undo_gives_the_field_its_old_name() {
+    let mut harness = blank_iguana(false);
+    let head = design_set(&mut harness, "head", "Head set", &[]);
+    let rename = |harness: &mut Harness<'static, Studio>, text: &str| {
+        harness.get_by_label("Set").focus();
+        harness.run_steps(1);
+        harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        harness.get_by_label("Set").type_text(text);
+        harness.key_press(egui::Key::Enter);
+        harness.run_steps(2);
+    };
+    let named = |harness: &Harness<'_, Studio>, set: SetId| {
+        let set = harness.state().session().project().setup.set(set).expect("set").clone();
+        (set.name, set.controller_name)
+    };
+    let field = |harness: &Harness<'_, Studio>| harness.get_by_label("Set").value();
+    rename(&mut harness, "Look");
+    assert_eq!(named(&harness, head), ("Look".into(), "Look".into()), "the controller too");
+    assert_eq!(
+        harness.state().session().history().undo_labels().last(),
+        Some("Rename set to Look")
+    );
+    harness.get_by_label("Undo").click();
+    harness.run_steps(2);
+    assert_eq!(named(&harness, head), ("Head set".into(), "Head set".into()));
+    assert_eq!(field(&harness).as_deref(), Some("Head set"), "the field follows the Undo");
+    // Another set may not take a name in use: refused, said, nothing changed.
+    let tail = design_set(&mut harness, "tail_ik", "Tail set", &[]);
+    let before = esk_io::project::to_json(harness.state().session().project());
+    rename(&mut harness, "Head set");
+    let status = harness.state().status().to_owned();
+    assert!(status.contains("already called \"Head set\""), "{status}");
+    assert_eq!(named(&harness, tail).0, "Tail set");
+    assert_eq!(esk_io::project::to_json(harness.state().session().project()), before);
+}
