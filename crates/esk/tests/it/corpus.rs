@@ -118,10 +118,10 @@ pub const TABLE2_CELLS_RELATIVE: [(&str, &str, &[Figure]); 4] = [
         "CMU 02_03 run",
         "6",
         &[
-            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 26.76),
-            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 4.06),
-            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 31.23),
-            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 5.08),
+            cells!("natural IK cells MAPE", "hardy+t natural", "ik_mean_mape", 27.74),
+            cells!("natural IK cells MAE", "hardy+t natural", "ik_mean_mae_percent", 4.53),
+            cells!("exaggerated IK cells MAPE", "hardy+t exaggerated", "ik_mean_mape", 32.64),
+            cells!("exaggerated IK cells MAE", "hardy+t exaggerated", "ik_mean_mae_percent", 5.44),
         ],
     ),
     (

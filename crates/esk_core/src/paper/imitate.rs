@@ -446,8 +446,8 @@ fn simplify_keys(poses: &[Vec<f64>], budget: usize, weights: Option<&[Vec<f64>]>
 /// Per frame and pose dimension, the weight Eq. 9 or 10 gives an error there
 /// ([`KeyChoice::Relative`]): a position (the first three of each manipulator's six) over its
 /// own value, floored at [`NEAR_ZERO`] of its range so a crossing is a peak, not a pole; a
-/// rotation over the spine's range angle limit.
-fn metric_weights(poses: &[Vec<f64>]) -> Vec<Vec<f64>> {
+/// rotation over its manipulator's range angle limit (`ral`, one per manipulator).
+fn metric_weights(poses: &[Vec<f64>], ral: &[f64]) -> Vec<Vec<f64>> {
     let dims = poses.first().map_or(0, Vec::len);
     let floors: Vec<f64> = (0..dims)
         .map(|d| {
@@ -461,7 +461,11 @@ fn metric_weights(poses: &[Vec<f64>]) -> Vec<Vec<f64>> {
             pose.iter()
                 .zip(&floors)
                 .enumerate()
-                .map(|(d, (v, floor))| if d % 6 < 3 { 1.0 / v.abs().max(*floor) } else { 3.0 / PI })
+                .map(
+                    |(d, (v, floor))| {
+                        if d % 6 < 3 { 1.0 / v.abs().max(*floor) } else { 1.0 / ral[d / 6] }
+                    },
+                )
                 .collect()
         })
         .collect()
@@ -846,7 +850,15 @@ pub fn imitate(
         match options.key_choice {
             KeyChoice::Simplify => simplify_keys(&poses, group.budget, None),
             KeyChoice::Relative => {
-                simplify_keys(&poses, group.budget, Some(&metric_weights(&poses)))
+                let ral: Vec<f64> = group
+                    .manipulators
+                    .iter()
+                    .map(|id| {
+                        let name = &setup0.manipulator(*id).expect("listed").name;
+                        BodyPart::from_name(name).ral()
+                    })
+                    .collect();
+                simplify_keys(&poses, group.budget, Some(&metric_weights(&poses, &ral)))
             }
             KeyChoice::FarthestPoint => farthest_point_keys(&poses, group.budget),
         }
@@ -1128,9 +1140,9 @@ mod tests {
         // Relative: after an extreme, a crossing — the straight run from the extreme back to
         // itself misses it by 1, over a floor of 5 % of the range 2 (weight 10), where the
         // other extreme is missed by 2 over its own size 1.
-        let weights = metric_weights(&poses);
+        let weights = metric_weights(&poses, &[PI / 2.0]);
         assert!((weights[0][0] - 10.0).abs() < 1e-9 && (weights[10][0] - 1.0).abs() < 1e-9);
-        assert!((weights[0][3] - 3.0 / PI).abs() < 1e-12);
+        assert!((weights[0][3] - 2.0 / PI).abs() < 1e-12, "an angle over its limit π/2");
         let relative = simplify_keys(&poses, 2, Some(&weights));
         assert!(relative.contains(&0) || relative.contains(&20), "{relative:?}");
     }

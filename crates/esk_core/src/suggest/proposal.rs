@@ -135,11 +135,10 @@ pub fn suggest(rig: &Rig<'_>, existing: &Setup) -> Suggestion {
             }
         }
     }
-    p.spine(&spine);
+    let spine_set = p.spine(&spine);
     // The top of the hierarchy, as the paper's running man and iguana have: one controller
     // moving the limb pairs and the spine in step (head and tail stay apart, keyed or
     // performed on their own).
-    let spine_set = p.sets.iter().position(|s| s.name == "Spine");
     let body: Vec<usize> = limb_pairs.into_iter().chain(spine_set).collect();
     if body.len() >= 2 {
         p.set(
@@ -611,11 +610,11 @@ impl<'a> Proposer<'a> {
 
     /// The spine's joints between the hips (the last joint of the path that limbs hang off
     /// before the spine proper) and the head: up to three, evenly spaced, turn; the head turns
-    /// with its own set.
-    fn spine(&mut self, spine: &[JointId]) {
+    /// with its own set. Returns the spine set's index, when it has one.
+    fn spine(&mut self, spine: &[JointId]) -> Option<usize> {
         let skeleton = self.skeleton;
         if spine.len() < 2 {
-            return;
+            return None;
         }
         let head = *spine.last().expect("two or more");
         let hub = spine
@@ -633,10 +632,12 @@ impl<'a> Proposer<'a> {
                 format!("{} bends the spine", skeleton.name(j)),
             ));
         }
-        self.set("Spine", ProposedMembers::Manipulators(items), "the spine's bend".into());
+        let spine_set =
+            self.set("Spine", ProposedMembers::Manipulators(items), "the spine's bend".into());
         let why = format!("{} turns the head", skeleton.name(head));
         let head_items: Vec<usize> = self.joint(head, ChannelMask::R, why).into_iter().collect();
         self.set("Head", ProposedMembers::Manipulators(head_items), "the head".into());
+        spine_set
     }
 
     /// Midline chains off the spine that are not the spine: long ones are tails (chain IK),

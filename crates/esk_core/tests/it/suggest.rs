@@ -286,24 +286,26 @@ fn odd_rigs_get_what_can_be_found_and_say_what_cannot() {
     }
 }
 
+/// A session on the blank humanoid with the default manipulators `keep` says yes to, no sets.
+fn humanoid_session(keep: impl Fn(&esk_core::Manipulator) -> bool) -> esk_core::Session {
+    let built = Creature::Humanoid.build();
+    let mut setup = esk_core::Setup::new();
+    for m in built.manipulators.into_iter().filter(|m| keep(m)) {
+        setup.manipulator_add(&built.character.skeleton, m).expect("defaults");
+    }
+    let source = esk_core::CharacterSource::Builtin {
+        builtin: "humanoid".into(),
+        generator_version: esk_creatures::GENERATOR_VERSION,
+    };
+    let project =
+        esk_core::Project::new(source, setup, esk_core::Timeline::default()).expect("project");
+    esk_core::Session::new(project, built.character).expect("compiles")
+}
+
 /// A session on the blank humanoid with a "Left leg" set over its left leg's IK handle and
 /// three markers of different poses.
 fn left_leg_session() -> (esk_core::Session, esk_core::SetId) {
-    let built = Creature::Humanoid.build();
-    let mut setup = esk_core::Setup::new();
-    for m in built.manipulators {
-        setup.manipulator_add(&built.character.skeleton, m).expect("defaults");
-    }
-    let project = esk_core::Project {
-        character: esk_core::CharacterSource::Builtin {
-            builtin: "humanoid".into(),
-            generator_version: esk_creatures::GENERATOR_VERSION,
-        },
-        setup,
-        performance: esk_core::Performance::new(esk_core::Timeline::default()).expect("timeline"),
-        bindings: Default::default(),
-    };
-    let mut session = esk_core::Session::new(project, built.character).expect("compiles");
+    let mut session = humanoid_session(|_| true);
     let leg = session.project().setup.manipulator_by_name("l_leg_ik").expect("the left leg");
     let at = glam::DVec3::new(0.3, 0.5, 0.2);
     session
@@ -600,26 +602,12 @@ fn mirroring_a_curve_set_makes_the_partner_points_and_the_right_arm_follows_the_
     use esk_core::{Command, ManipulatorKind, Marker, MarkerOutputs, SpaceAxes};
     // The humanoid without its arm handles; a curve along the left arm, points in the chest's
     // frame (on the midline: the partner points share it, their rest places reflected).
-    let built = Creature::Humanoid.build();
-    let mut setup = esk_core::Setup::new();
-    for m in built.manipulators.into_iter().filter(|m| !m.name.ends_with("arm_ik")) {
-        setup.manipulator_add(&built.character.skeleton, m).expect("defaults");
-    }
-    let character = built.character;
+    let mut session = humanoid_session(|m| !m.name.ends_with("arm_ik"));
+    let character = session.character().clone();
     let skeleton = &character.skeleton;
     let find = |name: &str| skeleton.find(name).expect("joint");
     let chain = (find("l_clavicle"), find("l_hand"));
     let frame = (Some(find("chest")), SpaceAxes::Joint);
-    let project = esk_core::Project::new(
-        esk_core::CharacterSource::Builtin {
-            builtin: "humanoid".into(),
-            generator_version: esk_creatures::GENERATOR_VERSION,
-        },
-        setup,
-        esk_core::Timeline::default(),
-    )
-    .expect("project");
-    let mut session = esk_core::Session::new(project, character.clone()).expect("compiles");
     let add = esk_core::spline::add_curve(
         &session.project().setup,
         &character,
